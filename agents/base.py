@@ -1,0 +1,79 @@
+"""The agent interface every player implements, whatever the env.
+
+An agent sees one observation per step and answers one action (for Pong an int of
+:data:`arena.pong.ACTION_NAMES`). Learning agents also get every transition through :meth:`Agent.learn`;
+frozen agents (``training = False``) are never shown one. ``save``/``load`` persist whatever the agent
+has learned; an agent without learned state saves its spec so that a file always says what it holds.
+"""
+
+from __future__ import annotations
+
+import json
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file is missing, corrupt or made for another agent or configuration."""
+
+
+@dataclass(frozen=True, slots=True)
+class Transition:
+    """One step as a learner sees it: s, a, r, s' and whether the episode ended there."""
+
+    observation: Any
+    action: int
+    reward: float
+    next_observation: Any
+    terminated: bool
+    truncated: bool
+
+
+class Agent(ABC):
+    """A player. Subclasses set :attr:`name` and implement :meth:`act`."""
+
+    name: ClassVar[str]
+    learns: ClassVar[bool] = False  # whether learn() changes anything
+
+    def __init__(self) -> None:
+        self.training = self.learns
+
+    def reset(self, seed: int | None = None) -> None:
+        """Called at the start of every game (episode); ``seed`` makes any randomness reproducible."""
+
+    @abstractmethod
+    def act(self, observation: Any) -> int:
+        """The action for this observation."""
+
+    def learn(self, transition: Transition) -> None:
+        """Called after every step while :attr:`training` is true (a no-op for agents that do not learn)."""
+
+    def stats(self) -> dict[str, float]:
+        """Per-game statistics to report (e.g. MPRL's share of MPC steps); reset by :meth:`reset`."""
+        return {}
+
+    def state_dict(self) -> dict[str, Any]:
+        """JSON-serialisable learned state; agents with large state override :meth:`save`/:meth:`load`."""
+        return {}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Inverse of :meth:`state_dict`."""
+
+    def save(self, path: str | Path) -> None:
+        """Write a checkpoint: the agent's name and its :meth:`state_dict`, as JSON."""
+        payload = {"format": "mprl-arena-agent", "version": 1, "agent": self.name, "state": self.state_dict()}
+        Path(path).write_text(json.dumps(payload))
+
+    def load(self, path: str | Path) -> None:
+        """Read a checkpoint written by :meth:`save`; raises :class:`CheckpointError` if it does not fit."""
+        try:
+            payload = json.loads(Path(path).read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise CheckpointError(f"cannot read checkpoint {path}: {error}") from error
+        if not isinstance(payload, dict) or payload.get("format") != "mprl-arena-agent":
+            raise CheckpointError(f"{path} is not an MPRL Arena agent checkpoint")
+        if payload.get("agent") != self.name:
+            raise CheckpointError(f"{path} holds a {payload.get('agent')!r} agent, not {self.name!r}")
+        self.load_state_dict(payload.get("state", {}))

@@ -1,0 +1,18 @@
+"""The Atari's built-in CPU opponent, as a player name."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+from agents.base import Agent
+
+
+class AtariCPU(Agent):
+    """The Atari's own opponent: always the left (orange) paddle, played by the emulator (PongVsCPU)."""
+
+    name: ClassVar[str] = "cpu"
+    envs: ClassVar[tuple[str, ...]] = ("pong",)
+    played_by_emulator: ClassVar[bool] = True
+
+    def act(self, observation: Any) -> int:
+        raise RuntimeError("the Atari CPU is played by the emulator; matches against it use PongVsCPU")

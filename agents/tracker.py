@@ -1,0 +1,30 @@
+"""A scripted Pong player that keeps its paddle level with the ball."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from agents.base import Agent
+from arena.perception import GRID, PongFeatures
+from arena.pong import DOWN, STAY, UP
+
+
+class TrackerAgent(Agent):
+    """Follows the ball's height (back to mid-court while no ball is in play); a strong scripted baseline."""
+
+    name: ClassVar[str] = "tracker"
+    envs: ClassVar[tuple[str, ...]] = ("pong",)
+
+    def __init__(self, deadzone: float = 2.0) -> None:
+        super().__init__()
+        self.deadzone = deadzone
+
+    def act(self, observation: dict) -> int:
+        features = PongFeatures.from_array(observation["features"])
+        target = features.ball_y if features.ball_visible else GRID / 2
+        gap = target - features.paddle_y
+        if gap > self.deadzone:
+            return UP
+        if gap < -self.deadzone:
+            return DOWN
+        return STAY

@@ -1,0 +1,243 @@
+"""Atari Pong for two learning players (PettingZoo) and against the built-in CPU (Gymnasium).
+
+Both envs give every player the same interface, that of the right-hand (green) paddle:
+
+* **actions** ``Discrete(3)``: 0 = stay, 1 = up, 2 = down. They are sent to the emulator as
+  FIRE, RIGHTFIRE and LEFTFIRE (Pong's minimal action set, the same in pong_v3 and ALE/Pong-v5,
+  where RIGHT moves either paddle up and LEFT down). FIRE only serves in Pong, so every player
+  serves automatically and nobody has to learn it; the rally physics are those of the plain actions
+  (tests/test_pong.py replays one rally both ways and compares RAM);
+* **observations** ``Dict(pixels=Box(210, 160, 3), features=Box(7))``: the frame as the right-hand
+  player sees it (the left player's is mirrored with the paddle colours swapped) and the paper's
+  perception features (:mod:`arena.perception`) in the same egocentric frame;
+* each action is repeated for ``frame_skip`` frames (4, as PongDeterministic-v4) and the rewards
+  summed: +1 when the opponent misses, -1 when you miss;
+* a game ends when a player reaches ``points_to_win`` (21) and is truncated after ``max_steps``
+  agent steps so endless rallies end; ``info["truncated_by_step_cap"]`` says which happened.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import ale_py
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+from pettingzoo.atari import pong_v3
+
+from arena.perception import FEATURES_HIGH, FEATURES_LOW, PADDLE_VALUE, SIDES, PongPerception, Side
+
+ACTION_NAMES = ("stay", "up", "down")
+STAY, UP, DOWN = 0, 1, 2
+# Indices into Pong's minimal action set [NOOP, FIRE, RIGHT, LEFT, RIGHTFIRE, LEFTFIRE].
+SERVING_ACTIONS = np.array([1, 4, 5])
+PLAIN_ACTIONS = np.array([0, 2, 3])
+ROMS_DIR = os.path.join(os.path.dirname(ale_py.__file__), "roms")
+FRAME_SHAPE = (210, 160, 3)
+DEFAULT_MAX_STEPS = 20_000
+PADDLE_RGB: dict[Side, np.ndarray] = {
+    "right": np.array([92, 186, 92], np.uint8),
+    "left": np.array([213, 130, 74], np.uint8),
+}
+_PONG_AGENT: dict[Side, str] = {"right": "first_0", "left": "second_0"}
+
+
+def observation_space() -> spaces.Dict:
+    """The observation space shared by every player of every Pong env here."""
+    return spaces.Dict(
+        {
+            "pixels": spaces.Box(0, 255, FRAME_SHAPE, dtype=np.uint8),
+            "features": spaces.Box(FEATURES_LOW, FEATURES_HIGH, dtype=np.float32),
+        }
+    )
+
+
+def egocentric_frame(frame: np.ndarray, side: Side) -> np.ndarray:
+    """The frame as ``side`` sees it: unchanged for the right player; for the left one mirrored, with the
+    paddle (and score) colours swapped, so that the own paddle is always the green one on the right."""
+    if side == "right":
+        return frame
+    mirrored = frame[:, ::-1].copy()
+    red = mirrored[:, :, 0]
+    own, other = red == PADDLE_VALUE["left"], red == PADDLE_VALUE["right"]
+    mirrored[own] = PADDLE_RGB["right"]
+    mirrored[other] = PADDLE_RGB["left"]
+    return mirrored
+
+
+class _Scoreboard:
+    """Points, the points-to-win rule and the step cap, shared by both envs."""
+
+    def __init__(self, points_to_win: int, max_steps: int) -> None:
+        if points_to_win < 1 or max_steps < 1:
+            raise ValueError("points_to_win and max_steps must be positive")
+        self.points_to_win, self.max_steps = points_to_win, max_steps
+        self.reset()
+
+    def reset(self) -> None:
+        self.points: dict[Side, int] = {"right": 0, "left": 0}
+        self.steps = 0
+
+    def record(self, right_reward: float) -> None:
+        self.steps += 1
+        if right_reward > 0:
+            self.points["right"] += int(right_reward)
+        elif right_reward < 0:
+            self.points["left"] += int(-right_reward)
+
+    @property
+    def decided(self) -> bool:
+        return max(self.points.values()) >= self.points_to_win
+
+    @property
+    def capped(self) -> bool:
+        return not self.decided and self.steps >= self.max_steps
+
+    def info(self, side: Side) -> dict[str, Any]:
+        other: Side = "left" if side == "right" else "right"
+        return {
+            "points": self.points[side],
+            "opponent_points": self.points[other],
+            "steps": self.steps,
+            "truncated_by_step_cap": self.capped,
+        }
+
+
+class PongArena(ParallelEnv):
+    """Two-player Pong on ``pettingzoo.atari.pong_v3``; agents ``"right"`` (green) and ``"left"`` (orange)."""
+
+    metadata = {"name": "arena_pong_v0", "render_modes": ["rgb_array"], "render_fps": 15}
+
+    def __init__(
+        self,
+        frame_skip: int = 4,
+        points_to_win: int = 21,
+        max_steps: int = DEFAULT_MAX_STEPS,
+        render_mode: str | None = None,
+    ) -> None:
+        if frame_skip < 1:
+            raise ValueError("frame_skip must be positive")
+        self.frame_skip, self.render_mode = frame_skip, render_mode
+        self.possible_agents: list[Side] = list(SIDES)
+        self.agents: list[Side] = []
+        self._pong = pong_v3.parallel_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62)
+        self.ale = self._pong.unwrapped.ale
+        self._space = observation_space()
+        self._actions = spaces.Discrete(len(ACTION_NAMES))
+        self.perception = PongPerception()
+        self.scoreboard = _Scoreboard(points_to_win, max_steps)
+        self._frame = np.zeros(FRAME_SHAPE, np.uint8)
+
+    def observation_space(self, agent: Side) -> spaces.Space:
+        return self._space
+
+    def action_space(self, agent: Side) -> spaces.Space:
+        return self._actions
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        frames, _ = self._pong.reset(seed=seed)
+        self.perception.reset(seed)
+        self.scoreboard.reset()
+        self.agents = list(SIDES)
+        self._frame = frames["first_0"]
+        self.perception.update(self._frame)
+        return self._observations(), {side: self.scoreboard.info(side) for side in SIDES}
+
+    def step(self, actions: dict[Side, int]):
+        ale_actions = {_PONG_AGENT[s]: int(SERVING_ACTIONS[actions.get(s, STAY)]) for s in self.agents}
+        right_reward = 0.0
+        game_over = False
+        for _ in range(self.frame_skip):
+            frames, rewards, terminations, _, _ = self._pong.step(ale_actions)
+            right_reward += float(rewards.get("first_0", 0))
+            if any(terminations.values()):
+                game_over = True
+                break
+        self._frame = frames["first_0"]
+        self.perception.update(self._frame)
+        self.scoreboard.record(right_reward)
+        terminated = game_over or self.scoreboard.decided
+        truncated = self.scoreboard.capped
+        rewards_out = {"right": right_reward, "left": -right_reward}
+        observations = self._observations()
+        infos = {side: self.scoreboard.info(side) for side in SIDES}
+        terms = dict.fromkeys(SIDES, terminated)
+        truncs = dict.fromkeys(SIDES, truncated)
+        if terminated or truncated:
+            self.agents = []
+        return observations, rewards_out, terms, truncs, infos
+
+    def _observations(self) -> dict[Side, dict[str, np.ndarray]]:
+        return {
+            side: {
+                "pixels": egocentric_frame(self._frame, side),
+                "features": self.perception.features(side).as_array(),
+            }
+            for side in SIDES
+        }
+
+    def render(self) -> np.ndarray | None:
+        return self._frame.copy() if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        self._pong.close()
+
+
+class PongVsCPU(gym.Env):
+    """Pong against the Atari's built-in CPU: ``ALE/Pong-v5`` with frameskip 4 and no sticky actions,
+    i.e. the old PongDeterministic-v4. The player is the right (green) paddle; its interface is
+    exactly that of one side of :class:`PongArena`."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
+
+    def __init__(
+        self,
+        frame_skip: int = 4,
+        points_to_win: int = 21,
+        max_steps: int = DEFAULT_MAX_STEPS,
+        render_mode: str | None = None,
+    ) -> None:
+        gym.register_envs(ale_py)
+        self._ale_env = gym.make(
+            "ALE/Pong-v5", frameskip=frame_skip, repeat_action_probability=0.0, render_mode=None
+        ).unwrapped
+        self.ale = self._ale_env.ale
+        self.render_mode = render_mode
+        self.observation_space = observation_space()
+        self.action_space = spaces.Discrete(len(ACTION_NAMES))
+        self.perception = PongPerception()
+        self.scoreboard = _Scoreboard(points_to_win, max_steps)
+        self._frame = np.zeros(FRAME_SHAPE, np.uint8)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._frame, _ = self._ale_env.reset(seed=seed)
+        self.perception.reset(seed)
+        self.scoreboard.reset()
+        self.perception.update(self._frame)
+        return self._observation(), self.scoreboard.info("right")
+
+    def step(self, action: int):
+        self._frame, reward, game_over, _, _ = self._ale_env.step(int(SERVING_ACTIONS[int(action)]))
+        self.perception.update(self._frame)
+        self.scoreboard.record(float(reward))
+        terminated = bool(game_over) or self.scoreboard.decided
+        return (
+            self._observation(),
+            float(reward),
+            terminated,
+            self.scoreboard.capped,
+            self.scoreboard.info("right"),
+        )
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        return {"pixels": self._frame, "features": self.perception.features("right").as_array()}
+
+    def render(self) -> np.ndarray | None:
+        return self._frame.copy() if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        self._ale_env.close()

@@ -1,0 +1,1 @@
+"""Matches, tournaments, their storage, ratings and reports."""
