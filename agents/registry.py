@@ -24,6 +24,7 @@ from typing import Any
 
 from agents.base import Agent
 from agents.spec import AgentSpec, SpecError, parse_spec
+from arena.errors import UserError
 
 ENVS = ("pong", "pendulum")
 BUILTIN_AGENTS: dict[str, dict[str, str]] = {
@@ -37,7 +38,7 @@ BUILTIN_AGENTS: dict[str, dict[str, str]] = {
 ENTRY_POINT_GROUP = "arena.agents"
 
 
-class UnknownAgentError(LookupError):
+class UnknownAgentError(UserError, LookupError):
     """No player of that name for that env."""
 
 

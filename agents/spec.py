@@ -16,12 +16,14 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
+from arena.errors import UserError
+
 _SPEC = re.compile(r"^\s*(?P<name>[A-Za-z_][\w-]*)\s*(?:\((?P<params>.*)\))?\s*(?:@(?P<checkpoint>.+))?$", re.S)
 _KEY = re.compile(r"^[A-Za-z_]\w*$")
 Value = int | float | bool | str
 
 
-class SpecError(ValueError):
+class SpecError(UserError, ValueError):
     """A spec string that does not follow the grammar."""
 
 

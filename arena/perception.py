@@ -38,9 +38,7 @@ OWN_PADDLE_X = GRID - 1 - 70.5  # right paddle columns 140-143 -> grid columns 7
 FEATURE_NAMES = ("ball_x", "ball_y", "ball_vx", "ball_vy", "ball_visible", "paddle_y", "opponent_y")
 MAX_SPEED = float(GRID)  # no real ball moves a whole court per step; bounds the observation space
 FEATURES_LOW = np.array([0, 0, -MAX_SPEED, -MAX_SPEED, 0, 0, 0], dtype=np.float32)
-FEATURES_HIGH = np.array(
-    [GRID - 1, GRID - 1, MAX_SPEED, MAX_SPEED, 1, GRID - 1, GRID - 1], dtype=np.float32
-)
+FEATURES_HIGH = np.array([GRID - 1, GRID - 1, MAX_SPEED, MAX_SPEED, 1, GRID - 1, GRID - 1], dtype=np.float32)
 
 
 @dataclass(frozen=True, slots=True)

@@ -19,7 +19,7 @@ Both envs give every player the same interface, that of the right-hand (green) p
 from __future__ import annotations
 
 import os
-from typing import Any
+from typing import Any, ClassVar
 
 import ale_py
 import gymnasium as gym
@@ -109,7 +109,7 @@ class _Scoreboard:
 class PongArena(ParallelEnv):
     """Two-player Pong on ``pettingzoo.atari.pong_v3``; agents ``"right"`` (green) and ``"left"`` (orange)."""
 
-    metadata = {"name": "arena_pong_v0", "render_modes": ["rgb_array"], "render_fps": 15}
+    metadata: ClassVar[dict[str, Any]] = {"name": "arena_pong_v0", "render_modes": ["rgb_array"], "render_fps": 15}
 
     def __init__(
         self,
@@ -191,7 +191,7 @@ class PongVsCPU(gym.Env):
     i.e. the old PongDeterministic-v4. The player is the right (green) paddle; its interface is
     exactly that of one side of :class:`PongArena`."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 15}
 
     def __init__(
         self,

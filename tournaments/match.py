@@ -23,6 +23,7 @@ from arena.perception import SIDES, Side
 from arena.pong import DEFAULT_MAX_STEPS, PongArena, PongVsCPU
 
 FrameCallback = Callable[[np.ndarray], None]
+StepCallback = Callable[[dict[str, Any]], None]  # called with the right player's info after each step
 
 
 def derive_seed(*parts: object) -> int:
@@ -43,8 +44,7 @@ class _SinglePlayerPong:
 
     def step(self, actions: dict[Side, int]):
         observation, reward, terminated, truncated, info = self.env.step(actions["right"])
-        return ({"right": observation}, {"right": reward}, {"right": terminated}, {"right": truncated},
-                {"right": info})
+        return ({"right": observation}, {"right": reward}, {"right": terminated}, {"right": truncated}, {"right": info})
 
     def render(self) -> np.ndarray | None:
         return self.env.render()
@@ -58,8 +58,7 @@ def is_cpu(spec: str) -> bool:
     return parse_spec(spec).name == "cpu"
 
 
-def make_env(right: str, left: str, points_to_win: int = 21, max_steps: int = DEFAULT_MAX_STEPS,
-             render: bool = False):
+def make_env(right: str, left: str, points_to_win: int = 21, max_steps: int = DEFAULT_MAX_STEPS, render: bool = False):
     """The env for a pairing: the single-player env when one side is ``cpu`` (which must be the left),
     else the two-player arena."""
     if is_cpu(right):
@@ -84,12 +83,18 @@ class GameResult:
         return self.points[side] - self.points[other]
 
 
-def play_game(env, agents: dict[Side, Agent], seed: int, on_frame: FrameCallback | None = None) -> GameResult:
+def play_game(
+    env,
+    agents: dict[Side, Agent],
+    seed: int,
+    on_frame: FrameCallback | None = None,
+    on_step: StepCallback | None = None,
+) -> GameResult:
     """One game. ``agents`` maps the sides the env lets players control to agents; training agents learn
-    from every transition."""
+    from every transition. ``on_frame`` gets every rendered frame, ``on_step`` every step's info."""
     started = time.perf_counter()
     observations, infos = env.reset(seed=seed)
-    for index, (side, agent) in enumerate(agents.items()):
+    for index, agent in enumerate(agents.values()):
         agent.reset(derive_seed(seed, "agent", index))
     if on_frame is not None:
         on_frame(env.render())
@@ -98,11 +103,21 @@ def play_game(env, agents: dict[Side, Agent], seed: int, on_frame: FrameCallback
         next_observations, rewards, terminations, truncations, infos = env.step(actions)
         for side, agent in agents.items():
             if agent.training:
-                agent.learn(Transition(observations[side], actions[side], float(rewards[side]),
-                                       next_observations[side], terminations[side], truncations[side]))
+                agent.learn(
+                    Transition(
+                        observations[side],
+                        actions[side],
+                        float(rewards[side]),
+                        next_observations[side],
+                        terminations[side],
+                        truncations[side],
+                    )
+                )
         observations = next_observations
         if on_frame is not None:
             on_frame(env.render())
+        if on_step is not None:
+            on_step(infos["right"])
         if any(terminations.values()) or any(truncations.values()):
             break
     right = infos["right"]
@@ -129,8 +144,7 @@ class MatchResult:
             "right": self.right,
             "left": self.left,
             "seed": self.seed,
-            "games": [asdict(game) | {"game_reward": {s: game.game_reward(s) for s in SIDES}}
-                      for game in self.games],
+            "games": [asdict(game) | {"game_reward": {s: game.game_reward(s) for s in SIDES}} for game in self.games],
         }
 
 
@@ -155,6 +169,7 @@ def play_match(
     agents: dict[Side, Agent] | None = None,
     on_game: Callable[[int, GameResult], None] | None = None,
     on_frame: FrameCallback | None = None,
+    on_step: StepCallback | None = None,
 ) -> MatchResult:
     """``games`` games of ``right`` against ``left``; game ``i`` is seeded with ``derive_seed(seed, i)``,
     so the same arguments always give the same result. Pass ``agents`` to reuse built agents."""
@@ -165,7 +180,7 @@ def play_match(
     results: list[GameResult] = []
     try:
         for index in range(games):
-            result = play_game(env, agents, derive_seed(seed, index), on_frame)
+            result = play_game(env, agents, derive_seed(seed, index), on_frame, on_step)
             results.append(result)
             if on_game is not None:
                 on_game(index, result)

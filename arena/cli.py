@@ -1,0 +1,22 @@
+"""The ``arena`` command line (Typer + Rich). Each subcommand lives in its own module under
+:mod:`arena.commands`; bad input prints one line and exits with code 2 (:mod:`arena.commands.common`)."""
+
+from __future__ import annotations
+
+import typer
+
+from arena.commands.agents import agents
+from arena.commands.play import play
+
+app = typer.Typer(
+    name="arena",
+    help="MPRL Arena: MPC-augmented Q-learning and friends playing Atari Pong and balancing a pendulum.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+app.command()(play)
+app.command()(agents)
+
+if __name__ == "__main__":
+    app()

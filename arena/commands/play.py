@@ -1,0 +1,119 @@
+"""``arena play A vs B``: matches between two players, with a live score, a table, JSON and video."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from agents.spec import parse_spec
+from arena.commands.common import check_output, console, fail, require_positive, user_errors, write_json
+from arena.pong import DEFAULT_MAX_STEPS
+from arena.video import VideoRecorder
+from tournaments.match import MatchResult, is_cpu, play_match
+
+
+def results_table(match: MatchResult) -> Table:
+    """Per-game points and game reward (own points - opponent points, the paper's metric)."""
+    table = Table(title=f"{match.right} (right) vs {match.left} (left), seed {match.seed}")
+    for column in (
+        "game",
+        f"{match.right} points",
+        f"{match.left} points",
+        "game reward (right)",
+        "steps",
+        "truncated",
+        "wall s",
+    ):
+        table.add_column(column, justify="right")
+    for index, game in enumerate(match.games, start=1):
+        table.add_row(
+            str(index),
+            str(game.points["right"]),
+            str(game.points["left"]),
+            f"{game.game_reward('right'):+d}",
+            str(game.steps),
+            "yes" if game.truncated else "no",
+            f"{game.wall_s:.1f}",
+        )
+    if len(match.games) > 1:
+        rewards = [game.game_reward("right") for game in match.games]
+        table.add_section()
+        table.add_row("mean", "", "", f"{sum(rewards) / len(rewards):+.2f}", "", "", "")
+    return table
+
+
+def play(
+    first: Annotated[str, typer.Argument(help="Player spec for the right (green) paddle, e.g. mprl(h_y=6).")],
+    vs: Annotated[str, typer.Argument(metavar="vs", help="The word 'vs'.")],
+    second: Annotated[str, typer.Argument(help="Player spec for the left (orange) paddle; 'cpu' for the Atari.")],
+    games: Annotated[int, typer.Option(help="Games (episodes to --points) to play.")] = 1,
+    seed: Annotated[int, typer.Option(help="Match seed; the same seed gives the same result.")] = 0,
+    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
+    max_steps: Annotated[int, typer.Option(help="Step cap that truncates a game.")] = DEFAULT_MAX_STEPS,
+    learn: Annotated[bool, typer.Option(help="Let learning players learn during the match.")] = False,
+    json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
+    video: Annotated[Path | None, typer.Option(help="Record the match to this MP4 file.")] = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--video files.")] = False,
+) -> None:
+    """Play GAMES games of Pong between two players and print the score of each.
+
+    Example: arena play mprl vs cpu --games 3 --seed 1 --json out.json
+    """
+    if vs != "vs":
+        fail(f"expected 'A vs B', got {first!r} {vs!r} {second!r}")
+    require_positive(games=games, points=points, max_steps=max_steps)
+    check_output(json_path, overwrite)
+    check_output(video, overwrite)
+    with user_errors():
+        for spec in (first, second):
+            parse_spec(spec)
+        if is_cpu(first) and is_cpu(second):
+            fail("the Atari CPU cannot play itself; give one learning or scripted player")
+        if is_cpu(first):
+            console.print("[dim]the Atari CPU always plays the left paddle: sides swapped[/]")
+            first, second = second, first
+        match = _play_with_progress(first, second, games, seed, points, max_steps, learn, video)
+    console.print(results_table(match))
+    if json_path is not None:
+        write_json(json_path, {"match": match.to_dict()})
+        console.print(f"results written to {json_path}")
+
+
+def _play_with_progress(
+    right: str, left: str, games: int, seed: int, points: int, max_steps: int, learn: bool, video: Path | None
+) -> MatchResult:
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    recorder = VideoRecorder(video) if video is not None else None
+    with Progress(*columns, console=console, transient=True) as progress:
+        task = progress.add_task("game 1", total=games)
+        game_index = [1]
+
+        def on_step(info: dict[str, Any]) -> None:
+            progress.update(
+                task, description=f"game {game_index[0]}: {right} {info['points']} - {info['opponent_points']} {left}"
+            )
+
+        def on_game(index: int, _result: object) -> None:
+            game_index[0] = index + 2
+            progress.advance(task)
+
+        try:
+            return play_match(
+                right,
+                left,
+                games,
+                seed,
+                points_to_win=points,
+                max_steps=max_steps,
+                learn=learn,
+                on_game=on_game,
+                on_frame=recorder,
+                on_step=on_step,
+            )
+        finally:
+            if recorder is not None:
+                recorder.close()
