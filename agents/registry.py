@@ -32,6 +32,7 @@ BUILTIN_AGENTS: dict[str, dict[str, str]] = {
         "random": "agents.random_agent:RandomAgent",
         "tracker": "agents.tracker:TrackerAgent",
         "cpu": "agents.cpu:AtariCPU",
+        "dqn": "agents.dqn:DQNAgent",
     },
     "pendulum": {},
 }

@@ -7,6 +7,7 @@ import typer
 
 from arena.commands.agents import agents
 from arena.commands.play import play
+from arena.commands.train_dqn import train_dqn
 
 app = typer.Typer(
     name="arena",
@@ -17,6 +18,7 @@ app = typer.Typer(
 )
 app.command()(play)
 app.command()(agents)
+app.command()(train_dqn)
 
 if __name__ == "__main__":
     app()
