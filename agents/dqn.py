@@ -23,6 +23,7 @@ on how this one was played.
 
 from __future__ import annotations
 
+import warnings
 from importlib import resources
 from pathlib import Path
 from typing import Any, ClassVar
@@ -90,6 +91,12 @@ def grey_frame(frame: np.ndarray) -> np.ndarray:
     """A 210x160x3 frame as the Nature DQN sees it: 84x84 grey, uint8."""
     grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
     return cv2.resize(grey, (FRAME_SIZE, FRAME_SIZE), interpolation=cv2.INTER_AREA)
+
+
+def _describe(config: object) -> str:
+    if not isinstance(config, dict):
+        return "?"
+    return ", ".join(f"{key}={value}" for key, value in config.items())
 
 
 def save_checkpoint(path: str | Path, config: dict[str, Any], q_network: dict[str, Any], steps: int) -> None:
@@ -289,20 +296,19 @@ class DQNAgent(Agent):
         except FileNotFoundError as error:
             raise CheckpointError(f"dqn checkpoint {path} does not exist") from error
         except Exception as error:  # torch raises many kinds (pickle, zip, runtime) for a bad file
-            raise CheckpointError(f"cannot read dqn checkpoint {path}: {str(error).splitlines()[0]}") from error
+            raise CheckpointError(f"cannot read dqn checkpoint {path}: corrupt or not a torch checkpoint") from error
         if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
             raise CheckpointError(f"{path} is not a dqn checkpoint")
         if payload.get("version") != CHECKPOINT_VERSION:
             raise CheckpointError(f"{path} has dqn checkpoint version {payload.get('version')}, expected 1")
-        config = payload.get("config", {})
-        if config.get("mode") != self.mode:
-            raise CheckpointError(f"{path} is a dqn for mode {config.get('mode')!r}, not {self.mode!r}")
+        config = payload.get("config")
+        if config != self.config:
+            raise CheckpointError(f"{path} holds a dqn({_describe(config)}), not a dqn({_describe(self.config)})")
         try:
             self.actor.load_state_dict(payload["q_network"])
         except (KeyError, RuntimeError) as error:
-            raise CheckpointError(
-                f"{path} does not fit dqn({', '.join(f'{k}={v}' for k, v in self.config.items())}): "
-                f"{str(error).splitlines()[0]}"
-            ) from error
-        self.target_updater.init_()  # the target network starts as the loaded one
+            raise CheckpointError(f"{path}: its weights do not fit dqn({_describe(self.config)})") from error
+        with warnings.catch_warnings():  # init_ warns when called again; re-initialising is the point here
+            warnings.simplefilter("ignore")
+            self.target_updater.init_()  # the target network starts as the loaded one
         self._weights_from = str(path)
