@@ -40,6 +40,7 @@ from torchrl.objectives import DQNLoss, SoftUpdate, ValueEstimators
 
 from agents.base import Agent, CheckpointError, Transition
 from arena import __version__
+from arena.errors import UserError
 from arena.perception import FEATURE_NAMES, GRID
 from arena.pong import ACTION_NAMES
 
@@ -87,6 +88,10 @@ class _Scale(nn.Module):
         return frames.float() * self.factor
 
 
+class DQNConfigError(UserError, ValueError):
+    """A dqn parameter out of range."""
+
+
 def grey_frame(frame: np.ndarray) -> np.ndarray:
     """A 210x160x3 frame as the Nature DQN sees it: 84x84 grey, uint8."""
     grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
@@ -132,7 +137,7 @@ class DQNAgent(Agent):
         batch_size: int = 128,
         buffer_size: int = 100_000,
         learning_starts: int = 5_000,
-        train_every: int = 2,
+        train_every: int = 4,
         target_tau: float = 0.01,
         eps_start: float = 1.0,
         eps_end: float = 0.02,
@@ -145,12 +150,12 @@ class DQNAgent(Agent):
         annealed linearly from ``eps_start`` to ``eps_end`` over ``eps_steps`` env steps."""
         super().__init__()
         if mode not in MODES:
-            raise CheckpointError(f"dqn mode must be one of {', '.join(MODES)}, got {mode!r}")
+            raise DQNConfigError(f"dqn mode must be one of {', '.join(MODES)}, got {mode!r}")
         for key, value in dict(
             hidden=hidden, batch_size=batch_size, buffer_size=buffer_size, eps_steps=eps_steps, train_every=train_every
         ).items():
             if value < 1:
-                raise CheckpointError(f"dqn parameter {key} must be at least 1, got {value}")
+                raise DQNConfigError(f"dqn parameter {key} must be at least 1, got {value}")
         self.mode, self.pretrained, self.hidden = mode, pretrained, hidden
         self.batch_size, self.learning_starts, self.train_every = batch_size, learning_starts, train_every
         self.point_ends_episode = point_ends_episode

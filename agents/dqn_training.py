@@ -18,9 +18,10 @@ from typing import Any
 import torch
 
 from agents import registry
+from agents.base import Agent
 from agents.dqn import DQNAgent
 from arena.perception import Side
-from tournaments.match import create_agents, derive_seed, make_env, play_game, play_match
+from tournaments.match import derive_seed, is_cpu, make_env, play_game, play_match
 
 
 @dataclass(frozen=True)
@@ -74,16 +75,25 @@ class TrainResult:
         return self.steps / training_s if training_s > 0 else 0.0
 
 
-def evaluate(agent: DQNAgent, opponent: str, games: int, seed: int, points_to_win: int = 21) -> float:
-    """Mean game reward of the greedy ``agent`` (right paddle) over ``games`` games against ``opponent``."""
-    was_training, agent.training = agent.training, False
-    agents: dict[Side, Any] = {"right": agent}
-    if opponent != "cpu":
+def pairing(agent: Agent, opponent: str) -> dict[Side, Agent]:
+    """``agent`` on the right paddle and ``opponent`` (a spec) on the left; the Atari CPU needs no agent."""
+    agents: dict[Side, Agent] = {"right": agent}
+    if not is_cpu(opponent):
         agents["left"] = registry.create(opponent)
+    return agents
+
+
+def evaluate(agents: dict[Side, Agent], opponent: str, games: int, seed: int, points_to_win: int = 21) -> float:
+    """Mean game reward of the right player over ``games`` games against ``opponent``, every agent greedy
+    (not training) meanwhile."""
+    training = {side: agent.training for side, agent in agents.items()}
+    for agent in agents.values():
+        agent.training = False
     try:
         match = play_match("dqn", opponent, games, seed, points_to_win=points_to_win, agents=agents)
     finally:
-        agent.training = was_training
+        for side, agent in agents.items():
+            agent.training = training[side]
     return sum(game.game_reward("right") for game in match.games) / games
 
 
@@ -110,9 +120,9 @@ def train_dqn(
         raise ValueError("steps, eval_every and eval_games must be positive")
     torch.manual_seed(seed)
     agent = DQNAgent(mode=mode, pretrained=False, **(agent_params or {}))
-    agents = create_agents("dqn", opponent, learn=True) if opponent != "cpu" else {}
-    agents["right"] = agent
-    agent.training = True
+    agents = pairing(agent, opponent)
+    for player in agents.values():
+        player.training = player.learns
     env = make_env("dqn", opponent, points_to_win=points_to_win)
     result = TrainResult(agent, 0, 0, 0.0)
     started = time.perf_counter()
@@ -150,7 +160,7 @@ def train_dqn(
                 next_eval += eval_every
                 eval_started = time.perf_counter()
                 eval_reward = evaluate(
-                    agent, opponent, eval_games, derive_seed(seed, "eval", agent.steps), points_to_win
+                    agents, opponent, eval_games, derive_seed(seed, "eval", agent.steps), points_to_win
                 )
                 result.eval_s += time.perf_counter() - eval_started
                 wall = time.perf_counter() - started

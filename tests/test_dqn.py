@@ -19,6 +19,7 @@ from agents.base import CheckpointError
 from agents.dqn import FRAME_SIZE, FRAME_STACK, DQNAgent, shipped_checkpoint
 from agents.dqn_training import TrainResult, train_dqn
 from arena.cli import app
+from arena.errors import UserError
 from tournaments.match import play_match
 
 SMALL = dict(learning_starts=100, batch_size=32, buffer_size=2_000, train_every=1, eps_steps=1_000)
@@ -98,6 +99,12 @@ def test_bad_checkpoints_raise_checkpoint_error(trained: TrainResult, tmp_path, 
     trained.agent.save(paths["features"])
     with pytest.raises(CheckpointError, match=re.escape(message)):
         registry.create(spec.format(**paths))
+
+
+@pytest.mark.parametrize("spec", ["dqn(mode=rgb)", "dqn(batch_size=0)"])
+def test_bad_parameters_are_user_errors(spec: str) -> None:
+    with pytest.raises(UserError, match="dqn"):
+        registry.create(spec)
 
 
 def test_bad_checkpoint_on_the_command_line_is_one_line_and_exit_2(tmp_path) -> None:
