@@ -1,0 +1,118 @@
+"""A sparse tabular Q-function and its file format (the paper's Q-learning, eq. 2).
+
+The paper's Pong state (ball x, ball y, ball velocity x and y, own paddle y) would make a dense
+table of about 205 M entries; only the states actually visited are stored here. States are tuples
+of ints; an unseen state has Q = 0 for every action, the paper's initial matrix.
+
+File format (``.npz``, written by :meth:`QTable.save`): ``header`` is a JSON string
+``{"format": "mprl-arena-qtable", "version": 1, "n_actions", "state_dim", "alpha", "gamma", ...}``
+plus whatever the caller adds (the agent name); ``states`` is an int64 array (n, state_dim) and
+``values`` a float64 array (n, n_actions), row i holding Q(states[i], ·).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.base import CheckpointError
+
+State = tuple[int, ...]
+FORMAT, VERSION = "mprl-arena-qtable", 1
+
+
+class QTable:
+    """Q(s, a) for the visited states, updated with eq. 2: Q ← (1−α)Q + α[r + γ·max_a Q(s′, a)]."""
+
+    def __init__(self, n_actions: int, alpha: float = 0.7, gamma: float = 0.7) -> None:
+        if n_actions < 1 or not 0 <= alpha <= 1 or not 0 <= gamma <= 1:
+            raise ValueError("need n_actions ≥ 1 and alpha, gamma in [0, 1]")
+        self.n_actions, self.alpha, self.gamma = n_actions, alpha, gamma
+        self._rows: dict[State, int] = {}
+        self._values = np.zeros((1024, n_actions))
+        self._zeros = np.zeros(n_actions)
+        self._zeros.flags.writeable = False
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def values(self, state: State) -> np.ndarray:
+        """Q(state, ·) (read-only zeros for a state never updated)."""
+        row = self._rows.get(state)
+        return self._zeros if row is None else self._values[row]
+
+    def greedy(self, state: State, rng: np.random.Generator, epsilon: float = 0.0) -> int:
+        """argmax_a Q(state, a), ties broken uniformly with ``rng``; with probability ``epsilon`` a uniformly
+        random action instead (the paper uses ε = 0)."""
+        if epsilon > 0 and rng.random() < epsilon:
+            return int(rng.integers(self.n_actions))
+        values = self.values(state)
+        best = np.flatnonzero(values == values.max())
+        return int(best[0]) if len(best) == 1 else int(rng.choice(best))
+
+    def update(self, state: State, action: int, reward: float, next_state: State | None) -> float:
+        """Eq. 2 for one transition; ``next_state=None`` means the episode ended there (no bootstrap).
+        Returns the new Q(state, action)."""
+        future = 0.0 if next_state is None else float(self.values(next_state).max())
+        row = self._row(state)
+        old = self._values[row, action]
+        self._values[row, action] = (1 - self.alpha) * old + self.alpha * (reward + self.gamma * future)
+        return float(self._values[row, action])
+
+    def _row(self, state: State) -> int:
+        row = self._rows.get(state)
+        if row is None:
+            row = self._rows[state] = len(self._rows)
+            if row == len(self._values):
+                self._values = np.concatenate([self._values, np.zeros_like(self._values)])
+        return row
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the table: the value array, the index and its state tuples."""
+        keys = sum(sys.getsizeof(state) + sum(map(sys.getsizeof, state)) for state in self._rows)
+        return self._values.nbytes + sys.getsizeof(self._rows) + keys
+
+    def save(self, path: str | Path, **header: Any) -> None:
+        """Write the table in the format of the module docstring; ``header`` adds fields (e.g. agent)."""
+        states = np.array(list(self._rows), dtype=np.int64).reshape(len(self._rows), -1)
+        meta = {
+            "format": FORMAT,
+            "version": VERSION,
+            "n_actions": self.n_actions,
+            "state_dim": states.shape[1] if len(states) else 0,
+            "alpha": self.alpha,
+            "gamma": self.gamma,
+        }
+        with open(path, "wb") as file:  # a file object: np.savez would otherwise append ".npz"
+            np.savez_compressed(
+                file, header=json.dumps(meta | header), states=states, values=self._values[: len(self._rows)]
+            )
+
+    @classmethod
+    def load(cls, path: str | Path, **expected: Any) -> tuple[QTable, dict[str, Any]]:
+        """Read a table written by :meth:`save`. Every ``expected`` header field (e.g. ``agent="mprl"``,
+        ``n_actions=3``) must match; a missing, corrupt or mismatched file raises CheckpointError."""
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                header = json.loads(str(data["header"]))
+                states, values = data["states"], data["values"]
+        except (OSError, KeyError, ValueError) as error:
+            raise CheckpointError(f"cannot read Q-table {path}: {error}") from error
+        if header.get("format") != FORMAT:
+            raise CheckpointError(f"{path} is not an MPRL Arena Q-table")
+        if header.get("version") != VERSION:
+            raise CheckpointError(f"{path} has Q-table format version {header.get('version')}, expected {VERSION}")
+        for key, value in expected.items():
+            if header.get(key) != value:
+                raise CheckpointError(f"{path} was saved with {key}={header.get(key)!r}, expected {value!r}")
+        if values.shape != (len(states), header["n_actions"]):
+            raise CheckpointError(f"{path} is corrupt: {len(states)} states but values of shape {values.shape}")
+        table = cls(header["n_actions"], header["alpha"], header["gamma"])
+        for state, row in zip(map(tuple, states.tolist()), values, strict=True):
+            table._values[table._row(state)] = row
+        return table, header
