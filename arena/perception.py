@@ -20,7 +20,7 @@ players' features are two views of that one detection.
 
 from __future__ import annotations
 
-from dataclasses import astuple, dataclass
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -34,6 +34,8 @@ BALL_VALUE = 236
 PADDLE_VALUE: dict[Side, int] = {"right": 92, "left": 213}
 WINDOW_COLUMNS = 12  # the paper's 80x12 search window around the ball's last position
 OWN_PADDLE_X = GRID - 1 - 70.5  # right paddle columns 140-143 -> grid columns 70-71, mirrored
+# Paddles only move vertically: the right one always covers grid column 70, the left one column 8.
+PADDLE_COLUMN: dict[Side, int] = {"right": 70, "left": 8}
 
 FEATURE_NAMES = ("ball_x", "ball_y", "ball_vx", "ball_vy", "ball_visible", "paddle_y", "opponent_y")
 MAX_SPEED = float(GRID)  # no real ball moves a whole court per step; bounds the observation space
@@ -53,13 +55,9 @@ class PongFeatures:
     paddle_y: float
     opponent_y: float
 
-    def as_array(self) -> np.ndarray:
-        """The features as the float32 vector of the observation's ``"features"`` entry."""
-        return np.clip(np.array(astuple(self), dtype=np.float32), FEATURES_LOW, FEATURES_HIGH)
-
     @classmethod
     def from_array(cls, vector: np.ndarray) -> PongFeatures:
-        """Inverse of :meth:`as_array`."""
+        """The features of an observation's ``"features"`` vector (:meth:`PongPerception.features_array`)."""
         bx, by, vx, vy, visible, paddle, opponent = (float(v) for v in vector)
         return cls(bx, by, vx, vy, visible >= 0.5, paddle, opponent)
 
@@ -74,19 +72,22 @@ def estimate_velocity(history: list[tuple[float, float]], rng: np.random.Generat
 
     With three positions: the mean of the two differences plus N(0, var(differences)) noise, or
     the latest difference alone when the differences have opposite signs (an impact). With two
-    positions the latest difference; with fewer, zero.
+    positions the latest difference; with fewer, zero. (Plain floats: this runs every step.)
     """
     if len(history) < 2:
         return 0.0, 0.0
-    latest = np.subtract(history[-1], history[-2])
+    (x0, y0), (x1, y1) = history[-2], history[-1]
     if len(history) < 3:
-        return float(latest[0]), float(latest[1])
-    previous = np.subtract(history[-2], history[-3])
-    mean = 0.5 * (latest + previous)
-    std = 0.5 * np.abs(latest - previous)  # sqrt(var([v1, v2])) for two samples
-    noisy = mean + rng.normal(0.0, 1.0, size=2) * std
-    velocity = np.where(latest * previous < 0, latest, noisy)
-    return float(velocity[0]), float(velocity[1])
+        return x1 - x0, y1 - y0
+    xp, yp = history[-3]
+    noise_x, noise_y = rng.standard_normal(2)
+    return _axis_velocity(x1 - x0, x0 - xp, noise_x), _axis_velocity(y1 - y0, y0 - yp, noise_y)
+
+
+def _axis_velocity(latest: float, previous: float, noise: float) -> float:
+    if latest * previous < 0:  # an impact between the two differences
+        return latest
+    return 0.5 * (latest + previous) + noise * 0.5 * abs(latest - previous)  # std of [v1, v2] is |v1 - v2| / 2
 
 
 class PongPerception:
@@ -116,7 +117,7 @@ class PongPerception:
             self._last_column = ball[0]
             self._velocity = estimate_velocity(self._history, self._rng)
         for side, value in PADDLE_VALUE.items():
-            rows = np.nonzero((red == value).any(axis=1))[0]
+            rows = np.flatnonzero(red[:, PADDLE_COLUMN[side]] == value)
             if rows.size:  # a paddle hidden off the court keeps its last known position
                 self._paddle_row[side] = float(rows.mean())
 
@@ -125,28 +126,39 @@ class PongPerception:
             left = max(0, int(self._last_column) - WINDOW_COLUMNS // 2)
             rows, cols = np.nonzero(red[:, left : left + WINDOW_COLUMNS] == BALL_VALUE)
             if rows.size:
-                return float(cols.mean()) + left, float(rows.mean())
+                return cols.sum() / cols.size + left, rows.sum() / rows.size
         self.full_scans += 1
         rows, cols = np.nonzero(red == BALL_VALUE)
         if not rows.size:
             self._last_column = None
             return None
-        return float(cols.mean()), float(rows.mean())
+        return cols.sum() / cols.size, rows.sum() / rows.size
+
+    @property
+    def ball_visible(self) -> bool:
+        """Whether the latest frame shows the ball (a ball is in play)."""
+        return bool(self._history)
 
     def features(self, side: Side) -> PongFeatures:
         """The latest detection in ``side``'s egocentric frame."""
+        return PongFeatures.from_array(self.features_array(side))
+
+    def features_array(self, side: Side) -> np.ndarray:
+        """:meth:`features` as the observation's float32 vector (built directly: it runs every step)."""
         visible = bool(self._history)
         column, row = self._history[-1] if visible else (GRID / 2, GRID / 2)
         d_column, d_row = self._velocity
-        ball_x = GRID - 1 - column if side == "right" else column
-        ball_vx = -d_column if side == "right" else d_column
         opponent: Side = "left" if side == "right" else "right"
-        return PongFeatures(
-            ball_x=ball_x,
-            ball_y=GRID - 1 - row,
-            ball_vx=ball_vx,
-            ball_vy=-d_row,
-            ball_visible=visible,
-            paddle_y=GRID - 1 - self._paddle_row[side],
-            opponent_y=GRID - 1 - self._paddle_row[opponent],
+        vector = np.array(
+            [
+                GRID - 1 - column if side == "right" else column,
+                GRID - 1 - row,
+                -d_column if side == "right" else d_column,
+                -d_row,
+                visible,
+                GRID - 1 - self._paddle_row[side],
+                GRID - 1 - self._paddle_row[opponent],
+            ],
+            dtype=np.float32,
         )
+        return np.clip(vector, FEATURES_LOW, FEATURES_HIGH, out=vector)

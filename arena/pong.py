@@ -2,11 +2,13 @@
 
 Both envs give every player the same interface, that of the right-hand (green) paddle:
 
-* **actions** ``Discrete(3)``: 0 = stay, 1 = up, 2 = down. They are sent to the emulator as
-  FIRE, RIGHTFIRE and LEFTFIRE (Pong's minimal action set, the same in pong_v3 and ALE/Pong-v5,
-  where RIGHT moves either paddle up and LEFT down). FIRE only serves in Pong, so every player
-  serves automatically and nobody has to learn it; the rally physics are those of the plain actions
-  (tests/test_pong.py replays one rally both ways and compares RAM);
+* **actions** ``Discrete(3)``: 0 = stay, 1 = up, 2 = down, sent to the emulator as NOOP, RIGHT and
+  LEFT (Pong's minimal action set, the same in pong_v3 and ALE/Pong-v5, where RIGHT moves either
+  paddle up and LEFT down). While no ball is in play they are sent as FIRE, RIGHTFIRE and LEFTFIRE
+  instead, so every player serves automatically and nobody has to learn FIRE (an unserved ball costs a
+  point after ~2 s). FIRE is never pressed during a rally: pressed at a paddle hit it changes the
+  ball's flight, so rallies keep the plain actions' physics (``serve=False`` turns serving off;
+  tests/test_pong.py replays a rally both ways and compares frames and RAM);
 * **observations** ``Dict(pixels=Box(210, 160, 3), features=Box(7))``: the frame as the right-hand
   player sees it (the left player's is mirrored with the paddle colours swapped) and the paper's
   perception features (:mod:`arena.perception`) in the same egocentric frame;
@@ -22,13 +24,14 @@ import os
 from typing import Any, ClassVar
 
 import ale_py
+import cv2
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.atari import pong_v3
 
-from arena.perception import FEATURES_HIGH, FEATURES_LOW, PADDLE_VALUE, SIDES, PongPerception, Side
+from arena.perception import CROP_TOP, FEATURES_HIGH, FEATURES_LOW, SIDES, PongPerception, Side
 
 ACTION_NAMES = ("stay", "up", "down")
 STAY, UP, DOWN = 0, 1, 2
@@ -43,6 +46,15 @@ PADDLE_RGB: dict[Side, np.ndarray] = {
     "left": np.array([213, 130, 74], np.uint8),
 }
 _PONG_AGENT: dict[Side, str] = {"right": "first_0", "left": "second_0"}
+# Where the egocentric mirror must swap colours: the score line and the two paddle column bands.
+_COLOUR_REGIONS = (np.s_[:CROP_TOP], np.s_[CROP_TOP:, 16:20], np.s_[CROP_TOP:, 140:144])
+
+
+def emulator_action(action: int, serve: bool, ball_in_play: bool) -> int:
+    """The index in Pong's minimal action set for stay/up/down: the FIRE variants while a ball is to be
+    served (and ``serve`` is on), the plain moves otherwise."""
+    table = SERVING_ACTIONS if serve and not ball_in_play else PLAIN_ACTIONS
+    return int(table[action])
 
 
 def observation_space() -> spaces.Dict:
@@ -55,16 +67,29 @@ def observation_space() -> spaces.Dict:
     )
 
 
+def _swap_lut() -> np.ndarray:
+    """A per-channel lookup table exchanging the two paddle colours (no other colour of the score line or
+    of the paddle bands shares their channel values)."""
+    lut = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 3, axis=1)
+    for channel, (green, orange) in enumerate(zip(PADDLE_RGB["right"], PADDLE_RGB["left"], strict=True)):
+        lut[green, channel], lut[orange, channel] = orange, green
+    return lut.reshape(256, 1, 3)
+
+
+_SWAP_LUT = _swap_lut()
+
+
 def egocentric_frame(frame: np.ndarray, side: Side) -> np.ndarray:
     """The frame as ``side`` sees it: unchanged for the right player; for the left one mirrored, with the
-    paddle (and score) colours swapped, so that the own paddle is always the green one on the right."""
+    paddle (and score) colours swapped, so that the own paddle is always the green one on the right.
+
+    Paddles never leave their column bands and the score stays above the court, so colours are only
+    swapped there (tests/test_pong.py checks this equals a whole-frame swap on real frames)."""
     if side == "right":
         return frame
-    mirrored = frame[:, ::-1].copy()
-    red = mirrored[:, :, 0]
-    own, other = red == PADDLE_VALUE["left"], red == PADDLE_VALUE["right"]
-    mirrored[own] = PADDLE_RGB["right"]
-    mirrored[other] = PADDLE_RGB["left"]
+    mirrored = cv2.flip(frame, 1)
+    for region in _COLOUR_REGIONS:
+        mirrored[region] = cv2.LUT(np.ascontiguousarray(mirrored[region]), _SWAP_LUT)
     return mirrored
 
 
@@ -117,14 +142,18 @@ class PongArena(ParallelEnv):
         points_to_win: int = 21,
         max_steps: int = DEFAULT_MAX_STEPS,
         render_mode: str | None = None,
+        serve: bool = True,
     ) -> None:
         if frame_skip < 1:
             raise ValueError("frame_skip must be positive")
         self.frame_skip, self.render_mode = frame_skip, render_mode
+        self.serve = serve
         self.possible_agents: list[Side] = list(SIDES)
         self.agents: list[Side] = []
-        self._pong = pong_v3.parallel_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62)
-        self.ale = self._pong.unwrapped.ale
+        # pong_v3's two-player emulator core; its public parallel_env adds AEC round-trip wrappers that
+        # cost more than the whole perception (benchmarks/throughput.py).
+        self._pong = pong_v3.raw_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62).unwrapped
+        self.ale = self._pong.ale
         self._space = observation_space()
         self._actions = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()
@@ -147,7 +176,8 @@ class PongArena(ParallelEnv):
         return self._observations(), {side: self.scoreboard.info(side) for side in SIDES}
 
     def step(self, actions: dict[Side, int]):
-        ale_actions = {_PONG_AGENT[s]: int(SERVING_ACTIONS[actions.get(s, STAY)]) for s in self.agents}
+        in_play = self.perception.ball_visible
+        ale_actions = {_PONG_AGENT[s]: emulator_action(actions.get(s, STAY), self.serve, in_play) for s in self.agents}
         right_reward = 0.0
         game_over = False
         for _ in range(self.frame_skip):
@@ -174,13 +204,20 @@ class PongArena(ParallelEnv):
         return {
             side: {
                 "pixels": egocentric_frame(self._frame, side),
-                "features": self.perception.features(side).as_array(),
+                "features": self.perception.features_array(side),
             }
             for side in SIDES
         }
 
     def render(self) -> np.ndarray | None:
         return self._frame.copy() if self.render_mode == "rgb_array" else None
+
+    def clone_state(self) -> Any:
+        """The emulator's state (ball, paddles, score), for :meth:`restore_state` in this or another arena."""
+        return self._pong.clone_state()
+
+    def restore_state(self, state: Any) -> None:
+        self._pong.restore_state(state)
 
     def close(self) -> None:
         self._pong.close()
@@ -199,8 +236,10 @@ class PongVsCPU(gym.Env):
         points_to_win: int = 21,
         max_steps: int = DEFAULT_MAX_STEPS,
         render_mode: str | None = None,
+        serve: bool = True,
     ) -> None:
         gym.register_envs(ale_py)
+        self.serve = serve
         self._ale_env = gym.make(
             "ALE/Pong-v5", frameskip=frame_skip, repeat_action_probability=0.0, render_mode=None
         ).unwrapped
@@ -221,7 +260,9 @@ class PongVsCPU(gym.Env):
         return self._observation(), self.scoreboard.info("right")
 
     def step(self, action: int):
-        self._frame, reward, game_over, _, _ = self._ale_env.step(int(SERVING_ACTIONS[int(action)]))
+        self._frame, reward, game_over, _, _ = self._ale_env.step(
+            emulator_action(int(action), self.serve, self.perception.ball_visible)
+        )
         self.perception.update(self._frame)
         self.scoreboard.record(float(reward))
         terminated = bool(game_over) or self.scoreboard.decided
@@ -234,7 +275,7 @@ class PongVsCPU(gym.Env):
         )
 
     def _observation(self) -> dict[str, np.ndarray]:
-        return {"pixels": self._frame, "features": self.perception.features("right").as_array()}
+        return {"pixels": self._frame, "features": self.perception.features_array("right")}
 
     def render(self) -> np.ndarray | None:
         return self._frame.copy() if self.render_mode == "rgb_array" else None

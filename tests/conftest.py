@@ -1,0 +1,21 @@
+"""Shared fixtures: real emulator envs, closed after each test."""
+
+from __future__ import annotations
+
+import pytest
+
+from arena.pong import PongArena, PongVsCPU
+
+
+@pytest.fixture
+def arena_env():
+    env = PongArena()
+    yield env
+    env.close()
+
+
+@pytest.fixture
+def cpu_env():
+    env = PongVsCPU()
+    yield env
+    env.close()
