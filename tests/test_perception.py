@@ -5,41 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.random_agent import RandomAgent
-from agents.tracker import TrackerAgent
-from arena.perception import BALL_VALUE, CROP_TOP, GRID, PongFeatures, PongPerception, estimate_velocity
+from arena.perception import BALL_VALUE, CROP_TOP, GRID, PongPerception, estimate_velocity
 from arena.pong import FRAME_SHAPE
-
-RAM_BALL_X, RAM_BALL_Y = 49, 54
-
-
-def ram_ball_grid(ram: np.ndarray) -> tuple[float, float]:
-    """Ball (column, row) in 80x80 grid units from RAM: x = ram[49] - 48 px, y = ram[54] - 13 px."""
-    return (int(ram[RAM_BALL_X]) - 48) / 2, (int(ram[RAM_BALL_Y]) - 13 - CROP_TOP) / 2
+from benchmarks.perception_accuracy import ball_errors
 
 
-def test_ball_position_matches_ram_on_both_sides(arena_env):
+def test_ball_position_matches_ram_on_both_sides():
     """≥ 95 % of on-screen frames within 1 grid unit of RAM, for the right and the (mirrored) left player."""
-    players = {"right": TrackerAgent(), "left": RandomAgent()}
-    observations, _ = arena_env.reset(seed=3)
-    for index, player in enumerate(players.values()):
-        player.reset(index)
-    errors: dict[str, list[float]] = {"right": [], "left": []}
-    for _ in range(2500):
-        actions = {side: player.act(observations[side]) for side, player in players.items()}
-        observations, _, terminations, _, _ = arena_env.step(actions)
-        column, row = ram_ball_grid(arena_env.ale.getRAM())
-        for side in errors:
-            seen = PongFeatures.from_array(observations[side]["features"])
-            if not seen.ball_visible or not (0 <= column < GRID and 0 <= row < GRID):
-                continue
-            expected_x = GRID - 1 - column if side == "right" else column
-            errors[side].append(max(abs(seen.ball_x - expected_x), abs(seen.ball_y - (GRID - 1 - row))))
-        if any(terminations.values()):
-            break
-    for side, side_errors in errors.items():
-        assert len(side_errors) > 300, f"too few frames with the ball on screen for {side}"
-        within = np.mean(np.array(side_errors) <= 1.0)
+    for side, errors in ball_errors(steps=2500, seed=3).items():
+        assert errors.size > 300, f"too few frames with the ball on screen for {side}"
+        within = np.mean(errors <= 1.0)
         assert within >= 0.95, f"{side}: only {within:.1%} of frames within 1 grid unit of RAM"
 
 

@@ -1,0 +1,67 @@
+"""How close the paper's perception is to the emulator's ground truth (RAM), for both players.
+
+RAM gives the ball at x = ram[49] - 48 px, y = ram[54] - 13 px of the 210x160 frame; in the 80x80
+grid that is column x / 2 and row (y - 35) / 2. The error of a frame is the larger of the two axis
+errors, in grid units, in the player's egocentric frame. Target (issue 2): ≥ 95 % of the frames with the
+ball on screen within 1 grid unit, on both sides.
+
+    .venv/bin/python benchmarks/perception_accuracy.py [--steps 20000] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from agents.random_agent import RandomAgent
+from agents.tracker import TrackerAgent
+from arena.perception import CROP_TOP, GRID, SIDES, PongFeatures
+from arena.pong import PongArena
+
+RAM_BALL_X, RAM_BALL_Y = 49, 54
+
+
+def ram_ball_grid(ram: np.ndarray) -> tuple[float, float]:
+    """Ball (column, row) in 80x80 grid units from RAM."""
+    return (int(ram[RAM_BALL_X]) - 48) / 2, (int(ram[RAM_BALL_Y]) - 13 - CROP_TOP) / 2
+
+
+def ball_errors(steps: int, seed: int) -> dict[str, np.ndarray]:
+    """Per-frame ball errors (grid units) of each side over ``steps`` steps of tracker vs random games."""
+    env = PongArena()
+    players = {"right": TrackerAgent(), "left": RandomAgent()}
+    errors: dict[str, list[float]] = {side: [] for side in SIDES}
+    observations, _ = env.reset(seed=seed)
+    for index, player in enumerate(players.values()):
+        player.reset(seed + index)
+    for _ in range(steps):
+        observations, _, terminations, truncations, _ = env.step(
+            {side: player.act(observations[side]) for side, player in players.items()}
+        )
+        column, row = ram_ball_grid(env.ale.getRAM())
+        for side in SIDES:
+            seen = PongFeatures.from_array(observations[side]["features"])
+            if seen.ball_visible and 0 <= column < GRID and 0 <= row < GRID:
+                expected_x = GRID - 1 - column if side == "right" else column
+                errors[side].append(max(abs(seen.ball_x - expected_x), abs(seen.ball_y - (GRID - 1 - row))))
+        if any(terminations.values()) or any(truncations.values()):
+            observations, _ = env.reset(seed=seed + 1)
+    env.close()
+    return {side: np.array(values) for side, values in errors.items()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--steps", type=int, default=20000)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    for side, errors in ball_errors(args.steps, args.seed).items():
+        print(
+            f"{side:>5}: {errors.size} frames with the ball, within 1 unit {np.mean(errors <= 1):.2%}, "
+            f"mean error {errors.mean():.3f}, max {errors.max():.1f} (target >= 95 % within 1)"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,27 @@
+"""The one game loop: seeded matches are reproducible and report both players' points."""
+
+from __future__ import annotations
+
+from tournaments.match import derive_seed, play_match
+
+
+def test_same_seed_gives_identical_results_and_another_seed_differs():
+    first = play_match("tracker", "random", games=2, seed=7, points_to_win=3)
+    again = play_match("tracker", "random", games=2, seed=7, points_to_win=3)
+    other = play_match("tracker", "random", games=2, seed=8, points_to_win=3)
+    strip = lambda match: [(g.points, g.steps, g.truncated) for g in match.games]  # noqa: E731
+    assert strip(first) == strip(again)
+    assert strip(first) != strip(other)
+
+
+def test_matches_against_the_cpu_use_the_single_player_env():
+    match = play_match("tracker", "cpu", games=1, seed=0, points_to_win=2)
+    game = match.games[0]
+    assert max(game.points.values()) == 2
+    assert game.game_reward("right") == -game.game_reward("left") == game.points["right"] - game.points["left"]
+    assert set(match.to_dict()["games"][0]["game_reward"]) == {"right", "left"}
+
+
+def test_derived_seeds_are_stable_and_distinct():
+    assert derive_seed(1, "a", "b") == derive_seed(1, "a", "b")
+    assert len({derive_seed(1, i) for i in range(1000)}) == 1000
