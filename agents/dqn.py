@@ -64,12 +64,14 @@ def default_device() -> torch.device:
     return torch.device("cuda" if torch.cuda.is_available() else "cpu")
 
 
-def q_network(mode: str, hidden: int) -> nn.Module:
-    """Features: an MLP with two hidden layers of ``hidden`` units. Pixels: the Nature-DQN CNN
-    (32 8x8/4, 64 4x4/2, 64 3x3/1 convolutions, then 512 units) on 4 stacked frames scaled to [0, 1]."""
+def q_network(mode: str, hidden: int, history: int) -> nn.Module:
+    """Features: an MLP with two hidden layers of ``hidden`` units on the last ``history`` feature
+    vectors. Pixels: the Nature-DQN CNN (32 8x8/4, 64 4x4/2, 64 3x3/1 convolutions, then 512 units)
+    on 4 stacked frames scaled to [0, 1]."""
     actions = len(ACTION_NAMES)
     if mode == "features":
-        return MLP(len(FEATURE_NAMES), actions, num_cells=[hidden, hidden], activation_class=nn.ReLU)
+        mlp = MLP(history * len(FEATURE_NAMES), actions, num_cells=[hidden, hidden], activation_class=nn.ReLU)
+        return nn.Sequential(nn.Flatten(-2), mlp)
     convolutions = ConvNet(
         FRAME_STACK, num_cells=[32, 64, 64], kernel_sizes=[8, 4, 3], strides=[4, 2, 1], activation_class=nn.ReLU
     )
@@ -131,6 +133,7 @@ class DQNAgent(Agent):
         mode: str = "features",
         pretrained: bool = True,
         hidden: int = 128,
+        history: int = 2,
         double_dqn: bool = True,
         lr: float = 5e-4,
         gamma: float = 0.99,
@@ -145,23 +148,33 @@ class DQNAgent(Agent):
         point_ends_episode: bool = True,
     ) -> None:
         """``pretrained``: start from the shipped checkpoint (features mode) unless one is given with
-        ``dqn@FILE``; the training command starts from scratch. ``train_every``: env steps per minibatch
+        ``dqn@FILE``; the training command starts from scratch. ``history``: feature vectors stacked
+        (features mode; 2 give the paddles' velocities, which one vector lacks, as stacked frames do).
+        ``train_every``: env steps per minibatch
         update; ``target_tau``: the target network's soft-update rate per update; ``eps_*``: epsilon is
         annealed linearly from ``eps_start`` to ``eps_end`` over ``eps_steps`` env steps."""
         super().__init__()
         if mode not in MODES:
             raise DQNConfigError(f"dqn mode must be one of {', '.join(MODES)}, got {mode!r}")
         for key, value in dict(
-            hidden=hidden, batch_size=batch_size, buffer_size=buffer_size, eps_steps=eps_steps, train_every=train_every
+            hidden=hidden,
+            history=history,
+            batch_size=batch_size,
+            buffer_size=buffer_size,
+            eps_steps=eps_steps,
+            train_every=train_every,
         ).items():
             if value < 1:
                 raise DQNConfigError(f"dqn parameter {key} must be at least 1, got {value}")
         self.mode, self.pretrained, self.hidden = mode, pretrained, hidden
+        self.history = history if mode == "features" else FRAME_STACK
         self.batch_size, self.learning_starts, self.train_every = batch_size, learning_starts, train_every
         self.point_ends_episode = point_ends_episode
         self.device = default_device()
         spec = Categorical(len(ACTION_NAMES), device=self.device)
-        self.actor = QValueActor(q_network(mode, hidden).to(self.device), in_keys=["observation"], spec=spec)
+        self.actor = QValueActor(
+            q_network(mode, hidden, self.history).to(self.device), in_keys=["observation"], spec=spec
+        )
         self.explore = TensorDictSequential(
             self.actor, EGreedyModule(spec, eps_start, eps_end, eps_steps, device=self.device)
         )
@@ -175,27 +188,29 @@ class DQNAgent(Agent):
         self.steps = self.updates = 0
         self.last_loss = float("nan")
         self._weights_from: str | None = None
-        self._frames: torch.Tensor | None = None  # the stacked frames (pixels mode)
+        self._stack: torch.Tensor | None = None  # the last `history` feature vectors or frames
         self._last: tuple[Any, torch.Tensor] | None = None  # (observation, its state) of the last act()
         self._next: tuple[Any, torch.Tensor] | None = None  # (next observation, its state) from learn()
 
     # -- observations --------------------------------------------------------------------------------
 
     def _encode(self, observation: dict[str, np.ndarray]) -> torch.Tensor:
-        """The network's input for a new observation (in pixels mode, pushes the frame on the stack)."""
+        """The network's input for a new observation: the stack with the observation pushed on it (at the
+        start of a game, the first observation repeated)."""
         if self.mode == "features":
             scaled = (observation["features"] - _FEATURE_CENTRE) / _FEATURE_SCALE
-            return torch.as_tensor(scaled, dtype=torch.float32, device=self.device)
-        frame = torch.as_tensor(grey_frame(observation["pixels"]), device=self.device)
-        if self._frames is None:
-            return frame.expand(FRAME_STACK, -1, -1).clone()
-        return torch.cat([self._frames[1:], frame[None]])
+            item = torch.as_tensor(scaled, dtype=torch.float32, device=self.device)
+        else:
+            item = torch.as_tensor(grey_frame(observation["pixels"]), device=self.device)
+        if self._stack is None:
+            return item.expand(self.history, *item.shape).clone()
+        return torch.cat([self._stack[1:], item[None]])
 
     def _state(self, observation: dict[str, np.ndarray]) -> torch.Tensor:
         encoded = self._next is not None and self._next[0] is observation  # by learn(), from the last step
         state = self._next[1] if encoded else self._encode(observation)
         self._next = None
-        self._frames = state if self.mode == "pixels" else None
+        self._stack = state
         return state
 
     # -- playing -------------------------------------------------------------------------------------
@@ -206,7 +221,7 @@ class DQNAgent(Agent):
 
     def reset(self, seed: int | None = None) -> None:
         self._ensure_weights()
-        self._frames = self._last = self._next = None
+        self._stack = self._last = self._next = None
 
     def act(self, observation: dict[str, np.ndarray]) -> int:
         """Epsilon-greedy while training, greedy otherwise."""
@@ -276,7 +291,7 @@ class DQNAgent(Agent):
     @property
     def config(self) -> dict[str, Any]:
         """What a checkpoint must match to be loaded into this agent."""
-        return {"mode": self.mode, "hidden": self.hidden}
+        return {"mode": self.mode, "hidden": self.hidden, "history": self.history}
 
     def _ensure_weights(self) -> None:
         """Load the shipped checkpoint on first use when ``pretrained`` and no other was loaded."""

@@ -68,6 +68,12 @@ def test_short_training_changes_the_network_and_anneals_epsilon(trained: TrainRe
     assert trained.final_eval_reward is not None and -2 <= trained.final_eval_reward <= 2
 
 
+def test_features_state_is_the_last_two_feature_vectors(trained: TrainResult) -> None:
+    step = trained.agent.buffer[10]
+    assert step["observation"].shape == (2, 7)
+    assert torch.equal(step["next", "observation"][0], step["observation"][1])
+
+
 def test_checkpoint_round_trip_gives_identical_greedy_actions(trained: TrainResult, tmp_path) -> None:
     path = tmp_path / "dqn.pt"
     trained.agent.save(path)
@@ -87,7 +93,8 @@ def test_checkpoint_round_trip_gives_identical_greedy_actions(trained: TrainResu
         ("dqn@{json_agent}", "corrupt or not a torch checkpoint"),
         ("dqn@{other_torch}", "not a dqn checkpoint"),
         ("dqn(mode=pixels)@{features}", "not a dqn(mode=pixels"),
-        ("dqn(hidden=64)@{features}", "not a dqn(mode=features, hidden=64)"),
+        ("dqn(hidden=64)@{features}", "not a dqn(mode=features, hidden=64, history=2)"),
+        ("dqn(history=1)@{features}", "not a dqn(mode=features, hidden=128, history=1)"),
     ],
 )
 def test_bad_checkpoints_raise_checkpoint_error(trained: TrainResult, tmp_path, spec: str, message: str) -> None:
