@@ -73,8 +73,9 @@ class MPRLAgent(QLearningAgent):
         alpha: float = 0.7,
         gamma: float = 0.7,
         epsilon: float = 0.0,
+        tie_action: int | None = None,
     ) -> None:
-        super().__init__(task, alpha, gamma, epsilon)
+        super().__init__(task, alpha, gamma, epsilon, tie_action)
         self.task: MPRLTask = task
         self.r_agree, self.r_disagree = r_agree, r_disagree
         self._previous: Step | None = None

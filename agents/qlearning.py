@@ -38,12 +38,19 @@ class QLearningAgent(Agent):
 
     learns: ClassVar[bool] = True
 
-    def __init__(self, task: TabularTask, alpha: float = 0.7, gamma: float = 0.7, epsilon: float = 0.0) -> None:
+    def __init__(
+        self,
+        task: TabularTask,
+        alpha: float = 0.7,
+        gamma: float = 0.7,
+        epsilon: float = 0.0,
+        tie_action: int | None = None,
+    ) -> None:
         super().__init__()
         if not 0 <= epsilon <= 1:
             raise ValueError("epsilon must be in [0, 1]")
         self.task, self.epsilon = task, epsilon
-        self.q = QTable(task.n_actions, alpha, gamma)
+        self.q = QTable(task.n_actions, alpha, gamma, tie_action)
         self.rng = np.random.default_rng()
         self._last: tuple[State, int] | None = None  # (s_k, applied action) of the latest act()
 
@@ -81,5 +88,6 @@ class QLearningAgent(Agent):
             raise CheckpointError(
                 f"{path} holds {header['state_dim']}-dimensional states, expected {self.task.state_dim}"
             )
-        table.alpha, table.gamma = self.q.alpha, self.q.gamma  # the spec's parameters win over the file's
+        # the spec's parameters win over the file's
+        table.alpha, table.gamma, table.tie_action = self.q.alpha, self.q.gamma, self.q.tie_action
         self.q = table

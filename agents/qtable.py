@@ -28,10 +28,13 @@ FORMAT, VERSION = "mprl-arena-qtable", 1
 class QTable:
     """Q(s, a) for the visited states, updated with eq. 2: Q ← (1−α)Q + α[r + γ·max_a Q(s′, a)]."""
 
-    def __init__(self, n_actions: int, alpha: float = 0.7, gamma: float = 0.7) -> None:
+    def __init__(self, n_actions: int, alpha: float = 0.7, gamma: float = 0.7, tie_action: int | None = None) -> None:
         if n_actions < 1 or not 0 <= alpha <= 1 or not 0 <= gamma <= 1:
             raise ValueError("need n_actions ≥ 1 and alpha, gamma in [0, 1]")
+        if tie_action is not None and not 0 <= tie_action < n_actions:
+            raise ValueError("tie_action must be an action index or None")
         self.n_actions, self.alpha, self.gamma = n_actions, alpha, gamma
+        self.tie_action = tie_action
         self._rows: dict[State, int] = {}
         self._values = np.zeros((1024, n_actions))
         self._zeros = np.zeros(n_actions)
@@ -46,13 +49,18 @@ class QTable:
         return self._zeros if row is None else self._values[row]
 
     def greedy(self, state: State, rng: np.random.Generator, epsilon: float = 0.0) -> int:
-        """argmax_a Q(state, a), ties broken uniformly with ``rng``; with probability ``epsilon`` a uniformly
-        random action instead (the paper uses ε = 0)."""
+        """argmax_a Q(state, a), ties broken uniformly with ``rng`` (or towards :attr:`tie_action` when it is
+        among the tied best); with probability ``epsilon`` a uniformly random action instead (the paper
+        uses ε = 0)."""
         if epsilon > 0 and rng.random() < epsilon:
             return int(rng.integers(self.n_actions))
         values = self.values(state)
         best = np.flatnonzero(values == values.max())
-        return int(best[0]) if len(best) == 1 else int(rng.choice(best))
+        if len(best) == 1:
+            return int(best[0])
+        if self.tie_action is not None and self.tie_action in best:
+            return self.tie_action
+        return int(rng.choice(best))
 
     def update(self, state: State, action: int, reward: float, next_state: State | None) -> float:
         """Eq. 2 for one transition; ``next_state=None`` means the episode ended there (no bootstrap).

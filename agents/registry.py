@@ -32,6 +32,9 @@ BUILTIN_AGENTS: dict[str, dict[str, str]] = {
         "random": "agents.random_agent:RandomAgent",
         "tracker": "agents.tracker:TrackerAgent",
         "cpu": "agents.cpu:AtariCPU",
+        "mpc": "agents.mpc:MPCAgent",
+        "ql": "agents.pong_learners:PongQL",
+        "mprl": "agents.pong_learners:PongMPRL",
     },
     "pendulum": {},
 }

@@ -1,0 +1,151 @@
+"""Model Predictive Control of the own paddle as a QP solved with OSQP (the paper's "Implementing MPC").
+
+Over a fixed horizon of N steps, with the paddle model y(t+1) = y(t) + k·u(t) (:mod:`agents.models.paddle`),
+the ball's intercept height r = y_ball(t+T) and its horizon T (:mod:`agents.models.ball`), it solves
+
+    minimise    Σ_{t=1..N} (y_t − r)²  +  ρ Σ_{t=0..N−1} u_t²
+    subject to  y_{t+1} = y_t + k·u_t,  y_0 = measured paddle height,
+                PADDLE_Y_MIN ≤ y_t ≤ PADDLE_Y_MAX,  −1 ≤ u_t ≤ 1,  u_t = 0 for t ≥ T.
+
+Because the paddle stops moving after step T, y_N = y_T and the sum holds the paper's cost
+‖y_ball(t+T) − y_paddle(t+T)‖² (weighted N − T + 1 times); the stage terms before T make the paddle get
+there as early as it can and then wait (a paddle that arrives just in time misses, because the real
+paddle has inertia), and the small effort term ρ (default 0.01) picks the gentlest of the plans that
+arrive equally early. States and inputs are both variables and the dynamics equalities, so the problem
+is sparse. It is set up **once**; every step changes only vectors: q (the target r), the bounds of the
+first dynamics row (y_0) and the input bounds (which steps are frozen, i.e. T, clamped to N). OSQP
+warm-starts from the previous solution.
+
+The first control u_0 ∈ [−1, 1] becomes up (u_0 > deadzone), down (u_0 < −deadzone) or stay. A solve
+that does not finish (infeasible, iteration limit...) is counted in :attr:`PaddleMPC.failures` and
+replaced by the safe bang-bang rule "move towards r unless within the dead-zone".
+"""
+
+from __future__ import annotations
+
+import time
+from typing import ClassVar
+
+import numpy as np
+import osqp
+from scipy import sparse
+
+from agents.base import Agent
+from agents.models.ball import predict_intercept
+from agents.models.paddle import PADDLE_GAIN, PADDLE_Y_MAX, PADDLE_Y_MIN, CoastingPaddle
+from arena.perception import PongFeatures
+from arena.pong import DOWN, STAY, UP
+
+SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+REST_Y = 0.5 * (PADDLE_Y_MIN + PADDLE_Y_MAX)  # where pure MPC waits while the ball goes away
+
+
+class PaddleMPC:
+    """The QP of the module docstring, built once for ``horizon`` steps; :meth:`action` per decision."""
+
+    def __init__(
+        self,
+        horizon: int = 16,
+        gain: float = PADDLE_GAIN,
+        effort: float = 0.01,
+        deadzone: float = 0.5,
+        max_iter: int = 4000,
+    ) -> None:
+        if horizon < 1 or effort < 0 or not 0 <= deadzone < 1:
+            raise ValueError("need horizon ≥ 1, effort ≥ 0 and deadzone in [0, 1)")
+        self.horizon, self.gain, self.deadzone = horizon, gain, deadzone
+        n = horizon  # variables z = [y_1..y_N, u_0..u_{N-1}]
+        cost = sparse.diags(np.r_[np.full(n, 2.0), np.full(n, 2.0 * effort)], format="csc")
+        shift = sparse.eye(n, k=-1)  # y_{t+1} - y_t - k u_t = 0, row 0: y_1 - k u_0 = y_0
+        dynamics = sparse.hstack([sparse.eye(n) - shift, -gain * sparse.eye(n)])
+        constraints = sparse.vstack([dynamics, sparse.eye(2 * n)], format="csc")
+        self._q = np.zeros(2 * n)
+        self._lower = np.r_[np.zeros(n), np.full(n, PADDLE_Y_MIN), -np.ones(n)]
+        self._upper = np.r_[np.zeros(n), np.full(n, PADDLE_Y_MAX), np.ones(n)]
+        self._inputs = slice(2 * n, 3 * n)  # rows of the input bounds in l/u
+        self._solver = osqp.OSQP()
+        self._solver.setup(
+            cost,
+            self._q,
+            constraints,
+            self._lower,
+            self._upper,
+            verbose=False,
+            warm_starting=True,
+            polishing=False,
+            eps_abs=1e-3,
+            eps_rel=1e-3,
+            max_iter=max_iter,
+        )
+        self.solves = self.failures = 0
+        self.solve_seconds = 0.0
+
+    def plan(self, paddle_y: float, target_y: float, steps: int) -> np.ndarray | None:
+        """Solve for the controls u_0..u_{N−1} (None if OSQP did not solve); ``steps`` = T."""
+        n, frozen_from = self.horizon, min(max(steps, 1), self.horizon)
+        self._q[:n] = -2.0 * target_y
+        y0 = min(max(paddle_y, PADDLE_Y_MIN), PADDLE_Y_MAX)
+        self._lower[0] = self._upper[0] = y0
+        self._lower[self._inputs] = -1.0
+        self._upper[self._inputs] = 1.0
+        self._lower[2 * n + frozen_from : 3 * n] = 0.0
+        self._upper[2 * n + frozen_from : 3 * n] = 0.0
+        started = time.perf_counter()
+        self._solver.update(q=self._q, l=self._lower, u=self._upper)
+        result = self._solver.solve(raise_error=False)
+        self.solve_seconds += time.perf_counter() - started
+        self.solves += 1
+        if result.info.status_val not in SOLVED:
+            self.failures += 1
+            return None
+        return result.x[n:]
+
+    def action(self, paddle_y: float, target_y: float, steps: int) -> int:
+        """The discrete action (stay/up/down) of the plan's first control, or the safe fallback."""
+        plan = self.plan(paddle_y, target_y, steps)
+        fallback = np.clip((target_y - paddle_y) / self.gain, -1.0, 1.0)  # bang-bang towards the target
+        first = fallback if plan is None else plan[0]
+        if first > self.deadzone:
+            return UP
+        if first < -self.deadzone:
+            return DOWN
+        return STAY
+
+    def stats(self) -> dict[str, float]:
+        return {
+            "mpc_solves": float(self.solves),
+            "mpc_failures": float(self.failures),
+            "mpc_solve_us": 1e6 * self.solve_seconds / max(1, self.solves),
+        }
+
+    def reset_stats(self) -> None:
+        self.solves = self.failures = 0
+        self.solve_seconds = 0.0
+
+
+class MPCAgent(Agent):
+    """Pure MPC (the paper's baseline): defends towards the predicted intercept whenever the ball comes at
+    you, and returns to mid-court (REST_Y) while it goes away or is out of play."""
+
+    name: ClassVar[str] = "mpc"
+    envs: ClassVar[tuple[str, ...]] = ("pong",)
+
+    def __init__(self, horizon: int = 16, effort: float = 0.01, deadzone: float = 0.5) -> None:
+        super().__init__()
+        self.controller = PaddleMPC(horizon=horizon, effort=effort, deadzone=deadzone)
+        self.paddle = CoastingPaddle()
+
+    def reset(self, seed: int | None = None) -> None:
+        self.controller.reset_stats()
+        self.paddle.reset()
+
+    def act(self, observation: dict) -> int:
+        ball = PongFeatures.from_array(observation["features"])
+        paddle_y = self.paddle.update(ball.paddle_y)
+        hit = predict_intercept(ball.ball_x, ball.ball_y, ball.ball_vx, ball.ball_vy) if ball.ball_visible else None
+        if hit is None:
+            return self.controller.action(paddle_y, REST_Y, self.controller.horizon)
+        return self.controller.action(paddle_y, hit.y, hit.steps)
+
+    def stats(self) -> dict[str, float]:
+        return self.controller.stats()
