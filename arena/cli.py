@@ -6,7 +6,9 @@ from __future__ import annotations
 import typer
 
 from arena.commands.agents import agents
+from arena.commands.experiment import experiment
 from arena.commands.play import play
+from arena.commands.train import train_command
 
 app = typer.Typer(
     name="arena",
@@ -17,6 +19,8 @@ app = typer.Typer(
 )
 app.command()(play)
 app.command()(agents)
+app.command("train")(train_command)
+app.command()(experiment)
 
 if __name__ == "__main__":
     app()

@@ -1,0 +1,63 @@
+"""``arena experiment fig3|fig4``: the paper's Pong learning experiments against the Atari CPU
+(:mod:`tournaments.experiments`), as a CSV of every episode, a PNG with mean and 95 % band, and a table."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from arena.commands.common import console, fail, require_positive
+from tournaments.experiments import EXPERIMENTS, RunResult, run_experiment, summarise, write_results
+
+EXPERIMENT_MAX_STEPS = 5_000  # ≈ 2.5 times a 21-0 game; pure MPC's endless rallies are cut here
+
+
+def experiment(
+    name: Annotated[str, typer.Argument(help="Which experiment: fig3 (MPC, Q-L, MPRL) or fig4 (MPRL sweeps).")],
+    episodes: Annotated[int, typer.Option(help="Episodes (games) per run.")] = 50,
+    seeds: Annotated[int, typer.Option(help="Seeds (runs) per agent variant.")] = 3,
+    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
+    max_steps: Annotated[int, typer.Option(help="Step cap of one game (its score so far counts).")] = (
+        EXPERIMENT_MAX_STEPS
+    ),
+    workers: Annotated[int, typer.Option(help="Runs in parallel (processes).")] = min(2, os.cpu_count() or 1),
+    out: Annotated[Path, typer.Option(help="Directory for NAME.csv and NAME.png (must be new).")] = Path("runs/exp"),
+) -> None:
+    """Reproduce the paper's Figure 3 or 4: every variant learns against the CPU for --episodes over --seeds.
+
+    Example (quick): arena experiment fig3 --episodes 5 --seeds 2 --out runs/fig3-quick
+    """
+    if name not in EXPERIMENTS:
+        fail(f"unknown experiment {name!r}; choose one of {', '.join(EXPERIMENTS)}")
+    require_positive(episodes=episodes, seeds=seeds, points=points, max_steps=max_steps, workers=workers)
+    if out.exists():
+        fail(f"{out} already exists; choose a new --out directory")
+    out.mkdir(parents=True)
+    runs = len(EXPERIMENTS[name]()) * seeds
+    console.print(f"{name}: {runs} runs of {episodes} episodes on {workers} processes")
+
+    def on_run(result: RunResult) -> None:
+        mean = sum(result.rewards) / len(result.rewards)
+        console.print(f"  done {result.variant.spec} seed {result.seed}: mean game reward {mean:+.2f}")
+
+    results = run_experiment(name, seeds, episodes, points, max_steps, workers, on_run)
+    csv_path, png_path = out / f"{name}.csv", out / f"{name}.png"
+    write_results(results, csv_path, png_path, f"{name}: game reward vs episode against the Atari CPU")
+    console.print(summary_table(results, episodes))
+    console.print(f"wrote {csv_path} and {png_path}")
+
+
+def summary_table(results: list[RunResult], episodes: int) -> Table:
+    half = episodes // 2
+    table = Table(title="per seed: mean game reward over the second half, games lost after episode 5")
+    for column in ("variant", "seeds", "mean (all episodes)", f"mean ep {half + 1}-{episodes}", "lost after ep 5"):
+        table.add_column(column, justify="right")
+    for s in summarise(results):
+        late = " ".join(f"{value:+.1f}" for value in s.late_mean)
+        lost = " ".join(str(value) for value in s.losses_after_5)
+        table.add_row(s.label, str(s.seeds), f"{s.mean_all:+.2f}", late, lost)
+    return table

@@ -1,0 +1,164 @@
+"""The paper's Pong experiments, each agent variant learning against the Atari CPU over several seeds:
+
+* **fig3** (Figure 3): pure MPC and pure Q-L (left panel) and MPRL with r̄ = 0.1, r̲ = 0, H_y = 5
+  (right panel);
+* **fig4** (Figure 4): MPRL with H_y ∈ {4, 5, 6}; r̄ ∈ {0.1, 0.3, 0.5, 0.7, 0.9} (r̲ = 0); and
+  r̲ ∈ {−0.1, −0.3, −0.5, −0.7, −0.9} (r̄ = 0.1); H_y = 5 wherever it is not the swept parameter.
+
+Runs are independent (agent variant × seed), so they go to a process pool. Seed ``s`` of every variant
+plays the same game seeds (``derive_seed(s, episode)``), so variants are compared on the same games.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from tournaments.plots import plot_curves
+from tournaments.training import train
+
+OPPONENT = "cpu"
+ROW_FIELDS = (
+    "panel",
+    "label",
+    "spec",
+    "seed",
+    "episode",
+    "game_reward",
+    "steps",
+    "truncated",
+    "wall_s",
+    "mpc_share",
+    "q_states",
+    "q_table_mb",
+)
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One curve of a figure: which panel, its legend label and the agent spec."""
+
+    panel: str
+    label: str
+    spec: str
+
+
+def _fig3() -> list[Variant]:
+    alone = "MPC and Q-L alone"
+    return [Variant(alone, "MPC", "mpc"), Variant(alone, "Q-L", "ql"), Variant("MPRL", "MPRL", "mprl")]
+
+
+def _fig4() -> list[Variant]:
+    variants = [Variant("H_y (r̄=0.1, r̲=0)", f"H_y={h}", f"mprl(h_y={h})") for h in (4, 5, 6)]
+    variants += [Variant("r̄ (H_y=5, r̲=0)", f"r̄={r}", f"mprl(r_agree={r})") for r in (0.1, 0.3, 0.5, 0.7, 0.9)]
+    variants += [Variant("r̲ (H_y=5, r̄=0.1)", f"r̲={r}", f"mprl(r_disagree={r})") for r in (-0.1, -0.3, -0.5, -0.7, -0.9)]
+    return variants
+
+
+EXPERIMENTS: dict[str, Callable[[], list[Variant]]] = {"fig3": _fig3, "fig4": _fig4}
+
+
+@dataclass(frozen=True)
+class RunResult:
+    variant: Variant
+    seed: int
+    rows: list[dict[str, object]]
+
+    @property
+    def rewards(self) -> list[int]:
+        return [int(row["game_reward"]) for row in self.rows]
+
+
+def run_variant(variant: Variant, seed: int, episodes: int, points_to_win: int, max_steps: int) -> RunResult:
+    """One learning run (``episodes`` games against the CPU); a top-level function, for the process pool."""
+    _, curve = train(variant.spec, OPPONENT, episodes, seed, points_to_win=points_to_win, max_steps=max_steps)
+    rows = [
+        {
+            "panel": variant.panel,
+            "label": variant.label,
+            "spec": variant.spec,
+            "seed": seed,
+            "episode": e.episode,
+            "game_reward": e.game_reward,
+            "steps": e.steps,
+            "truncated": int(e.truncated),
+            "wall_s": round(e.wall_s, 3),
+            "mpc_share": round(e.stats.get("mpc_share", float("nan")), 4),
+            "q_states": int(e.stats.get("q_states", 0)),
+            "q_table_mb": round(e.stats.get("q_table_mb", 0.0), 3),
+        }
+        for e in curve
+    ]
+    return RunResult(variant, seed, rows)
+
+
+def run_experiment(
+    name: str,
+    seeds: int,
+    episodes: int,
+    points_to_win: int,
+    max_steps: int,
+    workers: int,
+    on_run: Callable[[RunResult], None] | None = None,
+) -> list[RunResult]:
+    """Every variant of experiment ``name`` for seeds 0..seeds−1, ``workers`` runs at a time."""
+    jobs = [(variant, seed) for variant in EXPERIMENTS[name]() for seed in range(seeds)]
+    results: list[RunResult] = []
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(run_variant, v, s, episodes, points_to_win, max_steps) for v, s in jobs]
+        for future in as_completed(futures):
+            result = future.result()
+            results.append(result)
+            if on_run is not None:
+                on_run(result)
+    order = {job: index for index, job in enumerate(jobs)}
+    return sorted(results, key=lambda r: order[(r.variant, r.seed)])
+
+
+def write_results(results: list[RunResult], csv_path: Path, png_path: Path, title: str) -> None:
+    """All episodes as CSV rows; the figure with one mean line and 95 % band per variant."""
+    with open(csv_path, "w", newline="") as file:
+        writer = csv.DictWriter(file, fieldnames=ROW_FIELDS)
+        writer.writeheader()
+        for result in results:
+            writer.writerows(result.rows)
+    panels: dict[str, dict[str, list[list[int]]]] = {}
+    for result in results:
+        panels.setdefault(result.variant.panel, {}).setdefault(result.variant.label, []).append(result.rewards)
+    plot_curves(png_path, panels, title)
+
+
+@dataclass(frozen=True)
+class Summary:
+    """The issue's targets for one variant over its seeds."""
+
+    label: str
+    seeds: int
+    late_mean: list[float]  # per seed: mean game reward over the second half (episodes 26-50 of 50)
+    losses_after_5: list[int]  # per seed: games lost after episode 5
+    mean_all: float
+
+
+def summarise(results: list[RunResult]) -> list[Summary]:
+    by_label: dict[str, list[RunResult]] = {}
+    for result in results:
+        by_label.setdefault(result.variant.label, []).append(result)
+    summaries = []
+    for label, runs in by_label.items():
+        rewards = [np.array(run.rewards) for run in runs]
+        half = len(rewards[0]) // 2
+        summaries.append(
+            Summary(
+                label=label,
+                seeds=len(runs),
+                late_mean=[float(r[half:].mean()) for r in rewards],
+                losses_after_5=[int((r[5:] < 0).sum()) for r in rewards],
+                mean_all=float(np.mean([r.mean() for r in rewards])),
+            )
+        )
+    return summaries
