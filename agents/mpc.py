@@ -76,6 +76,7 @@ class PaddleMPC:
             eps_abs=1e-3,
             eps_rel=1e-3,
             max_iter=max_iter,
+            check_termination=10,  # warm-started solves converge in ~10 iterations; the default checks at 25
         )
         self.solves = self.failures = 0
         self.solve_seconds = 0.0

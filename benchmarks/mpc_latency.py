@@ -1,0 +1,53 @@
+"""MPC decision latency over a real game's consecutive decisions (agents/mpc.py).
+
+Each decision is the whole of MPCAgent.act: features, the ball model's intercept, the coasted paddle,
+the QP vector update, the warm-started OSQP solve and the mapping to stay/up/down. Targets: p50 ≤ 100 µs,
+p99 ≤ 500 µs (goal 50 / 200 µs).
+
+Usage: PYTHONPATH=$PWD python benchmarks/mpc_latency.py --points 5 --seed 0
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from agents.mpc import MPCAgent
+from tournaments.match import play_match
+
+
+class TimedMPC(MPCAgent):
+    """The ``mpc`` player, timing every decision."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.seconds: list[float] = []
+
+    def act(self, observation: dict) -> int:
+        started = time.perf_counter()
+        action = super().act(observation)
+        self.seconds.append(time.perf_counter() - started)
+        return action
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--points", type=int, default=5, help="points to win the game played")
+    parser.add_argument("--max-steps", type=int, default=5000)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    agent = TimedMPC()
+    play_match("mpc", "cpu", 1, args.seed, points_to_win=args.points, max_steps=args.max_steps, agents={"right": agent})
+    micros = 1e6 * np.array(agent.seconds)
+    p50, p90, p99 = np.percentile(micros, [50, 90, 99])
+    print(
+        f"{len(micros)} consecutive decisions ({agent.controller.solves} QP solves, "
+        f"{agent.controller.failures} failed): p50 {p50:.1f} us  p90 {p90:.1f} us  p99 {p99:.1f} us  "
+        f"max {micros.max():.1f} us"
+    )
+
+
+if __name__ == "__main__":
+    main()
