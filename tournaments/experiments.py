@@ -105,9 +105,12 @@ def run_experiment(
     max_steps: int,
     workers: int,
     on_run: Callable[[RunResult], None] | None = None,
+    only: tuple[str, ...] = (),
 ) -> list[RunResult]:
-    """Every variant of experiment ``name`` for seeds 0..seeds−1, ``workers`` runs at a time."""
-    jobs = [(variant, seed) for variant in EXPERIMENTS[name]() for seed in range(seeds)]
+    """Every variant of experiment ``name`` (or those whose spec is in ``only``) for seeds 0..seeds−1,
+    ``workers`` runs at a time."""
+    variants = [v for v in EXPERIMENTS[name]() if not only or v.spec in only]
+    jobs = [(variant, seed) for variant in variants for seed in range(seeds)]
     results: list[RunResult] = []
     with ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(run_variant, v, s, episodes, points_to_win, max_steps) for v, s in jobs]

@@ -26,6 +26,7 @@ def experiment(
     ),
     workers: Annotated[int, typer.Option(help="Runs in parallel (processes).")] = min(2, os.cpu_count() or 1),
     out: Annotated[Path, typer.Option(help="Directory for NAME.csv and NAME.png (must be new).")] = Path("runs/exp"),
+    only: Annotated[str, typer.Option(help="Comma-separated specs: run only these variants (e.g. mprl).")] = "",
 ) -> None:
     """Reproduce the paper's Figure 3 or 4: every variant learns against the CPU for --episodes over --seeds.
 
@@ -34,17 +35,22 @@ def experiment(
     if name not in EXPERIMENTS:
         fail(f"unknown experiment {name!r}; choose one of {', '.join(EXPERIMENTS)}")
     require_positive(episodes=episodes, seeds=seeds, points=points, max_steps=max_steps, workers=workers)
+    selected = tuple(spec.strip() for spec in only.split(",") if spec.strip())
+    specs = [variant.spec for variant in EXPERIMENTS[name]()]
+    unknown = [spec for spec in selected if spec not in specs]
+    if unknown:
+        fail(f"--only {', '.join(unknown)}: not a variant of {name} ({', '.join(specs)})")
     if out.exists():
         fail(f"{out} already exists; choose a new --out directory")
     out.mkdir(parents=True)
-    runs = len(EXPERIMENTS[name]()) * seeds
+    runs = (len(selected) or len(specs)) * seeds
     console.print(f"{name}: {runs} runs of {episodes} episodes on {workers} processes")
 
     def on_run(result: RunResult) -> None:
         mean = sum(result.rewards) / len(result.rewards)
         console.print(f"  done {result.variant.spec} seed {result.seed}: mean game reward {mean:+.2f}")
 
-    results = run_experiment(name, seeds, episodes, points, max_steps, workers, on_run)
+    results = run_experiment(name, seeds, episodes, points, max_steps, workers, on_run, selected)
     csv_path, png_path = out / f"{name}.csv", out / f"{name}.png"
     write_results(results, csv_path, png_path, f"{name}: game reward vs episode against the Atari CPU")
     console.print(summary_table(results, episodes))

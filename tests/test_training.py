@@ -1,0 +1,65 @@
+"""``arena train`` and ``arena experiment`` on real (short) games, and the 95 % band of the figures."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from agents import registry
+from arena.cli import app
+from tournaments.experiments import EXPERIMENTS
+from tournaments.plots import mean_band
+
+runner = CliRunner()
+
+
+def test_train_writes_curve_png_and_a_loadable_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    result = runner.invoke(app, ["train", "mprl", "--vs", "cpu", "--episodes", "2", "--points", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    rows = list(csv.DictReader(open(out / "curve.csv")))
+    assert [row["episode"] for row in rows] == ["1", "2"]
+    assert all(int(row["game_reward"]) == int(row["points"]) - int(row["opponent_points"]) for row in rows)
+    assert (out / "curve.png").stat().st_size > 0
+    assert len(registry.create(f"mprl@{out / 'agent.ckpt'}").q) == int(float(rows[-1]["q_states"]))
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["train", "tracker"], "does not learn"),
+        (["train", "cpu"], "does not learn"),
+        (["train", "mprl", "--episodes", "0"], "--episodes must be at least 1"),
+        (["train", "nosuch"], "unknown pong agent"),
+        (["experiment", "fig9"], "unknown experiment"),
+        (["experiment", "fig3", "--seeds", "0"], "--seeds must be at least 1"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_code_2(tmp_path, args, message):
+    result = runner.invoke(app, [*args, "--out", str(tmp_path / "new")])
+    assert result.exit_code == 2
+    assert message in result.output
+
+
+def test_train_refuses_an_existing_output_directory(tmp_path):
+    result = runner.invoke(app, ["train", "mprl", "--out", str(tmp_path)])
+    assert result.exit_code == 2 and "already exists" in result.output
+
+
+def test_experiments_list_the_papers_variants():
+    assert [v.spec for v in EXPERIMENTS["fig3"]()] == ["mpc", "ql", "mprl"]
+    fig4 = [v.spec for v in EXPERIMENTS["fig4"]()]
+    assert len(fig4) == 13 and "mprl(h_y=4)" in fig4 and "mprl(r_agree=0.9)" in fig4 and "mprl(r_disagree=-0.9)" in fig4
+    for spec in fig4:
+        registry.create(spec)
+
+
+def test_mean_band_is_the_student_t_interval():
+    runs = np.array([[0.0, 10.0], [2.0, 10.0], [4.0, 10.0]])
+    mean, low, high = mean_band(runs)
+    assert mean.tolist() == [2.0, 10.0]
+    assert high[0] - mean[0] == pytest.approx(4.302653 * 2.0 / np.sqrt(3))
+    assert low[1] == high[1] == 10.0
