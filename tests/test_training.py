@@ -20,7 +20,8 @@ def test_train_writes_curve_png_and_a_loadable_checkpoint(tmp_path):
     out = tmp_path / "run"
     result = runner.invoke(app, ["train", "mprl", "--vs", "cpu", "--episodes", "2", "--points", "2", "--out", str(out)])
     assert result.exit_code == 0, result.output
-    rows = list(csv.DictReader(open(out / "curve.csv")))
+    with open(out / "curve.csv") as file:
+        rows = list(csv.DictReader(file))
     assert [row["episode"] for row in rows] == ["1", "2"]
     assert all(int(row["game_reward"]) == int(row["points"]) - int(row["opponent_points"]) for row in rows)
     assert (out / "curve.png").stat().st_size > 0
