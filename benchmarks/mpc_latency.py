@@ -2,7 +2,8 @@
 
 Each decision is the whole of MPCAgent.act: features, the ball model's intercept, the coasted paddle,
 the QP vector update, the warm-started OSQP solve and the mapping to stay/up/down. Targets: p50 ≤ 100 µs,
-p99 ≤ 500 µs (goal 50 / 200 µs).
+p99 ≤ 500 µs (goal 50 / 200 µs). Wall-clock time is printed, and the thread's CPU time beside it: on a
+shared machine the wall-clock tail is the scheduler's (preemption by other processes), not the solver's.
 
 Usage: PYTHONPATH=$PWD python benchmarks/mpc_latency.py --points 5 --seed 0
 """
@@ -24,11 +25,13 @@ class TimedMPC(MPCAgent):
     def __init__(self) -> None:
         super().__init__()
         self.seconds: list[float] = []
+        self.cpu_seconds: list[float] = []
 
     def act(self, observation: dict) -> int:
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.thread_time()
         action = super().act(observation)
         self.seconds.append(time.perf_counter() - started)
+        self.cpu_seconds.append(time.thread_time() - cpu_started)
         return action
 
 
@@ -40,13 +43,14 @@ def main() -> None:
     args = parser.parse_args()
     agent = TimedMPC()
     play_match("mpc", "cpu", 1, args.seed, points_to_win=args.points, max_steps=args.max_steps, agents={"right": agent})
-    micros = 1e6 * np.array(agent.seconds)
-    p50, p90, p99 = np.percentile(micros, [50, 90, 99])
     print(
-        f"{len(micros)} consecutive decisions ({agent.controller.solves} QP solves, "
-        f"{agent.controller.failures} failed): p50 {p50:.1f} us  p90 {p90:.1f} us  p99 {p99:.1f} us  "
-        f"max {micros.max():.1f} us"
+        f"{len(agent.seconds)} consecutive decisions ({agent.controller.solves} QP solves, "
+        f"{agent.controller.failures} failed)"
     )
+    for clock, seconds in (("wall-clock", agent.seconds), ("thread CPU", agent.cpu_seconds)):
+        micros = 1e6 * np.array(seconds)
+        p50, p90, p99 = np.percentile(micros, [50, 90, 99])
+        print(f"  {clock}: p50 {p50:.1f} us  p90 {p90:.1f} us  p99 {p99:.1f} us  max {micros.max():.1f} us")
 
 
 if __name__ == "__main__":
