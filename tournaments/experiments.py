@@ -136,6 +136,15 @@ def write_results(results: list[RunResult], csv_path: Path, png_path: Path, titl
     plot_curves(png_path, panels, title)
 
 
+def load_results(csv_path: Path) -> list[RunResult]:
+    """The runs of a CSV written by :func:`write_results`."""
+    runs: dict[tuple[str, str, str, int], list[dict[str, object]]] = {}
+    with open(csv_path, newline="") as file:
+        for row in csv.DictReader(file):
+            runs.setdefault((row["panel"], row["label"], row["spec"], int(row["seed"])), []).append(row)
+    return [RunResult(Variant(panel, label, spec), seed, rows) for (panel, label, spec, seed), rows in runs.items()]
+
+
 @dataclass(frozen=True)
 class Summary:
     """The issue's targets for one variant over its seeds."""
@@ -143,7 +152,11 @@ class Summary:
     label: str
     seeds: int
     late_mean: list[float]  # per seed: mean game reward over the second half (episodes 26-50 of 50)
+    from_11_mean: list[float]  # per seed: mean game reward from episode 11 on
     losses_after_5: list[int]  # per seed: games lost after episode 5
+    truncated: list[int]  # per seed: games cut by the step cap
+    minutes: list[float]  # per seed: wall-clock minutes of the whole run
+    q_table_mb: list[float]  # per seed: Q-table memory after the last episode
     mean_all: float
 
 
@@ -160,7 +173,11 @@ def summarise(results: list[RunResult]) -> list[Summary]:
                 label=label,
                 seeds=len(runs),
                 late_mean=[float(r[half:].mean()) for r in rewards],
+                from_11_mean=[float(r[10:].mean()) if len(r) > 10 else float("nan") for r in rewards],
                 losses_after_5=[int((r[5:] < 0).sum()) for r in rewards],
+                truncated=[sum(int(row["truncated"]) for row in run.rows) for run in runs],
+                minutes=[sum(float(row["wall_s"]) for row in run.rows) / 60 for run in runs],
+                q_table_mb=[float(run.rows[-1]["q_table_mb"]) for run in runs],
                 mean_all=float(np.mean([r.mean() for r in rewards])),
             )
         )

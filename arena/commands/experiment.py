@@ -58,12 +58,22 @@ def experiment(
 
 
 def summary_table(results: list[RunResult], episodes: int) -> Table:
+    """Per variant, one value per seed: the issue's targets (second-half mean, mean from episode 11, games
+    lost after episode 5), games cut by the step cap, run minutes and the final Q-table memory."""
     half = episodes // 2
-    table = Table(title="per seed: mean game reward over the second half, games lost after episode 5")
-    for column in ("variant", "seeds", "mean (all episodes)", f"mean ep {half + 1}-{episodes}", "lost after ep 5"):
+    table = Table(title="one value per seed")
+    columns = ("variant", "mean (all)", f"mean ep {half + 1}-{episodes}", "mean ep 11+", "lost after ep 5")
+    for column in (*columns, "capped games", "run min", "Q-table MB"):
         table.add_column(column, justify="right")
     for s in summarise(results):
-        late = " ".join(f"{value:+.1f}" for value in s.late_mean)
-        lost = " ".join(str(value) for value in s.losses_after_5)
-        table.add_row(s.label, str(s.seeds), f"{s.mean_all:+.2f}", late, lost)
+        table.add_row(
+            s.label,
+            f"{s.mean_all:+.2f}",
+            " ".join(f"{value:+.1f}" for value in s.late_mean),
+            " ".join(f"{value:+.1f}" for value in s.from_11_mean),
+            " ".join(map(str, s.losses_after_5)),
+            " ".join(map(str, s.truncated)),
+            " ".join(f"{value:.1f}" for value in s.minutes),
+            " ".join(f"{value:.2f}" for value in s.q_table_mb),
+        )
     return table
