@@ -10,8 +10,9 @@ from agents import registry
 from agents.base import CheckpointError
 from agents.models.ball import predict_intercept
 from agents.pong_task import PongDefence, PongState
+from agents.qtable import QTable
 from agents.spec import SpecError
-from arena.pong import PongVsCPU
+from arena.pong import STAY, UP, PongVsCPU
 from tournaments.match import play_match
 from tournaments.training import train
 
@@ -82,3 +83,12 @@ def test_pure_mpc_and_ql_play_a_real_point():
         match = play_match(spec, "cpu", games=1, seed=0, points_to_win=1, learn=True)
         assert sum(match.games[0].points.values()) == 1
     assert np.isfinite(match.games[0].wall_s)
+
+
+def test_ties_go_to_stay_unless_random_and_never_override_a_better_action():
+    q = QTable(3, tie_action=STAY)
+    assert {q.greedy((1,), np.random.default_rng(seed)) for seed in range(20)} == {STAY}
+    q.update((1,), UP, 1.0, None)
+    assert q.greedy((1,), np.random.default_rng(0)) == UP
+    assert registry.create("mprl").q.tie_action == STAY
+    assert registry.create("ql(ties=random)").q.tie_action is None
