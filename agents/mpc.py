@@ -104,8 +104,8 @@ class PaddleMPC:
     def action(self, paddle_y: float, target_y: float, steps: int) -> int:
         """The discrete action (stay/up/down) of the plan's first control, or the safe fallback."""
         plan = self.plan(paddle_y, target_y, steps)
-        fallback = np.clip((target_y - paddle_y) / self.gain, -1.0, 1.0)  # bang-bang towards the target
-        first = fallback if plan is None else plan[0]
+        # fallback: full speed towards the target unless it lies within the dead-zone
+        first = (target_y - paddle_y) / self.gain if plan is None else plan[0]
         if first > self.deadzone:
             return UP
         if first < -self.deadzone:

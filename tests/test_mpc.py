@@ -52,8 +52,8 @@ def test_no_intercept_when_the_ball_goes_away_and_reflect_is_identity_inside():
 def test_qp_moves_the_paddle_toward_the_intercept(paddle, target, action):
     mpc = PaddleMPC(horizon=16)
     plan = mpc.plan(paddle, target, steps=10)
-    assert plan is not None and np.all(np.abs(plan) <= 1 + 0.03)  # OSQP's tolerance 1e-3 on y ~ 80
-    assert np.allclose(plan[10:], 0, atol=0.03)  # frozen after T
+    assert plan is not None and np.all(np.abs(plan) <= 1.1)  # OSQP: eps_rel 1e-3 of |Ax| ~ 80
+    assert np.allclose(plan[10:], 0, atol=0.1)  # frozen after T
     final = paddle + PADDLE_GAIN * plan.sum()
     assert abs(final - target) < 0.05 * abs(target - paddle) + 0.5
     assert mpc.action(paddle, target, steps=10) == action
@@ -66,7 +66,7 @@ def test_a_short_horizon_limits_how_far_the_paddle_can_get_without_a_new_setup()
     plan = mpc.plan(10.0, 70.0, steps=2)  # two steps of at most k each
     assert mpc._solver is solver
     assert 10.0 + PADDLE_GAIN * plan.sum() == pytest.approx(10.0 + 2 * PADDLE_GAIN, abs=0.1)
-    assert np.allclose(plan[:2], 1.0, atol=0.03)
+    assert np.allclose(plan[:2], 1.0, atol=0.1)
 
 
 def test_a_failed_solve_is_counted_and_falls_back_to_a_safe_action():
