@@ -119,7 +119,7 @@ class PongPerception:
         for side, value in PADDLE_VALUE.items():
             rows = np.flatnonzero(red[:, PADDLE_COLUMN[side]] == value)
             if rows.size:  # a paddle hidden off the court keeps its last known position
-                self._paddle_row[side] = float(rows.mean())
+                self._paddle_row[side] = (rows[0] + rows[-1]) / 2  # a paddle is one vertical run
 
     def _find_ball(self, red: np.ndarray) -> tuple[float, float] | None:
         if self._last_column is not None:
@@ -149,16 +149,20 @@ class PongPerception:
         column, row = self._history[-1] if visible else (GRID / 2, GRID / 2)
         d_column, d_row = self._velocity
         opponent: Side = "left" if side == "right" else "right"
-        vector = np.array(
+        return np.array(
             [
                 GRID - 1 - column if side == "right" else column,
                 GRID - 1 - row,
-                -d_column if side == "right" else d_column,
-                -d_row,
+                _clamp_speed(-d_column if side == "right" else d_column),
+                _clamp_speed(-d_row),
                 visible,
                 GRID - 1 - self._paddle_row[side],
                 GRID - 1 - self._paddle_row[opponent],
             ],
             dtype=np.float32,
         )
-        return np.clip(vector, FEATURES_LOW, FEATURES_HIGH, out=vector)
+
+
+def _clamp_speed(speed: float) -> float:
+    """Velocities within the observation space (positions are on the grid by construction)."""
+    return max(-MAX_SPEED, min(MAX_SPEED, speed))

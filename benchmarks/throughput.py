@@ -1,12 +1,15 @@
 """Arena throughput against the emulator it wraps, measured side by side in one run.
 
-* **raw**: pettingzoo.atari.pong_v3's two-player emulator core (``ParallelAtariEnv``, the object the
-  arena steps), 4 frames per agent step, fixed actions, no perception, no players;
 * **arena**: :class:`arena.pong.PongArena` with the paper's perception, egocentric observations for both
-  sides and the scripted ``tracker`` on both sides, through the same game loop every command uses.
+  sides and the scripted ``tracker`` on both sides, through the same game loop every command uses;
+* **raw**: pettingzoo.atari.pong_v3's two-player emulator core (``ParallelAtariEnv``, the object the
+  arena steps) replaying exactly the emulator actions of the arena run, 4 frames per agent step, with no
+  perception and no players — the same emulator work, so the ratio is the arena's own overhead.
 
-For context it also prints pong_v3's public ``parallel_env`` (the core behind PettingZoo's AEC conversion
-wrappers, which the arena bypasses) and the bare ALE (``ale.act`` only). Target: arena / raw ≥ 0.90.
+For context it also replays them through pong_v3's public ``parallel_env`` (the core behind PettingZoo's
+AEC conversion wrappers, which the arena bypasses) and the bare ALE (``ale.act`` only, one screen grab per
+step). Target: arena / raw ≥ 0.90. Rates are per wall-clock second and per second of this process's CPU
+time (the steadier one on a shared machine). Variants are interleaved; the best round of each is kept.
 
     .venv/bin/python benchmarks/throughput.py [--steps 6000] [--repeats 3]
 """
@@ -15,57 +18,90 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from pettingzoo.atari import pong_v3
 
 from agents.tracker import TrackerAgent
-from arena.pong import ROMS_DIR, SERVING_ACTIONS, PongArena
+from arena.pong import ROMS_DIR, PongArena, emulator_action
 from tournaments.match import play_game
 
 FRAME_SKIP = 4
-SERVE = {"first_0": int(SERVING_ACTIONS[1]), "second_0": int(SERVING_ACTIONS[2])}
+Rates = tuple[float, float]  # agent steps per wall-clock second, per CPU second
+Actions = list[dict[str, int]]  # the emulator actions of each agent step, keyed by pong_v3 agent
 
 
-def raw_core(steps: int) -> float:
-    core = pong_v3.raw_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62).unwrapped
-    started = time.perf_counter()
-    core.reset(seed=0)
-    for _ in range(steps):
-        for _ in range(FRAME_SKIP):
-            core.step(SERVE)
-    return steps / (time.perf_counter() - started)
+class Clock:
+    """Wall-clock and process CPU time since creation."""
+
+    def __init__(self) -> None:
+        self.wall, self.cpu = time.perf_counter(), time.process_time()
+
+    def rates(self, steps: int) -> Rates:
+        return steps / (time.perf_counter() - self.wall), steps / (time.process_time() - self.cpu)
 
 
-def public_parallel_env(steps: int) -> float:
-    env = pong_v3.parallel_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62)
-    env.reset(seed=0)
-    started = time.perf_counter()
-    for _ in range(steps):
-        for _ in range(FRAME_SKIP):
-            env.step(SERVE)
-    return steps / (time.perf_counter() - started)
+class RecordingTracker(TrackerAgent):
+    """The tracker, noting the emulator action the arena sends for each of its actions."""
+
+    def __init__(self, log: list[int]) -> None:
+        super().__init__()
+        self.log = log
+
+    def act(self, observation: dict[str, Any]) -> int:
+        action = super().act(observation)
+        self.log.append(emulator_action(action, serve=True, ball_in_play=observation["features"][4] >= 0.5))
+        return action
 
 
-def bare_ale(steps: int) -> float:
-    core = pong_v3.raw_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62).unwrapped
-    core.reset(seed=0)
-    actions = core.action_mapping[np.array([SERVE["first_0"], SERVE["second_0"]])]
-    started = time.perf_counter()
-    for _ in range(steps):
-        for _ in range(FRAME_SKIP):
-            core.ale.act(actions)
-        core.ale.getScreenRGB()
-    return steps / (time.perf_counter() - started)
-
-
-def arena(steps: int) -> float:
-    """One game (one reset, like raw) capped at ``steps``; no points limit can end it early."""
+def arena(steps: int) -> tuple[Rates, Actions]:
+    """One game (one reset) capped at ``steps``; no points limit can end it early."""
     env = PongArena(points_to_win=10**9, max_steps=steps)
-    agents = {"right": TrackerAgent(), "left": TrackerAgent()}
-    started = time.perf_counter()
+    right, left = [], []
+    agents = {"right": RecordingTracker(right), "left": RecordingTracker(left)}
+    clock = Clock()
     done = play_game(env, agents, seed=0).steps
-    return done / (time.perf_counter() - started)
+    rates = clock.rates(done)
+    env.close()
+    return rates, [{"first_0": a, "second_0": b} for a, b in zip(right, left, strict=True)]
+
+
+def _core():
+    return pong_v3.raw_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62).unwrapped
+
+
+def raw_core(actions: Actions) -> Rates:
+    core = _core()
+    clock = Clock()
+    core.reset(seed=0)
+    for step_actions in actions:
+        for _ in range(FRAME_SKIP):
+            core.step(step_actions)
+    return clock.rates(len(actions))
+
+
+def public_parallel_env(actions: Actions) -> Rates:
+    env = pong_v3.parallel_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62)
+    clock = Clock()
+    env.reset(seed=0)
+    for step_actions in actions:
+        for _ in range(FRAME_SKIP):
+            env.step(step_actions)
+    return clock.rates(len(actions))
+
+
+def bare_ale(actions: Actions) -> Rates:
+    core = _core()
+    mapped = [core.action_mapping[np.array([a["first_0"], a["second_0"]])] for a in actions]
+    clock = Clock()
+    core.reset(seed=0)
+    for step_actions in mapped:
+        for _ in range(FRAME_SKIP):
+            core.ale.act(step_actions)
+        core.ale.getScreenRGB()
+    return clock.rates(len(actions))
 
 
 def main() -> None:
@@ -73,18 +109,21 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=6000, help="agent steps per measurement")
     parser.add_argument("--repeats", type=int, default=3, help="rounds of measurements (the best of each is kept)")
     args = parser.parse_args()
-    results: dict[str, float] = {}
+    replays: dict[str, Callable[[Actions], Rates]] = {
+        "raw": raw_core,
+        "pong_v3.parallel_env": public_parallel_env,
+        "bare ALE": bare_ale,
+    }
+    best: dict[str, Rates] = dict.fromkeys(["arena", *replays], (0.0, 0.0))
     for _ in range(args.repeats):  # interleaved, so load changes hit every variant alike
-        for name, measure in (
-            ("raw", raw_core),
-            ("arena", arena),
-            ("pong_v3.parallel_env", public_parallel_env),
-            ("bare ALE", bare_ale),
-        ):
-            results[name] = max(results.get(name, 0.0), measure(args.steps))
-    for name, rate in results.items():
-        print(f"{name:>22}: {rate:8.0f} agent steps/s ({rate * FRAME_SKIP:8.0f} frames/s)")
-    print(f"{'arena / raw':>22}: {results['arena'] / results['raw']:.3f}  (target >= 0.90)")
+        rates, actions = arena(args.steps)
+        measured = {"arena": rates} | {name: replay(actions) for name, replay in replays.items()}
+        for name, (wall, cpu) in measured.items():
+            best[name] = (max(best[name][0], wall), max(best[name][1], cpu))
+    for name, (wall, cpu) in best.items():
+        print(f"{name:>22}: {wall:7.0f} agent steps/s wall, {cpu:7.0f} per CPU second ({FRAME_SKIP} frames each)")
+    wall_ratio, cpu_ratio = (best["arena"][i] / best["raw"][i] for i in range(2))
+    print(f"{'arena / raw':>22}: {wall_ratio:.3f} wall, {cpu_ratio:.3f} CPU time  (target >= 0.90)")
 
 
 if __name__ == "__main__":
