@@ -6,7 +6,7 @@ near the court limits left out)::
 
     PYTHONPATH=$PWD python benchmarks/identify_paddle.py --steps 20000 --seed 0
 
-which gave k = 9.87 grid units per step (4 frames), R² = 0.879, RMS residual 3.0 units (6188 free-motion
+which gave k = 9.87 grid units per step (4 frames), R² = 0.878, RMS residual 3.0 units (6217 free-motion
 samples). The Atari paddle has inertia: held, it moves ≈ 4, then ≈ 10, then 11-12 units per step, and it
 coasts about half a step's motion after release, so the linear model is off by up to ~6 units (more than
 the paddle's half-height of 4) on the steps where the action changes. The inertial fit
