@@ -157,6 +157,7 @@ class Summary:
     truncated: list[int]  # per seed: games cut by the step cap
     minutes: list[float]  # per seed: wall-clock minutes of the whole run
     q_table_mb: list[float]  # per seed: Q-table memory after the last episode
+    mpc_share: list[float]  # per seed: mean share of steps MPC controlled (nan for players without MPC)
     mean_all: float
 
 
@@ -178,6 +179,7 @@ def summarise(results: list[RunResult]) -> list[Summary]:
                 truncated=[sum(int(row["truncated"]) for row in run.rows) for run in runs],
                 minutes=[sum(float(row["wall_s"]) for row in run.rows) / 60 for run in runs],
                 q_table_mb=[float(run.rows[-1]["q_table_mb"]) for run in runs],
+                mpc_share=[float(np.mean([float(row["mpc_share"]) for row in run.rows])) for run in runs],
                 mean_all=float(np.mean([r.mean() for r in rewards])),
             )
         )
