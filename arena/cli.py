@@ -7,6 +7,8 @@ import typer
 
 from arena.commands.agents import agents
 from arena.commands.play import play
+from arena.commands.results import results
+from arena.commands.tournament import tournament
 
 app = typer.Typer(
     name="arena",
@@ -17,6 +19,8 @@ app = typer.Typer(
 )
 app.command()(play)
 app.command()(agents)
+app.command()(tournament)
+app.command()(results)
 
 if __name__ == "__main__":
     app()

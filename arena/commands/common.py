@@ -60,9 +60,14 @@ def check_output(path: Path | None, overwrite: bool = False) -> None:
         fail(f"cannot write {path}: directory {parent} is not writable")
 
 
-def write_json(path: Path, payload: dict[str, Any]) -> None:
-    """Write JSON atomically (a temporary file renamed into place), with the command line and version."""
-    document = {"arena_version": __version__, "command": sys.argv, **payload}
+def write_text(path: Path, text: str) -> None:
+    """Write a file atomically: a temporary file beside it, renamed into place."""
     with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}.", delete=False) as tmp:
-        json.dump(document, tmp, indent=2)
+        tmp.write(text)
     os.replace(tmp.name, path)
+
+
+def write_json(path: Path, payload: dict[str, Any]) -> None:
+    """Write JSON atomically, with the command line and version."""
+    document = {"arena_version": __version__, "command": sys.argv, **payload}
+    write_text(path, json.dumps(document, indent=2))

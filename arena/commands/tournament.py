@@ -1,0 +1,123 @@
+"""``arena tournament``: a round robin of any players, stored match by match, resumable, rated."""
+
+from __future__ import annotations
+
+import os
+from collections import deque
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Group
+from rich.live import Live
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from agents.spec import split_specs
+from arena.commands.common import check_output, console, require_positive, user_errors
+from arena.commands.results import print_report, write_outputs
+from arena.pong import DEFAULT_MAX_STEPS
+from tournaments.executors import make_executor
+from tournaments.schedule import TournamentConfig, canonical_players
+from tournaments.store import MatchRecord, StoredTournament
+from tournaments.tournament import load_report, run_tournament
+
+LATEST = 5  # results shown in the live view
+INTERRUPTED_EXIT_CODE = 130
+
+
+class LiveView:
+    """Matches done/total with an ETA, and the latest results, while the tournament runs."""
+
+    def __init__(self, db: Path) -> None:
+        self.db = db
+        self.progress = Progress(
+            TextColumn("matches"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TextColumn("ETA"),
+            TimeRemainingColumn(), console=console,
+        )  # fmt: skip
+        self.task = self.progress.add_task("matches", total=None)
+        self.latest: deque[MatchRecord] = deque(maxlen=LATEST)
+        self.live = Live(self._render(), console=console, refresh_per_second=4)
+
+    def _render(self) -> Group:
+        table = Table(title="latest results", title_justify="left")
+        for column in ("right", "left", "W-D-L (right)", "points", "wall s"):
+            table.add_column(column)
+        for match in self.latest:
+            if match.error is not None:
+                table.add_row(match.right, match.left, "[red]failed[/]", "", f"{match.wall_s:.1f}")
+                continue
+            rewards = [game.game_reward("right") for game in match.games]
+            record = f"{sum(r > 0 for r in rewards)}-{sum(r == 0 for r in rewards)}-{sum(r < 0 for r in rewards)}"
+            points = f"{sum(g.points['right'] for g in match.games)}-{sum(g.points['left'] for g in match.games)}"
+            table.add_row(match.right, match.left, record, points, f"{match.wall_s:.1f}")
+        return Group(self.progress, table)
+
+    def started(self, tournament: StoredTournament, done: int, total: int) -> None:
+        if done:
+            console.print(f"resuming tournament {tournament.id} in {self.db}: {done} of {total} matches already played")
+        else:
+            console.print(f"tournament {tournament.id} in {self.db}: {total} matches")
+        self.progress.update(self.task, total=total, completed=done)
+        self.live.start()  # only now: a refused --db prints its one line and nothing else
+
+    def finished(self, match: MatchRecord) -> None:
+        self.latest.append(match)
+        self.progress.advance(self.task)
+        self.live.update(self._render())
+
+
+def tournament(
+    agents: Annotated[str, typer.Option(help="Comma-separated player specs, e.g. 'mprl,dqn@runs/dqn.pt,tracker,cpu'.")],
+    db: Annotated[Path, typer.Option(help="SQLite results file: created, or resumed if it holds this tournament.")],
+    games: Annotated[int, typer.Option(help="Games per side of every pair (a pair with cpu: 2×GAMES, cpu left).")] = 2,
+    seed: Annotated[int, typer.Option(help="Tournament seed; every match's seed derives from it and the pairing.")] = 0,
+    workers: Annotated[int, typer.Option(help="Matches played at once (processes, or Ray CPUs).")] = os.cpu_count()
+    or 1,
+    backend: Annotated[str, typer.Option(help="Where matches run: 'local' (process pool) or 'ray'.")] = "local",
+    address: Annotated[str | None, typer.Option(help="Ray cluster address (default: start a local Ray).")] = None,
+    learn: Annotated[
+        bool, typer.Option("--learn/--frozen", help="Let learning players learn within each match (frozen: never).")
+    ] = False,
+    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
+    max_steps: Annotated[int, typer.Option(help="Step cap that truncates a game.")] = DEFAULT_MAX_STEPS,
+    new: Annotated[
+        bool, typer.Option(help="Start another tournament in --db instead of resuming; earlier ones are kept.")
+    ] = False,
+    json_path: Annotated[Path | None, typer.Option("--json", help="Write the whole report as JSON here.")] = None,
+    csv_path: Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")] = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--csv files.")] = False,
+) -> None:
+    """Play a round robin: every pair of players meets in GAMES games on each side, each match stored when it ends.
+
+    Rerunning the same command resumes: finished matches are skipped, the rest are played.
+
+    Players are frozen by default: each match builds them afresh from their specs (and checkpoints), so a result never
+    depends on the schedule. With --learn, learning players learn within each match only; it is discarded at its end.
+
+    The same --db with another config is refused; --new starts another tournament in the same file and keeps the
+    earlier ones (`arena results DB --tournament N` shows any of them).
+
+    Example: arena tournament --agents mprl,dqn@runs/dqn.pt,tracker,cpu --games 5 --db league.db
+    """
+    require_positive(games=games, workers=workers, points=points, max_steps=max_steps)
+    check_output(json_path, overwrite)
+    check_output(csv_path, overwrite)
+    with user_errors():
+        players = canonical_players(split_specs(agents))
+        executor = make_executor(backend, workers, address)
+        config = TournamentConfig(players, games, seed, points, max_steps, learn)
+        view = LiveView(db)
+        try:
+            stored = run_tournament(db, config, executor, new, on_start=view.started, on_match=view.finished)
+        except KeyboardInterrupt:
+            view.live.stop()
+            console.print(f"interrupted: finished matches are in {db}; rerun the same command to resume")
+            raise typer.Exit(INTERRUPTED_EXIT_CODE) from None
+        finally:
+            view.live.stop()
+        report = load_report(db, stored.id)
+    print_report(report)
+    if report.failed:
+        console.print(f"[red]{len(report.failed)} match(es) failed[/]; their tracebacks are in {db} (match.error)")
+    write_outputs(report, json_path, csv_path)

@@ -1,0 +1,149 @@
+"""Where matches are played: a local process pool (the default) or a Ray cluster.
+
+Both take the scheduled :class:`~tournaments.schedule.MatchTask` s and yield a
+:class:`~tournaments.store.MatchRecord` for each as soon as it finishes, in whatever order they
+finish; the caller (the driver) alone writes them to the results file. A match that raises is
+yielded as a record with the traceback in ``error`` and no games, and the others go on.
+
+Each match builds its players afresh from their specs (:func:`tournaments.match.play_match`), so
+nothing a player learns in one match reaches another, and a result does not depend on which worker
+played it or what it played before.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from multiprocessing import get_context
+from typing import Protocol
+
+from arena.errors import UserError
+from tournaments.match import play_match
+from tournaments.schedule import MatchTask
+from tournaments.store import MatchRecord
+
+BACKENDS = ("local", "ray")
+DRIVER_POLL_S = 0.5
+
+
+class BackendError(UserError):
+    """A backend that cannot run: unknown, not installed, or a Ray cluster that cannot be reached."""
+
+
+def play(task: MatchTask) -> MatchRecord:
+    """Play one scheduled match (in a worker); an exception becomes the record's ``error``."""
+    started = time.perf_counter()
+    try:
+        match = play_match(
+            task.right,
+            task.left,
+            task.games,
+            task.seed,
+            points_to_win=task.points_to_win,
+            max_steps=task.max_steps,
+            learn=task.learn,
+        )
+    except Exception:
+        return MatchRecord(task.right, task.left, task.seed, [], time.perf_counter() - started, traceback.format_exc())
+    return MatchRecord(task.right, task.left, task.seed, match.games, time.perf_counter() - started)
+
+
+class Executor(Protocol):
+    """Plays matches and yields their records as they finish."""
+
+    workers: int
+
+    def run(self, tasks: list[MatchTask]) -> Iterator[MatchRecord]: ...
+
+
+def _start_worker(driver: int) -> None:
+    """Set up a pool worker: one thread each (K workers on K cores: a player built on torch must not
+    start a thread per core in every worker; Ray does the same), and exit as soon as the driver is
+    gone, even killed by SIGKILL, instead of playing matches nobody will store."""
+    os.environ["OMP_NUM_THREADS"] = "1"
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(1)
+    threading.Thread(target=_exit_with_driver, args=(driver,), daemon=True).start()
+
+
+def _exit_with_driver(driver: int) -> None:
+    while os.getppid() == driver:
+        time.sleep(DRIVER_POLL_S)
+    os._exit(1)
+
+
+class LocalExecutor:
+    """A pool of ``workers`` processes on this machine (fresh, spawned interpreters)."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+
+    def run(self, tasks: list[MatchTask]) -> Iterator[MatchRecord]:
+        if not tasks:
+            return
+        workers = min(self.workers, len(tasks))
+        with ProcessPoolExecutor(workers, get_context("spawn"), _start_worker, (os.getpid(),)) as pool:
+            pending: set[Future[MatchRecord]] = {pool.submit(play, task) for task in tasks}
+            try:
+                while pending:
+                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        yield future.result()
+            finally:
+                for future in pending:
+                    future.cancel()
+
+
+class RayExecutor:
+    """Each match a Ray task (one CPU each) on the cluster at ``address``, or on a local Ray started
+    with ``workers`` CPUs when no address is given and Ray is not running yet. The cluster's workers
+    must be able to import this project (install it there, as here)."""
+
+    def __init__(self, workers: int, address: str | None = None) -> None:
+        self.workers, self.address = workers, address
+
+    def run(self, tasks: list[MatchTask]) -> Iterator[MatchRecord]:
+        try:
+            import ray
+        except ImportError as error:
+            raise BackendError("the ray backend needs Ray: pip install 'mprl-arena[ray]'") from error
+        started_here = not ray.is_initialized()
+        if started_here:
+            try:
+                if self.address is None:
+                    ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False)
+                else:
+                    ray.init(address=self.address, log_to_driver=False)
+            except (ConnectionError, RuntimeError, ValueError) as error:
+                raise BackendError(
+                    f"cannot start or reach Ray at {self.address or 'a local cluster'}: {error}"
+                ) from error
+        try:
+            remote_play = ray.remote(num_cpus=1)(play)
+            pending = {remote_play.remote(task): task for task in tasks}
+            while pending:
+                done, _ = ray.wait(list(pending), num_returns=1)
+                task = pending.pop(done[0])
+                try:
+                    yield ray.get(done[0])
+                except ray.exceptions.RayError as error:  # the worker itself died (play() catches the rest)
+                    yield MatchRecord(task.right, task.left, task.seed, [], 0.0, f"{type(error).__name__}: {error}")
+        finally:
+            if started_here:
+                ray.shutdown()
+
+
+def make_executor(backend: str, workers: int, address: str | None = None) -> Executor:
+    """The executor for ``--backend``; ``address`` only means something to Ray."""
+    if backend == "local":
+        if address is not None:
+            raise BackendError("--address is for --backend ray")
+        return LocalExecutor(workers)
+    if backend == "ray":
+        return RayExecutor(workers, address)
+    raise BackendError(f"unknown backend {backend!r}; known: {', '.join(BACKENDS)}")
