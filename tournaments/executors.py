@@ -78,15 +78,17 @@ def _exit_with_driver(driver: int) -> None:
 
 
 class LocalExecutor:
-    """A pool of ``workers`` processes on this machine (fresh, spawned interpreters)."""
+    """A pool of ``workers`` processes on this machine (fresh, spawned interpreters); with one worker,
+    the matches are played in this process, one after the other (no pool to start, a debugger works)."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
 
     def run(self, tasks: list[MatchTask]) -> Iterator[MatchRecord]:
-        if not tasks:
-            return
         workers = min(self.workers, len(tasks))
+        if workers <= 1:
+            yield from map(play, tasks)
+            return
         with ProcessPoolExecutor(workers, get_context("spawn"), _start_worker, (os.getpid(),)) as pool:
             pending: set[Future[MatchRecord]] = {pool.submit(play, task) for task in tasks}
             try:

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich import box
 from rich.table import Table
 
 from arena.commands.common import check_output, console, user_errors, write_json, write_text
@@ -27,20 +28,15 @@ def standings_table(report: Report) -> Table:
         title=f"tournament {report.tournament.id}: {len(report.matches)}/{report.scheduled} matches, "
         f"{config.games} games a side, {config.points_to_win} points, seed {config.seed}, "
         f"{'learning' if config.learn else 'frozen'} players",
-        caption="rating: Bradley–Terry on the Elo scale, mean 0; intervals: 95 % bootstrap over games",
+        caption="rating: Bradley–Terry, Elo scale, mean 0; for/against: points; reward: mean game reward "
+        "(own minus opponent points); CI: 95 % bootstrap over games",
+        box=box.SIMPLE_HEAD,
+        padding=(0, 1, 0, 0),
     )
-    for column in (
-        "rank",
-        "player",
-        "rating",
-        "95 % CI",
-        "W-D-L",
-        "points for",
-        "points against",
-        "mean game reward",
-        "95 % CI",
-    ):
-        table.add_column(column, justify="left" if column == "player" else "right")
+    table.add_column("#", justify="right")
+    table.add_column("player", no_wrap=True)
+    for column in ("rating", "CI", "W-D-L", "for", "against", "reward", "CI"):
+        table.add_column(column, justify="right", no_wrap=column in ("CI", "W-D-L"))
     with_stats = any(standing.stats for standing in report.standings)
     if with_stats:
         table.add_column("mean stats per game")
@@ -55,7 +51,7 @@ def standings_table(report: Report) -> Table:
             str(tally.points_for),
             str(tally.points_against),
             "-" if math.isnan(standing.mean_reward) else f"{standing.mean_reward:+.2f}",
-            _interval(standing.reward_low, standing.reward_high, "+.2f"),
+            _interval(standing.reward_low, standing.reward_high, "+.1f"),
         ]
         if with_stats:
             row.append(", ".join(f"{key}={value:.3g}" for key, value in standing.stats.items()))
@@ -66,7 +62,9 @@ def standings_table(report: Report) -> Table:
 def head_to_head_table(report: Report) -> Table:
     """Each row player's W-D-L and mean game reward against each column player."""
     players = [standing.player for standing in report.standings]
-    table = Table(title="head to head: row player's W-D-L and mean game reward against the column player")
+    table = Table(
+        title="head to head: row player's W-D-L and mean game reward against the column player", box=box.SIMPLE_HEAD
+    )
     table.add_column("")
     for player in players:
         table.add_column(player, justify="center")
@@ -90,7 +88,11 @@ def print_report(report: Report) -> None:
     console.print(head_to_head_table(report))
     for match in report.failed:
         last_line = match.error.strip().splitlines()[-1] if match.error else ""
-        console.print(f"[red]failed:[/] {match.right} (right) vs {match.left} (left): {last_line}", highlight=False)
+        console.print(
+            f"[red]failed:[/] {match.right} (right) vs {match.left} (left): {last_line}",
+            highlight=False,
+            soft_wrap=True,
+        )
 
 
 def _finite(value: float) -> float | None:
@@ -146,7 +148,7 @@ def write_outputs(report: Report, json_path: Path | None, csv_path: Path | None)
     """``--json``: the whole report; ``--csv``: the standings, one row per player."""
     if json_path is not None:
         write_json(json_path, report_to_dict(report))
-        console.print(f"report written to {json_path}")
+        console.print(f"report written to {json_path}", soft_wrap=True)
     if csv_path is not None:
         rows = [_standing_row(rank, standing) for rank, standing in enumerate(report.standings, start=1)]
         buffer = io.StringIO()
@@ -154,7 +156,7 @@ def write_outputs(report: Report, json_path: Path | None, csv_path: Path | None)
         writer.writeheader()
         writer.writerows(rows)
         write_text(csv_path, buffer.getvalue())
-        console.print(f"standings written to {csv_path}")
+        console.print(f"standings written to {csv_path}", soft_wrap=True)
 
 
 def results(

@@ -26,8 +26,19 @@ LATEST = 5  # results shown in the live view
 INTERRUPTED_EXIT_CODE = 130
 
 
+def _summary(match: MatchRecord) -> tuple[str, str]:
+    """A finished match's W-D-L and points, from the right player's view."""
+    if match.error is not None:
+        return "[red]failed[/]", ""
+    rewards = [game.game_reward("right") for game in match.games]
+    record = f"{sum(r > 0 for r in rewards)}-{sum(r == 0 for r in rewards)}-{sum(r < 0 for r in rewards)}"
+    points = f"{sum(g.points['right'] for g in match.games)}-{sum(g.points['left'] for g in match.games)}"
+    return record, points
+
+
 class LiveView:
-    """Matches done/total with an ETA, and the latest results, while the tournament runs."""
+    """While the tournament runs: matches done/total with an ETA and the latest results, live on a
+    terminal (cleared at the end); one line per finished match elsewhere (a log file, CI)."""
 
     def __init__(self, db: Path) -> None:
         self.db = db
@@ -37,34 +48,40 @@ class LiveView:
         )  # fmt: skip
         self.task = self.progress.add_task("matches", total=None)
         self.latest: deque[MatchRecord] = deque(maxlen=LATEST)
-        self.live = Live(self._render(), console=console, refresh_per_second=4)
+        self.live = Live(self._render(), console=console, refresh_per_second=4, transient=True)
 
     def _render(self) -> Group:
         table = Table(title="latest results", title_justify="left")
         for column in ("right", "left", "W-D-L (right)", "points", "wall s"):
             table.add_column(column)
         for match in self.latest:
-            if match.error is not None:
-                table.add_row(match.right, match.left, "[red]failed[/]", "", f"{match.wall_s:.1f}")
-                continue
-            rewards = [game.game_reward("right") for game in match.games]
-            record = f"{sum(r > 0 for r in rewards)}-{sum(r == 0 for r in rewards)}-{sum(r < 0 for r in rewards)}"
-            points = f"{sum(g.points['right'] for g in match.games)}-{sum(g.points['left'] for g in match.games)}"
-            table.add_row(match.right, match.left, record, points, f"{match.wall_s:.1f}")
+            table.add_row(match.right, match.left, *_summary(match), f"{match.wall_s:.1f}")
         return Group(self.progress, table)
 
     def started(self, tournament: StoredTournament, done: int, total: int) -> None:
         if done:
-            console.print(f"resuming tournament {tournament.id} in {self.db}: {done} of {total} matches already played")
+            message = f"resuming tournament {tournament.id} in {self.db}: {done} of {total} matches already played"
         else:
-            console.print(f"tournament {tournament.id} in {self.db}: {total} matches")
+            message = f"tournament {tournament.id} in {self.db}: {total} matches"
+        console.print(message, soft_wrap=True)
         self.progress.update(self.task, total=total, completed=done)
-        self.live.start()  # only now: a refused --db prints its one line and nothing else
+        if console.is_terminal:
+            self.live.start()  # only now: a refused --db prints its one line and nothing else
 
     def finished(self, match: MatchRecord) -> None:
         self.latest.append(match)
         self.progress.advance(self.task)
-        self.live.update(self._render())
+        if console.is_terminal:
+            self.live.update(self._render())
+            return
+        task = self.progress.tasks[0]
+        record, points = _summary(match)
+        console.print(
+            f"[{task.completed:.0f}/{task.total:.0f}] {match.right} (right) vs {match.left} (left): {record} {points}"
+            f" in {match.wall_s:.1f} s",
+            highlight=False,
+            soft_wrap=True,
+        )
 
 
 def tournament(
@@ -112,12 +129,14 @@ def tournament(
             stored = run_tournament(db, config, executor, new, on_start=view.started, on_match=view.finished)
         except KeyboardInterrupt:
             view.live.stop()
-            console.print(f"interrupted: finished matches are in {db}; rerun the same command to resume")
+            console.print(
+                f"interrupted: finished matches are in {db}; rerun the same command to resume", soft_wrap=True
+            )
             raise typer.Exit(INTERRUPTED_EXIT_CODE) from None
         finally:
             view.live.stop()
         report = load_report(db, stored.id)
     print_report(report)
     if report.failed:
-        console.print(f"[red]{len(report.failed)} match(es) failed[/]; their tracebacks are in {db} (match.error)")
+        console.print(f"[red]{len(report.failed)} match(es) failed[/]: tracebacks in {db}, table match", soft_wrap=True)
     write_outputs(report, json_path, csv_path)

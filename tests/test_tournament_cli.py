@@ -1,0 +1,116 @@
+"""``arena tournament`` and ``arena results`` end to end, and every bad input: one line, exit code 2,
+nothing overwritten."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+
+import pytest
+from typer.testing import CliRunner
+
+from arena.cli import app
+from tournaments.store import ResultStore
+
+runner = CliRunner()
+AGENTS = "tracker,random,cpu"
+TINY = ["--games", "1", "--points", "2", "--seed", "4", "--workers", "2"]
+
+
+def arena(*args: str):
+    return runner.invoke(app, [str(arg) for arg in args])
+
+
+def refused(result, *words: str) -> None:
+    """The command failed as a user error should: exit code 2, one line on stderr naming the problem."""
+    assert result.exit_code == 2, result.output
+    assert result.stderr.count("\n") == 1 and result.stderr.startswith("error: "), result.stderr
+    for word in words:
+        assert word in result.stderr
+
+
+@pytest.fixture(scope="module")
+def played(tmp_path_factory):
+    """One real tournament, its JSON report and CSV standings."""
+    folder = tmp_path_factory.mktemp("cli")
+    result = arena("tournament", "--agents", AGENTS, *TINY, "--db", folder / "t.db", "--json", folder / "t.json",
+                   "--csv", folder / "t.csv")  # fmt: skip
+    assert result.exit_code == 0, result.output
+    return folder, result.stdout
+
+
+def test_tournament_prints_standings_and_writes_reports(played):
+    folder, output = played
+    assert "tournament 1 in" in output and "4 matches" in output
+    assert "head to head" in output
+    report = json.loads((folder / "t.json").read_text())
+    assert report["tournament"]["config"]["players"] == ["tracker", "random", "cpu"]
+    assert report["tournament"]["matches_finished"] == report["tournament"]["matches_scheduled"] == 4
+    assert sorted((m["right"], m["left"]) for m in report["matches"]) == [
+        ("random", "cpu"), ("random", "tracker"), ("tracker", "cpu"), ("tracker", "random")
+    ]  # fmt: skip
+    assert all(len(m["games"]) == (2 if m["left"] == "cpu" else 1) for m in report["matches"])
+    standings = list(csv.DictReader((folder / "t.csv").open()))
+    assert [row["player"] for row in standings] == [row["player"] for row in report["standings"]]
+    games = {row["player"]: sum(int(row[k]) for k in ("wins", "draws", "losses")) for row in standings}
+    assert games == {"tracker": 4, "random": 4, "cpu": 4}
+
+
+def test_rerun_resumes_nothing_left_and_results_shows_the_same(played):
+    folder, output = played
+    again = arena("tournament", "--agents", AGENTS, *TINY, "--db", folder / "t.db")
+    assert again.exit_code == 0 and "4 of 4 matches already played" in again.stdout
+    shown = arena("results", folder / "t.db", "--json", folder / "shown.json")
+    assert shown.exit_code == 0, shown.output
+    tables = output[output.index("tournament 1:") : output.index("report written")]
+    assert tables in shown.stdout
+    first, second = (json.loads((folder / name).read_text()) for name in ("t.json", "shown.json"))
+    assert first["standings"] == second["standings"] and first["matches"] == second["matches"]
+
+
+def test_another_config_is_refused_until_new(played, tmp_path):
+    db = tmp_path / "t.db"
+    shutil.copy(played[0] / "t.db", db)
+    refused(
+        arena("tournament", "--agents", AGENTS, *TINY, "--points", "3", "--db", db),
+        "points_to_win 3 here, 2 there",
+        "--new",
+    )
+    started = arena("tournament", "--agents", "tracker,cpu", *TINY, "--db", db, "--new")
+    assert started.exit_code == 0 and "tournament 2 in" in started.stdout
+    with ResultStore(db, readonly=True) as store:
+        first, second = store.tournaments()
+        assert len(store.matches(first.id)) == 4 and len(store.matches(second.id)) == 1
+    assert "tournament 1:" in arena("results", db, "--tournament", "1").stdout
+    refused(arena("results", db, "--tournament", "9"), "no tournament 9")
+
+
+@pytest.mark.parametrize(
+    ("options", "words"),
+    [
+        (["--agents", "tracker,trackr"], ["unknown pong agent 'trackr'"]),
+        (["--agents", "tracker,random,tracker"], ["tracker given more than once"]),
+        (["--agents", "tracker"], ["at least two players"]),
+        (["--agents", "tracker(speed=2),cpu"], ["no parameter 'speed'"]),
+        (["--agents", AGENTS, "--games", "0"], ["--games must be at least 1"]),
+        (["--agents", AGENTS, "--workers", "0"], ["--workers must be at least 1"]),
+        (["--agents", AGENTS, "--backend", "slurm"], ["unknown backend 'slurm'"]),
+    ],
+)
+def test_bad_options_are_one_line_and_create_nothing(tmp_path, options, words):
+    refused(arena("tournament", *options, "--db", tmp_path / "t.db"), *words)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bad_files_are_refused_untouched(tmp_path):
+    notes = tmp_path / "notes.txt"
+    notes.write_text("my notes\n")
+    refused(arena("tournament", "--agents", AGENTS, "--db", notes), "not an SQLite results file")
+    refused(arena("tournament", "--agents", AGENTS, "--db", tmp_path / "missing" / "t.db"), "does not exist")
+    refused(arena("tournament", "--agents", AGENTS, "--db", tmp_path), "is a directory")
+    refused(arena("tournament", "--agents", AGENTS, "--db", tmp_path / "t.db", "--json", notes), "already exists")
+    refused(arena("results", tmp_path / "absent.db"), "no results file")
+    refused(arena("results", notes), "not an SQLite results file")
+    assert notes.read_text() == "my notes\n"
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["notes.txt"]

@@ -1,0 +1,70 @@
+"""SIGKILL a running ``arena tournament``, rerun it, and get the store an uninterrupted run gets."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from tournaments.executors import LocalExecutor
+from tournaments.schedule import TournamentConfig, schedule
+from tournaments.tournament import run_tournament
+
+PLAYERS = ("random", "tracker", "cpu")
+CONFIG = TournamentConfig(PLAYERS, games=1, seed=7, points_to_win=2, max_steps=20_000, learn=False)
+COMMAND = [sys.executable, "-m", "arena.cli", "tournament", "--agents", ",".join(PLAYERS), "--games", "1",
+           "--seed", "7", "--points", "2", "--workers", "2"]  # fmt: skip
+ROOT = Path(__file__).resolve().parents[1]
+TIMEOUT_S = 60
+
+
+def rows(db: Path) -> list[tuple]:
+    """Every stored match and game, wall times and finish times left out."""
+    with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as connection:
+        return connection.execute(
+            "SELECT tournament_id, right_spec, left_spec, seed, error, game_index, right_points, left_points,"
+            " game_reward, steps, truncated, stats FROM match LEFT JOIN game ON game.match_id = match.id"
+            " ORDER BY right_spec, left_spec, game_index"
+        ).fetchall()
+
+
+def finished_matches(db: Path) -> int:
+    try:
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as connection:
+            return connection.execute("SELECT count(*) FROM match").fetchone()[0]
+    except sqlite3.OperationalError:  # the file or its tables do not exist yet
+        return 0
+
+
+def test_sigkill_then_rerun_stores_what_an_uninterrupted_run_stores(tmp_path):
+    env = os.environ | {"PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+    db = tmp_path / "killed.db"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    run = subprocess.Popen([*COMMAND, "--db", str(db)], cwd=tmp_path, env=env, **quiet)
+    deadline = time.monotonic() + TIMEOUT_S
+    try:
+        while finished_matches(db) == 0 and run.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+    finally:
+        run.kill()  # SIGKILL, as soon as the first match is committed
+        run.wait()
+    survived = rows(db)
+    total = len(schedule(CONFIG))
+    assert run.returncode == -signal.SIGKILL
+    assert 1 <= len({row[1:3] for row in survived}) < total, "the kill did not land mid-tournament"
+
+    resumed = subprocess.run([*COMMAND, "--db", str(db)], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    assert "matches already played" in resumed.stdout
+
+    reference = tmp_path / "reference.db"
+    run_tournament(reference, CONFIG, LocalExecutor(workers=1))  # in this process
+    final = rows(db)
+    assert final == rows(reference)
+    assert set(survived) <= set(final)
+    assert len({row[1:3] for row in final}) == total
+    assert len(final) == len(set(final)) == sum(task.games for task in schedule(CONFIG))

@@ -1,0 +1,73 @@
+"""The round-robin schedule: every pair, both sides, N games, deterministic seeds; the player list checks."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import replace
+from itertools import combinations
+
+import pytest
+
+from agents.registry import UnknownAgentError
+from agents.spec import SpecError
+from tournaments.match import derive_seed
+from tournaments.schedule import PlayerListError, TournamentConfig, canonical_players, schedule
+
+PLAYERS = ("random", "tracker", "tracker(deadzone=4.0)", "cpu")
+CONFIG = TournamentConfig(PLAYERS, games=3, seed=11, points_to_win=2, max_steps=500, learn=False)
+
+
+def test_every_pair_meets_on_both_sides_with_n_games_and_cpu_always_left():
+    tasks = schedule(CONFIG)
+    keys = [task.key for task in tasks]
+    assert len(keys) == len(set(keys))
+    games_per_pair = Counter()
+    for task in tasks:
+        assert task.right != "cpu"
+        games_per_pair[frozenset(task.key)] += task.games
+        expected = 2 * CONFIG.games if task.left == "cpu" else CONFIG.games
+        assert task.games == expected
+    assert set(games_per_pair) == {frozenset(pair) for pair in combinations(PLAYERS, 2)}
+    assert set(games_per_pair.values()) == {2 * CONFIG.games}
+    two_player = [p for p in PLAYERS if p != "cpu"]
+    for first, second in combinations(two_player, 2):
+        assert (first, second) in keys and (second, first) in keys
+    assert len(tasks) == 2 * 3 + 3  # three two-player pairs on both sides, three pairs with cpu
+
+
+def test_match_seeds_derive_from_tournament_seed_and_pairing_only():
+    tasks = schedule(CONFIG)
+    for task in tasks:
+        assert task.seed == derive_seed(CONFIG.seed, task.right, task.left)
+        assert (task.points_to_win, task.max_steps, task.learn) == (2, 500, False)
+    assert len({task.seed for task in tasks}) == len(tasks)
+    assert schedule(CONFIG) == tasks
+    reordered = {task.key: task.seed for task in schedule(replace(CONFIG, players=PLAYERS[::-1]))}
+    assert reordered == {task.key: task.seed for task in tasks}
+    other_seed = {task.key: task.seed for task in schedule(replace(CONFIG, seed=12))}
+    assert all(other_seed[task.key] != task.seed for task in tasks)
+
+
+def test_config_digest_is_stable_and_sees_every_field():
+    assert CONFIG.digest() == TournamentConfig.from_dict(CONFIG.to_dict()).digest()
+    changed = [
+        replace(CONFIG, players=PLAYERS[:3]),
+        replace(CONFIG, games=4),
+        replace(CONFIG, seed=0),
+        replace(CONFIG, points_to_win=3),
+        replace(CONFIG, max_steps=501),
+        replace(CONFIG, learn=True),
+    ]
+    assert len({CONFIG.digest(), *(config.digest() for config in changed)}) == 1 + len(changed)
+
+
+def test_players_are_canonical_and_checked():
+    assert canonical_players(["tracker( deadzone = 4.0 )", "cpu"]) == ("tracker(deadzone=4.0)", "cpu")
+    with pytest.raises(PlayerListError, match="at least two"):
+        canonical_players(["tracker"])
+    with pytest.raises(PlayerListError, match="more than once"):
+        canonical_players(["tracker", "random", "tracker()"])
+    with pytest.raises(UnknownAgentError, match="trackr"):
+        canonical_players(["trackr", "cpu"])
+    with pytest.raises(SpecError, match="no parameter"):
+        canonical_players(["tracker(speed=1)", "cpu"])

@@ -1,0 +1,139 @@
+"""The SQLite results store on real files: round trip, resume, config refusal, files it must not touch."""
+
+from __future__ import annotations
+
+import sqlite3
+from collections.abc import Iterator
+from dataclasses import replace
+from itertools import islice
+
+import pytest
+
+from tournaments.executors import play
+from tournaments.schedule import MatchTask, TournamentConfig, schedule
+from tournaments.store import ConfigMismatchError, MatchRecord, ResultStore, StoreError
+from tournaments.tournament import run_tournament
+
+CONFIG = TournamentConfig(("random", "tracker", "cpu"), games=1, seed=5, points_to_win=2, max_steps=2000, learn=False)
+
+
+class InProcess:
+    """Plays the real matches in this process, one after the other, and notes which it was given;
+    ``stop_after`` ends the run early, as a killed driver would."""
+
+    workers = 1
+
+    def __init__(self, stop_after: int | None = None) -> None:
+        self.stop_after = stop_after
+        self.given: list[MatchTask] = []
+
+    def run(self, tasks: list[MatchTask]) -> Iterator[MatchRecord]:
+        self.given = list(tasks)
+        return islice(map(play, tasks), self.stop_after)
+
+
+def stored(db) -> list[tuple]:
+    """Every stored match and its games, without wall times, in a fixed order."""
+    with ResultStore(db, readonly=True) as store:
+        (tournament,) = store.tournaments()
+        matches = store.matches(tournament.id)
+    rows = [
+        (m.right, m.left, m.seed, m.error, [(g.points, g.steps, g.truncated, g.stats) for g in m.games])
+        for m in matches
+    ]
+    return sorted(rows)
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory) -> list[tuple]:
+    db = tmp_path_factory.mktemp("full") / "full.db"
+    run_tournament(db, CONFIG, InProcess())
+    return stored(db)
+
+
+def test_match_round_trip(tmp_path):
+    task = schedule(CONFIG)[0]
+    played = play(task)
+    failed = MatchRecord("random(actions=7)", "cpu", 3, [], 0.25, "Traceback ...\nIndexError: boom")
+    with ResultStore(tmp_path / "r.db") as store:
+        tournament = store.start(CONFIG)
+        store.record(tournament.id, played)
+        store.record(tournament.id, failed)
+    with ResultStore(tmp_path / "r.db", readonly=True) as store:
+        assert store.tournaments() == [tournament]
+        assert tournament.config == CONFIG and tournament.config_hash == CONFIG.digest()
+        assert store.matches(tournament.id) == [played, failed]
+    assert len(played.games) == task.games and all(max(g.points.values()) == 2 for g in played.games)
+    with sqlite3.connect(tmp_path / "r.db") as db:
+        assert db.execute("PRAGMA journal_mode").fetchone() == ("wal",)
+        rewards = db.execute("SELECT game_reward, right_points - left_points FROM game").fetchall()
+        assert rewards and all(reward == difference for reward, difference in rewards)
+
+
+def test_a_match_cannot_be_stored_twice(tmp_path):
+    record = MatchRecord("random", "cpu", 1, [], 0.0, "failed")
+    with ResultStore(tmp_path / "r.db") as store:
+        tournament = store.start(CONFIG)
+        store.record(tournament.id, record)
+        with pytest.raises(StoreError, match="already recorded"):
+            store.record(tournament.id, record)
+        assert len(store.matches(tournament.id)) == 1
+
+
+def test_resume_plays_exactly_the_missing_matches(tmp_path, full_run):
+    db = tmp_path / "resumed.db"
+    run_tournament(db, CONFIG, InProcess(stop_after=2))
+    first_part = stored(db)
+    assert len(first_part) == 2
+    resumed = InProcess()
+    run_tournament(db, CONFIG, resumed)
+    done = {(row[0], row[1]) for row in first_part}
+    assert [task.key for task in resumed.given] == [task.key for task in schedule(CONFIG) if task.key not in done]
+    assert stored(db) == full_run
+    again = InProcess()
+    run_tournament(db, CONFIG, again)
+    assert again.given == [] and stored(db) == full_run
+
+
+def test_another_config_is_refused_and_new_keeps_the_old_tournament(tmp_path):
+    db = tmp_path / "r.db"
+    record = MatchRecord("random", "cpu", 1, [], 0.0, "failed")
+    with ResultStore(db) as store:
+        first = store.start(CONFIG)
+        store.record(first.id, record)
+    other = replace(CONFIG, games=2, seed=6)
+    with (
+        ResultStore(db) as store,
+        pytest.raises(ConfigMismatchError, match="games 2 here, 1 there; seed 6 here, 5 there"),
+    ):
+        store.start(other)
+    with ResultStore(db) as store:
+        assert store.tournaments() == [first]
+        second = store.start(other, new=True)
+        assert second.id == first.id + 1 and store.matches(second.id) == []
+        assert store.matches(first.id) == [record]
+        assert store.start(CONFIG) == first  # the same config resumes its own tournament
+        assert store.start(other) == second
+        assert store.tournament() == second
+
+
+def test_files_that_are_not_results_are_refused_untouched(tmp_path):
+    text = tmp_path / "notes.db"
+    text.write_text("not a database\n" * 100)
+    with pytest.raises(StoreError, match="not an SQLite results file"):
+        ResultStore(text)
+    assert text.read_text() == "not a database\n" * 100
+    foreign = tmp_path / "foreign.db"
+    with sqlite3.connect(foreign) as db:
+        db.execute("CREATE TABLE things (x)")
+    before = foreign.read_bytes()
+    with pytest.raises(StoreError, match="not an MPRL Arena results file"):
+        ResultStore(foreign)
+    assert foreign.read_bytes() == before
+    with pytest.raises(StoreError, match="does not exist"):
+        ResultStore(tmp_path / "missing" / "r.db")
+    with pytest.raises(StoreError, match="is a directory"):
+        ResultStore(tmp_path)
+    with pytest.raises(StoreError, match="no results file"):
+        ResultStore(tmp_path / "absent.db", readonly=True)
+    assert not (tmp_path / "absent.db").exists()
