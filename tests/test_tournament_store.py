@@ -21,8 +21,6 @@ class InProcess:
     """Plays the real matches in this process, one after the other, and notes which it was given;
     ``stop_after`` ends the run early, as a killed driver would."""
 
-    workers = 1
-
     def __init__(self, stop_after: int | None = None) -> None:
         self.stop_after = stop_after
         self.given: list[MatchTask] = []
@@ -88,7 +86,9 @@ def test_resume_plays_exactly_the_missing_matches(tmp_path, full_run):
     resumed = InProcess()
     run_tournament(db, CONFIG, resumed)
     done = {(row[0], row[1]) for row in first_part}
-    assert [task.key for task in resumed.given] == [task.key for task in schedule(CONFIG) if task.key not in done]
+    assert sorted(task.key for task in resumed.given) == sorted(
+        task.key for task in schedule(CONFIG) if task.key not in done
+    )
     assert stored(db) == full_run
     again = InProcess()
     run_tournament(db, CONFIG, again)

@@ -12,6 +12,7 @@ played it or what it played before.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import sys
 import threading
@@ -55,8 +56,6 @@ def play(task: MatchTask) -> MatchRecord:
 
 class Executor(Protocol):
     """Plays matches and yields their records as they finish."""
-
-    workers: int
 
     def run(self, tasks: list[MatchTask]) -> Iterator[MatchRecord]: ...
 
@@ -110,10 +109,10 @@ class RayExecutor:
         self.workers, self.address = workers, address
 
     def run(self, tasks: list[MatchTask]) -> Iterator[MatchRecord]:
-        try:
-            import ray
-        except ImportError as error:
-            raise BackendError("the ray backend needs Ray: pip install 'mprl-arena[ray]'") from error
+        if not tasks:
+            return
+        import ray
+
         started_here = not ray.is_initialized()
         if started_here:
             try:
@@ -132,9 +131,10 @@ class RayExecutor:
                 done, _ = ray.wait(list(pending), num_returns=1)
                 task = pending.pop(done[0])
                 try:
-                    yield ray.get(done[0])
+                    record = ray.get(done[0])
                 except ray.exceptions.RayError as error:  # the worker itself died (play() catches the rest)
-                    yield MatchRecord(task.right, task.left, task.seed, [], 0.0, f"{type(error).__name__}: {error}")
+                    record = MatchRecord(task.right, task.left, task.seed, [], 0.0, f"{type(error).__name__}: {error}")
+                yield record
         finally:
             if started_here:
                 ray.shutdown()
@@ -147,5 +147,7 @@ def make_executor(backend: str, workers: int, address: str | None = None) -> Exe
             raise BackendError("--address is for --backend ray")
         return LocalExecutor(workers)
     if backend == "ray":
+        if importlib.util.find_spec("ray") is None:
+            raise BackendError("the ray backend needs Ray: pip install 'mprl-arena[ray]'")
         return RayExecutor(workers, address)
     raise BackendError(f"unknown backend {backend!r}; known: {', '.join(BACKENDS)}")

@@ -2,7 +2,7 @@
 
 :func:`run_tournament` is the one entry point (``arena tournament`` and batch runs call it): it
 schedules every match (:mod:`tournaments.schedule`), skips those the results file already has,
-plays the rest on an executor (:mod:`tournaments.executors`) and commits each as it finishes
+plays the rest (longest first) on an executor (:mod:`tournaments.executors`) and commits each as it finishes
 (:mod:`tournaments.store`). :func:`tally` turns stored matches into standings, with Bradley–Terry
 ratings (:mod:`tournaments.ratings`), and a head-to-head table.
 
@@ -47,7 +47,8 @@ def run_tournament(
         finished = {match.key for match in store.matches(tournament.id)}
         if on_start is not None:
             on_start(tournament, len(finished), len(tasks))
-        for record in executor.run([task for task in tasks if task.key not in finished]):
+        todo = sorted((task for task in tasks if task.key not in finished), key=lambda task: -task.games)
+        for record in executor.run(todo):  # longest matches first: no worker idles at the end behind one
             store.record(tournament.id, record)
             if on_match is not None:
                 on_match(record)
