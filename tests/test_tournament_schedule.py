@@ -50,6 +50,7 @@ def test_match_seeds_derive_from_tournament_seed_and_pairing_only():
 
 def test_config_digest_is_stable_and_sees_every_field():
     assert CONFIG.digest() == TournamentConfig.from_dict(CONFIG.to_dict()).digest()
+    assert CONFIG.digest() == replace(CONFIG, players=PLAYERS[::-1]).digest()
     changed = [
         replace(CONFIG, players=PLAYERS[:3]),
         replace(CONFIG, games=4),

@@ -136,4 +136,7 @@ def test_files_that_are_not_results_are_refused_untouched(tmp_path):
         ResultStore(tmp_path)
     with pytest.raises(StoreError, match="no results file"):
         ResultStore(tmp_path / "absent.db", readonly=True)
+    (tmp_path / "empty.db").touch()
+    with pytest.raises(StoreError, match="holds no tournament"):
+        ResultStore(tmp_path / "empty.db", readonly=True)
     assert not (tmp_path / "absent.db").exists()

@@ -65,8 +65,10 @@ class TournamentConfig:
         return cls(**(data | {"players": tuple(data["players"])}))
 
     def digest(self) -> str:
-        """SHA-256 of the canonical JSON of the config: equal digests mean the same tournament."""
-        return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()
+        """SHA-256 of the canonical JSON of the config: equal digests mean the same tournament (the
+        players' order changes nothing: every match and its seed depend only on the pairing)."""
+        canonical = self.to_dict() | {"players": sorted(self.players)}
+        return hashlib.sha256(json.dumps(canonical, sort_keys=True).encode()).hexdigest()
 
 
 @dataclass(frozen=True)

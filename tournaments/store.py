@@ -128,7 +128,7 @@ class ResultStore:
         uri = f"{self.path.resolve().as_uri()}?mode={'ro' if readonly else 'rwc'}"
         self._db = sqlite3.connect(uri, uri=True)
         try:
-            self._check_format()
+            self._check_format(readonly)
             if not readonly:
                 self._db.execute("PRAGMA journal_mode = WAL")
                 self._db.executescript(f"BEGIN; PRAGMA application_id = {APPLICATION_ID}; {SCHEMA} COMMIT;")
@@ -136,7 +136,7 @@ class ResultStore:
             self._db.close()
             raise
 
-    def _check_format(self) -> None:
+    def _check_format(self, readonly: bool) -> None:
         try:
             application_id = self._db.execute("PRAGMA application_id").fetchone()[0]
             tables = self._db.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]
@@ -144,6 +144,8 @@ class ResultStore:
             raise StoreError(f"{self.path} is not an SQLite results file ({error})") from error
         if application_id != APPLICATION_ID and tables:
             raise StoreError(f"{self.path} is an SQLite database but not an MPRL Arena results file")
+        if readonly and not tables:
+            raise StoreError(f"{self.path} holds no tournament")
 
     def close(self) -> None:
         self._db.close()

@@ -24,6 +24,7 @@ from tournaments.tournament import load_report, run_tournament
 
 LATEST = 5  # results shown in the live view
 INTERRUPTED_EXIT_CODE = 130
+DEFAULT_WORKERS = os.cpu_count() or 1
 
 
 def _summary(match: MatchRecord) -> tuple[str, str]:
@@ -89,8 +90,7 @@ def tournament(
     db: Annotated[Path, typer.Option(help="SQLite results file: created, or resumed if it holds this tournament.")],
     games: Annotated[int, typer.Option(help="Games per side of every pair (a pair with cpu: 2×GAMES, cpu left).")] = 2,
     seed: Annotated[int, typer.Option(help="Tournament seed; every match's seed derives from it and the pairing.")] = 0,
-    workers: Annotated[int, typer.Option(help="Matches played at once (processes, or Ray CPUs).")] = os.cpu_count()
-    or 1,
+    workers: Annotated[int, typer.Option(help="Matches played at once (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
     backend: Annotated[str, typer.Option(help="Where matches run: 'local' (process pool) or 'ray'.")] = "local",
     address: Annotated[str | None, typer.Option(help="Ray cluster address (default: start a local Ray).")] = None,
     learn: Annotated[
@@ -128,7 +128,6 @@ def tournament(
         try:
             stored = run_tournament(db, config, executor, new, on_start=view.started, on_match=view.finished)
         except KeyboardInterrupt:
-            view.live.stop()
             console.print(
                 f"interrupted: finished matches are in {db}; rerun the same command to resume", soft_wrap=True
             )
