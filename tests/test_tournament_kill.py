@@ -40,6 +40,20 @@ def finished_matches(db: Path) -> int:
         return 0
 
 
+def children(pid: int) -> set[int]:
+    """The processes ``pid`` started (Linux /proc)."""
+    return {
+        int(child) for task in Path(f"/proc/{pid}/task").iterdir() for child in (task / "children").read_text().split()
+    }
+
+
+def running(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1][0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
 def test_sigkill_then_rerun_stores_what_an_uninterrupted_run_stores(tmp_path):
     env = os.environ | {"PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
     db = tmp_path / "killed.db"
@@ -49,6 +63,7 @@ def test_sigkill_then_rerun_stores_what_an_uninterrupted_run_stores(tmp_path):
     try:
         while finished_matches(db) == 0 and run.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
+        workers = children(run.pid)
     finally:
         run.kill()  # SIGKILL, as soon as the first match is committed
         run.wait()
@@ -56,6 +71,9 @@ def test_sigkill_then_rerun_stores_what_an_uninterrupted_run_stores(tmp_path):
     total = len(schedule(CONFIG))
     assert run.returncode == -signal.SIGKILL
     assert 1 <= len({row[1:3] for row in survived}) < total, "the kill did not land mid-tournament"
+    while any(map(running, workers)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert workers and not any(map(running, workers)), "the pool's processes outlived their killed driver"
 
     resumed = subprocess.run([*COMMAND, "--db", str(db)], cwd=tmp_path, env=env, capture_output=True, text=True)
     assert resumed.returncode == 0, resumed.stderr
