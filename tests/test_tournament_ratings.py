@@ -54,8 +54,8 @@ def test_draws_are_half_a_win_and_a_clean_sweep_stays_finite():
     assert split["a"].rating == pytest.approx(drawn["a"].rating, abs=1e-6)
     sweep = bradley_terry(["a", "b"], [Outcome("a", "b", 1.0)] * 10)
     assert 200 < sweep["a"].rating < 2000 and sweep["b"].rating == pytest.approx(-sweep["a"].rating)
-    alone = bradley_terry(["a", "b"], [Outcome("a", "b", 1.0)])
-    assert np.isnan(alone["a"].low) and alone["a"].rating > 0
+    alone = bradley_terry(["a", "b", "idle"], [Outcome("a", "b", 1.0)])
+    assert np.isnan(alone["a"].low) and alone["a"].rating > 0 and np.isnan(alone["idle"].rating)
 
 
 def game(right: int, left: int, truncated: bool = False) -> GameResult:

@@ -117,9 +117,11 @@ class RayExecutor:
         if started_here:
             try:
                 if self.address is None:
-                    ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False)
+                    ray.init(
+                        num_cpus=self.workers, include_dashboard=False, log_to_driver=False, logging_level="WARNING"
+                    )
                 else:
-                    ray.init(address=self.address, log_to_driver=False)
+                    ray.init(address=self.address, log_to_driver=False, logging_level="WARNING")
             except (ConnectionError, RuntimeError, ValueError) as error:
                 raise BackendError(
                     f"cannot start or reach Ray at {self.address or 'a local cluster'}: {error}"

@@ -42,7 +42,8 @@ class Outcome:
 
 @dataclass(frozen=True)
 class Rating:
-    """A player's rating on the Elo scale and its 95 % confidence interval (NaN with < 2 games)."""
+    """A player's rating on the Elo scale and its 95 % confidence interval (NaN for a player without
+    games; the interval is NaN when the whole tournament has fewer than 2 games)."""
 
     rating: float
     low: float
@@ -98,6 +99,5 @@ def bradley_terry(players: list[str], outcomes: list[Outcome], seed: int = 0) ->
             rng=np.random.default_rng(seed),
         ).confidence_interval
         low, high = interval.low, interval.high
-    return {
-        player: Rating(float(ELO_PER_LOGIT * estimate[i]), float(low[i]), float(high[i])) for player, i in index.items()
-    }
+    rating = np.where(np.isin(np.arange(len(players)), [*first, *second]), ELO_PER_LOGIT * estimate, np.nan)
+    return {player: Rating(float(rating[i]), float(low[i]), float(high[i])) for player, i in index.items()}

@@ -97,7 +97,7 @@ class Report:
     """A tournament's results so far."""
 
     tournament: StoredTournament
-    standings: list[Standing]  # best rating first
+    standings: list[Standing]  # best rating first, players without games last
     head_to_head: dict[tuple[str, str], Tally]  # (player, opponent) -> the player's games against it
     matches: list[MatchRecord]
     scheduled: int
@@ -161,7 +161,7 @@ def tally(tournament: StoredTournament, matches: list[MatchRecord]) -> Report:
         )
         for player in players
     ]
-    standings.sort(key=lambda standing: -standing.rating.rating)
+    standings.sort(key=lambda standing: (np.isnan(standing.rating.rating), -standing.rating.rating))
     return Report(tournament, standings, pairs, matches, len(schedule(tournament.config)))
 
 

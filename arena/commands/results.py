@@ -34,9 +34,9 @@ def standings_table(report: Report) -> Table:
         padding=(0, 1, 0, 0),
     )
     table.add_column("#", justify="right")
-    table.add_column("player", no_wrap=True)
+    table.add_column("player", overflow="fold")
     for column in ("rating", "CI", "W-D-L", "for", "against", "reward", "CI"):
-        table.add_column(column, justify="right", no_wrap=column in ("CI", "W-D-L"))
+        table.add_column(column, justify="right", no_wrap=True)
     with_stats = any(standing.stats for standing in report.standings)
     if with_stats:
         table.add_column("mean stats per game")
@@ -45,7 +45,7 @@ def standings_table(report: Report) -> Table:
         row = [
             str(rank),
             standing.player,
-            f"{rating.rating:.0f}",
+            "-" if math.isnan(rating.rating) else f"{rating.rating:.0f}",
             _interval(rating.low, rating.high),
             tally.record,
             str(tally.points_for),

@@ -63,7 +63,7 @@ class LiveView:
         if done:
             message = f"resuming tournament {tournament.id} in {self.db}: {done} of {total} matches already played"
         else:
-            message = f"tournament {tournament.id} in {self.db}: {total} matches"
+            message = f"tournament {tournament.id} in {self.db}: {total} match{'es' if total != 1 else ''}"
         console.print(message, soft_wrap=True)
         self.progress.update(self.task, total=total, completed=done)
         if console.is_terminal:
