@@ -93,6 +93,7 @@ def test_another_config_is_refused_until_new(played, tmp_path):
         (["--agents", "tracker,random,tracker"], ["tracker given more than once"]),
         (["--agents", "tracker"], ["at least two players"]),
         (["--agents", "tracker(speed=2),cpu"], ["no parameter 'speed'"]),
+        (["--agents", "tracker@missing.json,cpu"], ["cannot read checkpoint missing.json"]),
         (["--agents", AGENTS, "--games", "0"], ["--games must be at least 1"]),
         (["--agents", AGENTS, "--workers", "0"], ["--workers must be at least 1"]),
         (["--agents", AGENTS, "--backend", "slurm"], ["unknown backend 'slurm'"]),
