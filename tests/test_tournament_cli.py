@@ -82,7 +82,8 @@ def test_another_config_is_refused_until_new(played, tmp_path):
     with ResultStore(db, readonly=True) as store:
         first, second = store.tournaments()
         assert len(store.matches(first.id)) == 4 and len(store.matches(second.id)) == 1
-    assert "tournament 1:" in arena("results", db, "--tournament", "1").stdout
+    shown = arena("results", db, "--tournament", "1").stdout
+    assert "tournament 1:" in shown and "holds tournaments 1, 2" in " ".join(shown.split())
     refused(arena("results", db, "--tournament", "9"), "no tournament 9")
 
 

@@ -14,6 +14,7 @@ from rich.table import Table
 
 from arena.commands.common import check_output, console, user_errors, write_json, write_text
 from tournaments.match import MatchResult
+from tournaments.store import ResultStore
 from tournaments.tournament import Report, Standing, load_report
 
 
@@ -174,5 +175,9 @@ def results(
     check_output(csv_path, overwrite)
     with user_errors():
         report = load_report(db, tournament)
+        with ResultStore(db, readonly=True) as store:
+            held = [str(stored.id) for stored in store.tournaments()]
     print_report(report)
+    if len(held) > 1:
+        console.print(f"{db} holds tournaments {', '.join(held)}; --tournament N shows another", soft_wrap=True)
     write_outputs(report, json_path, csv_path)
