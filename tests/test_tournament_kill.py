@@ -40,11 +40,14 @@ def finished_matches(db: Path) -> int:
         return 0
 
 
-def children(pid: int) -> set[int]:
-    """The processes ``pid`` started (Linux /proc)."""
-    return {
-        int(child) for task in Path(f"/proc/{pid}/task").iterdir() for child in (task / "children").read_text().split()
-    }
+def descendants(pid: int) -> set[int]:
+    """The processes ``pid`` started, and theirs (Linux /proc)."""
+    try:
+        tasks = list(Path(f"/proc/{pid}/task").iterdir())
+        children = {int(child) for task in tasks for child in (task / "children").read_text().split()}
+    except FileNotFoundError:  # it ended meanwhile
+        return set()
+    return children.union(*map(descendants, children))
 
 
 def running(pid: int) -> bool:
@@ -63,7 +66,7 @@ def test_sigkill_then_rerun_stores_what_an_uninterrupted_run_stores(tmp_path):
     try:
         while finished_matches(db) == 0 and run.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
-        workers = children(run.pid)
+        workers = descendants(run.pid)
     finally:
         run.kill()  # SIGKILL, as soon as the first match is committed
         run.wait()

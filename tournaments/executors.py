@@ -20,7 +20,9 @@ import time
 import traceback
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from contextlib import suppress
 from multiprocessing import get_context
+from multiprocessing.connection import Connection
 from typing import Protocol
 
 from arena.errors import UserError
@@ -29,7 +31,9 @@ from tournaments.schedule import MatchTask
 from tournaments.store import MatchRecord
 
 BACKENDS = ("local", "ray")
-DRIVER_POLL_S = 0.5
+# What the fork server imports once so that no worker imports it again: the game and tournament code
+# with their libraries (numpy, scipy, the emulator).
+PRELOAD = ["tournaments.tournament"]
 
 
 class BackendError(UserError):
@@ -60,24 +64,26 @@ class Executor(Protocol):
     def run(self, tasks: list[MatchTask]) -> Iterator[MatchRecord]: ...
 
 
-def _start_worker(driver: int) -> None:
+def _start_worker(lifeline: Connection) -> None:
     """Set up a pool worker: one thread each (K workers on K cores: a player built on torch must not
     start a thread per core in every worker; Ray does the same), and exit as soon as the driver is
     gone, even killed by SIGKILL, instead of playing matches nobody will store."""
     os.environ["OMP_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
-    threading.Thread(target=_exit_with_driver, args=(driver,), daemon=True).start()
+    threading.Thread(target=_exit_with_driver, args=(lifeline,), daemon=True).start()
 
 
-def _exit_with_driver(driver: int) -> None:
-    while os.getppid() == driver:
-        time.sleep(DRIVER_POLL_S)
+def _exit_with_driver(lifeline: Connection) -> None:
+    # Only the driver holds the other end of the pipe, so reading it ends when the driver does.
+    with suppress(EOFError):
+        lifeline.recv()
     os._exit(1)
 
 
 class LocalExecutor:
-    """A pool of ``workers`` processes on this machine (fresh, spawned interpreters); with one worker,
+    """A pool of ``workers`` processes on this machine, forked from a fresh server process that
+    imported the game code once (no threads or state of this process reach them); with one worker,
     the matches are played in this process, one after the other (no pool to start, a debugger works)."""
 
     def __init__(self, workers: int) -> None:
@@ -88,7 +94,10 @@ class LocalExecutor:
         if workers <= 1:
             yield from map(play, tasks)
             return
-        with ProcessPoolExecutor(workers, get_context("spawn"), _start_worker, (os.getpid(),)) as pool:
+        context = get_context("forkserver")
+        context.set_forkserver_preload(PRELOAD)
+        lifeline, driver_end = context.Pipe(duplex=False)
+        with lifeline, driver_end, ProcessPoolExecutor(workers, context, _start_worker, (lifeline,)) as pool:
             pending: set[Future[MatchRecord]] = {pool.submit(play, task) for task in tasks}
             try:
                 while pending:
