@@ -2,10 +2,10 @@
 
 The same small round robin (real games, a fresh results file each time) is played by
 :func:`tournaments.tournament.run_tournament` with ``--workers 1`` (in this process) and
-``--workers 2`` (a pool of two spawned processes, its start-up included). Target: speed-up >= 1.8.
+``--workers 2`` (a pool of two processes, the start of the pool included). Target: speed-up >= 1.8.
 The load average is printed too: on a machine that other jobs share, two workers cannot get two cores.
 
-    .venv/bin/python benchmarks/tournament_scaling.py [--games 2] [--points 5] [--repeats 1]
+    .venv/bin/python benchmarks/tournament_scaling.py [--games 2] [--points 7] [--repeats 1]
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--agents", default=PLAYERS, help="comma-separated player specs")
     parser.add_argument("--games", type=int, default=2, help="games per side of every pair")
-    parser.add_argument("--points", type=int, default=5, help="points that win a game")
+    parser.add_argument("--points", type=int, default=7, help="points that win a game")
     parser.add_argument("--repeats", type=int, default=1, help="rounds (interleaved; the best of each is kept)")
     args = parser.parse_args()
     players = canonical_players(split_specs(args.agents))
