@@ -3,7 +3,9 @@
 The same small round robin (real games, a fresh results file each time) is played by
 :func:`tournaments.tournament.run_tournament` with ``--workers 1`` (in this process) and
 ``--workers 2`` (a pool of two processes, the start of the pool included). Target: speed-up >= 1.8.
-The load average is printed too: on a machine that other jobs share, two workers cannot get two cores.
+On a machine that other jobs share two workers cannot get two cores, so it also prints the load
+average and the machine's own ceiling at that moment: how much faster two copies of one match run
+side by side in two processes than one alone (2.0 on two free cores).
 
     .venv/bin/python benchmarks/tournament_scaling.py [--games 2] [--points 7] [--repeats 1]
 """
@@ -14,11 +16,13 @@ import argparse
 import os
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 
 from agents.spec import split_specs
-from tournaments.executors import LocalExecutor
-from tournaments.schedule import TournamentConfig, canonical_players, schedule
+from tournaments.executors import LocalExecutor, play
+from tournaments.schedule import MatchTask, TournamentConfig, canonical_players, schedule
 from tournaments.tournament import run_tournament
 
 PLAYERS = "random,tracker,tracker(deadzone=4.0),cpu"
@@ -29,6 +33,18 @@ def wall_time(config: TournamentConfig, workers: int) -> float:
         started = time.perf_counter()
         run_tournament(Path(folder) / "scaling.db", config, LocalExecutor(workers))
         return time.perf_counter() - started
+
+
+def ceiling(task: MatchTask) -> float:
+    """Two copies of ``task`` at once in two warm processes, against one alone in this process."""
+    started = time.perf_counter()
+    play(task)
+    alone = time.perf_counter() - started
+    with ProcessPoolExecutor(2, get_context("forkserver")) as pool:
+        list(pool.map(abs, range(2)))  # both processes started
+        started = time.perf_counter()
+        list(pool.map(play, [task, task]))
+        return 2 * alone / (time.perf_counter() - started)
 
 
 def main() -> None:
@@ -43,11 +59,14 @@ def main() -> None:
     tasks = schedule(config)
     print(f"{len(tasks)} matches, {sum(t.games for t in tasks)} games to {args.points}; {os.cpu_count()} CPUs")
     print(f"load average before: {os.getloadavg()[0]:.2f}")
+    longest = max(tasks, key=lambda task: task.games)
+    print(f"ceiling before: {ceiling(longest):.2f} (two copies of one match side by side vs one alone)")
     best: dict[int, float] = {}
     for _ in range(args.repeats):
         for workers in (1, 2):
             best[workers] = min(best.get(workers, float("inf")), wall_time(config, workers))
     print(f"load average after:  {os.getloadavg()[0]:.2f}")
+    print(f"ceiling after: {ceiling(longest):.2f}")
     for workers, seconds in best.items():
         print(f"--workers {workers}: {seconds:6.1f} s")
     print(f"speed-up: {best[1] / best[2]:.2f}  (target >= 1.8)")
