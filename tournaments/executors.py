@@ -31,9 +31,6 @@ from tournaments.schedule import MatchTask
 from tournaments.store import MatchRecord
 
 BACKENDS = ("local", "ray")
-# What the fork server imports once so that no worker imports it again: the game and tournament code
-# with their libraries (numpy, scipy, the emulator).
-PRELOAD = ["tournaments.tournament"]
 
 
 class BackendError(UserError):
@@ -62,6 +59,19 @@ class Executor(Protocol):
     """Plays matches and yields their records as they finish."""
 
     def run(self, tasks: list[MatchTask]) -> Iterator[MatchRecord]: ...
+
+
+def _preload() -> list[str]:
+    """What the fork server imports once so that no worker imports it again: the game and tournament
+    code with their libraries (numpy, scipy, the emulator) and, when the driver was run by name
+    (``arena ...`` runs ``arena.cli``), every module of its package it has imported (each worker
+    still re-runs the main module's own lines, as any spawned process does, but imports nothing)."""
+    main = getattr(sys.modules["__main__"], "__spec__", None)
+    if main is None:
+        return ["tournaments.tournament"]
+    package = main.name.partition(".")[0]
+    own = [name for name in list(sys.modules) if name.partition(".")[0] == package and name != main.name]
+    return ["tournaments.tournament", *own]
 
 
 def _start_worker(lifeline: Connection) -> None:
@@ -95,7 +105,7 @@ class LocalExecutor:
             yield from map(play, tasks)
             return
         context = get_context("forkserver")
-        context.set_forkserver_preload(PRELOAD)
+        context.set_forkserver_preload(_preload())
         lifeline, driver_end = context.Pipe(duplex=False)
         with lifeline, driver_end, ProcessPoolExecutor(workers, context, _start_worker, (lifeline,)) as pool:
             pending: set[Future[MatchRecord]] = {pool.submit(play, task) for task in tasks}
