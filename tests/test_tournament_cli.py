@@ -51,6 +51,7 @@ def test_tournament_prints_standings_and_writes_reports(played):
         ("random", "cpu"), ("random", "tracker"), ("tracker", "cpu"), ("tracker", "random")
     ]  # fmt: skip
     assert all(len(m["games"]) == (2 if m["left"] == "cpu" else 1) for m in report["matches"])
+    assert (folder / "t.csv").stat().st_mode & 0o044 == (folder / "t.db").stat().st_mode & 0o044  # like any new file
     standings = list(csv.DictReader((folder / "t.csv").open()))
     assert [row["player"] for row in standings] == [row["player"] for row in report["standings"]]
     games = {row["player"]: sum(int(row[k]) for k in ("wins", "draws", "losses")) for row in standings}

@@ -61,9 +61,13 @@ def check_output(path: Path | None, overwrite: bool = False) -> None:
 
 
 def write_text(path: Path, text: str) -> None:
-    """Write a file atomically: a temporary file beside it, renamed into place."""
+    """Write a file atomically: a temporary file beside it, renamed into place, with the permissions
+    a plain new file gets (the temporary file's own are private)."""
+    umask = os.umask(0)
+    os.umask(umask)
     with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}.", delete=False) as tmp:
         tmp.write(text)
+    os.chmod(tmp.name, 0o666 & ~umask)
     os.replace(tmp.name, path)
 
 
