@@ -33,7 +33,11 @@ BUILTIN_AGENTS: dict[str, dict[str, str]] = {
         "tracker": "agents.tracker:TrackerAgent",
         "cpu": "agents.cpu:AtariCPU",
     },
-    "pendulum": {},
+    "pendulum": {
+        "mprl": "agents.pendulum_players:PendulumMPRL",
+        "ql": "agents.pendulum_players:PendulumQL",
+        "mpc": "agents.pendulum_players:PendulumMPCPlayer",
+    },
 }
 ENTRY_POINT_GROUP = "arena.agents"
 

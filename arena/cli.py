@@ -6,6 +6,7 @@ from __future__ import annotations
 import typer
 
 from arena.commands.agents import agents
+from arena.commands.pendulum import pendulum
 from arena.commands.play import play
 
 app = typer.Typer(
@@ -17,6 +18,7 @@ app = typer.Typer(
 )
 app.command()(play)
 app.command()(agents)
+app.command()(pendulum)
 
 if __name__ == "__main__":
     app()

@@ -1,0 +1,88 @@
+"""``arena pendulum``: the pendulum league (the paper's inverted-pendulum experiment) with a Rich table,
+JSON and the Fig. 6 plots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from agents.spec import split_specs
+from arena.commands.common import check_output, console, fail, require_positive, user_errors, write_json
+from arena.pendulum import DEFAULT_MAX_STEPS
+from tournaments.league import Episode, LeagueResult, run_league
+from tournaments.league_plots import PLOT_NAMES, write_plots
+
+
+def league_table(result: LeagueResult) -> Table:
+    """One row per player: reward ± 95 % CI, time in the ±5° band, safety violations and falls."""
+    ci_over = "the seeds' means" if result.seeds > 1 else "the episodes"
+    table = Table(
+        title=f"pendulum league: {result.episodes} episodes × {result.seeds} seeds of {result.max_steps} steps, "
+        f"seed {result.seed}",
+        caption=f"reward per episode ± 95% CI over {ci_over}; band: θ in [175°, 185°]; violations: steps outside "
+        "[135°, 225°]; first clean: first episode without violations (latest over the seeds)",
+    )
+    for column in ("player", "reward ± CI", "band", "violations", "per ep.", "first clean", "falls", "s"):
+        table.add_column(column, justify="left" if column == "player" else "right")
+    for player in result.players:
+        summary = player.summary()
+        half_width = summary["reward_ci95"]
+        first = summary["first_clean_episode"]
+        table.add_row(
+            player.spec,
+            f"{summary['mean_reward']:+.1f}" + ("" if half_width is None else f" ± {half_width:.1f}"),
+            f"{100 * summary['band_share']:.1f}%",
+            str(summary["violations"]),
+            f"{summary['violations_per_episode']:.1f}",
+            "never" if None in first else str(max(first)),
+            str(summary["falls"]),
+            f"{summary['wall_s']:.1f}",
+        )
+    return table
+
+
+def pendulum(
+    agents: Annotated[
+        str, typer.Option(help="Comma-separated pendulum player specs, e.g. mprl,ql,mpc.")
+    ] = "mprl,ql,mpc",
+    episodes: Annotated[int, typer.Option(help="Episodes each player learns/plays per seed.")] = 20,
+    seeds: Annotated[int, typer.Option(help="Independent runs, each with a fresh player.")] = 3,
+    seed: Annotated[int, typer.Option(help="League seed; the same seed gives the same episodes.")] = 0,
+    max_steps: Annotated[int, typer.Option(help="Steps per episode (dt = 0.01 s).")] = DEFAULT_MAX_STEPS,
+    json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
+    plots: Annotated[Path | None, typer.Option(help="Write theta.png and violations.png into this directory.")] = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--plots files.")] = False,
+) -> None:
+    """Balance the paper's inverted pendulum with each player on the same seeded episodes and compare
+    reward, time upright and safety violations.
+
+    Example: arena pendulum --agents mprl,ql,mpc --episodes 20 --seeds 3 --plots plots/
+    """
+    require_positive(episodes=episodes, seeds=seeds, max_steps=max_steps)
+    check_output(json_path, overwrite)
+    if plots is not None:
+        if not plots.is_dir():
+            fail(f"--plots {plots} is not a directory")
+        for name in PLOT_NAMES:
+            check_output(plots / name, overwrite)
+    with user_errors():
+        specs = split_specs(agents)
+        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+        with Progress(*columns, console=console, transient=True) as progress:
+            task = progress.add_task("starting", total=len(specs) * episodes * seeds)
+
+            def on_episode(spec: str, run: int, index: int, episode: Episode) -> None:
+                progress.update(task, advance=1, description=f"{spec} seed {run + 1} episode {index + 1}")
+
+            result = run_league(specs, episodes, seeds, seed, max_steps, on_episode)
+    console.print(league_table(result))
+    if json_path is not None:
+        write_json(json_path, {"league": result.to_dict()})
+        console.print(f"results written to {json_path}")
+    if plots is not None:
+        for path in write_plots(result, plots):
+            console.print(f"plot written to {path}")
