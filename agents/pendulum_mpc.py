@@ -110,7 +110,7 @@ class PendulumMPC:
         self.lower[:4] = first
         self.upper[:4] = first
         self.solver.update(l=self.lower, u=self.upper)
-        result = self.solver.solve()
+        result = self.solver.solve(raise_error=False)  # an unsolved QP falls back to LQR below
         self.solves += 1
         if result.info.status_val == osqp.SolverStatus.OSQP_SOLVED:
             return float(result.x[self._dynamics_rows])

@@ -55,7 +55,7 @@ class SafetyTask(PendulumTask):
     def __init__(self, controller: str = "rule", env: CartPendulum | None = None) -> None:
         super().__init__(env)
         if controller not in CONTROLLERS:
-            raise UserError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
+            raise PlayerParameterError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
         self.mpc = PendulumMPC(self.env) if controller == "mpc" else None
 
     def model_action(self, observation: np.ndarray) -> int | None:
@@ -67,6 +67,16 @@ class SafetyTask(PendulumTask):
         return 0 if theta <= SAFE_BAND[0] else self.n_actions - 1  # the paper: left at ≤ 135°, right at ≥ 225°
 
 
+class PlayerParameterError(UserError, ValueError):
+    """A pendulum player's parameter out of range (α, γ, ε outside [0, 1], an unknown controller...)."""
+
+
+def _checked(alpha: float, gamma: float, epsilon: float) -> None:
+    for name, value in (("alpha", alpha), ("gamma", gamma), ("epsilon", epsilon)):
+        if not 0 <= value <= 1:
+            raise PlayerParameterError(f"{name} must be in [0, 1], got {value}")
+
+
 class PendulumQL(QLearningAgent):
     """Q-learning alone (eq. 2) on the discretised pendulum; learns from every step's ±1 reward."""
 
@@ -74,6 +84,7 @@ class PendulumQL(QLearningAgent):
     envs: ClassVar[tuple[str, ...]] = ("pendulum",)
 
     def __init__(self, alpha: float = 0.7, gamma: float = 0.7, epsilon: float = 0.0) -> None:
+        _checked(alpha, gamma, epsilon)
         super().__init__(PendulumTask(), alpha, gamma, epsilon)
 
 
@@ -92,6 +103,7 @@ class PendulumMPRL(MPRLAgent):
         epsilon: float = 0.0,
         controller: str = "rule",
     ) -> None:
+        _checked(alpha, gamma, epsilon)
         super().__init__(SafetyTask(controller), r_agree, r_disagree, alpha, gamma, epsilon)
 
 
@@ -104,7 +116,7 @@ class PendulumMPCPlayer(Agent):
     def __init__(self, horizon: int = 20, speed_weight: float = 0.1, angle_margin: float = 5.0) -> None:
         super().__init__()
         if horizon < 1 or speed_weight <= 0 or not 0 <= angle_margin < SAFE_BAND[1] - 180.0:
-            raise UserError("mpc needs horizon ≥ 1, speed_weight > 0 and angle_margin in [0, 45)")
+            raise PlayerParameterError("mpc needs horizon ≥ 1, speed_weight > 0 and angle_margin in [0, 45)")
         self.mpc = PendulumMPC(CartPendulum(), horizon, speed_weight=speed_weight, angle_margin=angle_margin)
 
     def reset(self, seed: int | None = None) -> None:

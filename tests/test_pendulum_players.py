@@ -1,0 +1,106 @@
+"""The pendulum players: Q-L's discretisation, MPRL's handover and shaping, the OSQP MPC."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents import registry
+from agents.base import Transition
+from agents.pendulum_mpc import PendulumMPC, linearise
+from agents.pendulum_players import ANGLE_EDGES, RATE_EDGES, PendulumTask, SafetyTask
+from arena.errors import UserError
+from arena.pendulum import RAD, CartPendulum, integrate, is_violation
+
+
+def observation(theta: float, rate: float = 0.0, x: float = 0.0, speed: float = 0.0) -> np.ndarray:
+    return np.array([theta, rate, x, speed], dtype=np.float32)
+
+
+def test_registry_knows_the_pendulum_players_and_their_parameters():
+    assert registry.names("pendulum") == ["mpc", "mprl", "ql"]
+    agent = registry.create("mprl(r_agree=0.3, r_disagree=-0.1, controller=mpc)", env="pendulum")
+    assert (agent.r_agree, agent.r_disagree) == (0.3, -0.1) and agent.task.mpc is not None
+    with pytest.raises(UserError, match="controller"):
+        registry.create("mprl(controller=pid)", env="pendulum")
+    with pytest.raises(UserError):
+        registry.create("ql(beta=1)", env="pendulum")
+
+
+def test_q_learning_state_bins_angle_rate_and_speed_level():
+    task = PendulumTask()
+    assert task.state(observation(130.0)) == (0, 6, 2)
+    assert task.state(observation(230.0, -500.0, 3.0, 3.9)) == (len(ANGLE_EDGES), 0, 4)
+    assert task.state(observation(180.5, 7.0, speed=-2.1)) == (7, 7, 1)
+    assert task.n_actions == 5 and len(task.state(observation(180.0))) == task.state_dim
+    assert len(RATE_EDGES) + 1 == 12
+
+
+def test_safety_rule_hands_over_outside_the_band_and_pushes_under_the_pole():
+    task = SafetyTask()
+    assert task.model_action(observation(136.0)) is None and task.model_action(observation(224.0)) is None
+    assert task.model_action(observation(135.0)) == 0  # full speed left (speeds[0] = -4 m/s)
+    assert task.model_action(observation(225.0, 300.0)) == 4  # full speed right
+
+
+def test_mprl_controller_acts_outside_q_learning_inside_and_shapes_q():
+    agent = registry.create("mprl(r_agree=0.5, r_disagree=-0.5)", env="pendulum")
+    agent.reset(0)
+    unsafe, next_unsafe = observation(130.0), observation(131.0, 50.0)
+    assert agent.act(unsafe) == 0  # the rule, whatever Q-L would do
+    state = agent.task.state(unsafe)
+    q_action = agent._previous.ql_action
+    agent.act(next_unsafe)  # the previous controller step is now shaped with r̄ or r̲
+    shaped = agent.q.values(state)[0]
+    expected = 0.7 * (0.5 if q_action == 0 else -0.5)
+    assert shaped == pytest.approx(expected)
+    agent.act(observation(180.0))
+    assert agent._previous.mpc_action is None  # inside the band Q-L acts
+    assert agent.stats()["mpc_share"] == pytest.approx(2 / 3)
+
+
+def test_mprl_learns_the_env_reward_on_q_learning_steps():
+    agent = registry.create("mprl", env="pendulum")
+    agent.reset(0)
+    inside = observation(180.0)
+    action = agent.act(inside)
+    agent.learn(Transition(inside, action, 1.0, observation(180.2), False, False))
+    assert agent.q.values(agent.task.state(inside))[action] == pytest.approx(0.7)
+
+
+def test_safety_rule_returns_a_slowly_falling_pole_into_the_band():
+    env, task = CartPendulum(), SafetyTask()
+    state, steps = (0.0, 0.0, 134.0 * RAD, -50.0 * RAD), 0
+    while (action := task.model_action(observation(state[2] / RAD, state[3] / RAD, state[0], state[1]))) is not None:
+        state, steps = integrate(state, env.speeds[action], env.speed_gain), steps + 1
+        assert steps < 100
+    assert steps > 0 and not is_violation(state[2] / RAD)
+
+
+def test_linear_model_has_the_upright_instability():
+    a, b = linearise(CartPendulum())
+    assert max(abs(np.linalg.eigvals(a))) > 1.02  # one unstable mode, e^(≈4.7 / s · 0.01 s)
+    assert b[1, 0] > 0 and b[3, 0] < 0  # speeding the cart up to the right tips the pole left (smaller θ)
+
+
+def test_mpc_equals_lqr_where_no_constraint_binds_and_saturates_far_out():
+    mpc = PendulumMPC(CartPendulum())
+    small = observation(181.0, 5.0, 0.1, 0.2)
+    z0 = np.array([0.1, 0.2, 1.0 * RAD, 5.0 * RAD])
+    assert mpc.speed(small) == pytest.approx(float(-(mpc.lqr_gain @ z0)[0]), abs=0.02)
+    assert mpc.speed(observation(140.0, -100.0)) == pytest.approx(-4.0, abs=1e-2)
+    assert mpc.fallbacks == 0 and mpc.solves == 2
+
+
+def test_mpc_player_balances_without_a_single_violation():
+    env, agent = CartPendulum(max_steps=1000), registry.create("mpc", env="pendulum")
+    for seed in range(2):
+        obs, _ = env.reset(seed=seed)
+        agent.reset(seed)
+        band = 0
+        for _ in range(1000):
+            obs, reward, _, truncated, info = env.step(agent.act(obs))
+            band += reward > 0
+        assert truncated and info["violations"] == 0 and info["falls"] == 0
+        assert band > 950
+        assert agent.stats() == {"qp_solves": 1000.0, "qp_fallbacks": 0.0}
