@@ -104,3 +104,22 @@ def test_mpc_player_balances_without_a_single_violation():
         assert truncated and info["violations"] == 0 and info["falls"] == 0
         assert band > 950
         assert agent.stats() == {"qp_solves": 1000.0, "qp_fallbacks": 0.0}
+
+
+def test_learned_q_table_round_trips_through_a_spec_checkpoint(tmp_path):
+    env, agent = CartPendulum(max_steps=200), registry.create("ql", env="pendulum")
+    obs, _ = env.reset(seed=3)
+    agent.reset(3)
+    for _ in range(200):
+        action = agent.act(obs)
+        next_obs, reward, terminated, truncated, _ = env.step(action)
+        agent.learn(Transition(obs, action, reward, next_obs, terminated, truncated))
+        obs = next_obs
+    path = tmp_path / "ql.npz"
+    agent.save(path)
+    loaded = registry.create(f"ql@{path}", env="pendulum")
+    assert len(loaded.q) == len(agent.q) > 10
+    states = list(agent.q._rows)
+    assert all(np.array_equal(agent.q.values(s), loaded.q.values(s)) for s in states)
+    with pytest.raises(UserError):
+        registry.create(f"mprl@{path}", env="pendulum")  # a Q-L table is not an MPRL checkpoint
