@@ -8,6 +8,8 @@ import typer
 from arena.commands.agents import agents
 from arena.commands.pendulum import pendulum
 from arena.commands.play import play
+from arena.commands.results import results
+from arena.commands.tournament import tournament
 
 app = typer.Typer(
     name="arena",
@@ -18,6 +20,8 @@ app = typer.Typer(
 )
 app.command()(play)
 app.command()(agents)
+app.command()(tournament)
+app.command()(results)
 app.command()(pendulum)
 
 if __name__ == "__main__":
