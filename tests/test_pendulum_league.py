@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sqlite3
 
 import pytest
 from typer.testing import CliRunner
@@ -10,6 +11,7 @@ from typer.testing import CliRunner
 from arena.cli import app
 from tournaments.league import LeagueError, mean_ci95, run_league
 from tournaments.league_plots import write_plots
+from tournaments.league_store import LeagueStore
 
 runner = CliRunner()
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -86,3 +88,29 @@ def test_arena_pendulum_bad_input_is_one_line_and_exit_code_2(args, message):
     result = runner.invoke(app, ["pendulum", "--episodes", "1", "--seeds", "1", "--max-steps", "10", *args])
     assert result.exit_code == 2
     assert message in result.output
+
+
+def test_league_is_stored_beside_tournaments_and_reads_back(tmp_path):
+    db = tmp_path / "results.sqlite"
+    args = ["pendulum", "--agents", "ql,mpc", "--episodes", "2", "--seeds", "2", "--max-steps", "100", "--db", str(db)]
+    for expected_id in (1, 2):  # a second league gets a new row; nothing is replaced
+        result = runner.invoke(app, args)
+        assert result.exit_code == 0, result.output
+        assert f"league {expected_id} stored" in result.output
+    with LeagueStore(db, readonly=True) as store:
+        assert [league.id for league in store.leagues()] == [1, 2]
+        assert store.tournaments() == []  # the tournament tables are there, and empty
+        stored = store.league(1)
+    rerun = run_league(["ql", "mpc"], episodes=2, seeds=2, max_steps=100)
+    assert [p.runs for p in stored.players] == [p.runs for p in rerun.players]
+    assert stored.player("ql").summary()["violations"] == rerun.player("ql").summary()["violations"]
+    with sqlite3.connect(db) as connection:
+        assert connection.execute("SELECT count(*) FROM league_episode").fetchone()[0] == 2 * 2 * 2 * 2
+
+
+def test_a_file_that_is_not_a_results_store_is_refused_before_the_league_runs(tmp_path):
+    other = tmp_path / "other.sqlite"
+    with sqlite3.connect(other) as connection:
+        connection.execute("CREATE TABLE mine (x)")
+    result = runner.invoke(app, ["pendulum", "--agents", "ql", "--episodes", "1", "--seeds", "1", "--db", str(other)])
+    assert result.exit_code == 2 and "not an MPRL Arena results file" in result.output

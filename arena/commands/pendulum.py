@@ -15,6 +15,7 @@ from arena.commands.common import check_output, console, fail, require_positive,
 from arena.pendulum import DEFAULT_MAX_STEPS
 from tournaments.league import Episode, LeagueResult, run_league
 from tournaments.league_plots import PLOT_NAMES, write_plots
+from tournaments.league_store import LeagueStore
 
 
 def league_table(result: LeagueResult) -> Table:
@@ -55,12 +56,13 @@ def pendulum(
     max_steps: Annotated[int, typer.Option(help="Steps per episode (dt = 0.01 s).")] = DEFAULT_MAX_STEPS,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
     plots: Annotated[Path | None, typer.Option(help="Write theta.png and violations.png into this directory.")] = None,
+    db: Annotated[Path | None, typer.Option(help="Also store the league in this SQLite results file.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--plots files.")] = False,
 ) -> None:
     """Balance the paper's inverted pendulum with each player on the same seeded episodes and compare
     reward, time upright and safety violations.
 
-    Example: arena pendulum --agents mprl,ql,mpc --episodes 20 --seeds 3 --plots plots/
+    Example: arena pendulum --agents mprl,ql,mpc --episodes 20 --seeds 3 --plots plots/ --db results.sqlite
     """
     require_positive(episodes=episodes, seeds=seeds, max_steps=max_steps)
     check_output(json_path, overwrite)
@@ -70,6 +72,8 @@ def pendulum(
         for name in PLOT_NAMES:
             check_output(plots / name, overwrite)
     with user_errors():
+        if db is not None:
+            LeagueStore(db).close()  # a bad --db fails before the league runs
         specs = split_specs(agents)
         columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
         with Progress(*columns, console=console, transient=True) as progress:
@@ -86,3 +90,7 @@ def pendulum(
     if plots is not None:
         for path in write_plots(result, plots):
             console.print(f"plot written to {path}")
+    if db is not None:
+        with user_errors(), LeagueStore(db) as store:
+            league_id = store.record_league(result)
+        console.print(f"league {league_id} stored in {db}")
