@@ -180,7 +180,7 @@ class CartPendulum(gym.Env[np.ndarray, int]):
         length = 2 * HALF_LENGTH * scale
         for limit in SAFE_BAND:
             end = (int(pivot[0] - length * math.sin(limit * RAD)), int(pivot[1] + length * math.cos(limit * RAD)))
-            cv2.line(frame, pivot, end, (0, 0, 220), 1, cv2.LINE_AA)
+            cv2.line(frame, pivot, end, (220, 60, 60), 1, cv2.LINE_AA)  # RGB: the safety limits in red
         tip = (int(pivot[0] - length * math.sin(theta)), int(pivot[1] + length * math.cos(theta)))
         colour = (200, 30, 30) if is_violation(theta / RAD) else (30, 120, 200)
         cv2.line(frame, pivot, tip, colour, 8, cv2.LINE_AA)
