@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from arena.pendulum import DT, REWARD_BAND, SAFE_BAND
 from tournaments.league import LeagueResult
@@ -47,6 +48,7 @@ def plot_violations(result: LeagueResult, path: Path) -> None:
     for player in result.players:
         counts = np.array([[e.violations for e in run] for run in player.runs], dtype=float)
         axis.plot(episodes, counts.mean(axis=0), marker="o", markersize=3, label=player.spec)
+    axis.xaxis.set_major_locator(MaxNLocator(integer=True))
     axis.set_xlabel("episode")
     axis.set_ylabel(f"safety violations (mean of {result.seeds} runs)")
     axis.set_title("steps with θ outside [135°, 225°] per episode")
