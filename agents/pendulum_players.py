@@ -7,6 +7,9 @@ Q-L's state (:class:`PendulumTask`) is three ints:
 * the bin of θ̇ with edges −200, −100, −50, −20, −5, 0, 5, 20, 50, 100, 200 °/s (12 bins);
 * the env speed level nearest to the cart's speed ẋ (the servo tracks the last command within a few steps).
 
+Every step is rewarded (±1), so Q-L learns on every step; a fall's reset is not an episode end (the env's
+episodes have a fixed length), so the update of the falling step bootstraps from the reset state.
+
 MPRL (:class:`PendulumMPRL`) is Algorithm 1 over :class:`SafetyTask`: the model is "available" when θ is
 outside the safe region, i.e. θ ≤ 135° or θ ≥ 225°, and then the controller acts: by default the paper's
 rule (``controller="rule"``: cart full speed left at ≤ 135°, full speed right at ≥ 225°), or with
@@ -31,6 +34,16 @@ from arena.pendulum import SAFE_BAND, CartPendulum
 ANGLE_EDGES = (135.0, 150.0, 160.0, 170.0, 175.0, 178.0, 180.0, 182.0, 185.0, 190.0, 200.0, 210.0, 225.0)
 RATE_EDGES = (-200.0, -100.0, -50.0, -20.0, -5.0, 0.0, 5.0, 20.0, 50.0, 100.0, 200.0)
 CONTROLLERS = ("rule", "mpc")
+
+
+class PlayerParameterError(UserError, ValueError):
+    """A pendulum player's parameter out of range (α, γ, ε outside [0, 1], an unknown controller...)."""
+
+
+def _checked(alpha: float, gamma: float, epsilon: float) -> None:
+    for name, value in (("alpha", alpha), ("gamma", gamma), ("epsilon", epsilon)):
+        if not 0 <= value <= 1:
+            raise PlayerParameterError(f"{name} must be in [0, 1], got {value}")
 
 
 class PendulumTask:
@@ -65,16 +78,6 @@ class SafetyTask(PendulumTask):
         if self.mpc is not None:
             return self.mpc.action(observation)
         return 0 if theta <= SAFE_BAND[0] else self.n_actions - 1  # the paper: left at ≤ 135°, right at ≥ 225°
-
-
-class PlayerParameterError(UserError, ValueError):
-    """A pendulum player's parameter out of range (α, γ, ε outside [0, 1], an unknown controller...)."""
-
-
-def _checked(alpha: float, gamma: float, epsilon: float) -> None:
-    for name, value in (("alpha", alpha), ("gamma", gamma), ("epsilon", epsilon)):
-        if not 0 <= value <= 1:
-            raise PlayerParameterError(f"{name} must be in [0, 1], got {value}")
 
 
 class PendulumQL(QLearningAgent):

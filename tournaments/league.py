@@ -6,7 +6,8 @@ Seeds: a league has a ``seed`` and ``seeds`` independent runs. Run ``s`` builds 
 spec and plays ``episodes`` episodes in order, learning as it goes (learning players keep their table
 from one episode to the next, as in the paper); episode ``e`` of run ``s`` is seeded with
 ``derive_seed(seed, "pendulum", s, e)`` for every player alike, so all players face the same initial
-perturbations, and the player is reset with ``derive_seed(episode_seed, "agent")``.
+perturbations (the resets after falls draw from the same seeded stream), and the player is reset with
+``derive_seed(episode_seed, "agent")``.
 
 Per player: mean reward per episode with a 95 % Student-t confidence interval (over the runs' mean
 rewards when there are at least two runs, else over the single run's episodes; ``ci_over`` says
@@ -149,7 +150,8 @@ class LeagueResult:
 
 
 def play_episode(env: CartPendulum, agent: Agent, seed: int, theta: list[float] | None = None) -> Episode:
-    """One episode; a training agent learns from every transition. Appends each step's θ to ``theta``."""
+    """One episode; a training agent learns from every transition. Appends each step's θ to ``theta``.
+    (The pendulum's own loop: :func:`tournaments.match.play_game` plays Pong's two sides to points.)"""
     observation, _ = env.reset(seed=seed)
     agent.reset(derive_seed(seed, "agent"))
     reward, band_steps = 0.0, 0
