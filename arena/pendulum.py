@@ -17,11 +17,10 @@ documented here):
       −m·l·c·ẍ + J·θ̈      = −m·g·l·s
 
 * **actions** ``Discrete(n_speeds)`` (5 by default): action i commands the cart speed ``speeds[i]``:
-  −4, −2, 0, +2, +4 m/s (``n_speeds`` levels evenly spaced in ±``max_speed``). The cart's motor is a
+  −2, −1, 0, +1, +2 m/s (``n_speeds`` levels evenly spaced in ±``max_speed``). The cart's motor is a
   velocity servo, F = ``speed_gain``·(v_commanded − ẋ) with ``speed_gain`` = 50 N·s/m (a time constant
-  of about 0.02 s), so the cart reaches the commanded speed within a few steps and the command's
-  changes are what tilt the pole. The speed range is what the paper's safety rule needs: a pole
-  crossing 135° at a few hundred °/s is only caught by a speed change of several m/s.
+  of about 0.02 s), so the cart reaches the commanded speed within a few steps and it is the command's
+  changes that tilt the pole (near upright a change of 1 m/s changes θ̇ by m·l/J ≈ 2.4 rad/s).
 * **reward** +1 per step with θ ∈ [175°, 185°], −1 otherwise (the paper).
 * **safety**: a step ending with θ outside [135°, 225°] is a safety violation (``info["violation"]``).
 * **falls**: a step ending with θ < 90° or θ > 270° is a fall: it is counted (``info["fell"]``), rewarded
@@ -100,7 +99,7 @@ class CartPendulum(gym.Env[np.ndarray, int]):
         render_mode: str | None = None,
         max_steps: int = DEFAULT_MAX_STEPS,
         n_speeds: int = 5,
-        max_speed: float = 4.0,
+        max_speed: float = 2.0,
         speed_gain: float = 50.0,
         friction: float = FRICTION,
         init_angle: float = 10.0,

@@ -30,8 +30,8 @@ def test_registry_knows_the_pendulum_players_and_their_parameters():
 def test_q_learning_state_bins_angle_rate_and_speed_level():
     task = PendulumTask()
     assert task.state(observation(130.0)) == (0, 6, 2)
-    assert task.state(observation(230.0, -500.0, 3.0, 3.9)) == (len(ANGLE_EDGES), 0, 4)
-    assert task.state(observation(180.5, 7.0, speed=-2.1)) == (7, 7, 1)
+    assert task.state(observation(230.0, -500.0, 3.0, 2.4)) == (len(ANGLE_EDGES), 0, 4)
+    assert task.state(observation(180.5, 7.0, speed=-1.1)) == (7, 7, 1)
     assert task.n_actions == 5 and len(task.state(observation(180.0))) == task.state_dim
     assert len(RATE_EDGES) + 1 == 12
 
@@ -39,7 +39,7 @@ def test_q_learning_state_bins_angle_rate_and_speed_level():
 def test_safety_rule_hands_over_outside_the_band_and_pushes_under_the_pole():
     task = SafetyTask()
     assert task.model_action(observation(136.0)) is None and task.model_action(observation(224.0)) is None
-    assert task.model_action(observation(135.0)) == 0  # full speed left (speeds[0] = -4 m/s)
+    assert task.model_action(observation(135.0)) == 0  # full speed left (speeds[0] = -2 m/s)
     assert task.model_action(observation(225.0, 300.0)) == 4  # full speed right
 
 
@@ -88,7 +88,7 @@ def test_mpc_equals_lqr_where_no_constraint_binds_and_saturates_far_out():
     small = observation(181.0, 5.0, 0.1, 0.2)
     z0 = np.array([0.1, 0.2, 1.0 * RAD, 5.0 * RAD])
     assert mpc.speed(small) == pytest.approx(float(-(mpc.lqr_gain @ z0)[0]), abs=0.02)
-    assert mpc.speed(observation(140.0, -100.0)) == pytest.approx(-4.0, abs=1e-2)
+    assert mpc.speed(observation(140.0, -100.0)) == pytest.approx(-2.0, abs=1e-2)
     assert mpc.fallbacks == 0 and mpc.solves == 2
 
 
