@@ -114,3 +114,10 @@ def test_bad_configuration_is_refused():
         CartPendulum(n_speeds=1)
     with pytest.raises(ValueError):
         CartPendulum(render_mode="human")
+
+
+def test_dynamics_are_mirror_symmetric():
+    state, mirrored = (0.3, 0.5, 2.9, 1.2), (-0.3, -0.5, 2 * math.pi - 2.9, -1.2)
+    for _ in range(50):
+        state, mirrored = integrate(state, 1.0, 50.0), integrate(mirrored, -1.0, 50.0)
+    assert mirrored == pytest.approx((-state[0], -state[1], 2 * math.pi - state[2], -state[3]), abs=1e-9)
