@@ -14,6 +14,12 @@ MPRL (:class:`PendulumMPRL`) is Algorithm 1 over :class:`SafetyTask`: the model 
 outside the safe region, i.e. θ ≤ 135° or θ ≥ 225°, and then the controller acts: by default the paper's
 rule (``controller="rule"``: cart full speed left at ≤ 135°, full speed right at ≥ 225°), or with
 ``controller="mpc"`` the linear MPC of :mod:`agents.pendulum_mpc`. Inside the region Q-L acts.
+
+``lookahead`` (seconds, default 0 = the paper's rule) moves the handover earlier, as Pong's handover
+uses the ball model's prediction: the controller takes over when the constant-rate prediction
+θ + θ̇·lookahead is outside the safe region, i.e. when the pole is about to leave it. Here the paper's
+handover acts too late for a speed-commanded cart to recover (benchmarks/pendulum_league.py):
+``mprl(controller=mpc,lookahead=0.7)`` is the configuration that keeps the pole in the band.
 """
 
 from __future__ import annotations
@@ -65,15 +71,19 @@ class PendulumTask:
 class SafetyTask(PendulumTask):
     """:class:`PendulumTask` plus the safety controller that takes over outside [135°, 225°]."""
 
-    def __init__(self, controller: str = "rule", env: CartPendulum | None = None) -> None:
+    def __init__(self, controller: str = "rule", lookahead: float = 0.0, env: CartPendulum | None = None) -> None:
         super().__init__(env)
         if controller not in CONTROLLERS:
             raise PlayerParameterError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
+        if lookahead < 0:
+            raise PlayerParameterError(f"lookahead must be ≥ 0 seconds, got {lookahead}")
         self.mpc = PendulumMPC(self.env) if controller == "mpc" else None
+        self.lookahead = lookahead
 
     def model_action(self, observation: np.ndarray) -> int | None:
         theta = float(observation[0])
-        if SAFE_BAND[0] < theta < SAFE_BAND[1]:
+        predicted = theta + self.lookahead * float(observation[1])  # θ̇ in °/s
+        if SAFE_BAND[0] < theta < SAFE_BAND[1] and SAFE_BAND[0] < predicted < SAFE_BAND[1]:
             return None
         if self.mpc is not None:
             return self.mpc.action(observation)
@@ -105,9 +115,10 @@ class PendulumMPRL(MPRLAgent):
         gamma: float = 0.7,
         epsilon: float = 0.0,
         controller: str = "rule",
+        lookahead: float = 0.0,
     ) -> None:
         _checked(alpha, gamma, epsilon)
-        super().__init__(SafetyTask(controller), r_agree, r_disagree, alpha, gamma, epsilon)
+        super().__init__(SafetyTask(controller, lookahead), r_agree, r_disagree, alpha, gamma, epsilon)
 
 
 class PendulumMPCPlayer(Agent):

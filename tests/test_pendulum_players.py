@@ -43,6 +43,16 @@ def test_safety_rule_hands_over_outside_the_band_and_pushes_under_the_pole():
     assert task.model_action(observation(225.0, 300.0)) == 4  # full speed right
 
 
+def test_lookahead_hands_over_when_the_pole_is_about_to_leave_the_band():
+    paper, early = SafetyTask(), SafetyTask(lookahead=0.7)
+    falling = observation(170.0, -100.0)  # 0.7 s at -100 °/s ends at 100°, outside [135°, 225°]
+    assert paper.model_action(falling) is None
+    assert early.model_action(falling) == 0
+    assert early.model_action(observation(170.0, 10.0)) is None  # calm: Q-L keeps the pole
+    with pytest.raises(UserError, match="lookahead"):
+        SafetyTask(lookahead=-1.0)
+
+
 def test_mprl_controller_acts_outside_q_learning_inside_and_shapes_q():
     agent = registry.create("mprl(r_agree=0.5, r_disagree=-0.5)", env="pendulum")
     agent.reset(0)
