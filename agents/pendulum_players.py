@@ -87,7 +87,8 @@ class SafetyTask(PendulumTask):
             return None
         if self.mpc is not None:
             return self.mpc.action(observation)
-        return 0 if theta <= SAFE_BAND[0] else self.n_actions - 1  # the paper: left at ≤ 135°, right at ≥ 225°
+        outside = theta if not SAFE_BAND[0] < theta < SAFE_BAND[1] else predicted  # where the pole is leaving
+        return 0 if outside <= SAFE_BAND[0] else self.n_actions - 1  # the paper: left at ≤ 135°, right at ≥ 225°
 
 
 class PendulumQL(QLearningAgent):
