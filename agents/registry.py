@@ -36,7 +36,11 @@ BUILTIN_AGENTS: dict[str, dict[str, str]] = {
         "ql": "agents.pong_learners:PongQL",
         "mprl": "agents.pong_learners:PongMPRL",
     },
-    "pendulum": {},
+    "pendulum": {
+        "mprl": "agents.pendulum_players:PendulumMPRL",
+        "ql": "agents.pendulum_players:PendulumQL",
+        "mpc": "agents.pendulum_players:PendulumMPCPlayer",
+    },
 }
 ENTRY_POINT_GROUP = "arena.agents"
 

@@ -7,7 +7,10 @@ import typer
 
 from arena.commands.agents import agents
 from arena.commands.experiment import experiment
+from arena.commands.pendulum import pendulum
 from arena.commands.play import play
+from arena.commands.results import results
+from arena.commands.tournament import tournament
 from arena.commands.train import train_command
 
 app = typer.Typer(
@@ -19,6 +22,9 @@ app = typer.Typer(
 )
 app.command()(play)
 app.command()(agents)
+app.command()(tournament)
+app.command()(results)
+app.command()(pendulum)
 app.command("train")(train_command)
 app.command()(experiment)
 
