@@ -33,8 +33,15 @@ BUILTIN_AGENTS: dict[str, dict[str, str]] = {
         "tracker": "agents.tracker:TrackerAgent",
         "cpu": "agents.cpu:AtariCPU",
         "dqn": "agents.dqn:DQNAgent",
+        "mpc": "agents.mpc:MPCAgent",
+        "ql": "agents.pong_learners:PongQL",
+        "mprl": "agents.pong_learners:PongMPRL",
     },
-    "pendulum": {},
+    "pendulum": {
+        "mprl": "agents.pendulum_players:PendulumMPRL",
+        "ql": "agents.pendulum_players:PendulumQL",
+        "mpc": "agents.pendulum_players:PendulumMPCPlayer",
+    },
 }
 ENTRY_POINT_GROUP = "arena.agents"
 

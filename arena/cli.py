@@ -6,7 +6,12 @@ from __future__ import annotations
 import typer
 
 from arena.commands.agents import agents
+from arena.commands.experiment import experiment
+from arena.commands.pendulum import pendulum
 from arena.commands.play import play
+from arena.commands.results import results
+from arena.commands.tournament import tournament
+from arena.commands.train import train_command
 from arena.commands.train_dqn import train_dqn
 
 app = typer.Typer(
@@ -18,6 +23,11 @@ app = typer.Typer(
 )
 app.command()(play)
 app.command()(agents)
+app.command()(tournament)
+app.command()(results)
+app.command()(pendulum)
+app.command("train")(train_command)
+app.command()(experiment)
 app.command()(train_dqn)
 
 if __name__ == "__main__":
