@@ -160,3 +160,14 @@ def test_train_command_writes_checkpoints_curve_and_metadata(tmp_path) -> None:
     registry.create(f"dqn@{out / 'dqn_best.pt'}")
     again = CliRunner().invoke(app, args)
     assert again.exit_code == 2 and "already exists" in again.output
+
+
+def test_arena_train_dqn_takes_steps_and_writes_the_same_outputs(tmp_path) -> None:
+    out = tmp_path / "run"
+    result = CliRunner().invoke(
+        app, ["train", "dqn", "--vs", "cpu", "--steps", "100", "--points", "1", "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    assert (out / "dqn_final.pt").is_file() and (out / "learning_curve.csv").is_file()
+    refused = CliRunner().invoke(app, ["train", "mprl", "--steps", "100", "--out", str(tmp_path / "other")])
+    assert refused.exit_code == 2 and "--steps is for dqn" in refused.output

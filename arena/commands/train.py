@@ -1,5 +1,7 @@
 """``arena train AGENT --vs OPPONENT``: online learning with a live running mean, then the learning curve
-(CSV + PNG) and the checkpoint in the output directory."""
+(CSV + PNG) and the checkpoint in the output directory. Tabular players learn over ``--episodes`` games;
+``dqn`` over ``--steps`` env steps (:func:`arena.commands.train_dqn.train_dqn`, whose hyperparameters
+``arena train-dqn`` exposes)."""
 
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from agents import registry
 from agents.spec import parse_spec
 from arena.commands.common import console, fail, require_positive, user_errors
+from arena.commands.train_dqn import train_dqn
 from tournaments.match import is_cpu
 from tournaments.plots import plot_curves
 from tournaments.training import EpisodeRecord, train, write_curve
@@ -23,6 +26,7 @@ def train_command(
     agent: Annotated[str, typer.Argument(help="Learning player spec (right paddle), e.g. mprl(h_y=6).")],
     vs: Annotated[str, typer.Option("--vs", help="Opponent spec (left paddle); 'cpu' for the Atari.")] = "cpu",
     episodes: Annotated[int, typer.Option(help="Episodes (games to --points) to learn over.")] = 50,
+    steps: Annotated[int | None, typer.Option(help="Env steps to learn over (dqn only; default 500000).")] = None,
     seed: Annotated[int, typer.Option(help="Seed; the same seed gives the same run.")] = 0,
     points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
     out: Annotated[Path, typer.Option(help="Directory for curve.csv, curve.png and agent.ckpt (must be new).")] = Path(
@@ -31,8 +35,17 @@ def train_command(
 ) -> None:
     """Let AGENT learn online against --vs for --episodes games; write the learning curve and checkpoint.
 
-    Example: arena train mprl --vs cpu --episodes 50 --seed 0 --out runs/mprl-s0
+    Examples: arena train mprl --vs cpu --episodes 50 --seed 0 --out runs/mprl-s0
+              arena train dqn --vs cpu --steps 300000 --seed 0 --out runs/dqn
     """
+    with user_errors():
+        if parse_spec(agent).name == "dqn":
+            if parse_spec(agent).params or parse_spec(agent).checkpoint:
+                fail("arena train dqn takes its settings as options; see arena train-dqn --help")
+            train_dqn(vs=vs, steps=500_000 if steps is None else steps, seed=seed, out=out, points=points)
+            return
+    if steps is not None:
+        fail("--steps is for dqn; tabular players learn over --episodes")
     require_positive(episodes=episodes, points=points)
     if out.exists():
         fail(f"{out} already exists; choose a new --out directory")
