@@ -13,7 +13,8 @@ Both envs give every player the same interface, that of the right-hand (green) p
   player sees it (the left player's is mirrored with the paddle colours swapped) and the paper's
   perception features (:mod:`arena.perception`) in the same egocentric frame;
 * each action is repeated for ``frame_skip`` frames (4, as PongDeterministic-v4) and the rewards
-  summed: +1 when the opponent misses, -1 when you miss;
+  summed: +1 when the opponent misses, -1 when you miss (one point per step at most: see
+  ``_Scoreboard.record``);
 * a game ends when a player reaches ``points_to_win`` (21) and is truncated after ``max_steps``
   agent steps so endless rallies end; ``info["truncated_by_step_cap"]`` says which happened.
 """
@@ -106,12 +107,20 @@ class _Scoreboard:
         self.points: dict[Side, int] = {"right": 0, "left": 0}
         self.steps = 0
 
-    def record(self, right_reward: float) -> None:
+    def record(self, emulator_reward: float) -> float:
+        """Count one step; returns the right player's reward: +1, −1 or 0.
+
+        A step of 4 frames holds at most one point, so only the sign of the emulator's reward counts. The
+        emulator's own reward is the change of the score difference, and after very long rallies the ROM
+        has been seen to reset the CPU's score (a +9 "reward" at step 16 303 of a game vs the CPU,
+        tests/test_pong.py), which would otherwise count as nine points."""
         self.steps += 1
-        if right_reward > 0:
-            self.points["right"] += int(right_reward)
-        elif right_reward < 0:
-            self.points["left"] += int(-right_reward)
+        reward = float(np.sign(emulator_reward))
+        if reward > 0:
+            self.points["right"] += 1
+        elif reward < 0:
+            self.points["left"] += 1
+        return reward
 
     @property
     def decided(self) -> bool:
@@ -188,7 +197,7 @@ class PongArena(ParallelEnv):
                 break
         self._frame = frames["first_0"]
         self.perception.update(self._frame)
-        self.scoreboard.record(right_reward)
+        right_reward = self.scoreboard.record(right_reward)
         terminated = game_over or self.scoreboard.decided
         truncated = self.scoreboard.capped
         rewards_out = {"right": right_reward, "left": -right_reward}
@@ -264,7 +273,7 @@ class PongVsCPU(gym.Env):
             emulator_action(int(action), self.serve, self.perception.ball_visible)
         )
         self.perception.update(self._frame)
-        self.scoreboard.record(float(reward))
+        reward = self.scoreboard.record(float(reward))
         terminated = bool(game_over) or self.scoreboard.decided
         return (
             self._observation(),

@@ -10,7 +10,7 @@ from pettingzoo.test import parallel_api_test
 
 from agents.tracker import TrackerAgent
 from arena.perception import PADDLE_VALUE, PongFeatures
-from arena.pong import DOWN, PADDLE_RGB, STAY, UP, PongArena, PongVsCPU, egocentric_frame
+from arena.pong import DOWN, PADDLE_RGB, STAY, UP, PongArena, PongVsCPU, _Scoreboard, egocentric_frame
 
 RAM_BALL_AND_PADDLES = [49, 50, 51, 54]
 
@@ -144,3 +144,10 @@ def test_invalid_configuration_is_refused():
         PongArena(points_to_win=0)
     with pytest.raises(ValueError):
         PongArena(frame_skip=0)
+
+
+def test_a_step_counts_at_most_one_point_whatever_the_emulator_reports():
+    board = _Scoreboard(points_to_win=21, max_steps=100)
+    assert board.record(9.0) == 1.0 and board.points == {"right": 1, "left": 0}  # a ROM score reset, seen vs cpu
+    assert board.record(-1.0) == -1.0 and board.record(0.0) == 0.0
+    assert board.points == {"right": 1, "left": 1} and board.steps == 3
