@@ -6,6 +6,7 @@ from __future__ import annotations
 import typer
 
 from arena.commands.agents import agents
+from arena.commands.batch import batch
 from arena.commands.play import play
 from arena.commands.results import results
 from arena.commands.tournament import tournament
@@ -21,6 +22,7 @@ app.command()(play)
 app.command()(agents)
 app.command()(tournament)
 app.command()(results)
+app.command()(batch)
 
 if __name__ == "__main__":
     app()

@@ -64,6 +64,7 @@ def write_text(path: Path, text: str) -> None:
     """Write a file atomically: a temporary file beside it, renamed into place."""
     with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}.", delete=False) as tmp:
         tmp.write(text)
+    os.chmod(tmp.name, 0o644)  # readable like any file (a temporary file is private), e.g. from a container's volume
     os.replace(tmp.name, path)
 
 

@@ -1,0 +1,34 @@
+"""``arena batch CONFIG.toml``: a declared evaluation run (tournaments and matches), resumable, with a report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from arena.commands.common import console, user_errors
+from tournaments.batch import load_config
+from tournaments.batch_run import REPORT, run_batch
+
+FAILED_EXIT_CODE = 1
+
+
+def batch(
+    config: Annotated[Path, typer.Argument(help="Batch config (TOML); see examples/batch.toml.")],
+    out: Annotated[Path | None, typer.Option(help="Output folder (default: the config's `out`).")] = None,
+) -> None:
+    """Run every job of a batch config and write OUT/results.sqlite, OUT/JOB.json, plots and OUT/report.html.
+
+    The whole config is checked before anything runs. Rerunning the same config with the same OUT resumes:
+    finished matches are kept, the rest are played. Exits with 1 if any match failed (the report lists them).
+
+    Example: arena batch examples/batch.toml --out out/batch
+    """
+    with user_errors():
+        loaded, text = load_config(config)
+        folder = out if out is not None else Path(loaded.out)
+        failed = run_batch(loaded, text, folder, f"Batch report: {config.name}", console.print)
+    if failed:
+        console.print(f"[red]{failed} match(es) failed[/]; see {folder / REPORT}")
+        raise typer.Exit(FAILED_EXIT_CODE)
