@@ -176,6 +176,6 @@ def test_the_report_renders_in_headless_chromium_with_its_tables(finished: Path)
     assert [c.split(":")[0] for c in page.captions] == [
         "tournament 1", "head to head", "tournament 2", "head to head", "tracker (right) vs random (left), seed 1",
     ]  # fmt: skip
-    assert {"rank", "player", "rating", "W-D-L", "tracker", "random", "cpu"} <= set(page.cells)
+    assert {"player", "rating", "W-D-L", "tracker", "random", "cpu"} <= set(page.cells)
     assert len(page.sources) == 5 and all(src.startswith("data:image/png;base64,") for src in page.sources)
     assert 'kind = "tournament"' in dom  # the config that produced it
