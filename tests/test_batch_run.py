@@ -179,3 +179,25 @@ def test_the_report_renders_in_headless_chromium_with_its_tables(finished: Path)
     assert {"player", "rating", "W-D-L", "tracker", "random", "cpu"} <= set(page.cells)
     assert len(page.sources) == 5 and all(src.startswith("data:image/png;base64,") for src in page.sources)
     assert 'kind = "tournament"' in dom  # the config that produced it
+
+
+def test_a_failing_match_is_reported_and_the_exit_code_is_1(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """One worker plays in this process, so the patched match loop is the one that runs."""
+
+    def broken_match(*_args: object, **_kwargs: object) -> None:
+        raise RuntimeError("the emulator broke")
+
+    monkeypatch.setattr("tournaments.executors.play_match", broken_match)
+    config = tmp_path / "batch.toml"
+    config.write_text(
+        '[[jobs]]\nkind = "tournament"\nname = "t"\nplayers = ["tracker", "cpu"]\npoints = 1\n'
+        '[[jobs]]\nkind = "play"\nname = "p"\nplayers = ["tracker", "random"]\npoints = 1\n'
+    )
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["batch", str(config), "--out", str(out)])
+    assert result.exit_code == 1
+    assert "2 match(es) failed" in result.stdout
+    assert not (out / "p.json").exists()  # a failed play job is played again by the next run
+    report = (out / "report.html").read_text()
+    assert "tracker vs cpu failed:\nTraceback" in report and "tracker vs random failed:\nTraceback" in report
+    assert report.count("RuntimeError: the emulator broke") == 2

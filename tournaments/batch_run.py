@@ -78,6 +78,10 @@ def _match_line(record: MatchRecord) -> str:
     return f"{record.right} vs {record.left}: {points['right']}-{points['left']} in {len(record.games)} games"
 
 
+def _failure(record: MatchRecord) -> str:
+    return f"{record.right} vs {record.left} failed:\n{record.error}"
+
+
 def run_tournament_job(job: TournamentJob, out: Path, executor: Executor, say: Say) -> tuple[Section, int]:
     """A round robin in the batch's store: resumed if the store has this tournament, started if not."""
     db = out / STORE
@@ -98,7 +102,7 @@ def run_tournament_job(job: TournamentJob, out: Path, executor: Executor, say: S
         _write_plot(out, f"{job.name}-ratings.png", Plot("ratings with 95 % intervals", ratings_figure(report))),
         _write_plot(out, f"{job.name}-head-to-head.png", Plot("head to head", head_to_head_figure(report))),
     ]
-    errors = [f"failed: {_match_line(match)}" for match in report.failed]
+    errors = [_failure(match) for match in report.failed]
     tables = [standings_table(report), head_to_head_table(report)]
     notes = [f"results: {STORE}, tournament {tournament.id}; {job.name}.json"]
     return Section(f"{job.name}: tournament", tables, plots, notes, errors), len(errors)
@@ -123,7 +127,7 @@ def run_play_job(job: PlayJob, out: Path, executor: Executor, say: Say) -> tuple
         (record,) = executor.run([task])
         say(f"{job.name}: {_match_line(record)}")
         if record.error is not None:
-            section.errors = [f"failed: {_match_line(record)}", record.error]
+            section.errors = [_failure(record)]
             return section, 1
         match = MatchResult(right, left, job.seed, record.games)
         write_json(path, {"job": job.model_dump(), "match": match.to_dict() | {"wall_s": record.wall_s}})

@@ -26,7 +26,7 @@ caption { caption-side: top; text-align: left; font-weight: 600; padding: .3rem 
 th, td { border: 1px solid #ccc; padding: .25rem .6rem; text-align: right; }
 th { background: #f2f2f2; } td:first-child, th:first-child { text-align: left; }
 tr.section-end td { border-bottom: 2px solid #888; }
-p.note { color: #555; font-size: .85rem; } p.error { color: #b00; }
+p.note { color: #555; font-size: .85rem; } pre.error { color: #b00; background: #fff4f4; }
 figure { margin: 1rem 0; } figcaption { color: #555; font-size: .85rem; }
 pre { background: #f6f6f6; padding: 1rem; overflow-x: auto; }
 """
@@ -48,7 +48,7 @@ class Section:
     tables: list[Table] = field(default_factory=list)
     plots: list[Plot] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
-    errors: list[str] = field(default_factory=list)
+    errors: list[str] = field(default_factory=list)  # shown preformatted: tracebacks keep their lines
 
 
 def _plain(cell: object) -> str:
@@ -87,7 +87,7 @@ def render_report(title: str, sections: list[Section], config_text: str, generat
     body = [f"<h1>{escape(title)}</h1>", f'<p class="note">arena {escape(__version__)}, {escape(generated_at)}</p>']
     for section in sections:
         body.append(f"<section><h2>{escape(section.title)}</h2>")
-        body += [f'<p class="error">{escape(error)}</p>' for error in section.errors]
+        body += [f'<pre class="error">{escape(error)}</pre>' for error in section.errors]
         body += [f'<p class="note">{escape(note)}</p>' for note in section.notes]
         body += [html_table(table) for table in section.tables]
         body += [_plot(plot) for plot in section.plots]
