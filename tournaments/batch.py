@@ -32,10 +32,10 @@ from typing import Annotated, Any, Literal
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from agents import registry
-from agents.spec import parse_spec
 from arena.errors import UserError
 from arena.pong import DEFAULT_MAX_STEPS
 from tournaments.match import is_cpu
+from tournaments.schedule import canonical_players
 
 JOB_KINDS = ("play", "tournament")
 JOB_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # a job's name is also the stem of its JSON file
@@ -48,7 +48,7 @@ class BatchConfigError(UserError, ValueError):
 def check_player(spec: str) -> str:
     """Build the player once, so a wrong name, parameter or checkpoint is refused before any game."""
     try:
-        registry.create(parse_spec(spec))
+        registry.create(spec)
     except UserError as error:
         raise ValueError(str(error)) from None
     return spec
@@ -88,15 +88,16 @@ class TournamentJob(_Job):
     """A round robin: every pair of distinct players meets in ``games`` games on each side."""
 
     kind: Literal["tournament"]
-    players: Annotated[list[Player], Field(min_length=2)]
+    players: list[Player]
 
     @field_validator("players")
     @classmethod
-    def _distinct(cls, players: list[str]) -> list[str]:
-        canonical = [str(parse_spec(spec)) for spec in players]
-        repeated = sorted({spec for spec in canonical if canonical.count(spec) > 1})
-        if repeated:
-            raise ValueError(f"listed more than once: {', '.join(repeated)}")
+    def _round_robin(cls, players: list[str]) -> list[str]:
+        """At least two players, none twice (the tournament's own rule)."""
+        try:
+            canonical_players(players)
+        except UserError as error:
+            raise ValueError(str(error)) from None
         return players
 
 
@@ -159,6 +160,8 @@ def _message(error: Any) -> str:
         problem = f"must be {_BOUNDS[kind]} {next(iter(ctx.values()))}, got {value!r}"
     elif kind == "too_short":
         problem = f"needs at least {ctx['min_length']}, got {ctx['actual_length']}"
+    elif kind == "too_long":
+        problem = f"takes at most {ctx['max_length']}, got {ctx['actual_length']}"
     elif kind == "string_pattern_mismatch" and where.endswith(".name"):
         problem = f"use letters, digits, '_', '.' and '-' only (it names a file), got {value!r}"
     elif kind == "value_error":
