@@ -10,15 +10,18 @@ from tournaments.report import Plot, Section, html_table, render_report
 def test_a_rich_table_becomes_an_escaped_html_table() -> None:
     table = Table(title="scores <1>", caption="a & b")
     table.add_column("player")
-    table.add_column("result")
+    table.add_column("result", justify="right")
     table.add_row("<script>alert(1)</script>", "[red]failed[/]")
     table.add_section()
     table.add_row("mean", "+1.00")
     html = html_table(table)
     assert "<caption>scores &lt;1&gt;</caption>" in html
-    assert "<thead><tr><th>player</th><th>result</th></tr></thead>" in html
-    assert '<tr class="section-end"><td>&lt;script&gt;alert(1)&lt;/script&gt;</td><td>failed</td></tr>' in html
-    assert "<tr><td>mean</td><td>+1.00</td></tr>" in html
+    assert '<thead><tr><th class="left">player</th><th class="right">result</th></tr></thead>' in html
+    assert (
+        '<tr class="section-end"><td class="left">&lt;script&gt;alert(1)&lt;/script&gt;</td>'
+        '<td class="right">failed</td></tr>'
+    ) in html
+    assert '<tr><td class="left">mean</td><td class="right">+1.00</td></tr>' in html
     assert '<p class="note">a &amp; b</p>' in html
 
 

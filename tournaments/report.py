@@ -23,8 +23,8 @@ body { font-family: system-ui, sans-serif; margin: 2rem auto; max-width: 72rem; 
 h1 { font-size: 1.6rem; } h2 { border-bottom: 1px solid #ccc; padding-bottom: .2rem; margin-top: 2.5rem; }
 table { border-collapse: collapse; margin: 1rem 0; font-size: .9rem; }
 caption { caption-side: top; text-align: left; font-weight: 600; padding: .3rem 0; }
-th, td { border: 1px solid #ccc; padding: .25rem .6rem; text-align: right; }
-th { background: #f2f2f2; } td:first-child, th:first-child { text-align: left; }
+th, td { border: 1px solid #ccc; padding: .25rem .6rem; }
+th { background: #f2f2f2; } .left { text-align: left; } .center { text-align: center; } .right { text-align: right; }
 tr.section-end td { border-bottom: 2px solid #888; }
 p.note { color: #555; font-size: .85rem; } pre.error { color: #b00; background: #fff4f4; }
 figure { margin: 1rem 0; } figcaption { color: #555; font-size: .85rem; }
@@ -58,16 +58,20 @@ def _plain(cell: object) -> str:
 
 
 def html_table(table: Table) -> str:
-    """A Rich table as an HTML table: same title (as caption), headers, rows and footnote."""
+    """A Rich table as an HTML table: same title (as caption), headers, rows, alignment and footnote."""
     columns = [list(column.cells) for column in table.columns]
+    aligns = [column.justify if column.justify in ("left", "center", "right") else "left" for column in table.columns]
     lines = ["<table>"]
     if table.title:
         lines.append(f"<caption>{_plain(table.title)}</caption>")
-    lines.append("<thead><tr>" + "".join(f"<th>{_plain(c.header)}</th>" for c in table.columns) + "</tr></thead>")
+    headers = "".join(f'<th class="{a}">{_plain(c.header)}</th>' for a, c in zip(aligns, table.columns, strict=True))
+    lines.append(f"<thead><tr>{headers}</tr></thead>")
     lines.append("<tbody>")
     for index, row in enumerate(table.rows):
         end = ' class="section-end"' if row.end_section else ""
-        cells = "".join(f"<td>{_plain(column[index])}</td>" for column in columns)
+        cells = "".join(
+            f'<td class="{a}">{_plain(column[index])}</td>' for a, column in zip(aligns, columns, strict=True)
+        )
         lines.append(f"<tr{end}>{cells}</tr>")
     lines.append("</tbody></table>")
     if table.caption:
