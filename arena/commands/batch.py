@@ -12,6 +12,12 @@ from tournaments.batch import load_config
 from tournaments.batch_run import REPORT, run_batch
 
 FAILED_EXIT_CODE = 1
+INTERRUPTED_EXIT_CODE = 130
+
+
+def _say(line: str) -> None:
+    """One progress line, never wrapped (logs of a container are read with grep)."""
+    console.print(line, soft_wrap=True, highlight=False)
 
 
 def batch(
@@ -28,7 +34,11 @@ def batch(
     with user_errors():
         loaded, text = load_config(config)
         folder = out if out is not None else Path(loaded.out)
-        failed = run_batch(loaded, text, folder, f"Batch report: {config.name}", console.print)
+        try:
+            failed = run_batch(loaded, text, folder, f"Batch report: {config.name}", _say)
+        except KeyboardInterrupt:
+            _say(f"interrupted: finished matches are in {folder}; rerun the same command to resume")
+            raise typer.Exit(INTERRUPTED_EXIT_CODE) from None
     if failed:
         console.print(f"[red]{failed} match(es) failed[/]; see {folder / REPORT}")
         raise typer.Exit(FAILED_EXIT_CODE)
