@@ -82,7 +82,8 @@ def test_another_config_is_refused_until_new(played, tmp_path):
     with ResultStore(db, readonly=True) as store:
         first, second = store.tournaments()
         assert len(store.matches(first.id)) == 4 and len(store.matches(second.id)) == 1
-    assert "tournament 1:" in arena("results", db, "--tournament", "1").stdout
+    shown = arena("results", db, "--tournament", "1").stdout
+    assert "tournament 1:" in shown and "holds tournaments 1, 2" in " ".join(shown.split())
     refused(arena("results", db, "--tournament", "9"), "no tournament 9")
 
 
@@ -93,6 +94,7 @@ def test_another_config_is_refused_until_new(played, tmp_path):
         (["--agents", "tracker,random,tracker"], ["tracker given more than once"]),
         (["--agents", "tracker"], ["at least two players"]),
         (["--agents", "tracker(speed=2),cpu"], ["no parameter 'speed'"]),
+        (["--agents", "tracker@missing.json,cpu"], ["cannot read checkpoint missing.json"]),
         (["--agents", AGENTS, "--games", "0"], ["--games must be at least 1"]),
         (["--agents", AGENTS, "--workers", "0"], ["--workers must be at least 1"]),
         (["--agents", AGENTS, "--backend", "slurm"], ["unknown backend 'slurm'"]),

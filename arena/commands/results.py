@@ -14,6 +14,7 @@ from rich.table import Table
 
 from arena.commands.common import check_output, console, user_errors, write_json, write_text
 from tournaments.match import MatchResult
+from tournaments.store import ResultStore
 from tournaments.tournament import Report, Standing, load_report
 
 
@@ -34,9 +35,9 @@ def standings_table(report: Report) -> Table:
         padding=(0, 1, 0, 0),
     )
     table.add_column("#", justify="right")
-    table.add_column("player", no_wrap=True)
+    table.add_column("player", overflow="fold")
     for column in ("rating", "CI", "W-D-L", "for", "against", "reward", "CI"):
-        table.add_column(column, justify="right", no_wrap=column in ("CI", "W-D-L"))
+        table.add_column(column, justify="right", no_wrap=True)
     with_stats = any(standing.stats for standing in report.standings)
     if with_stats:
         table.add_column("mean stats per game")
@@ -45,7 +46,7 @@ def standings_table(report: Report) -> Table:
         row = [
             str(rank),
             standing.player,
-            f"{rating.rating:.0f}",
+            "-" if math.isnan(rating.rating) else f"{rating.rating:.0f}",
             _interval(rating.low, rating.high),
             tally.record,
             str(tally.points_for),
@@ -174,5 +175,9 @@ def results(
     check_output(csv_path, overwrite)
     with user_errors():
         report = load_report(db, tournament)
+        with ResultStore(db, readonly=True) as store:
+            held = [str(stored.id) for stored in store.tournaments()]
     print_report(report)
+    if len(held) > 1:
+        console.print(f"{db} holds tournaments {', '.join(held)}; --tournament N shows another", soft_wrap=True)
     write_outputs(report, json_path, csv_path)
