@@ -9,6 +9,8 @@
 ARG BASE=python:3.11-slim
 
 FROM ${BASE} AS build
+# Marks the build stage's image, which a builder may keep as a cache (scripts/container-smoke.sh prunes it).
+LABEL org.mprl-arena.stage=build
 # The CPU build of torch; without this index pip picks the multi-GB CUDA wheel. Unused with a wheelhouse.
 ARG TORCH_INDEX=https://download.pytorch.org/whl/cpu
 ENV PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_CACHE_DIR=1

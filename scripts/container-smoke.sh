@@ -61,6 +61,7 @@ step "build $IMAGE from $BASE_IMAGE"
 time podman --runtime runc build --network host --build-arg BASE="$BASE_IMAGE" -t "$IMAGE" "$REPO" \
     >"$WORK/build.log" 2>&1 || { tail -30 "$WORK/build.log"; die "build failed; see $WORK/build.log"; }
 grep -q -- '--no-index --find-links /src/wheelhouse' "$WORK/build.log" || die "the build did not use the wheelhouse"
+podman image prune -f --filter label=org.mprl-arena.stage=build >/dev/null  # the build stage: 2 GB, never reused
 podman image inspect --format '{{.Size}}' "$IMAGE" | awk '{printf "image size %.2f GB\n", $1 / 1e9}'
 
 step "run the default command (arena batch /config/batch.toml --out /results) with --network none"
