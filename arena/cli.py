@@ -7,6 +7,7 @@ import typer
 
 from arena.commands.agents import agents
 from arena.commands.batch import batch
+from arena.commands.pendulum import pendulum
 from arena.commands.play import play
 from arena.commands.results import results
 from arena.commands.tournament import tournament
@@ -23,6 +24,7 @@ app.command()(agents)
 app.command()(tournament)
 app.command()(results)
 app.command()(batch)
+app.command()(pendulum)
 
 if __name__ == "__main__":
     app()
