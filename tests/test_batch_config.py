@@ -21,6 +21,10 @@ def play(**changes: object) -> dict[str, object]:
     return {"kind": "play", "name": "p", "players": ["tracker", "cpu"]} | changes
 
 
+def pendulum(**changes: object) -> dict[str, object]:
+    return {"kind": "pendulum", "name": "l", "players": ["mpc", "ql"]} | changes
+
+
 @pytest.mark.parametrize(
     ("document", "message"),
     [
@@ -35,7 +39,11 @@ def play(**changes: object) -> dict[str, object]:
         ({"jobs": [tournament(players=["tracker"])]}, "jobs[0].players: a tournament needs at least two"),
         ({"jobs": [play(players=["tracker", "random", "cpu"])]}, "jobs[0].players: takes at most 2, got 3"),
         ({"jobs": [play(players=["cpu", "tracker"])]}, "jobs[0].players: the Atari CPU always plays the left paddle"),
-        ({"jobs": [play(kind="league")]}, "jobs[0].kind: must be one of play, tournament, got 'league'"),
+        ({"jobs": [play(kind="league")]}, "jobs[0].kind: must be one of pendulum, play, tournament, got 'league'"),
+        ({"jobs": [pendulum(players=["mpc", "tracker"])]}, "jobs[0].players[1]: unknown pendulum agent 'tracker'"),
+        ({"jobs": [pendulum(players=["mpc", "mpc"])]}, "jobs[0].players: player mpc given more than once"),
+        ({"jobs": [pendulum(episodes=0)]}, "jobs[0].episodes: must be ≥ 1, got 0"),
+        ({"jobs": [pendulum(games=2)]}, "jobs[0].games: unknown key"),
         ({"jobs": [{"name": "x", "players": ["tracker", "cpu"]}]}, "jobs[0].kind: missing"),
         ({"jobs": [play(name="my job")]}, "jobs[0].name: use letters, digits"),
         ({"jobs": [play(), play()]}, "jobs: job names must be unique; repeated: p"),
@@ -68,7 +76,7 @@ def test_defaults_and_kinds() -> None:
 
 def test_the_example_config_is_valid() -> None:
     config, text = load_config(EXAMPLE)
-    assert [job.kind for job in config.jobs] == ["tournament", "play"]
+    assert [job.kind for job in config.jobs] == ["tournament", "play", "pendulum"]
     assert text == EXAMPLE.read_text()
 
 

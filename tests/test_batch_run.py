@@ -201,3 +201,21 @@ def test_a_failing_match_is_reported_and_the_exit_code_is_1(tmp_path: Path, monk
     report = (out / "report.html").read_text()
     assert "tracker vs cpu failed:\nTraceback" in report and "tracker vs random failed:\nTraceback" in report
     assert report.count("RuntimeError: the emulator broke") == 2
+
+
+def test_a_pendulum_league_is_stored_reported_and_resumed(tmp_path: Path) -> None:
+    text = '[[jobs]]\nkind = "pendulum"\nname = "league"\nplayers = ["mpc", "ql"]\n'
+    text += "episodes = 2\nseeds = 1\nmax_steps = 200\n"
+    out = tmp_path / "out"
+    assert batch(out, text)[0] == 0
+    league = json.loads((out / "league.json").read_text())["league"]
+    assert [player["spec"] for player in league["players"]] == ["mpc", "ql"]
+    assert all(len(player["runs"][0]) == 2 for player in league["players"])
+    assert sorted(p.name for p in (out / "plots" / "league").iterdir()) == ["theta.png", "violations.png"]
+    _, lines = batch(out, text)
+    assert "league: resumed: league 1 already in results.sqlite" in lines
+    with sqlite3.connect(out / "results.sqlite") as connection:
+        assert connection.execute("SELECT count(*) FROM league").fetchone() == (1,)
+    assert json.loads((out / "league.json").read_text())["league"]["players"] == league["players"]
+    report = (out / "report.html").read_text()
+    assert report.count("data:image/png;base64,") == 2 and "pendulum league: 2 episodes" in report

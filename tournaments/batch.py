@@ -19,6 +19,13 @@ Example (``examples/batch.toml`` is a complete one)::
     players = ["tracker", "cpu"]
     games = 3
 
+    [[jobs]]
+    kind = "pendulum"        # the pendulum league, like `arena pendulum`
+    name = "league"
+    players = ["mprl", "ql", "mpc"]
+    episodes = 20
+    seeds = 3
+
 Every mistake is reported with the key it concerns, e.g. ``jobs[1].games: must be ≥ 1, got 0``.
 Unknown keys are refused, so a misspelt option cannot be silently ignored.
 """
@@ -33,11 +40,12 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationErr
 
 from agents import registry
 from arena.errors import UserError
+from arena.pendulum import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEPS
 from arena.pong import DEFAULT_MAX_STEPS
 from tournaments.match import is_cpu
 from tournaments.schedule import canonical_players
 
-JOB_KINDS = ("play", "tournament")
+JOB_KINDS = ("pendulum", "play", "tournament")
 JOB_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # a job's name is also the stem of its JSON file
 
 
@@ -45,24 +53,28 @@ class BatchConfigError(UserError, ValueError):
     """A batch config that cannot be read or does not follow the schema."""
 
 
-def check_player(spec: str) -> str:
+def check_player(spec: str, env: str = "pong") -> str:
     """Build the player once, so a wrong name, parameter or checkpoint is refused before any game."""
     try:
-        registry.create(spec)
+        registry.create(spec, env)
     except UserError as error:
         raise ValueError(str(error)) from None
     return spec
 
 
 Player = Annotated[str, AfterValidator(check_player)]
+PendulumPlayer = Annotated[str, AfterValidator(lambda spec: check_player(spec, "pendulum"))]
 
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
 
 
-class _Job(_Strict):
+class _Named(_Strict):
     name: Annotated[str, Field(pattern=JOB_NAME_PATTERN)]
+
+
+class _Job(_Named):
     games: Annotated[int, Field(ge=1)] = 1
     seed: int = 0
     points: Annotated[int, Field(ge=1)] = 21
@@ -101,7 +113,26 @@ class TournamentJob(_Job):
         return players
 
 
-Job = Annotated[PlayJob | TournamentJob, Field(discriminator="kind")]
+class PendulumJob(_Named):
+    """The pendulum league (:func:`tournaments.league.run_league`): every player on the same seeded episodes."""
+
+    kind: Literal["pendulum"]
+    players: Annotated[list[PendulumPlayer], Field(min_length=1)]
+    episodes: Annotated[int, Field(ge=1)] = 20
+    seeds: Annotated[int, Field(ge=1)] = 3
+    seed: int = 0
+    max_steps: Annotated[int, Field(ge=1)] = PENDULUM_MAX_STEPS
+
+    @field_validator("players")
+    @classmethod
+    def _distinct(cls, players: list[str]) -> list[str]:
+        repeated = sorted({spec for spec in players if players.count(spec) > 1})
+        if repeated:
+            raise ValueError(f"player {', '.join(repeated)} given more than once")
+        return players
+
+
+Job = Annotated[PendulumJob | PlayJob | TournamentJob, Field(discriminator="kind")]
 
 
 class BatchConfig(_Strict):
@@ -115,7 +146,7 @@ class BatchConfig(_Strict):
 
     @field_validator("jobs")
     @classmethod
-    def _unique_names(cls, jobs: list[PlayJob | TournamentJob]) -> list[PlayJob | TournamentJob]:
+    def _unique_names(cls, jobs: list[Job]) -> list[Job]:
         names = [job.name for job in jobs]
         repeated = sorted({name for name in names if names.count(name) > 1})
         if repeated:

@@ -4,12 +4,13 @@ The output folder::
 
     OUT/batch.toml        the config that filled the folder; a rerun with other jobs is refused
     OUT/results.sqlite    the tournament store (tournaments.store) with every tournament job's matches
-    OUT/JOB.json          each job's results: a tournament's report, or a play job's match
-    OUT/plots/JOB-*.png   the figures, also embedded in the report
+    OUT/JOB.json          each job's results: a tournament's report, a play job's match, a league
+    OUT/plots/JOB-*.png   the figures, also embedded in the report (a league's in OUT/plots/JOB/)
     OUT/report.html       the self-contained report (tournaments.report)
 
 Rerunning the same config resumes: a tournament job skips the matches the store already has
-(:func:`tournaments.tournament.run_tournament`), a play job whose JSON exists is read back. The JSON
+(:func:`tournaments.tournament.run_tournament`), a play job whose JSON exists is read back, and so
+is a pendulum league the store already holds (leagues are stored whole, when they end). The JSON
 files, plots and report are views of the results and are written again on every run.
 """
 
@@ -23,11 +24,15 @@ from pathlib import Path
 
 from agents.spec import parse_spec
 from arena.commands.common import write_json, write_text
+from arena.commands.pendulum import league_table
 from arena.commands.play import results_table
 from arena.commands.results import head_to_head_table, report_to_dict, standings_table
 from arena.errors import UserError
-from tournaments.batch import BatchConfig, PlayJob, TournamentJob, parse_config
+from tournaments.batch import BatchConfig, PendulumJob, PlayJob, TournamentJob, parse_config
 from tournaments.executors import Executor, make_executor
+from tournaments.league import run_league
+from tournaments.league_plots import PLOT_NAMES, write_plots
+from tournaments.league_store import LeagueStore
 from tournaments.match import GameResult, MatchResult
 from tournaments.plots import game_rewards_figure, head_to_head_figure, ratings_figure
 from tournaments.report import Plot, Section, write_report
@@ -39,6 +44,11 @@ CONFIG_COPY = "batch.toml"
 STORE = "results.sqlite"
 REPORT = "report.html"
 PLOTS = "plots"
+
+LEAGUE_CAPTIONS = {
+    "theta.png": "θ over the first run's episodes (the paper's Fig. 6)",
+    "violations.png": "safety violations per episode",
+}
 
 Say = Callable[[str], None]
 
@@ -138,6 +148,35 @@ def run_play_job(job: PlayJob, out: Path, executor: Executor, say: Say) -> tuple
     return section, 0
 
 
+def run_pendulum_job(job: PendulumJob, out: Path, say: Say) -> tuple[Section, int]:
+    """A pendulum league, played in this process and stored in the batch's results file when it ends;
+    read back if the file already holds a league with this config."""
+    db = out / STORE
+    config = {"agents": job.players, "episodes": job.episodes, "seeds": job.seeds, "seed": job.seed,
+              "max_steps": job.max_steps}  # fmt: skip
+    plots = out / PLOTS / job.name
+    with LeagueStore(db) as store:
+        stored = [league.id for league in store.leagues() if {k: league.config[k] for k in config} == config]
+        result = store.league(stored[-1]) if stored else None
+    if result is not None:
+        say(f"{job.name}: resumed: league {stored[-1]} already in {STORE}")
+    else:
+        say(f"{job.name}: pendulum league, {len(job.players)} players × {job.seeds} seeds × {job.episodes} episodes")
+        result = run_league(job.players, job.episodes, job.seeds, job.seed, job.max_steps)
+        with LeagueStore(db) as store:
+            stored = [store.record_league(result)]
+        plots.mkdir(exist_ok=True)
+        write_plots(result, plots)  # θ traces are not stored: the figures are drawn once, when the league is played
+    write_json(out / f"{job.name}.json", {"job": job.model_dump(), "league": result.to_dict()})
+    figures = [
+        Plot(LEAGUE_CAPTIONS.get(name, name), path.read_bytes())
+        for name in PLOT_NAMES
+        if (path := plots / name).is_file()
+    ]
+    notes = [f"results: {STORE}, league {stored[-1]}; {job.name}.json"]
+    return Section(f"{job.name}: pendulum league", [league_table(result)], figures, notes), 0
+
+
 def run_batch(config: BatchConfig, config_text: str, out: Path, title: str, say: Say = print) -> int:
     """Run (or resume) every job, write the report, and return how many matches failed."""
     prepare_output(out, config, config_text)
@@ -146,6 +185,8 @@ def run_batch(config: BatchConfig, config_text: str, out: Path, title: str, say:
     for job in config.jobs:
         if isinstance(job, TournamentJob):
             section, job_failed = run_tournament_job(job, out, executor, say)
+        elif isinstance(job, PendulumJob):
+            section, job_failed = run_pendulum_job(job, out, say)
         else:
             section, job_failed = run_play_job(job, out, executor, say)
         sections.append(section)
