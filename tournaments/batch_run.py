@@ -29,12 +29,12 @@ from arena.commands.play import results_table
 from arena.commands.results import head_to_head_table, report_to_dict, standings_table
 from arena.errors import UserError
 from tournaments.batch import BatchConfig, PendulumJob, PlayJob, TournamentJob, parse_config
+from tournaments.batch_plots import game_rewards_figure, head_to_head_figure, ratings_figure
 from tournaments.executors import Executor, make_executor
 from tournaments.league import run_league
 from tournaments.league_plots import PLOT_NAMES, write_plots
 from tournaments.league_store import LeagueStore
 from tournaments.match import GameResult, MatchResult
-from tournaments.plots import game_rewards_figure, head_to_head_figure, ratings_figure
 from tournaments.report import Plot, Section, write_report
 from tournaments.schedule import MatchTask, TournamentConfig, canonical_players
 from tournaments.store import MatchRecord, ResultStore, StoredTournament

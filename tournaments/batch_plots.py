@@ -1,5 +1,5 @@
-"""The figures of a batch report, as PNG bytes: ratings with their intervals, the head-to-head matrix,
-and the game reward of a match game by game (its learning curve when players learn).
+"""The figures of a batch report (``arena batch``), as PNG bytes: ratings with their intervals, the
+head-to-head matrix, and the game reward of a match game by game (its learning curve when players learn).
 
 Figures are built with :class:`matplotlib.figure.Figure` directly (no pyplot, no display, no global
 state), so they can be drawn in any process, a container included.
