@@ -7,10 +7,12 @@ import typer
 
 from arena.commands.agents import agents
 from arena.commands.batch import batch
+from arena.commands.experiment import experiment
 from arena.commands.pendulum import pendulum
 from arena.commands.play import play
 from arena.commands.results import results
 from arena.commands.tournament import tournament
+from arena.commands.train import train_command
 
 app = typer.Typer(
     name="arena",
@@ -25,6 +27,8 @@ app.command()(tournament)
 app.command()(results)
 app.command()(batch)
 app.command()(pendulum)
+app.command("train")(train_command)
+app.command()(experiment)
 
 if __name__ == "__main__":
     app()
