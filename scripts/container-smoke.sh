@@ -58,6 +58,7 @@ print("\n".join([*project["build-system"]["requires"], "wheel", *project["projec
 echo "$(find "$WHEELHOUSE" -name '*.whl' | wc -l) wheels, $(du -sh "$WHEELHOUSE" | cut -f1)"
 
 step "build $IMAGE from $BASE_IMAGE"
+podman rmi --ignore "$IMAGE" >/dev/null  # the previous run's image would stay behind untagged (1.8 GB)
 time podman --runtime runc build --network host --build-arg BASE="$BASE_IMAGE" -t "$IMAGE" "$REPO" \
     >"$WORK/build.log" 2>&1 || { tail -30 "$WORK/build.log"; die "build failed; see $WORK/build.log"; }
 grep -q -- '--no-index --find-links /src/wheelhouse' "$WORK/build.log" || die "the build did not use the wheelhouse"
