@@ -13,6 +13,7 @@ from arena.commands.play import play
 from arena.commands.results import results
 from arena.commands.tournament import tournament
 from arena.commands.train import train_command
+from arena.commands.train_dqn import train_dqn
 
 app = typer.Typer(
     name="arena",
@@ -29,6 +30,7 @@ app.command()(batch)
 app.command()(pendulum)
 app.command("train")(train_command)
 app.command()(experiment)
+app.command()(train_dqn)
 
 if __name__ == "__main__":
     app()
