@@ -6,6 +6,7 @@ from __future__ import annotations
 import typer
 
 from arena.commands.agents import agents
+from arena.commands.batch import batch
 from arena.commands.experiment import experiment
 from arena.commands.pendulum import pendulum
 from arena.commands.play import play
@@ -25,6 +26,7 @@ app.command()(play)
 app.command()(agents)
 app.command()(tournament)
 app.command()(results)
+app.command()(batch)
 app.command()(pendulum)
 app.command("train")(train_command)
 app.command()(experiment)
