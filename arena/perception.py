@@ -58,7 +58,7 @@ class PongFeatures:
     @classmethod
     def from_array(cls, vector: np.ndarray) -> PongFeatures:
         """The features of an observation's ``"features"`` vector (:meth:`PongPerception.features_array`)."""
-        bx, by, vx, vy, visible, paddle, opponent = (float(v) for v in vector)
+        bx, by, vx, vy, visible, paddle, opponent = vector.tolist()
         return cls(bx, by, vx, vy, visible >= 0.5, paddle, opponent)
 
 
