@@ -7,7 +7,7 @@ On a machine that other jobs share two workers cannot get two cores, so it also 
 average and the machine's own ceiling at that moment: how much faster two copies of one match run
 side by side in two processes than one alone (2.0 on two free cores).
 
-    .venv/bin/python benchmarks/tournament_scaling.py [--games 2] [--points 7] [--repeats 1]
+    .venv/bin/python benchmarks/tournament_scaling.py [--games 2] [--points 5] [--repeats 2]
 """
 
 from __future__ import annotations
@@ -25,7 +25,9 @@ from tournaments.executors import LocalExecutor, play
 from tournaments.schedule import MatchTask, TournamentConfig, canonical_players, schedule
 from tournaments.tournament import run_tournament
 
-PLAYERS = "random,tracker,tracker(deadzone=4.0),cpu"
+# Six players, 25 matches: with only a handful of matches the longest one bounds the two-worker time and the
+# benchmark measures match granularity rather than the executor (4 players, 9 matches: 1.63 on this machine).
+PLAYERS = "random,tracker,cpu,tracker(deadzone=4.0),tracker(deadzone=8.0),random(actions=2)"
 
 
 def wall_time(config: TournamentConfig, workers: int) -> float:
@@ -51,8 +53,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--agents", default=PLAYERS, help="comma-separated player specs")
     parser.add_argument("--games", type=int, default=2, help="games per side of every pair")
-    parser.add_argument("--points", type=int, default=7, help="points that win a game")
-    parser.add_argument("--repeats", type=int, default=1, help="rounds (interleaved; the best of each is kept)")
+    parser.add_argument("--points", type=int, default=5, help="points that win a game")
+    parser.add_argument("--repeats", type=int, default=2, help="rounds (interleaved; the best of each is kept)")
     args = parser.parse_args()
     players = canonical_players(split_specs(args.agents))
     config = TournamentConfig(players, args.games, seed=0, points_to_win=args.points, max_steps=20_000, learn=False)
