@@ -72,24 +72,22 @@ def _core():
     return pong_v3.raw_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62).unwrapped
 
 
-def raw_core(actions: Actions) -> Rates:
-    core = _core()
-    clock = Clock()
-    core.reset(seed=0)
-    for step_actions in actions:
-        for _ in range(FRAME_SKIP):
-            core.step(step_actions)
-    return clock.rates(len(actions))
-
-
-def public_parallel_env(actions: Actions) -> Rates:
-    env = pong_v3.parallel_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62)
+def _replay(env, actions: Actions) -> Rates:
+    """Reset ``env`` and step it through ``actions``, FRAME_SKIP frames each."""
     clock = Clock()
     env.reset(seed=0)
     for step_actions in actions:
         for _ in range(FRAME_SKIP):
             env.step(step_actions)
     return clock.rates(len(actions))
+
+
+def raw_core(actions: Actions) -> Rates:
+    return _replay(_core(), actions)
+
+
+def public_parallel_env(actions: Actions) -> Rates:
+    return _replay(pong_v3.parallel_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62), actions)
 
 
 def bare_ale(actions: Actions) -> Rates:
