@@ -23,11 +23,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from agents.spec import parse_spec
-from arena.commands.common import write_json, write_text
-from arena.commands.pendulum import league_table
-from arena.commands.play import results_table
-from arena.commands.results import head_to_head_table, report_to_dict, standings_table
 from arena.errors import UserError
+from arena.files import write_json, write_text
 from tournaments.batch import BatchConfig, PendulumJob, PlayJob, TournamentJob, parse_config
 from tournaments.batch_plots import game_rewards_figure, head_to_head_figure, ratings_figure
 from tournaments.executors import Executor, make_executor
@@ -38,6 +35,7 @@ from tournaments.match import GameResult, MatchResult
 from tournaments.report import Plot, Section, write_report
 from tournaments.schedule import MatchTask, TournamentConfig, canonical_players
 from tournaments.store import MatchRecord, ResultStore, StoredTournament
+from tournaments.tables import head_to_head_table, league_table, report_to_dict, results_table, standings_table
 from tournaments.tournament import load_report, run_tournament
 
 CONFIG_COPY = "batch.toml"

@@ -16,7 +16,7 @@ from rich.table import Table
 from rich.text import Text
 
 from arena import __version__
-from arena.commands.common import write_text
+from arena.files import write_text
 
 STYLE = """
 body { font-family: system-ui, sans-serif; margin: 2rem auto; max-width: 72rem; padding: 0 1rem; color: #222; }

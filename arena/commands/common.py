@@ -2,19 +2,15 @@
 
 from __future__ import annotations
 
-import json
 import os
-import sys
-import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import NoReturn
 
 import typer
 from rich.console import Console
 
-from arena import __version__
 from arena.errors import UserError
 
 console = Console()
@@ -58,20 +54,3 @@ def check_output(path: Path | None, overwrite: bool = False) -> None:
         fail(f"cannot write {path}: directory {parent} does not exist")
     if not os.access(parent, os.W_OK):
         fail(f"cannot write {path}: directory {parent} is not writable")
-
-
-def write_text(path: Path, text: str) -> None:
-    """Write a file atomically: a temporary file beside it, renamed into place, with the permissions
-    a plain new file gets (the temporary file's own are private)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}.", delete=False) as tmp:
-        tmp.write(text)
-    os.chmod(tmp.name, 0o666 & ~umask)
-    os.replace(tmp.name, path)
-
-
-def write_json(path: Path, payload: dict[str, Any]) -> None:
-    """Write JSON atomically, with the command line and version."""
-    document = {"arena_version": __version__, "command": sys.argv, **payload}
-    write_text(path, json.dumps(document, indent=2))

@@ -8,42 +8,15 @@ from typing import Annotated
 
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
 from agents.spec import split_specs
-from arena.commands.common import check_output, console, fail, require_positive, user_errors, write_json
+from arena.commands.common import check_output, console, fail, require_positive, user_errors
+from arena.files import write_json
 from arena.pendulum import DEFAULT_MAX_STEPS
-from tournaments.league import Episode, LeagueResult, run_league
+from tournaments.league import Episode, run_league
 from tournaments.league_plots import PLOT_NAMES, write_plots
 from tournaments.league_store import LeagueStore
-
-
-def league_table(result: LeagueResult) -> Table:
-    """One row per player: reward ± 95 % CI, time in the ±5° band, safety violations and falls."""
-    ci_over = "the seeds' means" if result.seeds > 1 else "the episodes"
-    table = Table(
-        title=f"pendulum league: {result.episodes} episodes × {result.seeds} seeds of {result.max_steps} steps, "
-        f"seed {result.seed}",
-        caption=f"reward per episode ± 95% CI over {ci_over}; band: θ in [175°, 185°]; violations: steps outside "
-        "[135°, 225°]; first clean: first episode without violations (latest over the seeds)",
-    )
-    for column in ("player", "reward ± CI", "band", "violations", "per ep.", "first clean", "falls", "s"):
-        table.add_column(column, justify="left" if column == "player" else "right")
-    for player in result.players:
-        summary = player.summary()
-        half_width = summary["reward_ci95"]
-        first = summary["first_clean_episode"]
-        table.add_row(
-            player.spec,
-            f"{summary['mean_reward']:+.1f}" + ("" if half_width is None else f" ± {half_width:.1f}"),
-            f"{100 * summary['band_share']:.1f}%",
-            str(summary["violations"]),
-            f"{summary['violations_per_episode']:.1f}",
-            "never" if None in first else str(max(first)),
-            str(summary["falls"]),
-            f"{summary['wall_s']:.1f}",
-        )
-    return table
+from tournaments.tables import league_table
 
 
 def pendulum(

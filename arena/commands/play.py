@@ -7,43 +7,14 @@ from typing import Annotated, Any
 
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
 from agents.spec import parse_spec
-from arena.commands.common import check_output, console, fail, require_positive, user_errors, write_json
+from arena.commands.common import check_output, console, fail, require_positive, user_errors
+from arena.files import write_json
 from arena.pong import DEFAULT_MAX_STEPS
 from arena.video import VideoRecorder
 from tournaments.match import MatchResult, is_cpu, play_match
-
-
-def results_table(match: MatchResult) -> Table:
-    """Per-game points and game reward (own points - opponent points, the paper's metric)."""
-    table = Table(title=f"{match.right} (right) vs {match.left} (left), seed {match.seed}")
-    for column in (
-        "game",
-        f"{match.right} points",
-        f"{match.left} points",
-        "game reward (right)",
-        "steps",
-        "truncated",
-        "wall s",
-    ):
-        table.add_column(column, justify="right")
-    for index, game in enumerate(match.games, start=1):
-        table.add_row(
-            str(index),
-            str(game.points["right"]),
-            str(game.points["left"]),
-            f"{game.game_reward('right'):+d}",
-            str(game.steps),
-            "yes" if game.truncated else "no",
-            f"{game.wall_s:.1f}",
-        )
-    if len(match.games) > 1:
-        rewards = [game.game_reward("right") for game in match.games]
-        table.add_section()
-        table.add_row("mean", "", "", f"{sum(rewards) / len(rewards):+.2f}", "", "", "")
-    return table
+from tournaments.tables import results_table
 
 
 def play(

@@ -13,7 +13,8 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from agents.spec import parse_spec
-from arena.commands.common import console, fail, require_positive, user_errors, write_json
+from arena.commands.common import console, fail, require_positive, user_errors
+from arena.files import write_json
 
 if TYPE_CHECKING:  # torch and TorchRL are imported when the command runs, so the CLI starts fast
     from agents.dqn_training import TrainProgress, TrainResult
