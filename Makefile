@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-slow lint bench container-smoke clean
+.PHONY: demo test lint bench container-smoke clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -19,14 +19,15 @@ test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/pytest -q
 
-test-slow: $(STAMP)
-	$(VENV)/bin/pytest -q -m slow
-
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
 bench: $(STAMP)
 	$(PY) benchmarks/throughput.py
+	$(PY) benchmarks/perception_accuracy.py
+	$(PY) benchmarks/mpc_latency.py
+	$(PY) benchmarks/pendulum_speed.py
+	$(PY) benchmarks/tournament_scaling.py
 
 container-smoke:
 	PYTHON=$(PYTHON) scripts/container-smoke.sh
