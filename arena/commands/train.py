@@ -39,8 +39,9 @@ def train_command(
               arena train dqn --vs cpu --steps 300000 --seed 0 --out runs/dqn
     """
     with user_errors():
-        if parse_spec(agent).name == "dqn":
-            if parse_spec(agent).params or parse_spec(agent).checkpoint:
+        spec = parse_spec(agent)
+        if spec.name == "dqn":
+            if spec.params or spec.checkpoint:
                 fail("arena train dqn takes its settings as options; see arena train-dqn --help")
             train_dqn(vs=vs, steps=500_000 if steps is None else steps, seed=seed, out=out, points=points)
             return
@@ -52,7 +53,7 @@ def train_command(
     with user_errors():
         if is_cpu(agent):
             fail("the Atari CPU does not learn; give a learning player as AGENT")
-        learner = registry.entry(parse_spec(agent).name)
+        learner = registry.entry(spec.name)
         if not learner.cls.learns:
             fail(f"{learner.name!r} does not learn; `arena play` plays it")
         parse_spec(vs)
