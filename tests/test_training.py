@@ -53,9 +53,22 @@ def test_train_refuses_an_existing_output_directory(tmp_path):
 def test_experiments_list_the_papers_variants():
     assert [v.spec for v in EXPERIMENTS["fig3"]()] == ["mpc", "ql", "mprl"]
     fig4 = [v.spec for v in EXPERIMENTS["fig4"]()]
-    assert len(fig4) == 13 and "mprl(h_y=4)" in fig4 and "mprl(r_agree=0.9)" in fig4 and "mprl(r_disagree=-0.9)" in fig4
+    assert len(fig4) == 13 and len(set(fig4)) == 12  # H_y=5 and r̄=0.1 are the same default point
+    assert "mprl(h_y=4,r_agree=0.1,r_disagree=0.0)" in fig4 and "mprl(h_y=5,r_agree=0.1,r_disagree=-0.9)" in fig4
     for spec in fig4:
         registry.create(spec)
+
+
+def test_fig4_variants_with_the_same_spec_share_one_run(tmp_path):
+    default = "mprl(h_y=5,r_agree=0.1,r_disagree=0.0)"  # fig4's H_y=5 and r̄=0.1 curves
+    args = ["experiment", "fig4", "--only", default, "--episodes", "1", "--seeds", "1", "--points", "1"]
+    result = runner.invoke(app, [*args, "--max-steps", "400", "--workers", "1", "--out", str(tmp_path / "fig4")])
+    assert result.exit_code == 0, result.output
+    assert "1 runs of 1 episodes" in result.output
+    with open(tmp_path / "fig4" / "fig4.csv") as file:
+        rows = list(csv.DictReader(file))
+    assert [row["label"] for row in rows] == ["H_y=5", "r̄=0.1"]
+    assert rows[0]["game_reward"] == rows[1]["game_reward"] and rows[0]["steps"] == rows[1]["steps"]
 
 
 def test_mean_band_is_the_student_t_interval():

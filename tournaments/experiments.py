@@ -54,9 +54,13 @@ def _fig3() -> list[Variant]:
 
 
 def _fig4() -> list[Variant]:
-    variants = [Variant("H_y (r̄=0.1, r̲=0)", f"H_y={h}", f"mprl(h_y={h})") for h in (4, 5, 6)]
-    variants += [Variant("r̄ (H_y=5, r̲=0)", f"r̄={r}", f"mprl(r_agree={r})") for r in (0.1, 0.3, 0.5, 0.7, 0.9)]
-    variants += [Variant("r̲ (H_y=5, r̄=0.1)", f"r̲={r}", f"mprl(r_disagree={r})") for r in (-0.1, -0.3, -0.5, -0.7, -0.9)]
+    def mprl(h_y: int = 5, r_agree: float = 0.1, r_disagree: float = 0.0) -> str:
+        # every parameter spelt out, so the shared default point (H_y=5, r̄=0.1, r̲=0) is one run
+        return f"mprl(h_y={h_y},r_agree={r_agree},r_disagree={r_disagree})"
+
+    variants = [Variant("H_y (r̄=0.1, r̲=0)", f"H_y={h}", mprl(h_y=h)) for h in (4, 5, 6)]
+    variants += [Variant("r̄ (H_y=5, r̲=0)", f"r̄={r}", mprl(r_agree=r)) for r in (0.1, 0.3, 0.5, 0.7, 0.9)]
+    variants += [Variant("r̲ (H_y=5, r̄=0.1)", f"r̲={r}", mprl(r_disagree=r)) for r in (-0.1, -0.3, -0.5, -0.7, -0.9)]
     return variants
 
 
@@ -74,14 +78,13 @@ class RunResult:
         return [int(row["game_reward"]) for row in self.rows]
 
 
-def run_variant(variant: Variant, seed: int, episodes: int, points_to_win: int, max_steps: int) -> RunResult:
-    """One learning run (``episodes`` games against the CPU); a top-level function, for the process pool."""
-    _, curve = train(variant.spec, OPPONENT, episodes, seed, points_to_win=points_to_win, max_steps=max_steps)
-    rows = [
+def run_spec(spec: str, seed: int, episodes: int, points_to_win: int, max_steps: int) -> list[dict[str, object]]:
+    """One learning run (``episodes`` games against the CPU) as CSV rows without panel and label; a
+    top-level function, for the process pool."""
+    _, curve = train(spec, OPPONENT, episodes, seed, points_to_win=points_to_win, max_steps=max_steps)
+    return [
         {
-            "panel": variant.panel,
-            "label": variant.label,
-            "spec": variant.spec,
+            "spec": spec,
             "seed": seed,
             "episode": e.episode,
             "game_reward": e.game_reward,
@@ -94,7 +97,6 @@ def run_variant(variant: Variant, seed: int, episodes: int, points_to_win: int, 
         }
         for e in curve
     ]
-    return RunResult(variant, seed, rows)
 
 
 def run_experiment(
@@ -108,19 +110,22 @@ def run_experiment(
     only: tuple[str, ...] = (),
 ) -> list[RunResult]:
     """Every variant of experiment ``name`` (or those whose spec is in ``only``) for seeds 0..seeds−1,
-    ``workers`` runs at a time."""
+    ``workers`` runs at a time. Variants with the same spec (a figure's shared default point) share
+    one run per seed: runs are deterministic in (spec, seed)."""
     variants = [v for v in EXPERIMENTS[name]() if not only or v.spec in only]
-    jobs = [(variant, seed) for variant in variants for seed in range(seeds)]
+    runs = [(spec, seed) for spec in dict.fromkeys(v.spec for v in variants) for seed in range(seeds)]
     results: list[RunResult] = []
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(run_variant, v, s, episodes, points_to_win, max_steps) for v, s in jobs]
+        futures = {pool.submit(run_spec, spec, s, episodes, points_to_win, max_steps): (spec, s) for spec, s in runs}
         for future in as_completed(futures):
-            result = future.result()
-            results.append(result)
-            if on_run is not None:
-                on_run(result)
-    order = {job: index for index, job in enumerate(jobs)}
-    return sorted(results, key=lambda r: order[(r.variant, r.seed)])
+            spec, seed = futures[future]
+            rows = future.result()
+            for variant in (v for v in variants if v.spec == spec):
+                result = RunResult(variant, seed, [{"panel": variant.panel, "label": variant.label} | r for r in rows])
+                results.append(result)
+                if on_run is not None:
+                    on_run(result)
+    return sorted(results, key=lambda r: (variants.index(r.variant), r.seed))
 
 
 def write_results(results: list[RunResult], csv_path: Path, png_path: Path, title: str) -> None:

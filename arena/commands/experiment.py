@@ -10,6 +10,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from agents.spec import split_specs
 from arena.commands.common import console, fail, require_positive
 from tournaments.experiments import EXPERIMENTS, RunResult, run_experiment, summarise, write_results
 
@@ -35,7 +36,7 @@ def experiment(
     if name not in EXPERIMENTS:
         fail(f"unknown experiment {name!r}; choose one of {', '.join(EXPERIMENTS)}")
     require_positive(episodes=episodes, seeds=seeds, points=points, max_steps=max_steps, workers=workers)
-    selected = tuple(spec.strip() for spec in only.split(",") if spec.strip())
+    selected = tuple(split_specs(only))
     specs = [variant.spec for variant in EXPERIMENTS[name]()]
     unknown = [spec for spec in selected if spec not in specs]
     if unknown:
@@ -43,7 +44,7 @@ def experiment(
     if out.exists():
         fail(f"{out} already exists; choose a new --out directory")
     out.mkdir(parents=True)
-    runs = (len(selected) or len(specs)) * seeds
+    runs = len(set(selected or specs)) * seeds  # variants with the same spec share a run
     console.print(f"{name}: {runs} runs of {episodes} episodes on {workers} processes")
 
     def on_run(result: RunResult) -> None:
