@@ -6,6 +6,12 @@ action is "stay" does; ``ties="random"`` breaks them with the seeded rng instead
 matters a lot: with ``stay`` the paddle rests where MPC handed over, up to H_y from the intercept,
 and those off-centre hits return fast, steep balls the Atari CPU misses (≈ +20 per game from the first
 episode); random ties jitter the paddle across the hit zone and lose most points (docs/results.md).
+
+MPRL explores with ε = 0.01 by default while it learns (``ql`` keeps the paper's greedy ε = 0). The
+emulator is deterministic, and so is a greedy policy between points, so a rally can repeat itself
+exactly and never end: with the paper's ε = 0 about one MPRL game in seven reached the 20 000-step cap
+while MPRL led, and seed 0 averaged +17.5 over episodes 26-50; one random Q-L move in a hundred
+breaks those loops (docs/results.md). ``mprl(epsilon=0)`` is the paper's greedy MPRL.
 """
 
 from __future__ import annotations
@@ -52,7 +58,7 @@ class PongMPRL(MPRLAgent):
         r_disagree: float = 0.0,
         alpha: float = 0.7,
         gamma: float = 0.7,
-        epsilon: float = 0.0,
+        epsilon: float = 0.01,
         ties: str = "stay",
         horizon: int = 16,
     ) -> None:
