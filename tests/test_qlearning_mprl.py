@@ -97,6 +97,18 @@ def test_mprl_agent_counts_controllers_and_frozen_agent_does_not_learn():
     assert len(frozen.q) == 0
 
 
+def test_learning_mprl_explores_with_epsilon_and_a_frozen_one_is_greedy():
+    def actions(agent: MPRLAgent) -> set[int]:
+        agent.reset(0)
+        return {agent.act({"s": (0, 0), "u": None}) for _ in range(200)}
+
+    assert actions(MPRLAgent(ScriptedTask(), epsilon=0.5, tie_action=0)) == {0, 1, 2}
+    frozen = MPRLAgent(ScriptedTask(), epsilon=0.5, tie_action=0)
+    frozen.training = False
+    assert actions(frozen) == {0}
+    assert actions(MPRLAgent(ScriptedTask(), epsilon=0.0, tie_action=0)) == {0}
+
+
 def test_save_load_round_trip_gives_identical_actions(tmp_path):
     agent = MPRLAgent(ScriptedTask())
     agent.name = "mprl"
