@@ -12,9 +12,8 @@ from rich.table import Table
 
 from agents.spec import split_specs
 from arena.commands.common import console, fail, require_positive
+from arena.pong import DEFAULT_MAX_STEPS
 from tournaments.experiments import EXPERIMENTS, RunResult, run_experiment, summarise, write_results
-
-EXPERIMENT_MAX_STEPS = 5_000  # ≈ 2.5 times a 21-0 game; pure MPC's endless rallies are cut here
 
 
 def experiment(
@@ -23,7 +22,7 @@ def experiment(
     seeds: Annotated[int, typer.Option(help="Seeds (runs) per agent variant.")] = 3,
     points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
     max_steps: Annotated[int, typer.Option(help="Step cap of one game (its score so far counts).")] = (
-        EXPERIMENT_MAX_STEPS
+        DEFAULT_MAX_STEPS
     ),
     workers: Annotated[int, typer.Option(help="Runs in parallel (processes).")] = min(2, os.cpu_count() or 1),
     out: Annotated[Path, typer.Option(help="Directory for NAME.csv and NAME.png (must be new).")] = Path("runs/exp"),
