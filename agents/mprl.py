@@ -29,11 +29,12 @@ class MPRLTask(TabularTask, Protocol):
 @dataclass(frozen=True, slots=True)
 class Step:
     """What Algorithm 1 saves at step k (line 21 or 24): s_k, Q-L's action a_k, MPC's u_k (None when Q-L
-    acted) and the action applied."""
+    acted) and the action applied; ``shaped`` is s_{k−1} when step k updated it with r̄ or r̲."""
 
     state: State
     ql_action: int
     mpc_action: int | None
+    shaped: State | None = None
 
     @property
     def applied(self) -> int:
@@ -55,15 +56,19 @@ def mprl_step(
     s_k = task.state(observation)  # line 10: get s_k (and x_k, inside the task's controller)
     a_k = q.greedy(s_k, rng, epsilon)  # line 19 (and 23): Q-L's action is always computed
     if u_k is not None:  # line 9: model available
+        shaped = None
         if previous is not None and previous.mpc_action is not None:  # line 11: k ≥ 1 and u_{k−1} exists
             reward = r_agree if previous.ql_action == previous.mpc_action else r_disagree  # lines 12-16
             q.update(previous.state, previous.mpc_action, reward, s_k)
-        return Step(s_k, a_k, u_k)  # lines 18-21: apply u_k, save x_k, s_k, a_k, u_k
+            shaped = previous.state
+        return Step(s_k, a_k, u_k, shaped)  # lines 18-21: apply u_k, save x_k, s_k, a_k, u_k
     return Step(s_k, a_k, None)  # lines 23-24: apply a_k, save s_k, a_k
 
 
 class MPRLAgent(QLearningAgent):
-    """Algorithm 1 over an :class:`MPRLTask`; reports the share of steps each component controlled."""
+    """Algorithm 1 over an :class:`MPRLTask`. Reports the share of steps each component controlled, and
+    ``ql_in_shaped_share``: the share of Q-L's decisions taken in a state that r̄/r̲ have updated since
+    the agent was made, i.e. how often MPC's reward shaping can reach what Q-L does (Figure 4)."""
 
     def __init__(
         self,
@@ -79,12 +84,13 @@ class MPRLAgent(QLearningAgent):
         self.task: MPRLTask = task
         self.r_agree, self.r_disagree = r_agree, r_disagree
         self._previous: Step | None = None
-        self._steps = {"mpc": 0, "ql": 0}
+        self._steps = {"mpc": 0, "ql": 0, "ql_in_shaped": 0}
+        self._shaped: set[State] = set()
 
     def reset(self, seed: int | None = None) -> None:
         super().reset(seed)
         self._previous = None
-        self._steps = {"mpc": 0, "ql": 0}
+        self._steps = {"mpc": 0, "ql": 0, "ql_in_shaped": 0}
 
     def act(self, observation: Any) -> int:
         if self.training:
@@ -95,9 +101,18 @@ class MPRLAgent(QLearningAgent):
             step = mprl_step(self.task, self.q, observation, None, self.rng, self.r_agree, self.r_disagree)
         self._previous = step
         self._steps["mpc" if step.mpc_action is not None else "ql"] += 1
+        if step.shaped is not None:
+            self._shaped.add(step.shaped)
+        elif step.mpc_action is None and step.state in self._shaped:
+            self._steps["ql_in_shaped"] += 1
         self.remember(step.state, step.applied)
         return step.applied
 
     def stats(self) -> dict[str, float]:
-        total = max(1, sum(self._steps.values()))
-        return super().stats() | {"mpc_share": self._steps["mpc"] / total, "ql_share": self._steps["ql"] / total}
+        mpc, ql = self._steps["mpc"], self._steps["ql"]
+        total = max(1, mpc + ql)
+        return super().stats() | {
+            "mpc_share": mpc / total,
+            "ql_share": ql / total,
+            "ql_in_shaped_share": self._steps["ql_in_shaped"] / max(1, ql),
+        }

@@ -54,7 +54,8 @@ def test_agreeing_mpc_step_rewards_r_agree_and_disagreeing_one_r_disagree():
     q.update((0, 0), 2, 1.0, None)  # Q-L prefers action 2 in state (0, 0)
     first = mprl_step(task, q, {"s": (0, 0), "u": 2}, None, rng, r_agree=0.1, r_disagree=-0.5)
     assert first == Step((0, 0), 2, 2) and first.applied == 2
-    mprl_step(task, q, {"s": (5, 5), "u": 0}, first, rng, r_agree=0.1, r_disagree=-0.5)
+    second = mprl_step(task, q, {"s": (5, 5), "u": 0}, first, rng, r_agree=0.1, r_disagree=-0.5)
+    assert first.shaped is None and second.shaped == (0, 0)
     assert q.values((0, 0))[2] == pytest.approx(0.3 * 0.7 + 0.7 * 0.1)  # agreed: r̄
 
     disagreeing = Step((3, 3), ql_action=1, mpc_action=0)
@@ -67,7 +68,7 @@ def test_no_shaping_without_a_model_or_after_a_q_learning_step():
     task, rng, q = ScriptedTask(), np.random.default_rng(0), QTable(3)
     after_ql = mprl_step(task, q, {"s": (1, 1), "u": 0}, Step((0, 0), 1, None), rng, 0.1, 0.0)
     no_model = mprl_step(task, q, {"s": (2, 2), "u": None}, Step((0, 0), 1, 1), rng, 0.1, 0.0)
-    assert len(q) == 0
+    assert len(q) == 0 and after_ql.shaped is None and no_model.shaped is None
     assert after_ql.applied == 0 and no_model.mpc_action is None and no_model.applied == no_model.ql_action
 
 
@@ -85,9 +86,10 @@ def test_point_reward_reaches_only_the_scoring_step():
 def test_mprl_agent_counts_controllers_and_frozen_agent_does_not_learn():
     agent = MPRLAgent(ScriptedTask())
     agent.reset(1)
-    for u in [2, 2, None, None]:
-        agent.act({"s": (0, 1), "u": u})
+    for state, u in [((0, 1), 2), ((0, 1), 2), ((0, 1), None), ((9, 9), None)]:
+        agent.act({"s": state, "u": u})
     assert agent.stats()["mpc_share"] == 0.5 and agent.stats()["ql_share"] == 0.5
+    assert agent.stats()["ql_in_shaped_share"] == 0.5  # Q-L decided once in the shaped state (0, 1)
     assert len(agent.q) == 1
     frozen = MPRLAgent(ScriptedTask())
     frozen.training = False

@@ -34,6 +34,7 @@ ROW_FIELDS = (
     "truncated",
     "wall_s",
     "mpc_share",
+    "ql_in_shaped_share",
     "q_states",
     "q_table_mb",
 )
@@ -92,6 +93,7 @@ def run_spec(spec: str, seed: int, episodes: int, points_to_win: int, max_steps:
             "truncated": int(e.truncated),
             "wall_s": round(e.wall_s, 3),
             "mpc_share": round(e.stats.get("mpc_share", float("nan")), 4),
+            "ql_in_shaped_share": round(e.stats.get("ql_in_shaped_share", float("nan")), 4),
             "q_states": int(e.stats.get("q_states", 0)),
             "q_table_mb": round(e.stats.get("q_table_mb", 0.0), 3),
         }
@@ -163,7 +165,13 @@ class Summary:
     minutes: list[float]  # per seed: wall-clock minutes of the whole run
     q_table_mb: list[float]  # per seed: Q-table memory after the last episode
     mpc_share: list[float]  # per seed: mean share of steps MPC controlled (nan for players without MPC)
+    ql_in_shaped: list[float]  # per seed: mean share of Q-L's decisions in states r̄/r̲ had updated (MPRL)
     mean_all: float
+
+
+def _mean_of(run: RunResult, field: str) -> float:
+    """The mean of a per-episode share over a run; nan where the CSV predates the field."""
+    return float(np.mean([float(row.get(field, "nan")) for row in run.rows]))
 
 
 def summarise(results: list[RunResult]) -> list[Summary]:
@@ -184,7 +192,8 @@ def summarise(results: list[RunResult]) -> list[Summary]:
                 truncated=[sum(int(row["truncated"]) for row in run.rows) for run in runs],
                 minutes=[sum(float(row["wall_s"]) for row in run.rows) / 60 for run in runs],
                 q_table_mb=[float(run.rows[-1]["q_table_mb"]) for run in runs],
-                mpc_share=[float(np.mean([float(row["mpc_share"]) for row in run.rows])) for run in runs],
+                mpc_share=[_mean_of(run, "mpc_share") for run in runs],
+                ql_in_shaped=[_mean_of(run, "ql_in_shaped_share") for run in runs],
                 mean_all=float(np.mean([r.mean() for r in rewards])),
             )
         )

@@ -59,12 +59,12 @@ def experiment(
 
 def summary_table(results: list[RunResult], episodes: int) -> Table:
     """Per variant, one value per seed: the issue's targets (second-half mean, mean from episode 11, games
-    lost after episode 5), games cut by the step cap, run minutes, the final Q-table memory and MPRL's
-    share of MPC-controlled steps."""
+    lost after episode 5), games cut by the step cap, run minutes, the final Q-table memory, MPRL's
+    share of MPC-controlled steps and the share of Q-L's decisions in states r̄/r̲ had reached."""
     half = episodes // 2
     table = Table(title="one value per seed")
     columns = ("variant", "mean (all)", f"mean ep {half + 1}-{episodes}", "mean ep 11+", "lost after ep 5")
-    for column in (*columns, "capped games", "run min", "Q-table MB", "MPC share"):
+    for column in (*columns, "capped games", "run min", "Q-table MB", "MPC share", "Q-L in shaped"):
         table.add_column(column, justify="right")
     for s in summarise(results):
         table.add_row(
@@ -77,5 +77,6 @@ def summary_table(results: list[RunResult], episodes: int) -> Table:
             " ".join(f"{value:.1f}" for value in s.minutes),
             " ".join(f"{value:.2f}" for value in s.q_table_mb),
             " ".join(f"{value:.3f}" for value in s.mpc_share),
+            " ".join(f"{value:.3f}" for value in s.ql_in_shaped),
         )
     return table
