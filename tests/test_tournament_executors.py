@@ -4,6 +4,7 @@ the same store as the local process pool."""
 from __future__ import annotations
 
 import importlib.util
+import socket
 
 import pytest
 
@@ -47,6 +48,17 @@ def test_a_failing_match_is_recorded_and_the_others_are_played(local_results):
             assert error is not None and error.startswith("IndexError") and games == []
         else:
             assert error is None and len(games) == 2 and all(max(points.values()) == 2 for points, *_ in games)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="Ray is not installed")
+def test_an_unreachable_or_malformed_ray_address_fails_at_once():
+    with socket.socket() as probe:  # a port nobody listens on: bound, never listening
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+        with pytest.raises(BackendError, match=f"cannot reach Ray at 127.0.0.1:{port}"):
+            make_executor("ray", 2, f"127.0.0.1:{port}")
+    with pytest.raises(BackendError, match="HOST:PORT"):
+        make_executor("ray", 2, "head-without-port")
 
 
 def test_backend_choice_is_checked():

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import socket
 import sys
 import threading
 import time
@@ -161,8 +162,22 @@ class RayExecutor:
                 ray.shutdown()
 
 
+def check_ray_address(address: str, timeout_s: float = 5.0) -> None:
+    """Fail in seconds on an address no Ray head listens at: ``ray.init`` retries one for minutes.
+    ``auto`` (a cluster this machine already belongs to) is left to Ray."""
+    if address == "auto":
+        return
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        raise BackendError(f"--address must be HOST:PORT, ray://HOST:PORT or auto, got {address!r}")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as error:
+        raise BackendError(f"cannot reach Ray at {address}: {error}") from error
+
+
 def make_executor(backend: str, workers: int, address: str | None = None) -> Executor:
-    """The executor for ``--backend``; ``address`` only means something to Ray."""
+    """The executor for ``--backend``; ``address`` only means something to Ray, and is checked here."""
     if backend == "local":
         if address is not None:
             raise BackendError("--address is for --backend ray")
@@ -170,5 +185,7 @@ def make_executor(backend: str, workers: int, address: str | None = None) -> Exe
     if backend == "ray":
         if importlib.util.find_spec("ray") is None:
             raise BackendError("the ray backend needs Ray: pip install 'mprl-arena[ray]'")
+        if address is not None:
+            check_ray_address(address)
         return RayExecutor(workers, address)
     raise BackendError(f"unknown backend {backend!r}; known: {', '.join(BACKENDS)}")
