@@ -46,7 +46,6 @@ PADDLE_RGB: dict[Side, np.ndarray] = {
     "right": np.array([92, 186, 92], np.uint8),
     "left": np.array([213, 130, 74], np.uint8),
 }
-_PONG_AGENT: dict[Side, str] = {"right": "first_0", "left": "second_0"}
 # Where the egocentric mirror must swap colours: the score line and the two paddle column bands.
 _COLOUR_REGIONS = (np.s_[:CROP_TOP], np.s_[CROP_TOP:, 16:20], np.s_[CROP_TOP:, 140:144])
 
@@ -159,8 +158,10 @@ class PongArena(ParallelEnv):
         self.serve = serve
         self.possible_agents: list[Side] = list(SIDES)
         self.agents: list[Side] = []
-        # pong_v3's two-player emulator core; its public parallel_env adds AEC round-trip wrappers that
-        # cost more than the whole perception (benchmarks/throughput.py).
+        # pong_v3's two-player emulator core (ROM, two-player mode, action set). step() acts on its ALE
+        # directly and grabs one frame per agent step, not one per emulator frame; pong_v3's public
+        # parallel_env adds AEC round-trip wrappers that cost more than the whole perception
+        # (benchmarks/throughput.py).
         self._pong = pong_v3.raw_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62).unwrapped
         self.ale = self._pong.ale
         self._space = observation_space()
@@ -186,16 +187,16 @@ class PongArena(ParallelEnv):
 
     def step(self, actions: dict[Side, int]):
         in_play = self.perception.ball_visible
-        ale_actions = {_PONG_AGENT[s]: emulator_action(actions.get(s, STAY), self.serve, in_play) for s in self.agents}
+        moves = [emulator_action(actions.get(side, STAY), self.serve, in_play) for side in SIDES]
+        ale_actions = self._pong.action_mapping[moves]  # both paddles, in pong_v3's player order
         right_reward = 0.0
         game_over = False
-        for _ in range(self.frame_skip):
-            frames, rewards, terminations, _, _ = self._pong.step(ale_actions)
-            right_reward += float(rewards.get("first_0", 0))
-            if any(terminations.values()):
+        for _ in range(self.frame_skip):  # what pong_v3's step does per frame, without its frame grab
+            right_reward += float(self.ale.act(ale_actions)[0])
+            if self.ale.game_over():
                 game_over = True
                 break
-        self._frame = frames["first_0"]
+        self._frame = self.ale.getScreenRGB()  # the one frame the players see
         self.perception.update(self._frame)
         right_reward = self.scoreboard.record(right_reward)
         terminated = game_over or self.scoreboard.decided

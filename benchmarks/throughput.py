@@ -1,15 +1,17 @@
-"""Arena throughput against the emulator it wraps, measured side by side in one run.
+"""Arena throughput against the raw emulator it wraps, measured side by side in one run.
 
 * **arena**: :class:`arena.pong.PongArena` with the paper's perception, egocentric observations for both
   sides and the scripted ``tracker`` on both sides, through the same game loop every command uses;
-* **raw**: pettingzoo.atari.pong_v3's two-player emulator core (``ParallelAtariEnv``, the object the
-  arena steps) replaying exactly the emulator actions of the arena run, 4 frames per agent step, with no
-  perception and no players — the same emulator work, so the ratio is the arena's own overhead.
+* **raw ALE**: the two-player ALE of pettingzoo.atari.pong_v3's emulator core (the object the arena
+  steps) replaying exactly the emulator actions of the arena run: ``ale.act`` for each of the 4 frames
+  of an agent step and one screen grab per agent step, with no perception and no players. That is the
+  arena's own emulator work, so the ratio is the arena's overhead.
 
-For context it also replays them through pong_v3's public ``parallel_env`` (the core behind PettingZoo's
-AEC conversion wrappers, which the arena bypasses) and the bare ALE (``ale.act`` only, one screen grab per
-step). Target: arena / raw ≥ 0.90. Rates are per wall-clock second and per second of this process's CPU
-time (the steadier one on a shared machine). Variants are interleaved; the best round of each is kept.
+For context it also replays them through pong_v3's core ``step()`` (which grabs a frame on every emulator
+frame: the arena stepped it this way before) and through pong_v3's public ``parallel_env`` (the core
+behind PettingZoo's AEC conversion wrappers). Target: arena / raw ALE ≥ 0.90. Rates are per wall-clock
+second and per second of this process's CPU time (the steadier one on a shared machine). Variants are
+interleaved; the best round of each is kept.
 
     .venv/bin/python benchmarks/throughput.py [--steps 6000] [--repeats 3]
 """
@@ -82,7 +84,7 @@ def _replay(env, actions: Actions) -> Rates:
     return clock.rates(len(actions))
 
 
-def raw_core(actions: Actions) -> Rates:
+def core_step(actions: Actions) -> Rates:
     return _replay(_core(), actions)
 
 
@@ -90,7 +92,7 @@ def public_parallel_env(actions: Actions) -> Rates:
     return _replay(pong_v3.parallel_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62), actions)
 
 
-def bare_ale(actions: Actions) -> Rates:
+def raw_ale(actions: Actions) -> Rates:
     core = _core()
     mapped = [core.action_mapping[np.array([a["first_0"], a["second_0"]])] for a in actions]
     clock = Clock()
@@ -108,9 +110,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="rounds of measurements (the best of each is kept)")
     args = parser.parse_args()
     replays: dict[str, Callable[[Actions], Rates]] = {
-        "raw": raw_core,
+        "raw ALE": raw_ale,
+        "pong_v3 core step()": core_step,
         "pong_v3.parallel_env": public_parallel_env,
-        "bare ALE": bare_ale,
     }
     best: dict[str, Rates] = dict.fromkeys(["arena", *replays], (0.0, 0.0))
     for _ in range(args.repeats):  # interleaved, so load changes hit every variant alike
@@ -120,8 +122,8 @@ def main() -> None:
             best[name] = (max(best[name][0], wall), max(best[name][1], cpu))
     for name, (wall, cpu) in best.items():
         print(f"{name:>22}: {wall:7.0f} agent steps/s wall, {cpu:7.0f} per CPU second ({FRAME_SKIP} frames each)")
-    wall_ratio, cpu_ratio = (best["arena"][i] / best["raw"][i] for i in range(2))
-    print(f"{'arena / raw':>22}: {wall_ratio:.3f} wall, {cpu_ratio:.3f} CPU time  (target >= 0.90)")
+    wall_ratio, cpu_ratio = (best["arena"][i] / best["raw ALE"][i] for i in range(2))
+    print(f"{'arena / raw ALE':>22}: {wall_ratio:.3f} wall, {cpu_ratio:.3f} CPU time  (target >= 0.90)")
 
 
 if __name__ == "__main__":
