@@ -43,6 +43,10 @@ class QTable:
     def __len__(self) -> int:
         return len(self._rows)
 
+    def states(self) -> list[State]:
+        """The states with a row, in the order they were first updated."""
+        return list(self._rows)
+
     def values(self, state: State) -> np.ndarray:
         """Q(state, ·) (read-only zeros for a state never updated)."""
         row = self._rows.get(state)
@@ -87,7 +91,7 @@ class QTable:
 
     def save(self, path: str | Path, **header: Any) -> None:
         """Write the table in the format of the module docstring; ``header`` adds fields (e.g. agent)."""
-        states = np.array(list(self._rows), dtype=np.int64).reshape(len(self._rows), -1)
+        states = np.array(self.states(), dtype=np.int64).reshape(len(self._rows), -1)
         meta = {
             "format": FORMAT,
             "version": VERSION,
