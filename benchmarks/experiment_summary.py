@@ -1,19 +1,32 @@
 """The summary table of ``arena experiment`` CSVs (targets per seed, run minutes, Q-table memory), and
 optionally one figure of all of them (e.g. fig3's MPRL and MPC/Q-L runs made with different sizes).
+An ``arena train`` learning curve (``DIR/curve.csv``) is read as one run labelled ``DIR``.
 
-Usage: PYTHONPATH=$PWD python benchmarks/experiment_summary.py runs/a/fig3.csv [runs/b/fig3.csv] [--png out.png]
+Usage: PYTHONPATH=$PWD python benchmarks/experiment_summary.py runs/a/fig3.csv [runs/b/curve.csv] [--png out.png]
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 from pathlib import Path
 
 from rich.console import Console
 
 from arena.commands.experiment import summary_table
-from tournaments.experiments import load_results
+from tournaments.experiments import RunResult, Variant, load_results
 from tournaments.plots import plot_curves
+
+
+def load(path: Path) -> list[RunResult]:
+    """The runs of an experiment CSV, or the one run of an ``arena train`` curve."""
+    with open(path, newline="") as file:
+        is_curve = "panel" not in next(csv.reader(file))
+    if not is_curve:
+        return load_results(path)
+    with open(path, newline="") as file:
+        rows: list[dict[str, object]] = list(csv.DictReader(file))
+    return [RunResult(Variant("arena train", path.parent.name, path.parent.name), 0, rows)]
 
 
 def main() -> None:
@@ -23,13 +36,13 @@ def main() -> None:
     args = parser.parse_args()
     console = Console(width=200)
     for path in args.csv:
-        results = load_results(path)
+        results = load(path)
         console.print(path)
         console.print(summary_table(results, max(len(result.rows) for result in results)))
     if args.png is not None:
         panels: dict[str, dict[str, list[list[int]]]] = {}
         for path in args.csv:
-            for result in load_results(path):
+            for result in load(path):
                 panels.setdefault(result.variant.panel, {}).setdefault(result.variant.label, []).append(result.rewards)
         plot_curves(args.png, panels, "game reward vs episode against the Atari CPU (mean, 95 % band over seeds)")
         console.print(f"wrote {args.png}")
