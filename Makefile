@@ -14,6 +14,7 @@ $(STAMP): pyproject.toml constraints.txt
 
 demo: $(STAMP)
 	$(VENV)/bin/arena play tracker vs cpu --games 1 --seed 0 --points 5
+	$(VENV)/bin/arena play mprl vs cpu --games 1 --seed 0 --points 5
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
