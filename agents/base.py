@@ -1,7 +1,7 @@
 """The agent interface every player implements, whatever the env.
 
 An agent sees one observation per step and answers one action (for Pong an int of
-:data:`arena.pong.ACTION_NAMES`). Learning agents also get every transition through :meth:`Agent.learn`;
+:data:`arena.worlds.pong.actions.ACTION_NAMES`). Learning agents also get every transition through :meth:`Agent.learn`;
 frozen agents (``training = False``) are never shown one. ``save``/``load`` persist whatever the agent
 has learned; an agent without learned state saves its spec so that a file always says what it holds.
 """
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
-from arena.errors import UserError
+from arena.core.errors import UserError
 
 
 class CheckpointError(UserError, ValueError):

@@ -8,7 +8,7 @@
   :class:`~torchrl.objectives.DQNLoss` (a delayed target network, optionally double DQN) and the target
   follows the online network through :class:`~torchrl.objectives.SoftUpdate`.
 
-The agent learns inside the arena's one game loop (:func:`tournaments.match.play_game` calls
+The agent learns inside the arena's one game loop (:func:`tournaments.play.match.play_game` calls
 :meth:`DQNAgent.act` and :meth:`DQNAgent.learn` every step), so it trains and plays against anything —
 the Atari CPU, the tracker, another learner, either side of the two-player arena — with the egocentric
 observation every player gets. A TorchRL collector and env wrapper are not used for that reason: the
@@ -40,9 +40,9 @@ from torchrl.objectives import DQNLoss, SoftUpdate, ValueEstimators
 
 from agents.base import Agent, CheckpointError, Transition
 from arena import __version__
-from arena.errors import UserError
-from arena.perception import FEATURE_NAMES, GRID
-from arena.pong import ACTION_NAMES
+from arena.core.errors import UserError
+from arena.worlds.pong.actions import ACTION_NAMES
+from arena.worlds.pong.perception import FEATURE_NAMES, GRID
 
 MODES = ("features", "pixels")
 CHECKPOINT_FORMAT = "mprl-arena-dqn"

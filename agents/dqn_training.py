@@ -1,6 +1,6 @@
 """Training a :class:`~agents.dqn.DQNAgent` against an opponent, with periodic greedy evaluation.
 
-Training is the arena's own game loop (:func:`tournaments.match.play_game`) with the agent learning
+Training is the arena's own game loop (:func:`tournaments.play.match.play_game`) with the agent learning
 from every step, game after game, until ``steps`` env steps have been learned from (the game in
 progress is finished, so the count is at least ``steps``). Every ``eval_every`` steps, at the end of
 the game that crosses the mark, the greedy policy plays ``eval_games`` games against the same
@@ -20,8 +20,9 @@ import torch
 from agents import registry
 from agents.base import Agent
 from agents.dqn import DQNAgent
-from arena.perception import Side
-from tournaments.match import derive_seed, is_cpu, make_env, play_game, play_match
+from arena.core.seeds import derive_seed
+from arena.core.sides import Side
+from tournaments.play.match import is_cpu, make_env, play_game, play_match
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Model Predictive Control of the own paddle as a QP solved with OSQP (the paper's "Implementing MPC").
 
-Over a fixed horizon of N steps, with the paddle model y(t+1) = y(t) + k·u(t) (:mod:`agents.models.paddle`),
-the ball's intercept height r = y_ball(t+T) and its horizon T (:mod:`agents.models.ball`), it solves
+Over a fixed horizon of N steps, with the paddle model y(t+1) = y(t) + k·u(t) (:mod:`arena.worlds.pong.paddle`),
+the ball's intercept height r = y_ball(t+T) and its horizon T (:mod:`arena.worlds.pong.ball`), it solves
 
     minimise    Σ_{t=1..N} (y_t − r)²  +  ρ Σ_{t=0..N−1} u_t²
     subject to  y_{t+1} = y_t + k·u_t,  y_0 = measured paddle height,
@@ -31,10 +31,10 @@ import osqp
 from scipy import sparse
 
 from agents.base import Agent
-from agents.models.ball import predict_intercept
-from agents.models.paddle import PADDLE_GAIN, PADDLE_Y_MAX, PADDLE_Y_MIN, CoastingPaddle
-from arena.perception import PongFeatures
-from arena.pong import DOWN, STAY, UP
+from arena.worlds.pong.actions import DOWN, STAY, UP
+from arena.worlds.pong.ball import predict_intercept
+from arena.worlds.pong.paddle import PADDLE_GAIN, PADDLE_Y_MAX, PADDLE_Y_MIN, CoastingPaddle
+from arena.worlds.pong.perception import PongFeatures
 
 SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 REST_Y = 0.5 * (PADDLE_Y_MIN + PADDLE_Y_MAX)  # where pure MPC waits while the ball goes away

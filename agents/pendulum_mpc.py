@@ -1,7 +1,7 @@
 """Linear MPC for the cart-pendulum (the paper's eq. 1 with the cart-pole linearised about upright),
 solved with OSQP.
 
-The model is the env's own one-step map :func:`arena.pendulum.integrate` linearised by central finite
+The model is the env's own one-step map :func:`arena.worlds.pendulum.physics.integrate` linearised by central finite
 differences at the upright equilibrium (x, ẋ, θ, θ̇) = (0, 0, π, 0) with the speed command as input:
 z_{k+1} = A·z_k + B·v_k, z = (x, ẋ, θ − π, θ̇). Over a horizon of T steps the QP is::
 
@@ -28,7 +28,8 @@ import osqp
 import scipy.linalg
 from scipy import sparse
 
-from arena.pendulum import SAFE_BAND, UPRIGHT, CartPendulum, State, integrate
+from arena.worlds.pendulum.env import CartPendulum
+from arena.worlds.pendulum.physics import SAFE_BAND, UPRIGHT, State, integrate
 
 UPRIGHT_STATE: State = (0.0, 0.0, math.pi, 0.0)
 

@@ -34,8 +34,9 @@ from agents.mprl import MPRLAgent
 from agents.pendulum_mpc import PendulumMPC
 from agents.qlearning import QLearningAgent
 from agents.qtable import State
-from arena.errors import UserError
-from arena.pendulum import SAFE_BAND, CartPendulum
+from arena.core.errors import UserError
+from arena.worlds.pendulum.env import CartPendulum
+from arena.worlds.pendulum.physics import SAFE_BAND
 
 ANGLE_EDGES = (135.0, 150.0, 160.0, 170.0, 175.0, 178.0, 180.0, 182.0, 185.0, 190.0, 200.0, 210.0, 225.0)
 RATE_EDGES = (-200.0, -100.0, -50.0, -20.0, -5.0, 0.0, 5.0, 20.0, 50.0, 100.0, 200.0)

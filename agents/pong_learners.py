@@ -23,7 +23,7 @@ from agents.mprl import MPRLAgent
 from agents.pong_task import PongDefence, PongState
 from agents.qlearning import QLearningAgent
 from agents.spec import SpecError
-from arena.pong import STAY
+from arena.worlds.pong.actions import STAY
 
 TIES: dict[str, int | None] = {"stay": STAY, "random": None}
 

@@ -11,11 +11,11 @@ intercept is far from the paddle, ‖y_ball(t+T) − y_paddle(t)‖ > H_y; other
 
 from __future__ import annotations
 
-from agents.models.ball import predict_intercept
-from agents.models.paddle import CoastingPaddle
 from agents.mpc import PaddleMPC
 from agents.qtable import State
-from arena.perception import PongFeatures
+from arena.worlds.pong.ball import predict_intercept
+from arena.worlds.pong.paddle import CoastingPaddle
+from arena.worlds.pong.perception import PongFeatures
 
 
 class PongState:

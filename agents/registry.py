@@ -24,7 +24,7 @@ from typing import Any
 
 from agents.base import Agent
 from agents.spec import AgentSpec, SpecError, parse_spec
-from arena.errors import UserError
+from arena.core.errors import UserError
 
 ENVS = ("pong", "pendulum")
 BUILTIN_AGENTS: dict[str, dict[str, str]] = {

@@ -16,7 +16,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from arena.errors import UserError
+from arena.core.errors import UserError
 
 _SPEC = re.compile(r"^\s*(?P<name>[A-Za-z_][\w-]*)\s*(?:\((?P<params>.*)\))?\s*(?:@(?P<checkpoint>.+))?$", re.S)
 _KEY = re.compile(r"^[A-Za-z_]\w*$")

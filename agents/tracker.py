@@ -5,8 +5,8 @@ from __future__ import annotations
 from typing import ClassVar
 
 from agents.base import Agent
-from arena.perception import GRID, PongFeatures
-from arena.pong import DOWN, STAY, UP
+from arena.worlds.pong.actions import DOWN, STAY, UP
+from arena.worlds.pong.perception import GRID, PongFeatures
 
 
 class TrackerAgent(Agent):

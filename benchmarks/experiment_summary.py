@@ -13,9 +13,9 @@ from pathlib import Path
 
 from rich.console import Console
 
-from arena.commands.experiment import summary_table
-from tournaments.experiments import RunResult, Variant, load_results
-from tournaments.plots import plot_curves
+from arena.cli.commands.experiment import summary_table
+from tournaments.competitions.experiments import RunResult, Variant, load_results
+from tournaments.reports.curve_figures import plot_curves
 
 
 def load(path: Path) -> list[RunResult]:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 
-from agents.models.paddle import identify_gain, record_paddle
+from arena.worlds.pong.paddle import identify_gain, record_paddle
 
 
 def main() -> None:

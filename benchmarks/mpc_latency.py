@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from agents.mpc import MPCAgent
-from tournaments.match import play_match
+from tournaments.play.match import play_match
 
 
 class TimedMPC(MPCAgent):

@@ -4,7 +4,7 @@
 * MPRL's mean reward per episode ≥ Q-L's;
 * pure MPC: zero safety violations.
 
-It runs :func:`tournaments.league.run_league` (what ``arena pendulum`` runs) for ``mprl``, ``ql`` and
+It runs :func:`tournaments.competitions.league.run_league` (what ``arena pendulum`` runs) for ``mprl``, ``ql`` and
 ``mpc`` (or ``--mprl SPEC`` for another MPRL configuration, e.g. ``"mprl(controller=mpc)"``), prints
 each player's summary and PASS/FAIL per target.
 
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import argparse
 
-from tournaments.league import run_league
+from tournaments.competitions.league import run_league
 
 
 def main() -> None:

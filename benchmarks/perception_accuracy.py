@@ -16,8 +16,9 @@ import numpy as np
 
 from agents.random_agent import RandomAgent
 from agents.tracker import TrackerAgent
-from arena.perception import CROP_TOP, GRID, SIDES, PongFeatures
-from arena.pong import PongArena
+from arena.core.sides import SIDES
+from arena.worlds.pong.perception import CROP_TOP, GRID, PongFeatures
+from arena.worlds.pong.two_player import PongArena
 
 RAM_BALL_X, RAM_BALL_Y = 49, 54
 

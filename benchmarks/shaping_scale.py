@@ -17,7 +17,7 @@ import argparse
 import numpy as np
 
 from agents.qtable import QTable
-from tournaments.training import train
+from tournaments.competitions.training import train
 
 
 def best_actions(q: QTable, state: tuple[int, ...]) -> frozenset[int]:

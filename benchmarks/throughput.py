@@ -1,6 +1,6 @@
 """Arena throughput against the raw emulator it wraps, measured side by side in one run.
 
-* **arena**: :class:`arena.pong.PongArena` with the paper's perception, egocentric observations for both
+* **arena**: `PongArena` with the paper's perception, egocentric observations for both
   sides and the scripted ``tracker`` on both sides, through the same game loop every command uses;
 * **raw ALE**: the two-player ALE of pettingzoo.atari.pong_v3's emulator core (the object the arena
   steps) replaying exactly the emulator actions of the arena run: ``ale.act`` for each of the 4 frames
@@ -27,8 +27,9 @@ import numpy as np
 from pettingzoo.atari import pong_v3
 
 from agents.tracker import TrackerAgent
-from arena.pong import ROMS_DIR, PongArena, emulator_action
-from tournaments.match import play_game
+from arena.worlds.pong.actions import emulator_action
+from arena.worlds.pong.two_player import ROMS_DIR, PongArena
+from tournaments.play.match import play_game
 
 FRAME_SKIP = 4
 Rates = tuple[float, float]  # agent steps per wall-clock second, per CPU second

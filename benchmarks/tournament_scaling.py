@@ -1,7 +1,7 @@
 """Tournament wall time with one worker and with two, measured side by side in one run.
 
 The same small round robin (real games, a fresh results file each time) is played by
-:func:`tournaments.tournament.run_tournament` with ``--workers 1`` (in this process) and
+:func:`tournaments.competitions.roundrobin.run_tournament` with ``--workers 1`` (in this process) and
 ``--workers 2`` (a pool of two processes, the start of the pool included). Target: speed-up >= 1.8.
 On a machine that other jobs share two workers cannot get two cores, so it also prints the load
 average and the machine's own ceiling at that moment: how much faster two copies of one match run
@@ -21,9 +21,9 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from agents.spec import split_specs
-from tournaments.executors import LocalExecutor, play
-from tournaments.schedule import MatchTask, TournamentConfig, canonical_players, schedule
-from tournaments.tournament import run_tournament
+from tournaments.competitions.executors import LocalExecutor, play
+from tournaments.competitions.roundrobin import run_tournament
+from tournaments.competitions.schedule import MatchTask, TournamentConfig, canonical_players, schedule
 
 # Six players, 25 matches: with only a handful of matches the longest one bounds the two-worker time and the
 # benchmark measures match granularity rather than the executor (4 players, 9 matches: 1.63 on this machine).

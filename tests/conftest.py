@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from arena.pong import PongArena, PongVsCPU
+from arena.worlds.pong.two_player import PongArena
+from arena.worlds.pong.vs_cpu import PongVsCPU
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""The batch config is refused before anything runs, with the key that is wrong (tournaments.batch)."""
+"""The batch config is refused before anything runs, with the key that is wrong (tournaments.batch.config)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from arena.cli import app
-from tournaments.batch import BatchConfigError, PlayJob, TournamentJob, load_config, parse_config
+from arena.cli.app import app
+from tournaments.batch.config import BatchConfigError, PlayJob, TournamentJob, load_config, parse_config
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "batch.toml"
 

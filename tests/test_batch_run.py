@@ -13,10 +13,10 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from arena.cli import app
-from tournaments.batch import parse_config
-from tournaments.batch_run import BatchOutputError, run_batch
-from tournaments.tournament import load_report
+from arena.cli.app import app
+from tournaments.batch.config import parse_config
+from tournaments.batch.run import BatchOutputError, run_batch
+from tournaments.competitions.roundrobin import load_report
 
 CONFIG = """\
 workers = 2
@@ -187,7 +187,7 @@ def test_a_failing_match_is_reported_and_the_exit_code_is_1(tmp_path: Path, monk
     def broken_match(*_args: object, **_kwargs: object) -> None:
         raise RuntimeError("the emulator broke")
 
-    monkeypatch.setattr("tournaments.executors.play_match", broken_match)
+    monkeypatch.setattr("tournaments.competitions.executors.play_match", broken_match)
     config = tmp_path / "batch.toml"
     config.write_text(
         '[[jobs]]\nkind = "tournament"\nname = "t"\nplayers = ["tracker", "cpu"]\npoints = 1\n'

@@ -10,7 +10,7 @@ import cv2
 import pytest
 from typer.testing import CliRunner
 
-from arena.cli import app
+from arena.cli.app import app
 
 runner = CliRunner()
 
@@ -25,7 +25,7 @@ def test_play_against_the_cpu_writes_json_with_both_players_points(tmp_path):
         [
             sys.executable,
             "-m",
-            "arena.cli",
+            "arena.cli.app",
             "play",
             "tracker",
             "vs",

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from tournaments.match import derive_seed, play_match
+from arena.core.seeds import derive_seed
+from tournaments.play.match import play_match
 
 
 def test_same_seed_gives_identical_results_and_another_seed_differs():

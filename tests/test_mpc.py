@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.models.ball import BALL_Y_MAX, BALL_Y_MIN, predict_intercept, reflect
-from agents.models.paddle import PADDLE_GAIN, identify_gain, record_paddle
 from agents.mpc import PaddleMPC
-from arena.perception import OWN_PADDLE_X
-from arena.pong import DOWN, STAY, UP
+from arena.worlds.pong.actions import DOWN, STAY, UP
+from arena.worlds.pong.ball import BALL_Y_MAX, BALL_Y_MIN, predict_intercept, reflect
+from arena.worlds.pong.paddle import PADDLE_GAIN, identify_gain, record_paddle
+from arena.worlds.pong.perception import OWN_PADDLE_X
 
 
 def simulate(x: float, y: float, vx: float, vy: float) -> tuple[float, int, int]:

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from arena.pendulum import ENV_ID, POLE_ML, RAD, TOTAL_MASS, CartPendulum, energy, integrate
+from arena.worlds.pendulum.env import ENV_ID, CartPendulum
+from arena.worlds.pendulum.physics import POLE_ML, RAD, TOTAL_MASS, energy, integrate
 
 ZERO_SPEED = 2  # the middle of the five default speed levels
 

@@ -8,10 +8,10 @@ import sqlite3
 import pytest
 from typer.testing import CliRunner
 
-from arena.cli import app
-from tournaments.league import LeagueError, mean_ci95, run_league
-from tournaments.league_plots import write_plots
-from tournaments.league_store import LeagueStore
+from arena.cli.app import app
+from tournaments.competitions.league import LeagueError, mean_ci95, run_league
+from tournaments.reports.league_figures import write_plots
+from tournaments.results.league_store import LeagueStore
 
 runner = CliRunner()
 PNG = b"\x89PNG\r\n\x1a\n"

@@ -9,8 +9,9 @@ from agents import registry
 from agents.base import Transition
 from agents.pendulum_mpc import PendulumMPC, linearise
 from agents.pendulum_players import ANGLE_EDGES, RATE_EDGES, PendulumTask, SafetyTask
-from arena.errors import UserError
-from arena.pendulum import RAD, CartPendulum, integrate, is_violation
+from arena.core.errors import UserError
+from arena.worlds.pendulum.env import CartPendulum
+from arena.worlds.pendulum.physics import RAD, integrate, is_violation
 
 
 def observation(theta: float, rate: float = 0.0, x: float = 0.0, speed: float = 0.0) -> np.ndarray:

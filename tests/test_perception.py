@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from arena.perception import BALL_VALUE, CROP_TOP, GRID, PongPerception, estimate_velocity
-from arena.pong import FRAME_SHAPE
+from arena.worlds.pong.observation import FRAME_SHAPE
+from arena.worlds.pong.perception import BALL_VALUE, CROP_TOP, GRID, PongPerception, estimate_velocity
 from benchmarks.perception_accuracy import ball_errors
 
 

@@ -9,8 +9,12 @@ from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 
 from agents.tracker import TrackerAgent
-from arena.perception import PADDLE_VALUE, PongFeatures
-from arena.pong import DOWN, PADDLE_RGB, STAY, UP, PongArena, PongVsCPU, _Scoreboard, egocentric_frame
+from arena.worlds.pong.actions import DOWN, STAY, UP
+from arena.worlds.pong.observation import PADDLE_RGB, egocentric_frame
+from arena.worlds.pong.perception import PADDLE_VALUE, PongFeatures
+from arena.worlds.pong.scoreboard import Scoreboard
+from arena.worlds.pong.two_player import PongArena
+from arena.worlds.pong.vs_cpu import PongVsCPU
 
 RAM_BALL_AND_PADDLES = [49, 50, 51, 54]
 
@@ -147,7 +151,7 @@ def test_invalid_configuration_is_refused():
 
 
 def test_a_step_counts_at_most_one_point_whatever_the_emulator_reports():
-    board = _Scoreboard(points_to_win=21, max_steps=100)
+    board = Scoreboard(points_to_win=21, max_steps=100)
     assert board.record(9.0) == 1.0 and board.points == {"right": 1, "left": 0}  # a ROM score reset, seen vs cpu
     assert board.record(-1.0) == -1.0 and board.record(0.0) == 0.0
     assert board.points == {"right": 1, "left": 1} and board.steps == 3

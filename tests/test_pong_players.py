@@ -8,13 +8,14 @@ import pytest
 
 from agents import registry
 from agents.base import CheckpointError
-from agents.models.ball import predict_intercept
 from agents.pong_task import PongDefence, PongState
 from agents.qtable import QTable
 from agents.spec import SpecError
-from arena.pong import STAY, UP, PongVsCPU
-from tournaments.match import play_match
-from tournaments.training import train
+from arena.worlds.pong.actions import STAY, UP
+from arena.worlds.pong.ball import predict_intercept
+from arena.worlds.pong.vs_cpu import PongVsCPU
+from tournaments.competitions.training import train
+from tournaments.play.match import play_match
 
 
 def observation(ball_x, ball_y, vx, vy, paddle_y, visible=True):

@@ -1,10 +1,10 @@
-"""The HTML report (tournaments.report): Rich tables as HTML tables, escaped, and a page with nothing external."""
+"""The HTML report (tournaments.reports.html): Rich tables as HTML tables, escaped, and a page with nothing external."""
 
 from __future__ import annotations
 
 from rich.table import Table
 
-from tournaments.report import Plot, Section, html_table, render_report
+from tournaments.reports.html import Plot, Section, html_table, render_report
 
 
 def test_a_rich_table_becomes_an_escaped_html_table() -> None:

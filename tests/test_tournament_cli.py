@@ -10,8 +10,8 @@ import shutil
 import pytest
 from typer.testing import CliRunner
 
-from arena.cli import app
-from tournaments.store import ResultStore
+from arena.cli.app import app
+from tournaments.results.store import ResultStore
 
 runner = CliRunner()
 AGENTS = "tracker,random,cpu"

@@ -8,10 +8,10 @@ import socket
 
 import pytest
 
-from tournaments.executors import BackendError, LocalExecutor, RayExecutor, make_executor
-from tournaments.schedule import TournamentConfig, schedule
-from tournaments.store import ResultStore
-from tournaments.tournament import run_tournament
+from tournaments.competitions.executors import BackendError, LocalExecutor, RayExecutor, make_executor
+from tournaments.competitions.roundrobin import run_tournament
+from tournaments.competitions.schedule import TournamentConfig, schedule
+from tournaments.results.store import ResultStore
 
 # random(actions=7) passes every check before the tournament, then plays an action Pong does not have.
 CONFIG = TournamentConfig(

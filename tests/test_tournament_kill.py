@@ -10,13 +10,13 @@ import sys
 import time
 from pathlib import Path
 
-from tournaments.executors import LocalExecutor
-from tournaments.schedule import TournamentConfig, schedule
-from tournaments.tournament import run_tournament
+from tournaments.competitions.executors import LocalExecutor
+from tournaments.competitions.roundrobin import run_tournament
+from tournaments.competitions.schedule import TournamentConfig, schedule
 
 PLAYERS = ("random", "tracker", "cpu")
 CONFIG = TournamentConfig(PLAYERS, games=1, seed=7, points_to_win=2, max_steps=20_000, learn=False)
-COMMAND = [sys.executable, "-m", "arena.cli", "tournament", "--agents", ",".join(PLAYERS), "--games", "1",
+COMMAND = [sys.executable, "-m", "arena.cli.app", "tournament", "--agents", ",".join(PLAYERS), "--games", "1",
            "--seed", "7", "--points", "2", "--workers", "2"]  # fmt: skip
 ROOT = Path(__file__).resolve().parents[1]
 TIMEOUT_S = 60

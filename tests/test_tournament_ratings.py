@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tournaments.match import GameResult
-from tournaments.ratings import ELO_PER_LOGIT, Outcome, bradley_terry
-from tournaments.schedule import TournamentConfig
-from tournaments.store import MatchRecord, StoredTournament
-from tournaments.tournament import tally
+from tournaments.competitions.roundrobin import tally
+from tournaments.competitions.schedule import TournamentConfig
+from tournaments.play.match import GameResult
+from tournaments.results.ratings import ELO_PER_LOGIT, Outcome, bradley_terry
+from tournaments.results.store import MatchRecord, StoredTournament
 
 TRUE_ELO = {"strong": 400.0, "good": 150.0, "fair": 0.0, "weak": -550.0}
 

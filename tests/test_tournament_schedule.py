@@ -10,8 +10,8 @@ import pytest
 
 from agents.registry import UnknownAgentError
 from agents.spec import SpecError
-from tournaments.match import derive_seed
-from tournaments.schedule import PlayerListError, TournamentConfig, canonical_players, schedule
+from arena.core.seeds import derive_seed
+from tournaments.competitions.schedule import PlayerListError, TournamentConfig, canonical_players, schedule
 
 PLAYERS = ("random", "tracker", "tracker(deadzone=4.0)", "cpu")
 CONFIG = TournamentConfig(PLAYERS, games=3, seed=11, points_to_win=2, max_steps=500, learn=False)

@@ -9,10 +9,10 @@ from itertools import islice
 
 import pytest
 
-from tournaments.executors import play
-from tournaments.schedule import MatchTask, TournamentConfig, schedule
-from tournaments.store import ConfigMismatchError, MatchRecord, ResultStore, StoreError
-from tournaments.tournament import run_tournament
+from tournaments.competitions.executors import play
+from tournaments.competitions.roundrobin import run_tournament
+from tournaments.competitions.schedule import MatchTask, TournamentConfig, schedule
+from tournaments.results.store import ConfigMismatchError, MatchRecord, ResultStore, StoreError
 
 CONFIG = TournamentConfig(("random", "tracker", "cpu"), games=1, seed=5, points_to_win=2, max_steps=2000, learn=False)
 

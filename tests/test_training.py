@@ -9,9 +9,9 @@ import pytest
 from typer.testing import CliRunner
 
 from agents import registry
-from arena.cli import app
-from tournaments.experiments import EXPERIMENTS
-from tournaments.plots import mean_band
+from arena.cli.app import app
+from tournaments.competitions.experiments import EXPERIMENTS
+from tournaments.reports.curve_figures import mean_band
 
 runner = CliRunner()
 

@@ -1,1 +1,1 @@
-"""Matches, tournaments, their storage, ratings and reports."""
+"""Playing games and everything built on them, layer on layer: play → results → competitions → reports → batch."""

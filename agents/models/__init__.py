@@ -1,1 +1,0 @@
-"""The paper's models of Pong's physics ("Implementing MPC"): the ball and the own paddle."""

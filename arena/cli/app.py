@@ -1,0 +1,36 @@
+"""The ``arena`` command line (Typer + Rich). Each subcommand lives in its own module under
+:mod:`arena.commands`; bad input prints one line and exits with code 2 (:mod:`arena.cli.commands.common`)."""
+
+from __future__ import annotations
+
+import typer
+
+from arena.cli.commands.agents import agents
+from arena.cli.commands.batch import batch
+from arena.cli.commands.experiment import experiment
+from arena.cli.commands.pendulum import pendulum
+from arena.cli.commands.play import play
+from arena.cli.commands.results import results
+from arena.cli.commands.tournament import tournament
+from arena.cli.commands.train import train_command
+from arena.cli.commands.train_dqn import train_dqn
+
+app = typer.Typer(
+    name="arena",
+    help="MPRL Arena: MPC-augmented Q-learning and friends playing Atari Pong and balancing a pendulum.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+app.command()(play)
+app.command()(agents)
+app.command()(tournament)
+app.command()(results)
+app.command()(batch)
+app.command()(pendulum)
+app.command("train")(train_command)
+app.command()(experiment)
+app.command()(train_dqn)
+
+if __name__ == "__main__":
+    app()

@@ -1,0 +1,1 @@
+"""The ``arena`` subcommands, one module each; :mod:`arena.cli.app` puts them together."""

@@ -1,0 +1,82 @@
+"""``arena experiment fig3|fig4``: the paper's Pong learning experiments against the Atari CPU
+(:mod:`tournaments.competitions.experiments`), as a CSV of every episode, a PNG with mean and 95 % band, and a table."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from agents.spec import split_specs
+from arena.cli.commands.common import console, fail, require_positive
+from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
+from tournaments.competitions.experiments import EXPERIMENTS, RunResult, run_experiment, summarise, write_results
+
+
+def experiment(
+    name: Annotated[str, typer.Argument(help="Which experiment: fig3 (MPC, Q-L, MPRL) or fig4 (MPRL sweeps).")],
+    episodes: Annotated[int, typer.Option(help="Episodes (games) per run.")] = 50,
+    seeds: Annotated[int, typer.Option(help="Seeds (runs) per agent variant.")] = 3,
+    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
+    max_steps: Annotated[int, typer.Option(help="Step cap of one game (its score so far counts).")] = (
+        DEFAULT_MAX_STEPS
+    ),
+    workers: Annotated[int, typer.Option(help="Runs in parallel (processes).")] = min(2, os.cpu_count() or 1),
+    out: Annotated[Path, typer.Option(help="Directory for NAME.csv and NAME.png (must be new).")] = Path("runs/exp"),
+    only: Annotated[str, typer.Option(help="Comma-separated specs: run only these variants (e.g. mprl).")] = "",
+) -> None:
+    """Reproduce the paper's Figure 3 or 4: every variant learns against the CPU for --episodes over --seeds.
+
+    Example (quick): arena experiment fig3 --episodes 5 --seeds 2 --out runs/fig3-quick
+    """
+    if name not in EXPERIMENTS:
+        fail(f"unknown experiment {name!r}; choose one of {', '.join(EXPERIMENTS)}")
+    require_positive(episodes=episodes, seeds=seeds, points=points, max_steps=max_steps, workers=workers)
+    selected = tuple(split_specs(only))
+    specs = [variant.spec for variant in EXPERIMENTS[name]()]
+    unknown = [spec for spec in selected if spec not in specs]
+    if unknown:
+        fail(f"--only {', '.join(unknown)}: not a variant of {name} ({', '.join(specs)})")
+    if out.exists():
+        fail(f"{out} already exists; choose a new --out directory")
+    out.mkdir(parents=True)
+    runs = len(set(selected or specs)) * seeds  # variants with the same spec share a run
+    console.print(f"{name}: {runs} runs of {episodes} episodes on {workers} processes")
+
+    def on_run(result: RunResult) -> None:
+        mean = sum(result.rewards) / len(result.rewards)
+        console.print(f"  done {result.variant.spec} seed {result.seed}: mean game reward {mean:+.2f}")
+
+    results = run_experiment(name, seeds, episodes, points, max_steps, workers, on_run, selected)
+    csv_path, png_path = out / f"{name}.csv", out / f"{name}.png"
+    write_results(results, csv_path, png_path, f"{name}: game reward vs episode against the Atari CPU")
+    console.print(summary_table(results, episodes))
+    console.print(f"wrote {csv_path} and {png_path}")
+
+
+def summary_table(results: list[RunResult], episodes: int) -> Table:
+    """Per variant, one value per seed: the issue's targets (second-half mean, mean from episode 11, games
+    lost after episode 5), games cut by the step cap, run minutes, the final Q-table memory, MPRL's
+    share of MPC-controlled steps and the share of Q-L's decisions in states r̄/r̲ had reached."""
+    half = episodes // 2
+    table = Table(title="one value per seed")
+    columns = ("variant", "mean (all)", f"mean ep {half + 1}-{episodes}", "mean ep 11+", "lost after ep 5")
+    for column in (*columns, "capped games", "run min", "Q-table MB", "MPC share", "Q-L in shaped"):
+        table.add_column(column, justify="right")
+    for s in summarise(results):
+        table.add_row(
+            s.label,
+            f"{s.mean_all:+.2f}",
+            " ".join(f"{value:+.1f}" for value in s.late_mean),
+            " ".join(f"{value:+.1f}" for value in s.from_11_mean),
+            " ".join(map(str, s.losses_after_5)),
+            " ".join(map(str, s.truncated)),
+            " ".join(f"{value:.1f}" for value in s.minutes),
+            " ".join(f"{value:.2f}" for value in s.q_table_mb),
+            " ".join(f"{value:.3f}" for value in s.mpc_share),
+            " ".join(f"{value:.3f}" for value in s.ql_in_shaped),
+        )
+    return table

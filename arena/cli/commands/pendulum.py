@@ -1,0 +1,69 @@
+"""``arena pendulum``: the pendulum league (the paper's inverted-pendulum experiment) with a Rich table,
+JSON and the Fig. 6 plots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from agents.spec import split_specs
+from arena.cli.commands.common import check_output, console, fail, require_positive, user_errors
+from arena.core.files import write_json
+from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS
+from tournaments.competitions.league import Episode, run_league
+from tournaments.reports.league_figures import PLOT_NAMES, write_plots
+from tournaments.reports.tables import league_table
+from tournaments.results.league_store import LeagueStore
+
+
+def pendulum(
+    agents: Annotated[
+        str, typer.Option(help="Comma-separated pendulum player specs, e.g. mprl,ql,mpc.")
+    ] = "mprl,ql,mpc",
+    episodes: Annotated[int, typer.Option(help="Episodes each player learns/plays per seed.")] = 20,
+    seeds: Annotated[int, typer.Option(help="Independent runs, each with a fresh player.")] = 3,
+    seed: Annotated[int, typer.Option(help="League seed; the same seed gives the same episodes.")] = 0,
+    max_steps: Annotated[int, typer.Option(help="Steps per episode (dt = 0.01 s).")] = DEFAULT_MAX_STEPS,
+    json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
+    plots: Annotated[Path | None, typer.Option(help="Write theta.png and violations.png into this directory.")] = None,
+    db: Annotated[Path | None, typer.Option(help="Also store the league in this SQLite results file.")] = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--plots files.")] = False,
+) -> None:
+    """Balance the paper's inverted pendulum with each player on the same seeded episodes and compare
+    reward, time upright and safety violations.
+
+    Example: arena pendulum --agents mprl,ql,mpc --episodes 20 --seeds 3 --plots plots/ --db results.sqlite
+    """
+    require_positive(episodes=episodes, seeds=seeds, max_steps=max_steps)
+    check_output(json_path, overwrite)
+    if plots is not None:
+        if not plots.is_dir():
+            fail(f"--plots {plots} is not a directory")
+        for name in PLOT_NAMES:
+            check_output(plots / name, overwrite)
+    with user_errors():
+        if db is not None:
+            LeagueStore(db).close()  # a bad --db fails before the league runs
+        specs = split_specs(agents)
+        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+        with Progress(*columns, console=console, transient=True) as progress:
+            task = progress.add_task("starting", total=len(specs) * episodes * seeds)
+
+            def on_episode(spec: str, run: int, index: int, episode: Episode) -> None:
+                progress.update(task, advance=1, description=f"{spec} seed {run + 1} episode {index + 1}")
+
+            result = run_league(specs, episodes, seeds, seed, max_steps, on_episode)
+    console.print(league_table(result))
+    if json_path is not None:
+        write_json(json_path, {"league": result.to_dict()})
+        console.print(f"results written to {json_path}")
+    if plots is not None:
+        for path in write_plots(result, plots):
+            console.print(f"plot written to {path}")
+    if db is not None:
+        with user_errors(), LeagueStore(db) as store:
+            league_id = store.record_league(result)
+        console.print(f"league {league_id} stored in {db}")

@@ -1,0 +1,141 @@
+"""``arena tournament``: a round robin of any players, stored match by match, resumable, rated."""
+
+from __future__ import annotations
+
+import os
+from collections import deque
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Group
+from rich.live import Live
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from agents.spec import split_specs
+from arena.cli.commands.common import check_output, console, require_positive, user_errors
+from arena.cli.commands.results import print_report, write_outputs
+from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
+from tournaments.competitions.executors import make_executor
+from tournaments.competitions.roundrobin import load_report, run_tournament
+from tournaments.competitions.schedule import TournamentConfig, canonical_players
+from tournaments.results.store import MatchRecord, StoredTournament
+
+LATEST = 5  # results shown in the live view
+INTERRUPTED_EXIT_CODE = 130
+DEFAULT_WORKERS = os.cpu_count() or 1
+
+
+def _summary(match: MatchRecord) -> tuple[str, str]:
+    """A finished match's W-D-L and points, from the right player's view."""
+    if match.error is not None:
+        return "[red]failed[/]", ""
+    rewards = [game.game_reward("right") for game in match.games]
+    record = f"{sum(r > 0 for r in rewards)}-{sum(r == 0 for r in rewards)}-{sum(r < 0 for r in rewards)}"
+    points = f"{sum(g.points['right'] for g in match.games)}-{sum(g.points['left'] for g in match.games)}"
+    return record, points
+
+
+class LiveView:
+    """While the tournament runs: matches done/total with an ETA and the latest results, live on a
+    terminal (cleared at the end); one line per finished match elsewhere (a log file, CI)."""
+
+    def __init__(self, db: Path) -> None:
+        self.db = db
+        self.progress = Progress(
+            TextColumn("matches"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TextColumn("ETA"),
+            TimeRemainingColumn(), console=console,
+        )  # fmt: skip
+        self.task = self.progress.add_task("matches", total=None)
+        self.latest: deque[MatchRecord] = deque(maxlen=LATEST)
+        self.live = Live(self._render(), console=console, refresh_per_second=4, transient=True)
+
+    def _render(self) -> Group:
+        table = Table(title="latest results", title_justify="left")
+        for column in ("right", "left", "W-D-L (right)", "points", "wall s"):
+            table.add_column(column)
+        for match in self.latest:
+            table.add_row(match.right, match.left, *_summary(match), f"{match.wall_s:.1f}")
+        return Group(self.progress, table)
+
+    def started(self, tournament: StoredTournament, done: int, total: int) -> None:
+        if done:
+            message = f"resuming tournament {tournament.id} in {self.db}: {done} of {total} matches already played"
+        else:
+            message = f"tournament {tournament.id} in {self.db}: {total} match{'es' if total != 1 else ''}"
+        console.print(message, soft_wrap=True)
+        self.progress.update(self.task, total=total, completed=done)
+        if console.is_terminal:
+            self.live.start()  # only now: a refused --db prints its one line and nothing else
+
+    def finished(self, match: MatchRecord) -> None:
+        self.latest.append(match)
+        self.progress.advance(self.task)
+        if console.is_terminal:
+            self.live.update(self._render())
+            return
+        task = self.progress.tasks[0]
+        record, points = _summary(match)
+        console.print(
+            f"[{task.completed:.0f}/{task.total:.0f}] {match.right} (right) vs {match.left} (left): {record} {points}"
+            f" in {match.wall_s:.1f} s",
+            highlight=False,
+            soft_wrap=True,
+        )
+
+
+def tournament(
+    agents: Annotated[str, typer.Option(help="Comma-separated player specs, e.g. 'mprl,dqn@runs/dqn.pt,tracker,cpu'.")],
+    db: Annotated[Path, typer.Option(help="SQLite results file: created, or resumed if it holds this tournament.")],
+    games: Annotated[int, typer.Option(help="Games per side of every pair (a pair with cpu: 2×GAMES, cpu left).")] = 2,
+    seed: Annotated[int, typer.Option(help="Tournament seed; every match's seed derives from it and the pairing.")] = 0,
+    workers: Annotated[int, typer.Option(help="Matches played at once (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
+    backend: Annotated[str, typer.Option(help="Where matches run: 'local' (process pool) or 'ray'.")] = "local",
+    address: Annotated[str | None, typer.Option(help="Ray cluster address (default: start a local Ray).")] = None,
+    learn: Annotated[
+        bool, typer.Option("--learn/--frozen", help="Let learning players learn within each match (frozen: never).")
+    ] = False,
+    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
+    max_steps: Annotated[int, typer.Option(help="Step cap that truncates a game.")] = DEFAULT_MAX_STEPS,
+    new: Annotated[
+        bool, typer.Option(help="Start another tournament in --db instead of resuming; earlier ones are kept.")
+    ] = False,
+    json_path: Annotated[Path | None, typer.Option("--json", help="Write the whole report as JSON here.")] = None,
+    csv_path: Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")] = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--csv files.")] = False,
+) -> None:
+    """Play a round robin: every pair of players meets in GAMES games on each side, each match stored when it ends.
+
+    Rerunning the same command resumes: finished matches are skipped, the rest are played.
+
+    Players are frozen by default: each match builds them afresh from their specs (and checkpoints), so a result never
+    depends on the schedule. With --learn, learning players learn within each match only; it is discarded at its end.
+
+    The same --db with another config is refused; --new starts another tournament in the same file and keeps the
+    earlier ones (`arena results DB --tournament N` shows any of them).
+
+    Example: arena tournament --agents mprl,dqn@runs/dqn.pt,tracker,cpu --games 5 --db league.db
+    """
+    require_positive(games=games, workers=workers, points=points, max_steps=max_steps)
+    check_output(json_path, overwrite)
+    check_output(csv_path, overwrite)
+    with user_errors():
+        players = canonical_players(split_specs(agents))
+        executor = make_executor(backend, workers, address)
+        config = TournamentConfig(players, games, seed, points, max_steps, learn)
+        view = LiveView(db)
+        try:
+            stored = run_tournament(db, config, executor, new, on_start=view.started, on_match=view.finished)
+        except KeyboardInterrupt:
+            console.print(
+                f"interrupted: finished matches are in {db}; rerun the same command to resume", soft_wrap=True
+            )
+            raise typer.Exit(INTERRUPTED_EXIT_CODE) from None
+        finally:
+            view.live.stop()
+        report = load_report(db, stored.id)
+    print_report(report)
+    if report.failed:
+        console.print(f"[red]{len(report.failed)} match(es) failed[/]: tracebacks in {db}, table match", soft_wrap=True)
+    write_outputs(report, json_path, csv_path)

@@ -1,1 +1,0 @@
-"""The ``arena`` subcommands, one module each; :mod:`arena.cli` puts them together."""

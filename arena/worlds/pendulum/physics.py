@@ -1,0 +1,68 @@
+"""The cart-pole of the paper's inverted pendulum: parameters, bands, the one-step map and the reward.
+
+The cart-pole with cart friction, pole mass m = 0.209 kg, cart mass M = 0.711 kg, half pole length
+l = 0.326 m, pole inertia I = 0.006 kg·m² about its centre, cart friction b = 0.1 N·s/m, g = 9.81 m/s²,
+dt = 0.01 s, integrated with semi-implicit Euler (as Gymnasium's cartpole.py). With J = I + m·l²,
+c = cos θ, s = sin θ (θ in radians) the Euler–Lagrange equations are::
+
+    (M + m)·ẍ − m·l·c·θ̈ = F − b·ẋ − m·l·s·θ̇²
+    −m·l·c·ẍ + J·θ̈      = −m·g·l·s
+
+Angles are in degrees where the env reports them, 0° = hanging down, 180° = upright (see
+:mod:`arena.worlds.pendulum.env`).
+"""
+
+from __future__ import annotations
+
+import math
+
+POLE_MASS, CART_MASS, HALF_LENGTH, POLE_INERTIA, FRICTION, GRAVITY, DT = 0.209, 0.711, 0.326, 0.006, 0.1, 9.81, 0.01
+UPRIGHT = 180.0
+REWARD_BAND = (175.0, 185.0)
+SAFE_BAND = (135.0, 225.0)
+FALL_BAND = (90.0, 270.0)
+DEFAULT_MAX_STEPS = 1000
+RAD = math.pi / 180.0
+TOTAL_MASS, POLE_ML = CART_MASS + POLE_MASS, POLE_MASS * HALF_LENGTH
+PIVOT_INERTIA = POLE_INERTIA + POLE_ML * HALF_LENGTH  # J = I + m·l²
+
+
+State = tuple[float, float, float, float]  # x (m), ẋ (m/s), θ (rad), θ̇ (rad/s)
+
+
+def integrate(state: State, speed: float, speed_gain: float, friction: float = FRICTION) -> State:
+    """One dt of the cart-pole (the module docstring's equations, semi-implicit Euler) with the velocity
+    servo F = speed_gain·(speed − ẋ) driving the cart."""
+    x, x_dot, theta, theta_dot = state
+    force = speed_gain * (speed - x_dot) - friction * x_dot
+    sin, cos = math.sin(theta), math.cos(theta)
+    cart_rhs = force - POLE_ML * sin * theta_dot * theta_dot
+    pole_rhs = -POLE_ML * GRAVITY * sin
+    det = TOTAL_MASS * PIVOT_INERTIA - POLE_ML * POLE_ML * cos * cos
+    x_acc = (PIVOT_INERTIA * cart_rhs + POLE_ML * cos * pole_rhs) / det
+    theta_acc = (POLE_ML * cos * cart_rhs + TOTAL_MASS * pole_rhs) / det
+    x_dot += DT * x_acc  # semi-implicit Euler: velocities first, positions with the new velocities
+    theta_dot += DT * theta_acc
+    return (x + DT * x_dot, x_dot, theta + DT * theta_dot, theta_dot)
+
+
+def step_reward(theta: float) -> float:
+    """+1 when θ (degrees) is in [175°, 185°], −1 otherwise (the paper's reward)."""
+    return 1.0 if REWARD_BAND[0] <= theta <= REWARD_BAND[1] else -1.0
+
+
+def is_violation(theta: float) -> bool:
+    """Whether θ (degrees) is outside the safe region [135°, 225°]."""
+    return not SAFE_BAND[0] <= theta <= SAFE_BAND[1]
+
+
+def has_fallen(theta: float) -> bool:
+    """Whether the pole is past 90° or 270° (degrees)."""
+    return not FALL_BAND[0] <= theta <= FALL_BAND[1]
+
+
+def energy(state: State) -> float:
+    """Total mechanical energy (J) of a cart-pole state; zero potential at the pivot."""
+    _, x_dot, theta, theta_dot = state
+    kinetic = 0.5 * TOTAL_MASS * x_dot**2 - POLE_ML * math.cos(theta) * x_dot * theta_dot
+    return kinetic + 0.5 * PIVOT_INERTIA * theta_dot**2 - POLE_ML * GRAVITY * math.cos(theta)

@@ -1,0 +1,14 @@
+"""Atari Pong on the real ALE: two players on PettingZoo (:class:`~arena.worlds.pong.two_player.PongArena`)
+or one against the Atari's CPU on Gymnasium (:class:`~arena.worlds.pong.vs_cpu.PongVsCPU`).
+
+Both give every player the interface of the right-hand (green) paddle:
+
+* **actions** ``Discrete(3)``: stay, up, down, with automatic serving (:mod:`.actions`);
+* **observations** the egocentric frame and the paper's perception features (:mod:`.observation`,
+  :mod:`.perception`);
+* **reward and episode end** a point is ±1, a game ends at ``points_to_win`` or is truncated by the step
+  cap (:mod:`.scoreboard`).
+
+The paper's models of Pong's physics, which MPC plans with, are here too: the ball (:mod:`.ball`) and
+the own paddle (:mod:`.paddle`).
+"""

@@ -1,0 +1,27 @@
+"""Pong's three player actions and how they reach the emulator.
+
+Every player has ``Discrete(3)``: 0 = stay, 1 = up, 2 = down, sent to the emulator as NOOP, RIGHT and
+LEFT (Pong's minimal action set, the same in pong_v3 and ALE/Pong-v5, where RIGHT moves either paddle up
+and LEFT down). While no ball is in play they are sent as FIRE, RIGHTFIRE and LEFTFIRE instead, so every
+player serves automatically and nobody has to learn FIRE (an unserved ball costs a point after ~2 s).
+FIRE is never pressed during a rally: pressed at a paddle hit it changes the ball's flight, so rallies
+keep the plain actions' physics (``serve=False`` turns serving off; tests/test_pong.py replays a rally
+both ways and compares frames and RAM).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ACTION_NAMES = ("stay", "up", "down")
+STAY, UP, DOWN = 0, 1, 2
+# Indices into Pong's minimal action set [NOOP, FIRE, RIGHT, LEFT, RIGHTFIRE, LEFTFIRE].
+SERVING_ACTIONS = np.array([1, 4, 5])
+PLAIN_ACTIONS = np.array([0, 2, 3])
+
+
+def emulator_action(action: int, serve: bool, ball_in_play: bool) -> int:
+    """The index in Pong's minimal action set for stay/up/down: the FIRE variants while a ball is to be
+    served (and ``serve`` is on), the plain moves otherwise."""
+    table = SERVING_ACTIONS if serve and not ball_in_play else PLAIN_ACTIONS
+    return int(table[action])

@@ -1,0 +1,63 @@
+"""Points, the points-to-win rule and the step cap of a Pong game, shared by both Pong envs.
+
+Each action is repeated for ``frame_skip`` frames (4, as PongDeterministic-v4) and the rewards summed: +1
+when the opponent misses, -1 when you miss (one point per step at most: see :meth:`Scoreboard.record`). A
+game ends when a player reaches ``points_to_win`` (21) and is truncated after ``max_steps`` agent steps so
+endless rallies end; ``info["truncated_by_step_cap"]`` says which happened.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from arena.core.sides import Side, other_side
+
+DEFAULT_MAX_STEPS = 20_000
+
+
+class Scoreboard:
+    """Points, the points-to-win rule and the step cap, shared by both envs."""
+
+    def __init__(self, points_to_win: int, max_steps: int) -> None:
+        if points_to_win < 1 or max_steps < 1:
+            raise ValueError("points_to_win and max_steps must be positive")
+        self.points_to_win, self.max_steps = points_to_win, max_steps
+        self.reset()
+
+    def reset(self) -> None:
+        self.points: dict[Side, int] = {"right": 0, "left": 0}
+        self.steps = 0
+
+    def record(self, emulator_reward: float) -> float:
+        """Count one step; returns the right player's reward: +1, −1 or 0.
+
+        A step of 4 frames holds at most one point, so only the sign of the emulator's reward counts. The
+        emulator's own reward is the change of the score difference, and after very long rallies the ROM
+        has been seen to reset the CPU's score (a +9 "reward" at step 16 303 of a game vs the CPU,
+        tests/test_pong.py), which would otherwise count as nine points."""
+        self.steps += 1
+        reward = float(np.sign(emulator_reward))
+        if reward > 0:
+            self.points["right"] += 1
+        elif reward < 0:
+            self.points["left"] += 1
+        return reward
+
+    @property
+    def decided(self) -> bool:
+        return max(self.points.values()) >= self.points_to_win
+
+    @property
+    def capped(self) -> bool:
+        return not self.decided and self.steps >= self.max_steps
+
+    def info(self, side: Side) -> dict[str, Any]:
+        other = other_side(side)
+        return {
+            "points": self.points[side],
+            "opponent_points": self.points[other],
+            "steps": self.steps,
+            "truncated_by_step_cap": self.capped,
+        }

@@ -1,0 +1,76 @@
+"""Pong against the Atari's built-in CPU as a Gymnasium env (``arena/PongVsCPU-v0``)."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import ale_py
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from arena.worlds.pong.actions import ACTION_NAMES, emulator_action
+from arena.worlds.pong.observation import FRAME_SHAPE, observation_space
+from arena.worlds.pong.perception import PongPerception
+from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
+
+
+class PongVsCPU(gym.Env):
+    """Pong against the Atari's built-in CPU: ``ALE/Pong-v5`` with frameskip 4 and no sticky actions,
+    i.e. the old PongDeterministic-v4. The player is the right (green) paddle; its interface is
+    exactly that of one side of :class:`PongArena`."""
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 15}
+
+    def __init__(
+        self,
+        frame_skip: int = 4,
+        points_to_win: int = 21,
+        max_steps: int = DEFAULT_MAX_STEPS,
+        render_mode: str | None = None,
+        serve: bool = True,
+    ) -> None:
+        gym.register_envs(ale_py)
+        self.serve = serve
+        self._ale_env = gym.make(
+            "ALE/Pong-v5", frameskip=frame_skip, repeat_action_probability=0.0, render_mode=None
+        ).unwrapped
+        self.ale = self._ale_env.ale
+        self.render_mode = render_mode
+        self.observation_space = observation_space()
+        self.action_space = spaces.Discrete(len(ACTION_NAMES))
+        self.perception = PongPerception()
+        self.scoreboard = Scoreboard(points_to_win, max_steps)
+        self._frame = np.zeros(FRAME_SHAPE, np.uint8)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._frame, _ = self._ale_env.reset(seed=seed)
+        self.perception.reset(seed)
+        self.scoreboard.reset()
+        self.perception.update(self._frame)
+        return self._observation(), self.scoreboard.info("right")
+
+    def step(self, action: int):
+        self._frame, reward, game_over, _, _ = self._ale_env.step(
+            emulator_action(int(action), self.serve, self.perception.ball_visible)
+        )
+        self.perception.update(self._frame)
+        reward = self.scoreboard.record(float(reward))
+        terminated = bool(game_over) or self.scoreboard.decided
+        return (
+            self._observation(),
+            float(reward),
+            terminated,
+            self.scoreboard.capped,
+            self.scoreboard.info("right"),
+        )
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        return {"pixels": self._frame, "features": self.perception.features_array("right")}
+
+    def render(self) -> np.ndarray | None:
+        return self._frame.copy() if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        self._ale_env.close()

@@ -1,0 +1,1 @@
+"""``arena batch``: a declared evaluation run (a TOML config) that runs competitions and writes their report."""

@@ -1,0 +1,229 @@
+"""The batch config: a TOML file that declares an evaluation run, checked in full before anything runs.
+
+Example (``examples/batch.toml`` is a complete one)::
+
+    out = "out/batch"        # output folder; `arena batch --out DIR` overrides it
+    workers = 2              # parallel matches in tournaments
+    backend = "local"        # or "ray" (with `address` for a running cluster)
+
+    [[jobs]]
+    kind = "tournament"      # every pair of players, both sides
+    name = "scripted"
+    players = ["tracker", "random", "cpu"]
+    games = 2                # per pair and side
+    seed = 0
+
+    [[jobs]]
+    kind = "play"            # one match, like `arena play RIGHT vs LEFT`
+    name = "tracker-vs-cpu"
+    players = ["tracker", "cpu"]
+    games = 3
+
+    [[jobs]]
+    kind = "pendulum"        # the pendulum league, like `arena pendulum`
+    name = "league"
+    players = ["mprl", "ql", "mpc"]
+    episodes = 20
+    seeds = 3
+
+Every mistake is reported with the key it concerns, e.g. ``jobs[1].games: must be ≥ 1, got 0``.
+Unknown keys are refused, so a misspelt option cannot be silently ignored.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from agents import registry
+from arena.core.errors import UserError
+from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEPS
+from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
+from tournaments.competitions.schedule import canonical_players
+from tournaments.play.match import is_cpu
+
+JOB_KINDS = ("pendulum", "play", "tournament")
+JOB_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # a job's name is also the stem of its JSON file
+
+
+class BatchConfigError(UserError, ValueError):
+    """A batch config that cannot be read or does not follow the schema."""
+
+
+def check_player(spec: str, env: str = "pong") -> str:
+    """Build the player once, so a wrong name, parameter or checkpoint is refused before any game."""
+    try:
+        registry.create(spec, env)
+    except UserError as error:
+        raise ValueError(str(error)) from None
+    return spec
+
+
+Player = Annotated[str, AfterValidator(check_player)]
+PendulumPlayer = Annotated[str, AfterValidator(lambda spec: check_player(spec, "pendulum"))]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+
+class _Named(_Strict):
+    name: Annotated[str, Field(pattern=JOB_NAME_PATTERN)]
+
+
+class _Job(_Named):
+    games: Annotated[int, Field(ge=1)] = 1
+    seed: int = 0
+    points: Annotated[int, Field(ge=1)] = 21
+    max_steps: Annotated[int, Field(ge=1)] = DEFAULT_MAX_STEPS
+    learn: bool = False
+
+
+class PlayJob(_Job):
+    """One match, ``players = [RIGHT, LEFT]``, as ``arena play RIGHT vs LEFT`` plays it."""
+
+    kind: Literal["play"]
+    players: Annotated[list[Player], Field(min_length=2, max_length=2)]
+
+    @field_validator("players")
+    @classmethod
+    def _cpu_plays_left(cls, players: list[str]) -> list[str]:
+        if is_cpu(players[0]):
+            raise ValueError("the Atari CPU always plays the left paddle: list it second")
+        return players
+
+
+class TournamentJob(_Job):
+    """A round robin: every pair of distinct players meets in ``games`` games on each side."""
+
+    kind: Literal["tournament"]
+    players: list[Player]
+
+    @field_validator("players")
+    @classmethod
+    def _round_robin(cls, players: list[str]) -> list[str]:
+        """At least two players, none twice (the tournament's own rule)."""
+        try:
+            canonical_players(players)
+        except UserError as error:
+            raise ValueError(str(error)) from None
+        return players
+
+
+class PendulumJob(_Named):
+    """The pendulum league (:func:`tournaments.competitions.league.run_league`): every player on the same
+    seeded episodes."""
+
+    kind: Literal["pendulum"]
+    players: Annotated[list[PendulumPlayer], Field(min_length=1)]
+    episodes: Annotated[int, Field(ge=1)] = 20
+    seeds: Annotated[int, Field(ge=1)] = 3
+    seed: int = 0
+    max_steps: Annotated[int, Field(ge=1)] = PENDULUM_MAX_STEPS
+
+    @field_validator("players")
+    @classmethod
+    def _distinct(cls, players: list[str]) -> list[str]:
+        repeated = sorted({spec for spec in players if players.count(spec) > 1})
+        if repeated:
+            raise ValueError(f"player {', '.join(repeated)} given more than once")
+        return players
+
+
+Job = Annotated[PendulumJob | PlayJob | TournamentJob, Field(discriminator="kind")]
+
+
+class BatchConfig(_Strict):
+    """The whole run: where results go, how matches are executed, and the jobs in order."""
+
+    out: str = "out/batch"
+    workers: Annotated[int, Field(ge=1)] = 1
+    backend: Literal["local", "ray"] = "local"
+    address: str | None = None
+    jobs: Annotated[list[Job], Field(min_length=1)]
+
+    @field_validator("jobs")
+    @classmethod
+    def _unique_names(cls, jobs: list[Job]) -> list[Job]:
+        names = [job.name for job in jobs]
+        repeated = sorted({name for name in names if names.count(name) > 1})
+        if repeated:
+            raise ValueError(f"job names must be unique; repeated: {', '.join(repeated)}")
+        return jobs
+
+    @model_validator(mode="after")
+    def _address_needs_ray(self) -> BatchConfig:
+        if self.address is not None and self.backend != "ray":
+            raise ValueError('address: only used with backend = "ray"')
+        return self
+
+
+def _location(loc: tuple[int | str, ...]) -> str:
+    """``("jobs", 1, "play", "games")`` → ``jobs[1].games`` (the union's tag is not a key of the file)."""
+    text = ""
+    for index, part in enumerate(loc):
+        if isinstance(part, int):
+            text += f"[{part}]"
+        elif not (index == 2 and loc[0] == "jobs" and part in JOB_KINDS):
+            text += f".{part}" if text else part
+    return text
+
+
+_BOUNDS = {"greater_than_equal": "≥", "greater_than": ">", "less_than_equal": "≤", "less_than": "<"}
+
+
+def _message(error: Any) -> str:
+    """One pydantic error as ``KEY: what is wrong``."""
+    kind, ctx, value = error["type"], error.get("ctx") or {}, error.get("input")
+    where = _location(error["loc"])
+    kinds = ", ".join(JOB_KINDS)
+    if kind == "extra_forbidden":
+        problem = "unknown key"
+    elif kind == "missing":
+        problem = "missing (required)"
+    elif kind == "union_tag_not_found":
+        where, problem = f"{where}.kind", f"missing (one of {kinds})"
+    elif kind == "union_tag_invalid":
+        where, problem = f"{where}.kind", f"must be one of {kinds}, got {ctx['tag']!r}"
+    elif kind in _BOUNDS:
+        problem = f"must be {_BOUNDS[kind]} {next(iter(ctx.values()))}, got {value!r}"
+    elif kind == "too_short":
+        problem = f"needs at least {ctx['min_length']}, got {ctx['actual_length']}"
+    elif kind == "too_long":
+        problem = f"takes at most {ctx['max_length']}, got {ctx['actual_length']}"
+    elif kind == "string_pattern_mismatch" and where.endswith(".name"):
+        problem = f"use letters, digits, '_', '.' and '-' only (it names a file), got {value!r}"
+    elif kind == "value_error":
+        problem = str(ctx["error"])
+    else:
+        problem = f"{error['msg'][0].lower()}{error['msg'][1:]}, got {value!r}"
+    return f"{where}: {problem}" if where else problem
+
+
+def parse_config(document: dict[str, Any], source: str = "config") -> BatchConfig:
+    """Validate a parsed TOML document; the first error becomes a :class:`BatchConfigError`."""
+    try:
+        return BatchConfig.model_validate(document)
+    except ValidationError as error:
+        first = error.errors(include_url=False)[0]
+        more = error.error_count() - 1
+        suffix = f" (and {more} more problem{'s' if more > 1 else ''})" if more else ""
+        raise BatchConfigError(f"{source}: {_message(first)}{suffix}") from None
+    except UserError as error:  # a player's own constructor refusing its parameters
+        raise BatchConfigError(f"{source}: {error}") from None
+
+
+def load_config(path: Path) -> tuple[BatchConfig, str]:
+    """Read and validate a batch config file; returns it with its text (which the report shows)."""
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise BatchConfigError(f"cannot read {path}: {error.strerror}") from None
+    try:
+        document = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise BatchConfigError(f"{path}: not valid TOML: {error}") from None
+    return parse_config(document, str(path)), text

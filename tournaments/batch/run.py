@@ -1,0 +1,194 @@
+"""Running a batch config (:mod:`tournaments.batch.config`): every job in order, one output folder, one report.
+
+The output folder::
+
+    OUT/batch.toml        the config that filled the folder; a rerun with other jobs is refused
+    OUT/results.sqlite    the tournament store (tournaments.results.store) with every tournament job's matches
+    OUT/JOB.json          each job's results: a tournament's report, a play job's match, a league
+    OUT/plots/JOB-*.png   the figures, also embedded in the report (a league's in OUT/plots/JOB/)
+    OUT/report.html       the self-contained report (tournaments.reports.html)
+
+Rerunning the same config resumes: a tournament job skips the matches the store already has
+(:func:`tournaments.competitions.roundrobin.run_tournament`), a play job whose JSON exists is read back, and so
+is a pendulum league the store already holds (leagues are stored whole, when they end). The JSON
+files, plots and report are views of the results and are written again on every run.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from collections.abc import Callable
+from datetime import UTC, datetime
+from pathlib import Path
+
+from agents.spec import parse_spec
+from arena.core.errors import UserError
+from arena.core.files import write_json, write_text
+from tournaments.batch.config import BatchConfig, PendulumJob, PlayJob, TournamentJob, parse_config
+from tournaments.competitions.executors import Executor, make_executor
+from tournaments.competitions.league import run_league
+from tournaments.competitions.roundrobin import load_report, run_tournament
+from tournaments.competitions.schedule import MatchTask, TournamentConfig, canonical_players
+from tournaments.play.match import GameResult, MatchResult
+from tournaments.reports.html import Plot, Section, write_report
+from tournaments.reports.league_figures import PLOT_NAMES, write_plots
+from tournaments.reports.tables import head_to_head_table, league_table, report_to_dict, results_table, standings_table
+from tournaments.reports.tournament_figures import game_rewards_figure, head_to_head_figure, ratings_figure
+from tournaments.results.league_store import LeagueStore
+from tournaments.results.store import MatchRecord, ResultStore, StoredTournament
+
+CONFIG_COPY = "batch.toml"
+STORE = "results.sqlite"
+REPORT = "report.html"
+PLOTS = "plots"
+
+LEAGUE_CAPTIONS = {
+    "theta.png": "θ over the first run's episodes (the paper's Fig. 6)",
+    "violations.png": "safety violations per episode",
+}
+
+Say = Callable[[str], None]
+
+
+class BatchOutputError(UserError):
+    """An output folder that cannot take this batch's results."""
+
+
+def prepare_output(out: Path, config: BatchConfig, config_text: str) -> None:
+    """Create ``out`` (or check that it holds this config's results) and keep a copy of the config."""
+    copy = out / CONFIG_COPY
+    if out.exists() and not out.is_dir():
+        raise BatchOutputError(f"{out} is a file, not an output folder")
+    if copy.is_file():
+        previous = parse_config(tomllib.loads(copy.read_text()), str(copy))
+        if previous.jobs != config.jobs:
+            raise BatchOutputError(
+                f"{out} holds the results of other jobs (see {copy}); use another --out, or rerun that config"
+            )
+    try:
+        (out / PLOTS).mkdir(parents=True, exist_ok=True)
+        if not copy.is_file():
+            write_text(copy, config_text)
+    except OSError as error:
+        raise BatchOutputError(f"cannot write to {out}: {error.strerror}") from None
+
+
+def _write_plot(out: Path, name: str, plot: Plot) -> Plot:
+    (out / PLOTS / name).write_bytes(plot.png)
+    return plot
+
+
+def _match_line(record: MatchRecord) -> str:
+    if record.error is not None:
+        return f"{record.right} vs {record.left}: failed: {record.error.strip().splitlines()[-1]}"
+    points = {side: sum(game.points[side] for game in record.games) for side in ("right", "left")}
+    return f"{record.right} vs {record.left}: {points['right']}-{points['left']} in {len(record.games)} games"
+
+
+def _failure(record: MatchRecord) -> str:
+    return f"{record.right} vs {record.left} failed:\n{record.error}"
+
+
+def run_tournament_job(job: TournamentJob, out: Path, executor: Executor, say: Say) -> tuple[Section, int]:
+    """A round robin in the batch's store: resumed if the store has this tournament, started if not."""
+    db = out / STORE
+    config = TournamentConfig(canonical_players(job.players), job.games, job.seed, job.points, job.max_steps, job.learn)
+    with ResultStore(db) as store:  # several tournaments share the file: resume this one, start it if absent
+        known = any(stored.config_hash == config.digest() for stored in store.tournaments())
+
+    def started(tournament: StoredTournament, done: int, total: int) -> None:
+        state = f"resumed: {done} of {total} matches already in {STORE}" if done else f"{total} matches"
+        say(f"{job.name}: tournament {tournament.id}, {state}")
+
+    tournament = run_tournament(
+        db, config, executor, new=not known, on_start=started, on_match=lambda r: say(f"{job.name}: {_match_line(r)}")
+    )
+    report = load_report(db, tournament.id)
+    write_json(out / f"{job.name}.json", {"job": job.model_dump()} | report_to_dict(report))
+    plots = [
+        _write_plot(out, f"{job.name}-ratings.png", Plot("ratings with 95 % intervals", ratings_figure(report))),
+        _write_plot(out, f"{job.name}-head-to-head.png", Plot("head to head", head_to_head_figure(report))),
+    ]
+    errors = [_failure(match) for match in report.failed]
+    tables = [standings_table(report), head_to_head_table(report)]
+    notes = [f"results: {STORE}, tournament {tournament.id}; {job.name}.json"]
+    return Section(f"{job.name}: tournament", tables, plots, notes, errors), len(errors)
+
+
+def _read_match(path: Path) -> MatchResult:
+    match = json.loads(path.read_text())["match"]
+    games = [GameResult(g["points"], g["steps"], g["truncated"], g["wall_s"], g["stats"]) for g in match["games"]]
+    return MatchResult(match["right"], match["left"], match["seed"], games)
+
+
+def run_play_job(job: PlayJob, out: Path, executor: Executor, say: Say) -> tuple[Section, int]:
+    """One match, ``players[0]`` on the right; read back from its JSON if an earlier run played it."""
+    path = out / f"{job.name}.json"
+    right, left = (str(parse_spec(player)) for player in job.players)
+    section = Section(f"{job.name}: {right} vs {left}", notes=[f"results: {path.name}"])
+    if path.is_file():
+        match = _read_match(path)
+        say(f"{job.name}: resumed: already played ({path})")
+    else:
+        task = MatchTask(right, left, job.games, job.seed, job.points, job.max_steps, job.learn)
+        (record,) = executor.run([task])
+        say(f"{job.name}: {_match_line(record)}")
+        if record.error is not None:
+            section.errors = [_failure(record)]
+            return section, 1
+        match = MatchResult(right, left, job.seed, record.games)
+        write_json(path, {"job": job.model_dump(), "match": match.to_dict() | {"wall_s": record.wall_s}})
+    section.tables = [results_table(match)]
+    if len(match.games) > 1:
+        plot = Plot("learning curve" if job.learn else "game reward per game", game_rewards_figure(match, job.learn))
+        section.plots = [_write_plot(out, f"{job.name}-games.png", plot)]
+    return section, 0
+
+
+def run_pendulum_job(job: PendulumJob, out: Path, say: Say) -> tuple[Section, int]:
+    """A pendulum league, played in this process and stored in the batch's results file when it ends;
+    read back if the file already holds a league with this config."""
+    db = out / STORE
+    config = {"agents": job.players, "episodes": job.episodes, "seeds": job.seeds, "seed": job.seed,
+              "max_steps": job.max_steps}  # fmt: skip
+    plots = out / PLOTS / job.name
+    with LeagueStore(db) as store:
+        stored = [league.id for league in store.leagues() if {k: league.config[k] for k in config} == config]
+        result = store.league(stored[-1]) if stored else None
+    if result is not None:
+        say(f"{job.name}: resumed: league {stored[-1]} already in {STORE}")
+    else:
+        say(f"{job.name}: pendulum league, {len(job.players)} players × {job.seeds} seeds × {job.episodes} episodes")
+        result = run_league(job.players, job.episodes, job.seeds, job.seed, job.max_steps)
+        with LeagueStore(db) as store:
+            stored = [store.record_league(result)]
+        plots.mkdir(exist_ok=True)
+        write_plots(result, plots)  # θ traces are not stored: the figures are drawn once, when the league is played
+    write_json(out / f"{job.name}.json", {"job": job.model_dump(), "league": result.to_dict()})
+    figures = [
+        Plot(LEAGUE_CAPTIONS.get(name, name), path.read_bytes())
+        for name in PLOT_NAMES
+        if (path := plots / name).is_file()
+    ]
+    notes = [f"results: {STORE}, league {stored[-1]}; {job.name}.json"]
+    return Section(f"{job.name}: pendulum league", [league_table(result)], figures, notes), 0
+
+
+def run_batch(config: BatchConfig, config_text: str, out: Path, title: str, say: Say = print) -> int:
+    """Run (or resume) every job, write the report, and return how many matches failed."""
+    prepare_output(out, config, config_text)
+    executor = make_executor(config.backend, config.workers, config.address)
+    sections, failed = [], 0
+    for job in config.jobs:
+        if isinstance(job, TournamentJob):
+            section, job_failed = run_tournament_job(job, out, executor, say)
+        elif isinstance(job, PendulumJob):
+            section, job_failed = run_pendulum_job(job, out, say)
+        else:
+            section, job_failed = run_play_job(job, out, executor, say)
+        sections.append(section)
+        failed += job_failed
+    write_report(out / REPORT, title, sections, config_text, datetime.now(UTC).isoformat(timespec="seconds"))
+    say(f"report: {out / REPORT}")
+    return failed

@@ -1,0 +1,107 @@
+"""What a round-robin tournament is (its config) and which matches it plays (its schedule).
+
+Every pair of distinct players meets in ``2 N`` games:
+
+* two players of the two-player arena play two matches of ``N`` games, one with each on the right
+  (green) paddle, so that any advantage of a side cancels out;
+* a pair with ``cpu`` (the Atari's own opponent, which only ever plays the left paddle) plays one
+  match of ``2 N`` games in the single-player env, the other player on the right.
+
+A match is the unit that is played, stored and resumed. Its seed is
+``derive_seed(tournament_seed, right_spec, left_spec)`` and game ``i`` of it is seeded with
+``derive_seed(match_seed, i)`` (:func:`tournaments.play.match.play_match`), so every match has the same
+result whatever the order, the number of workers or the backend that plays it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass
+from itertools import combinations
+from typing import Any
+
+from agents import registry
+from agents.spec import parse_spec
+from arena.core.errors import UserError
+from arena.core.seeds import derive_seed
+from tournaments.play.match import is_cpu
+
+
+class PlayerListError(UserError, ValueError):
+    """A player list that cannot make a tournament: too short, duplicated or unknown players."""
+
+
+def canonical_players(specs: list[str]) -> tuple[str, ...]:
+    """The players as canonical spec strings, in the order given; every one is built once so that an
+    unknown name, a bad parameter or a missing checkpoint is refused before anything is played."""
+    players = tuple(str(parse_spec(spec)) for spec in specs)
+    if len(players) < 2:
+        raise PlayerListError(f"a tournament needs at least two players, got {len(players)}")
+    duplicated = sorted({player for player in players if players.count(player) > 1})
+    if duplicated:
+        raise PlayerListError(f"player {', '.join(duplicated)} given more than once")
+    for player in players:
+        registry.create(player)
+    return players
+
+
+@dataclass(frozen=True)
+class TournamentConfig:
+    """Everything that decides a tournament's results (not how it is executed: workers and backend
+    change only the wall time). ``learn`` lets learning players learn within each of their matches."""
+
+    players: tuple[str, ...]
+    games: int
+    seed: int
+    points_to_win: int
+    max_steps: int
+    learn: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self) | {"players": list(self.players)}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TournamentConfig:
+        return cls(**(data | {"players": tuple(data["players"])}))
+
+    def digest(self) -> str:
+        """SHA-256 of the canonical JSON of the config: equal digests mean the same tournament (the
+        players' order changes nothing: every match and its seed depend only on the pairing)."""
+        canonical = self.to_dict() | {"players": sorted(self.players)}
+        return hashlib.sha256(json.dumps(canonical, sort_keys=True).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class MatchTask:
+    """One scheduled match: everything :func:`tournaments.play.match.play_match` needs, and picklable."""
+
+    right: str
+    left: str
+    games: int
+    seed: int
+    points_to_win: int
+    max_steps: int
+    learn: bool
+
+    @property
+    def key(self) -> tuple[str, str]:
+        """What identifies the match within its tournament (the store keeps it unique)."""
+        return self.right, self.left
+
+
+def schedule(config: TournamentConfig) -> list[MatchTask]:
+    """The tournament's matches, pair by pair in the order the players were given."""
+
+    def task(right: str, left: str, games: int) -> MatchTask:
+        seed = derive_seed(config.seed, right, left)
+        return MatchTask(right, left, games, seed, config.points_to_win, config.max_steps, config.learn)
+
+    tasks: list[MatchTask] = []
+    for first, second in combinations(config.players, 2):
+        if is_cpu(first) or is_cpu(second):
+            player, cpu = (second, first) if is_cpu(first) else (first, second)
+            tasks.append(task(player, cpu, 2 * config.games))
+        else:
+            tasks += [task(first, second, config.games), task(second, first, config.games)]
+    return tasks
