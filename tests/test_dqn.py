@@ -17,9 +17,9 @@ from typer.testing import CliRunner
 from agents import registry
 from agents.base import CheckpointError
 from agents.dqn import FRAME_SIZE, FRAME_STACK, DQNAgent, shipped_checkpoint
-from agents.dqn_training import TrainResult, train_dqn
 from arena.cli.app import app
 from arena.core.errors import UserError
+from tournaments.competitions.dqn_training import TrainResult, train_dqn
 from tournaments.play.match import play_match
 
 SMALL = dict(learning_starts=100, batch_size=32, buffer_size=2_000, train_every=1, eps_steps=1_000)

@@ -17,7 +17,7 @@ from arena.cli.commands.common import console, fail, require_positive, user_erro
 from arena.core.files import write_json
 
 if TYPE_CHECKING:  # torch and TorchRL are imported when the command runs, so the CLI starts fast
-    from agents.dqn_training import TrainProgress, TrainResult
+    from tournaments.competitions.dqn_training import TrainProgress, TrainResult
 
 MODES = ("features", "pixels")  # agents.dqn.MODES
 
