@@ -1,9 +1,14 @@
-"""The agent interface every player implements, whatever the env.
+"""The agent interface every player implements, whatever the world, and the task a player plays through.
 
 An agent sees one observation per step and answers one action (for Pong an int of
-:data:`arena.worlds.pong.actions.ACTION_NAMES`). Learning agents also get every transition through :meth:`Agent.learn`;
-frozen agents (``training = False``) are never shown one. ``save``/``load`` persist whatever the agent
-has learned; an agent without learned state saves its spec so that a file always says what it holds.
+:data:`arena.worlds.pong.actions.ACTION_NAMES`, for the pendulum an index of the env's speeds). Learning
+agents also get every transition through :meth:`Agent.learn`; frozen agents (``training = False``) are
+never shown one. ``save``/``load`` persist whatever the agent has learned; an agent without learned
+state saves its spec so that a file always says what it holds.
+
+An algorithm that plays several worlds is one :class:`TaskPlayer`: the algorithm lives in the player,
+everything world-specific (Q-L's state, MPRL's handover, the MPC's model, DQN's input) in a
+:class:`Task`, one per world, chosen by the world it plays in (:attr:`TaskPlayer.tasks`).
 """
 
 from __future__ import annotations
@@ -34,10 +39,13 @@ class Transition:
 
 
 class Agent(ABC):
-    """A player. Subclasses set :attr:`name` and implement :meth:`act`."""
+    """A player. Subclasses set :attr:`name` (and :attr:`worlds`) and implement :meth:`act`."""
 
     name: ClassVar[str]
+    worlds: ClassVar[tuple[str, ...]] = ("pong",)  # the worlds it plays (arena.worlds.WORLDS)
     learns: ClassVar[bool] = False  # whether learn() changes anything
+    # what `arena train` learns over when no budget is given (episodes or steps, and eval_every in env steps)
+    training_defaults: ClassVar[dict[str, int]] = {"episodes": 50}
 
     def __init__(self) -> None:
         self.training = self.learns
@@ -79,3 +87,47 @@ class Agent(ABC):
         if payload.get("agent") != self.name:
             raise CheckpointError(f"{path} holds a {payload.get('agent')!r} agent, not {self.name!r}")
         self.load_state_dict(payload.get("state", {}))
+
+
+class Task:
+    """The world-specific part of a :class:`TaskPlayer`: what its algorithm needs to know about one world.
+
+    Its ``__init__`` keyword arguments are the player's world-specific spec parameters (e.g. Pong
+    MPRL's ``h_y``); the first line of its docstring completes the player's summary in ``arena agents``.
+    """
+
+    world: ClassVar[str]
+
+    def reset(self) -> None:
+        """Called at the start of every game (episode), from the player's :meth:`Agent.reset`."""
+
+    def stats(self) -> dict[str, float]:
+        """Per-game statistics of the task's own machinery (e.g. the MPC's solves)."""
+        return {}
+
+
+class TaskPlayer(Agent):
+    """One algorithm in every world it has a :class:`Task` for; its worlds are the keys of :attr:`tasks`.
+
+    Its constructor takes the task first, then the algorithm's parameters. :attr:`world_defaults`
+    holds the defaults that differ between worlds (they replace the constructor's or the task's for
+    that world), declared once here and shown by ``arena agents``.
+    """
+
+    tasks: ClassVar[dict[str, type[Task]]]
+    world_defaults: ClassVar[dict[str, dict[str, Any]]] = {}
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "tasks" in cls.__dict__:
+            cls.worlds = tuple(cls.tasks)
+
+    def __init__(self, task: Task) -> None:
+        super().__init__()
+        self.task = task
+
+    def reset(self, seed: int | None = None) -> None:
+        self.task.reset()
+
+    def stats(self) -> dict[str, float]:
+        return self.task.stats()

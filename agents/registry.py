@@ -1,15 +1,32 @@
-"""Which players exist, for which env, and how a spec string becomes an :class:`~agents.base.Agent`.
+"""Which players exist, for which world, and how a spec string becomes an :class:`~agents.base.Agent`.
 
-Built-in players are listed in :data:`BUILTIN_AGENTS` (imported lazily, so the CLI starts fast).
-Third-party players register through the ``arena.agents`` entry-point group: the entry point's name
-is the player's name and its object an :class:`~agents.base.Agent` subclass whose ``envs`` class
-attribute names the envs it plays (``("pong",)`` by default)::
+Names follow one rule: a registry name is an algorithm (``mprl``, ``ql``, ``mpc``, ``dqn``) or a
+scripted player (``random``, ``tracker``, ``cpu``), and its class is ``<Algorithm>Player``
+(``MPRLPlayer``, ``QLearningPlayer``, ``MPCPlayer``, ``DQNPlayer``, ``RandomPlayer``,
+``TrackerPlayer``, ``CPUPlayer``). An algorithm that plays several worlds is one
+:class:`~agents.base.TaskPlayer` whose world-specific part is a task chosen by the world
+(``tasks = {"pong": PongHandover, "pendulum": PendulumHandover}``, named ``<World><Role>``, see
+:mod:`agents.tasks`); its worlds are the keys of ``tasks``. Any other player names its worlds in its
+``worlds`` class attribute (``("pong",)`` by default).
+
+Parameters. A spec's parameters are the keyword arguments of the task's ``__init__`` (the
+world-specific ones, e.g. Pong MPRL's ``h_y``) and of the player's ``__init__`` after the task (the
+algorithm's, e.g. ``alpha``); an argument typed with a dataclass (``config: DQNConfig``) contributes its
+fields. Their annotations give the type (int, float, bool, str) and the constraints
+(``Annotated[float, Range(0, 1)]``, ``Annotated[str, OneOf("stay", "random")]``, see
+:mod:`agents.parameters`); the class's ``world_defaults`` replaces the defaults that differ in a world.
+:func:`create` checks every value given in the spec, and every world default, before anything is
+built: a bad one raises :class:`~agents.parameters.ParameterError` naming the player, the parameter,
+the value and what is allowed; an unknown parameter a :class:`~agents.spec.SpecError`.
+
+Built-in players are listed in :data:`BUILTIN_AGENTS` under each world their class plays (imported
+lazily, so the CLI starts fast; a test checks the lists agree with the classes). Third-party players
+register through the ``arena.agents`` entry-point group: the entry point's name is the player's name
+and its object an :class:`~agents.base.Agent` subclass (a ``TaskPlayer`` or one with ``worlds``;
+``envs``, the attribute's former name, is still read)::
 
     [project.entry-points."arena.agents"]
     myplayer = "mypackage.player:MyPlayer"
-
-Parameters are the keyword arguments of the class's ``__init__``; their annotations (int, float,
-bool, str) say how spec values are checked and converted.
 """
 
 from __future__ import annotations
@@ -17,67 +34,105 @@ from __future__ import annotations
 import difflib
 import importlib
 import inspect
-import typing
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib.metadata import entry_points
 from typing import Any
 
 from agents.base import Agent
+from agents.parameters import Argument, Parameter, arguments
 from agents.spec import AgentSpec, SpecError, parse_spec
 from arena.core.errors import UserError
 
-ENVS = ("pong", "pendulum")
+WORLDS = ("pong", "pendulum")
+ENVS = WORLDS  # the former name, as callers still use it
 BUILTIN_AGENTS: dict[str, dict[str, str]] = {
     "pong": {
-        "random": "agents.random_agent:RandomAgent",
-        "tracker": "agents.tracker:TrackerAgent",
-        "cpu": "agents.cpu:AtariCPU",
-        "dqn": "agents.dqn:DQNAgent",
-        "mpc": "agents.mpc:MPCAgent",
-        "ql": "agents.pong_learners:PongQL",
-        "mprl": "agents.pong_learners:PongMPRL",
+        "random": "agents.scripted.random:RandomPlayer",
+        "tracker": "agents.scripted.tracker:TrackerPlayer",
+        "cpu": "agents.scripted.cpu:CPUPlayer",
+        "dqn": "agents.dqn.player:DQNPlayer",
+        "mpc": "agents.mpc.player:MPCPlayer",
+        "ql": "agents.qlearning.player:QLearningPlayer",
+        "mprl": "agents.mprl.player:MPRLPlayer",
     },
     "pendulum": {
-        "mprl": "agents.pendulum_players:PendulumMPRL",
-        "ql": "agents.pendulum_players:PendulumQL",
-        "mpc": "agents.pendulum_players:PendulumMPCPlayer",
+        "dqn": "agents.dqn.player:DQNPlayer",
+        "mpc": "agents.mpc.player:MPCPlayer",
+        "ql": "agents.qlearning.player:QLearningPlayer",
+        "mprl": "agents.mprl.player:MPRLPlayer",
     },
 }
 ENTRY_POINT_GROUP = "arena.agents"
 
 
 class UnknownAgentError(UserError, LookupError):
-    """No player of that name for that env."""
-
-
-@dataclass(frozen=True)
-class Parameter:
-    name: str
-    kind: type
-    default: Any
+    """No player of that name for that world."""
 
 
 @dataclass(frozen=True)
 class AgentEntry:
-    """One registered player."""
+    """One registered player in one world."""
 
     name: str
-    env: str
+    world: str
     cls: type[Agent]
 
     @property
+    def task(self) -> type | None:
+        """The task class this world gives a :class:`~agents.base.TaskPlayer` (None for other players)."""
+        tasks = getattr(self.cls, "tasks", None)
+        return None if tasks is None else tasks[self.world]
+
+    @property
     def summary(self) -> str:
-        return (inspect.getdoc(self.cls) or "").split("\n")[0]
+        """The first line of the class's docstring, completed by the task's in this world."""
+        lines = [(inspect.getdoc(part) or "").split("\n\n")[0].replace("\n", " ") for part in (self.cls, self.task)]
+        return " ".join(line for line in lines if line)
+
+    @property
+    def world_defaults(self) -> dict[str, Any]:
+        """The defaults that differ in this world (``world_defaults[world]`` of the class)."""
+        return getattr(self.cls, "world_defaults", {}).get(self.world, {})
+
+    def _arguments(self) -> tuple[list[Argument], list[Argument]]:
+        """The task's constructor arguments and the player's (after the task)."""
+        task = self.task
+        if task is None:
+            return [], arguments(self.cls.__init__)
+        return arguments(task.__init__), arguments(self.cls.__init__, skip=1)
 
     @property
     def parameters(self) -> list[Parameter]:
-        hints = typing.get_type_hints(self.cls.__init__)
-        skipped = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
+        """The spec parameters, the task's first, with this world's defaults."""
+        defaults = self.world_defaults
         return [
-            Parameter(p.name, hints.get(p.name, str), p.default)
-            for p in inspect.signature(self.cls.__init__).parameters.values()
-            if p.name != "self" and p.kind not in skipped
+            replace(parameter, default=defaults[parameter.name]) if parameter.name in defaults else parameter
+            for part in self._arguments()
+            for argument in part
+            for parameter in argument.parameters
         ]
+
+    def build(self, params: dict[str, Any]) -> Agent:
+        """The player with the spec's ``params`` (checked here) and the defaults for the rest."""
+        by_name = {parameter.name: parameter for parameter in self.parameters}
+        for key in params:
+            if key not in by_name:
+                known = ", ".join(by_name) or "none"
+                raise SpecError(f"agent {self.name!r} has no parameter {key!r} (parameters: {known})")
+        values = {}
+        for name, parameter in by_name.items():
+            if name in params or name in self.world_defaults:
+                values[name] = parameter.check(self.name, params.get(name, parameter.default))
+            elif parameter.default is not inspect.Parameter.empty:
+                values[name] = parameter.default
+            else:
+                raise SpecError(f"agent {self.name!r} needs parameter {name!r}")
+        task_arguments, player_arguments = self._arguments()
+        kwargs = {argument.name: argument.value(values) for argument in player_arguments}
+        if self.task is None:
+            return self.cls(**kwargs)
+        task = self.task(**{argument.name: argument.value(values) for argument in task_arguments})
+        return self.cls(task, **kwargs)
 
 
 def _load(target: str) -> type[Agent]:
@@ -86,58 +141,45 @@ def _load(target: str) -> type[Agent]:
 
 
 def _plugins() -> dict[str, dict[str, type[Agent]]]:
-    found: dict[str, dict[str, type[Agent]]] = {env: {} for env in ENVS}
+    found: dict[str, dict[str, type[Agent]]] = {world: {} for world in WORLDS}
     for point in entry_points(group=ENTRY_POINT_GROUP):
         cls = point.load()
-        for env in getattr(cls, "envs", ("pong",)):
-            found.setdefault(env, {})[point.name] = cls
+        for world in getattr(cls, "envs", None) or cls.worlds:
+            found.setdefault(world, {})[point.name] = cls
     return found
 
 
-def names(env: str = "pong") -> list[str]:
-    """Every player name registered for ``env``."""
-    return sorted({*BUILTIN_AGENTS.get(env, {}), *_plugins().get(env, {})})
+def names(world: str = "pong") -> list[str]:
+    """Every player name registered for ``world``."""
+    return sorted({*BUILTIN_AGENTS.get(world, {}), *_plugins().get(world, {})})
 
 
-def entry(name: str, env: str = "pong") -> AgentEntry:
-    """The registered player ``name`` for ``env``; unknown names suggest the close ones."""
-    builtin = BUILTIN_AGENTS.get(env, {})
+def entry(name: str, world: str = "pong") -> AgentEntry:
+    """The registered player ``name`` for ``world``; unknown names suggest the close ones."""
+    builtin = BUILTIN_AGENTS.get(world, {})
     if name in builtin:
-        return AgentEntry(name, env, _load(builtin[name]))
-    plugin = _plugins().get(env, {}).get(name)
+        return AgentEntry(name, world, _load(builtin[name]))
+    plugin = _plugins().get(world, {}).get(name)
     if plugin is not None:
-        return AgentEntry(name, env, plugin)
-    close = difflib.get_close_matches(name, names(env), n=3, cutoff=0.5)
-    hint = f"; did you mean {', '.join(close)}?" if close else f"; known: {', '.join(names(env))}"
-    elsewhere = [other for other in ENVS if other != env and name in names(other)]
+        return AgentEntry(name, world, plugin)
+    close = difflib.get_close_matches(name, names(world), n=3, cutoff=0.5)
+    hint = f"; did you mean {', '.join(close)}?" if close else f"; known: {', '.join(names(world))}"
+    elsewhere = [other for other in WORLDS if other != world and name in names(other)]
     if elsewhere:
         hint = f" (it plays {', '.join(elsewhere)})" + hint
-    raise UnknownAgentError(f"unknown {env} agent {name!r}{hint}")
+    raise UnknownAgentError(f"unknown {world} agent {name!r}{hint}")
 
 
-def entries(env: str = "pong") -> list[AgentEntry]:
-    return [entry(name, env) for name in names(env)]
+def entries(world: str = "pong") -> list[AgentEntry]:
+    """Every registered player of ``world``."""
+    return [entry(name, world) for name in names(world)]
 
 
-def _convert(entry_: AgentEntry, key: str, value: Any) -> Any:
-    by_name = {p.name: p for p in entry_.parameters}
-    if key not in by_name:
-        known = ", ".join(by_name) or "none"
-        raise SpecError(f"agent {entry_.name!r} has no parameter {key!r} (parameters: {known})")
-    kind = by_name[key].kind
-    if kind is float and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    if kind in (int, float, bool, str) and type(value) is not kind:
-        raise SpecError(f"parameter {key!r} of {entry_.name!r} takes a {kind.__name__}, got {value!r}")
-    return value
-
-
-def create(spec: str | AgentSpec, env: str = "pong") -> Agent:
-    """Build the agent a spec names, with its parameters and (if given) its checkpoint loaded."""
+def create(spec: str | AgentSpec, world: str = "pong") -> Agent:
+    """Build the agent a spec names in ``world``, every parameter checked first, with its checkpoint
+    loaded if the spec gives one."""
     parsed = parse_spec(spec) if isinstance(spec, str) else spec
-    found = entry(parsed.name, env)
-    kwargs = {key: _convert(found, key, value) for key, value in parsed.params.items()}
-    agent = found.cls(**kwargs)
+    agent = entry(parsed.name, world).build(parsed.params)
     if parsed.checkpoint:
         agent.load(parsed.checkpoint)
     return agent

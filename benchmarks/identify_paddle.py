@@ -1,4 +1,4 @@
-"""Identify the paddle gain k of y(t+1) = y(t) + k·u(t) from the real emulator (agents/models/paddle.py).
+"""Identify the paddle gain k of y(t+1) = y(t) + k·u(t) from the real emulator (arena/worlds/pong/paddle.py).
 
 Usage: PYTHONPATH=$PWD python benchmarks/identify_paddle.py --steps 20000 --seed 0
 """

@@ -1,6 +1,6 @@
-"""MPC decision latency over a real game's consecutive decisions (agents/mpc.py).
+"""MPC decision latency over a real game's consecutive decisions (agents/mpc, agents/tasks/pong.py).
 
-Each decision is the whole of MPCAgent.act: features, the ball model's intercept, the coasted paddle,
+Each decision is the whole of MPCPlayer.act in Pong: features, the ball model's intercept, the coasted paddle,
 the QP vector update, the warm-started OSQP solve and the mapping to stay/up/down. Targets: p50 ≤ 100 µs,
 p99 ≤ 500 µs (goal 50 / 200 µs). Wall-clock time is printed, and the thread's CPU time beside it: on a
 shared machine the wall-clock tail is the scheduler's (preemption by other processes), not the solver's.
@@ -15,15 +15,16 @@ import time
 
 import numpy as np
 
-from agents.mpc import MPCAgent
+from agents.mpc.player import MPCPlayer
+from agents.tasks.pong import PongControl
 from tournaments.play.match import play_match
 
 
-class TimedMPC(MPCAgent):
-    """The ``mpc`` player, timing every decision."""
+class TimedMPC(MPCPlayer):
+    """The ``mpc`` player in Pong, timing every decision."""
 
     def __init__(self) -> None:
-        super().__init__()
+        super().__init__(PongControl())
         self.seconds: list[float] = []
         self.cpu_seconds: list[float] = []
 
@@ -44,8 +45,8 @@ def main() -> None:
     agent = TimedMPC()
     play_match("mpc", "cpu", 1, args.seed, points_to_win=args.points, max_steps=args.max_steps, agents={"right": agent})
     print(
-        f"{len(agent.seconds)} consecutive decisions ({agent.controller.solves} QP solves, "
-        f"{agent.controller.failures} failed)"
+        f"{len(agent.seconds)} consecutive decisions ({agent.task.qp.solves} QP solves, "
+        f"{agent.task.qp.failures} failed)"
     )
     for clock, seconds in (("wall-clock", agent.seconds), ("thread CPU", agent.cpu_seconds)):
         micros = 1e6 * np.array(seconds)

@@ -14,8 +14,8 @@ import argparse
 
 import numpy as np
 
-from agents.random_agent import RandomAgent
-from agents.tracker import TrackerAgent
+from agents.scripted.random import RandomPlayer
+from agents.scripted.tracker import TrackerPlayer
 from arena.core.sides import SIDES
 from arena.worlds.pong.perception import CROP_TOP, GRID, PongFeatures
 from arena.worlds.pong.two_player import PongArena
@@ -31,7 +31,7 @@ def ram_ball_grid(ram: np.ndarray) -> tuple[float, float]:
 def ball_errors(steps: int, seed: int) -> dict[str, np.ndarray]:
     """Per-frame ball errors (grid units) of each side over ``steps`` steps of tracker vs random games."""
     env = PongArena()
-    players = {"right": TrackerAgent(), "left": RandomAgent()}
+    players = {"right": TrackerPlayer(), "left": RandomPlayer()}
     errors: dict[str, list[float]] = {side: [] for side in SIDES}
     observations, _ = env.reset(seed=seed)
     for index, player in enumerate(players.values()):

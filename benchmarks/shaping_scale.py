@@ -16,8 +16,8 @@ import argparse
 
 import numpy as np
 
-from agents.qtable import QTable
-from tournaments.competitions.training import train
+from agents.qlearning.table import QTable
+from tournaments.competitions.training import train, training_config
 
 
 def best_actions(q: QTable, state: tuple[int, ...]) -> frozenset[int]:
@@ -33,8 +33,9 @@ def main() -> None:
     args = parser.parse_args()
     (a, b), runs = args.r_agree, []
     for r_agree in (a, b):
-        agent, curve = train(f"mprl(r_agree={r_agree})", "cpu", args.episodes, args.seed)
-        runs.append((agent.q, [entry.game_reward for entry in curve]))
+        run = train(training_config(f"mprl(r_agree={r_agree})", "cpu", args.episodes, None, args.seed))
+        agent = run.learner
+        runs.append((agent.q, [point.game_reward for point in run.curve]))
         print(f"mprl(r_agree={r_agree}): game rewards {runs[-1][1]}, {len(agent.q)} Q-table states")
     (qa, rewards_a), (qb, rewards_b) = runs
     states = qa.states()

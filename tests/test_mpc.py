@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.mpc import PaddleMPC
+from agents.mpc.paddle_qp import PaddleQP
 from arena.worlds.pong.actions import DOWN, STAY, UP
 from arena.worlds.pong.ball import BALL_Y_MAX, BALL_Y_MIN, predict_intercept, reflect
 from arena.worlds.pong.paddle import PADDLE_GAIN, identify_gain, record_paddle
@@ -50,7 +50,7 @@ def test_no_intercept_when_the_ball_goes_away_and_reflect_is_identity_inside():
 
 @pytest.mark.parametrize(("paddle", "target", "action"), [(20.0, 60.0, UP), (60.0, 20.0, DOWN), (40.0, 41.0, STAY)])
 def test_qp_moves_the_paddle_toward_the_intercept(paddle, target, action):
-    mpc = PaddleMPC(horizon=16)
+    mpc = PaddleQP(horizon=16)
     plan = mpc.plan(paddle, target, steps=10)
     assert plan is not None and np.all(np.abs(plan) <= 1.1)  # OSQP: eps_rel 1e-3 of |Ax| ~ 80
     assert np.allclose(plan[10:], 0, atol=0.1)  # frozen after T
@@ -61,7 +61,7 @@ def test_qp_moves_the_paddle_toward_the_intercept(paddle, target, action):
 
 
 def test_a_short_horizon_limits_how_far_the_paddle_can_get_without_a_new_setup():
-    mpc = PaddleMPC(horizon=16)
+    mpc = PaddleQP(horizon=16)
     solver = mpc._solver
     plan = mpc.plan(10.0, 70.0, steps=2)  # two steps of at most k each
     assert mpc._solver is solver
@@ -70,7 +70,7 @@ def test_a_short_horizon_limits_how_far_the_paddle_can_get_without_a_new_setup()
 
 
 def test_a_failed_solve_is_counted_and_falls_back_to_a_safe_action():
-    mpc = PaddleMPC(max_iter=1)  # OSQP stops after one iteration: not solved
+    mpc = PaddleQP(max_iter=1)  # OSQP stops after one iteration: not solved
     assert mpc.plan(20.0, 60.0, steps=10) is None
     assert mpc.action(20.0, 60.0, steps=10) == UP  # bang-bang towards the target
     assert mpc.action(40.0, 40.5, steps=10) == STAY

@@ -1,14 +1,16 @@
-"""The pendulum players: Q-L's discretisation, MPRL's handover and shaping, the OSQP MPC."""
+"""The pendulum players: Q-L's discretisation, MPRL's handover and shaping, the OSQP MPC, DQN."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 
 from agents import registry
-from agents.base import Transition
-from agents.pendulum_mpc import PendulumMPC, linearise
-from agents.pendulum_players import ANGLE_EDGES, RATE_EDGES, PendulumTask, SafetyTask
+from agents.base import CheckpointError, Transition
+from agents.dqn.checkpoint import shipped_checkpoint
+from agents.mpc.cartpole_qp import CartPoleQP, linearise
+from agents.tasks.pendulum import ANGLE_EDGES, RATE_EDGES, PendulumHandover, PendulumState
 from arena.core.errors import UserError
 from arena.worlds.pendulum.env import CartPendulum
 from arena.worlds.pendulum.physics import RAD, integrate, is_violation
@@ -19,17 +21,17 @@ def observation(theta: float, rate: float = 0.0, x: float = 0.0, speed: float = 
 
 
 def test_registry_knows_the_pendulum_players_and_their_parameters():
-    assert registry.names("pendulum") == ["mpc", "mprl", "ql"]
-    agent = registry.create("mprl(r_agree=0.3, r_disagree=-0.1, controller=mpc)", env="pendulum")
-    assert (agent.r_agree, agent.r_disagree) == (0.3, -0.1) and agent.task.mpc is not None
+    assert registry.names("pendulum") == ["dqn", "mpc", "mprl", "ql"]
+    agent = registry.create("mprl(r_agree=0.3, r_disagree=-0.1, controller=mpc)", world="pendulum")
+    assert (agent.r_agree, agent.r_disagree) == (0.3, -0.1) and agent.task.control is not None
     with pytest.raises(UserError, match="controller"):
-        registry.create("mprl(controller=pid)", env="pendulum")
+        registry.create("mprl(controller=pid)", world="pendulum")
     with pytest.raises(UserError):
-        registry.create("ql(beta=1)", env="pendulum")
+        registry.create("ql(beta=1)", world="pendulum")
 
 
 def test_q_learning_state_bins_angle_rate_and_speed_level():
-    task = PendulumTask()
+    task = PendulumState()
     assert task.state(observation(130.0)) == (0, 6, 2)
     assert task.state(observation(230.0, -500.0, 3.0, 2.4)) == (len(ANGLE_EDGES), 0, 4)
     assert task.state(observation(180.5, 7.0, speed=-1.1)) == (7, 7, 1)
@@ -38,24 +40,24 @@ def test_q_learning_state_bins_angle_rate_and_speed_level():
 
 
 def test_safety_rule_hands_over_outside_the_band_and_pushes_under_the_pole():
-    task = SafetyTask()
+    task = PendulumHandover()
     assert task.model_action(observation(136.0)) is None and task.model_action(observation(224.0)) is None
     assert task.model_action(observation(135.0)) == 0  # full speed left (speeds[0] = -2 m/s)
     assert task.model_action(observation(225.0, 300.0)) == 4  # full speed right
 
 
 def test_lookahead_hands_over_when_the_pole_is_about_to_leave_the_band():
-    paper, early = SafetyTask(), SafetyTask(lookahead=0.7)
+    paper, early = PendulumHandover(), PendulumHandover(lookahead=0.7)
     falling = observation(170.0, -100.0)  # 0.7 s at -100 °/s ends at 100°, outside [135°, 225°]
     assert paper.model_action(falling) is None
     assert early.model_action(falling) == 0
     assert early.model_action(observation(170.0, 10.0)) is None  # calm: Q-L keeps the pole
     with pytest.raises(UserError, match="lookahead"):
-        SafetyTask(lookahead=-1.0)
+        registry.create("mprl(lookahead=-1.0)", world="pendulum")
 
 
 def test_mprl_controller_acts_outside_q_learning_inside_and_shapes_q():
-    agent = registry.create("mprl(r_agree=0.5, r_disagree=-0.5)", env="pendulum")
+    agent = registry.create("mprl(r_agree=0.5, r_disagree=-0.5)", world="pendulum")
     agent.reset(0)
     unsafe, next_unsafe = observation(130.0), observation(131.0, 50.0)
     assert agent.act(unsafe) == 0  # the rule, whatever Q-L would do
@@ -71,7 +73,7 @@ def test_mprl_controller_acts_outside_q_learning_inside_and_shapes_q():
 
 
 def test_mprl_learns_the_env_reward_on_q_learning_steps():
-    agent = registry.create("mprl", env="pendulum")
+    agent = registry.create("mprl", world="pendulum")
     agent.reset(0)
     inside = observation(180.0)
     action = agent.act(inside)
@@ -80,7 +82,7 @@ def test_mprl_learns_the_env_reward_on_q_learning_steps():
 
 
 def test_safety_rule_returns_a_slowly_falling_pole_into_the_band():
-    env, task = CartPendulum(), SafetyTask()
+    env, task = CartPendulum(), PendulumHandover()
     state, steps = (0.0, 0.0, 134.0 * RAD, -50.0 * RAD), 0
     while (action := task.model_action(observation(state[2] / RAD, state[3] / RAD, state[0], state[1]))) is not None:
         state, steps = integrate(state, env.speeds[action], env.speed_gain), steps + 1
@@ -95,7 +97,7 @@ def test_linear_model_has_the_upright_instability():
 
 
 def test_mpc_equals_lqr_where_no_constraint_binds_and_saturates_far_out():
-    mpc = PendulumMPC(CartPendulum())
+    mpc = CartPoleQP(CartPendulum())
     small = observation(181.0, 5.0, 0.1, 0.2)
     z0 = np.array([0.1, 0.2, 1.0 * RAD, 5.0 * RAD])
     assert mpc.speed(small) == pytest.approx(float(-(mpc.lqr_gain @ z0)[0]), abs=0.02)
@@ -104,7 +106,7 @@ def test_mpc_equals_lqr_where_no_constraint_binds_and_saturates_far_out():
 
 
 def test_mpc_player_balances_without_a_single_violation():
-    env, agent = CartPendulum(max_steps=1000), registry.create("mpc", env="pendulum")
+    env, agent = CartPendulum(max_steps=1000), registry.create("mpc", world="pendulum")
     for seed in range(2):
         obs, _ = env.reset(seed=seed)
         agent.reset(seed)
@@ -118,7 +120,7 @@ def test_mpc_player_balances_without_a_single_violation():
 
 
 def test_learned_q_table_round_trips_through_a_spec_checkpoint(tmp_path):
-    env, agent = CartPendulum(max_steps=200), registry.create("ql", env="pendulum")
+    env, agent = CartPendulum(max_steps=200), registry.create("ql", world="pendulum")
     obs, _ = env.reset(seed=3)
     agent.reset(3)
     for _ in range(200):
@@ -128,9 +130,79 @@ def test_learned_q_table_round_trips_through_a_spec_checkpoint(tmp_path):
         obs = next_obs
     path = tmp_path / "ql.npz"
     agent.save(path)
-    loaded = registry.create(f"ql@{path}", env="pendulum")
+    loaded = registry.create(f"ql@{path}", world="pendulum")
     assert len(loaded.q) == len(agent.q) > 10
     states = list(agent.q._rows)
     assert all(np.array_equal(agent.q.values(s), loaded.q.values(s)) for s in states)
     with pytest.raises(UserError):
-        registry.create(f"mprl@{path}", env="pendulum")  # a Q-L table is not an MPRL checkpoint
+        registry.create(f"mprl@{path}", world="pendulum")  # a Q-L table is not an MPRL checkpoint
+
+
+def test_mprl_with_controller_mpc_and_pure_mpc_share_the_cart_pole_qp():
+    handing = registry.create("mprl(controller=mpc)", world="pendulum").task.control
+    pure = registry.create("mpc", world="pendulum").task
+    assert type(handing) is type(pure) and isinstance(pure.qp, CartPoleQP)
+    for theta in (130.0, 200.0, 230.0):
+        assert handing.action(observation(theta, -40.0)) == pure.action(observation(theta, -40.0))
+
+
+def test_ties_stay_stops_the_cart_and_the_pendulum_default_breaks_them_at_random():
+    assert registry.create("ql(ties=stay)", world="pendulum").q.tie_action == 2  # speeds[2] = 0 m/s
+    assert registry.create("ql", world="pendulum").q.tie_action is None
+    assert registry.create("mprl", world="pendulum").q.tie_action is None
+
+
+def run_pendulum(agent, steps: int, seed: int = 0) -> None:
+    env = CartPendulum(max_steps=steps)
+    obs, _ = env.reset(seed=seed)
+    agent.reset(seed)
+    for _ in range(steps):
+        action = agent.act(obs)
+        next_obs, reward, terminated, truncated, _ = env.step(action)
+        if agent.training:
+            agent.learn(Transition(obs, action, reward, next_obs, terminated, truncated))
+        obs = next_obs
+
+
+@pytest.fixture(scope="module")
+def pendulum_dqn():
+    """A pendulum DQN that has learned from a few hundred real transitions, and its weights before."""
+    torch.manual_seed(0)
+    agent = registry.create("dqn(learning_starts=64, batch_size=16, train_every=1, eps_steps=300)", world="pendulum")
+    before = {key: value.clone() for key, value in agent.actor.state_dict().items()}
+    run_pendulum(agent, 300)
+    return agent, before
+
+
+def test_dqn_plays_the_pendulum_untrained_and_learns_from_real_transitions(pendulum_dqn):
+    agent, before = pendulum_dqn
+    assert agent.learns and agent.training and not agent.pretrained
+    assert agent.config == {"mode": "features", "hidden": 128, "history": 1, "world": "pendulum"}
+    assert agent.buffer[0]["observation"].shape == (1, 4)
+    assert agent.steps == 300 and agent.updates == 300 - 64 + 1 and agent.epsilon < 0.1
+    after = agent.actor.state_dict()
+    assert all(not torch.equal(before[key], after[key]) for key in before)
+    actions = {agent.act(observation(theta, rate)) for theta in (150.0, 180.0, 210.0) for rate in (-50.0, 50.0)}
+    assert actions <= set(range(5))
+    defaults = registry.create("dqn", world="pendulum").settings
+    assert (defaults.learning_starts, defaults.eps_steps) == (1_000, 20_000)
+
+
+def test_pendulum_dqn_checkpoints_fit_only_the_pendulum(pendulum_dqn, tmp_path):
+    agent, _ = pendulum_dqn
+    path = tmp_path / "dqn.pt"
+    agent.save(path)
+    loaded = registry.create(f"dqn@{path}", world="pendulum")
+    states = agent.buffer[:100]["observation"]
+    assert torch.equal(loaded.greedy_actions(states), agent.greedy_actions(states))
+    with pytest.raises(CheckpointError, match="trained for pendulum, not for pong"):
+        registry.create(f"dqn@{path}", world="pong")
+
+
+def test_pong_checkpoints_are_refused_in_the_pendulum():
+    shipped = shipped_checkpoint("pong", "features")
+    assert shipped is not None and shipped_checkpoint("pendulum", "features") is None
+    with pytest.raises(CheckpointError, match="trained for pong, not for pendulum"):
+        registry.create(f"dqn@{shipped}", world="pendulum")
+    with pytest.raises(CheckpointError, match="no shipped dqn checkpoint for mode 'features' in pendulum"):
+        registry.create("dqn(pretrained=true)", world="pendulum").reset()

@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 
-from agents.tracker import TrackerAgent
+from agents.scripted.tracker import TrackerPlayer
 from arena.worlds.pong.actions import DOWN, STAY, UP
 from arena.worlds.pong.observation import PADDLE_RGB, egocentric_frame
 from arena.worlds.pong.perception import PADDLE_VALUE, PongFeatures
@@ -62,7 +62,7 @@ def test_auto_serve_does_not_change_rally_physics():
     served, plain = PongArena(), PongArena(serve=False)
     observations, _ = served.reset(seed=1)
     plain.reset(seed=1)
-    players = {"right": TrackerAgent(), "left": TrackerAgent(deadzone=4.0)}
+    players = {"right": TrackerPlayer(), "left": TrackerPlayer(deadzone=4.0)}
     for _ in range(40):  # the ball is served and in play
         observations, *_ = served.step({side: player.act(observations[side]) for side, player in players.items()})
     plain.restore_state(served.clone_state())

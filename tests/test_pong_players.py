@@ -8,13 +8,12 @@ import pytest
 
 from agents import registry
 from agents.base import CheckpointError
-from agents.pong_task import PongDefence, PongState
-from agents.qtable import QTable
-from agents.spec import SpecError
+from agents.parameters import ParameterError
+from agents.qlearning.table import QTable
+from agents.tasks.pong import PongHandover, PongState
 from arena.worlds.pong.actions import STAY, UP
 from arena.worlds.pong.ball import predict_intercept
 from arena.worlds.pong.vs_cpu import PongVsCPU
-from tournaments.competitions.training import train
 from tournaments.play.match import play_match
 
 
@@ -27,36 +26,37 @@ def test_state_is_the_papers_five_integers():
 
 
 def test_handover_mpc_only_when_the_ball_comes_and_the_intercept_is_far():
-    task = PongDefence(h_y=5.0)
+    task = PongHandover(h_y=5.0)
     far = observation(60.0, 40.0, -2.0, 0.0, 20.0)  # intercept y = 40, paddle 20 away
     assert predict_intercept(60.0, 40.0, -2.0, 0.0).y == pytest.approx(40.0)
     assert task.model_action(far) is not None
     assert task.model_action(observation(60.0, 40.0, -2.0, 0.0, 36.0)) is None  # within H_y: Q-L
     assert task.model_action(observation(60.0, 40.0, 2.0, 0.0, 20.0)) is None  # going away: Q-L
     assert task.model_action(observation(60.0, 40.0, -2.0, 0.0, 20.0, visible=False)) is None
-    assert PongDefence(h_y=25.0).model_action(far) is None
+    assert PongHandover(h_y=25.0).model_action(far) is None
 
 
-def test_bad_ties_value_is_a_spec_error():
-    with pytest.raises(SpecError):
+def test_bad_ties_value_is_a_parameter_error():
+    with pytest.raises(ParameterError, match="ties"):
         registry.create("mprl(ties=sometimes)")
 
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
-    agent, curve = train("mprl", "cpu", episodes=1, seed=3, points_to_win=3)
+    agent = registry.create("mprl")
+    game = play_match("mprl", "cpu", games=1, seed=3, points_to_win=3, agents={"right": agent}).games[0]
     path = tmp_path_factory.mktemp("mprl") / "mprl.npz"
     agent.save(path)
-    return agent, curve, path
+    return agent, game, path
 
 
 def test_a_short_real_mprl_game_learns(trained):
-    agent, curve, _ = trained
-    assert len(curve) == 1 and max(curve[0].points, curve[0].opponent_points) == 3
-    assert curve[0].game_reward == curve[0].points - curve[0].opponent_points
-    assert len(agent.q) > 0 and curve[0].stats["q_states"] == len(agent.q)
-    assert 0 < curve[0].stats["mpc_share"] < 1
-    assert curve[0].stats["mpc_failures"] == 0
+    agent, game, _ = trained
+    assert agent.training and max(game.points.values()) == 3
+    stats = game.stats["right"]
+    assert len(agent.q) > 0 and stats["q_states"] == len(agent.q)
+    assert 0 < stats["mpc_share"] < 1
+    assert stats["mpc_failures"] == 0 and stats["mpc_solves"] > 0
 
 
 def test_save_load_round_trip_through_the_spec_gives_identical_actions(trained):
@@ -93,3 +93,15 @@ def test_ties_go_to_stay_unless_random_and_never_override_a_better_action():
     assert q.greedy((1,), np.random.default_rng(0)) == UP
     assert registry.create("mprl").q.tie_action == STAY
     assert registry.create("ql(ties=random)").q.tie_action is None
+
+
+def test_pure_mpc_and_mprls_handover_run_the_same_mpc_step():
+    approach, come = observation(60.0, 40.0, -2.0, 0.0, 20.0), observation(58.0, 40.0, -2.0, 0.0, 28.0)
+    handing, pure = PongHandover(h_y=5.0).control, registry.create("mpc").task
+    assert type(handing) is type(pure)
+    assert handing.handover(observation(60.0, 40.0, 2.0, 0.0, 12.0), 5.0) is None  # going away: no solve...
+    pure.action(observation(60.0, 40.0, 2.0, 0.0, 12.0))
+    assert handing.qp.solves == 0 and pure.qp.solves == 1
+    # ...but the paddle is coasted on every call, so after the same observations both decide alike
+    assert handing.handover(approach, 5.0) == pure.action(approach)
+    assert handing.handover(come, 5.0) == pure.action(come) == UP

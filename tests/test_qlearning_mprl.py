@@ -2,24 +2,25 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
-from agents.base import CheckpointError, Transition
-from agents.mprl import MPRLAgent, Step, mprl_step
-from agents.qlearning import QLearningAgent
-from agents.qtable import QTable
+from agents.base import CheckpointError, Task, Transition
+from agents.mprl.player import MPRLPlayer
+from agents.mprl.step import Step, mprl_step
+from agents.qlearning.player import QLearningPlayer
+from agents.qlearning.table import QTable
 
 
 @dataclass
-class ScriptedTask:
-    """Observations are dicts {"s": state, "u": MPC action or None}."""
+class ScriptedTask(Task):
+    """Observations are dicts {"s": state, "u": MPC action or None}; action 0 stays."""
 
     n_actions: int = 3
     state_dim: int = 2
-    calls: list = field(default_factory=list)
+    stay: int = 0
 
     def state(self, observation):
         return observation["s"]
@@ -73,7 +74,7 @@ def test_no_shaping_without_a_model_or_after_a_q_learning_step():
 
 
 def test_point_reward_reaches_only_the_scoring_step():
-    agent = QLearningAgent(ScriptedTask())
+    agent = QLearningPlayer(ScriptedTask())
     agent.reset(0)
     for state in [(0, 0), (1, 1), (2, 2)]:
         action = agent.act({"s": state, "u": None})
@@ -84,14 +85,14 @@ def test_point_reward_reaches_only_the_scoring_step():
 
 
 def test_mprl_agent_counts_controllers_and_frozen_agent_does_not_learn():
-    agent = MPRLAgent(ScriptedTask())
+    agent = MPRLPlayer(ScriptedTask())
     agent.reset(1)
     for state, u in [((0, 1), 2), ((0, 1), 2), ((0, 1), None), ((9, 9), None)]:
         agent.act({"s": state, "u": u})
     assert agent.stats()["mpc_share"] == 0.5 and agent.stats()["ql_share"] == 0.5
     assert agent.stats()["ql_in_shaped_share"] == 0.5  # Q-L decided once in the shaped state (0, 1)
     assert len(agent.q) == 1
-    frozen = MPRLAgent(ScriptedTask())
+    frozen = MPRLPlayer(ScriptedTask())
     frozen.training = False
     frozen.reset(1)
     for u in [2, 2, 2]:
@@ -100,19 +101,19 @@ def test_mprl_agent_counts_controllers_and_frozen_agent_does_not_learn():
 
 
 def test_learning_mprl_explores_with_epsilon_and_a_frozen_one_is_greedy():
-    def actions(agent: MPRLAgent) -> set[int]:
+    def actions(agent: MPRLPlayer) -> set[int]:
         agent.reset(0)
         return {agent.act({"s": (0, 0), "u": None}) for _ in range(200)}
 
-    assert actions(MPRLAgent(ScriptedTask(), epsilon=0.5, tie_action=0)) == {0, 1, 2}
-    frozen = MPRLAgent(ScriptedTask(), epsilon=0.5, tie_action=0)
+    assert actions(MPRLPlayer(ScriptedTask(), epsilon=0.5, ties="stay")) == {0, 1, 2}
+    frozen = MPRLPlayer(ScriptedTask(), epsilon=0.5, ties="stay")
     frozen.training = False
     assert actions(frozen) == {0}
-    assert actions(MPRLAgent(ScriptedTask(), epsilon=0.0, tie_action=0)) == {0}
+    assert actions(MPRLPlayer(ScriptedTask(), epsilon=0.0, ties="stay")) == {0}
 
 
 def test_save_load_round_trip_gives_identical_actions(tmp_path):
-    agent = MPRLAgent(ScriptedTask())
+    agent = MPRLPlayer(ScriptedTask())
     agent.name = "mprl"
     agent.reset(3)
     for i in range(50):
@@ -120,7 +121,7 @@ def test_save_load_round_trip_gives_identical_actions(tmp_path):
         agent.learn(Transition(None, 0, 1.0 if i % 5 == 0 else 0.0, {"s": (i % 5, 0)}, False, False))
     path = tmp_path / "mprl.npz"
     agent.save(path)
-    loaded = MPRLAgent(ScriptedTask())
+    loaded = MPRLPlayer(ScriptedTask())
     loaded.name = "mprl"
     loaded.load(path)
     states = [(a, b) for a in range(7) for b in range(3)]
@@ -133,11 +134,11 @@ def test_save_load_round_trip_gives_identical_actions(tmp_path):
 def test_corrupt_or_mismatched_q_table_is_refused(tmp_path):
     garbage = tmp_path / "garbage.npz"
     garbage.write_bytes(b"not a table")
-    agent = QLearningAgent(ScriptedTask())
+    agent = QLearningPlayer(ScriptedTask())
     agent.name = "ql"
     with pytest.raises(CheckpointError, match="cannot read"):
         agent.load(garbage)
-    other = QLearningAgent(ScriptedTask(n_actions=5))
+    other = QLearningPlayer(ScriptedTask(n_actions=5))
     other.name = "ql"
     other.q.update((1, 1), 4, 1.0, None)
     other.save(tmp_path / "five.npz")

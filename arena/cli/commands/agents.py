@@ -1,4 +1,4 @@
-"""``arena agents``: the registered players of each env and their parameters."""
+"""``arena agents``: the registered players of each world, their parameters, defaults and allowed values."""
 
 from __future__ import annotations
 
@@ -12,17 +12,30 @@ from arena.cli.commands.common import console, fail
 
 
 def agents(
-    env: Annotated[str | None, typer.Option(help="Only the players of this env (pong or pendulum).")] = None,
+    env: Annotated[str | None, typer.Option(help="Only the players of this world (pong or pendulum).")] = None,
 ) -> None:
-    """List the players you can name in a spec, with their parameters and defaults."""
-    envs = registry.ENVS if env is None else (env,)
-    if env is not None and env not in registry.ENVS:
-        fail(f"unknown env {env!r}; known: {', '.join(registry.ENVS)}")
-    for name in envs:
-        table = Table(title=f"{name} players")
+    """List the players you can name in a spec, with their parameters, defaults and allowed values.
+
+    A default marked * differs between the worlds the player plays.
+    """
+    worlds = registry.WORLDS if env is None else (env,)
+    if env is not None and env not in registry.WORLDS:
+        fail(f"unknown env {env!r}; known worlds: {', '.join(registry.WORLDS)}")
+    for world in worlds:
+        table = Table(title=f"{world} players", caption="* the default differs between worlds")
         for column in ("name", "parameters", "description"):
             table.add_column(column)
-        for entry in registry.entries(name):
-            params = ", ".join(f"{p.name}={p.default!r}" for p in entry.parameters) or "-"
-            table.add_row(entry.name, params, entry.summary)
+        for entry in registry.entries(world):
+            differs = _differing_defaults(entry)
+            params = "\n".join(
+                f"{p.name}={p.default!r}{'*' if p.name in differs else ''}  ({p.allowed})" for p in entry.parameters
+            )
+            table.add_row(entry.name, params or "-", entry.summary)
         console.print(table)
+
+
+def _differing_defaults(entry: registry.AgentEntry) -> set[str]:
+    """The parameters whose default in ``entry``'s world is not their default in another world."""
+    mine = {p.name: p.default for p in entry.parameters}
+    others = [registry.entry(entry.name, world) for world in entry.cls.worlds if world != entry.world]
+    return {p.name for other in others for p in other.parameters if p.name in mine and mine[p.name] != p.default}

@@ -1,21 +1,23 @@
-"""The uniformly random player: a baseline and a smoke test for every env."""
+"""The uniformly random player: a baseline and a smoke test."""
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
 
 from agents.base import Agent
+from agents.parameters import Range
 
 
-class RandomAgent(Agent):
+class RandomPlayer(Agent):
     """Uniformly random actions (stay/up/down), seeded per game."""
 
     name: ClassVar[str] = "random"
-    envs: ClassVar[tuple[str, ...]] = ("pong",)
+    worlds: ClassVar[tuple[str, ...]] = ("pong",)
 
-    def __init__(self, actions: int = 3) -> None:
+    def __init__(self, actions: Annotated[int, Range(1, 3)] = 3) -> None:
+        """``actions``: draw from the first this many actions (1 stays, 2 stay or go up)."""
         super().__init__()
         self.actions = actions
         self._rng = np.random.default_rng()

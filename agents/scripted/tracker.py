@@ -2,20 +2,22 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Annotated, ClassVar
 
 from agents.base import Agent
+from agents.parameters import Range
 from arena.worlds.pong.actions import DOWN, STAY, UP
 from arena.worlds.pong.perception import GRID, PongFeatures
 
 
-class TrackerAgent(Agent):
+class TrackerPlayer(Agent):
     """Follows the ball's height (back to mid-court while no ball is in play); a strong scripted baseline."""
 
     name: ClassVar[str] = "tracker"
-    envs: ClassVar[tuple[str, ...]] = ("pong",)
+    worlds: ClassVar[tuple[str, ...]] = ("pong",)
 
-    def __init__(self, deadzone: float = 2.0) -> None:
+    def __init__(self, deadzone: Annotated[float, Range(0, GRID)] = 2.0) -> None:
+        """``deadzone``: how far (grid units) the ball may be above or below the paddle before it moves."""
         super().__init__()
         self.deadzone = deadzone
 

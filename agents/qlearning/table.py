@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
@@ -29,10 +30,8 @@ class QTable:
     """Q(s, a) for the visited states, updated with eq. 2: Q ← (1−α)Q + α[r + γ·max_a Q(s′, a)]."""
 
     def __init__(self, n_actions: int, alpha: float = 0.7, gamma: float = 0.7, tie_action: int | None = None) -> None:
-        if n_actions < 1 or not 0 <= alpha <= 1 or not 0 <= gamma <= 1:
-            raise ValueError("need n_actions ≥ 1 and alpha, gamma in [0, 1]")
         if tie_action is not None and not 0 <= tie_action < n_actions:
-            raise ValueError("tie_action must be an action index or None")
+            raise ValueError(f"tie_action {tie_action} is not one of the {n_actions} actions")
         self.n_actions, self.alpha, self.gamma = n_actions, alpha, gamma
         self.tie_action = tie_action
         self._rows: dict[State, int] = {}
@@ -89,9 +88,11 @@ class QTable:
         keys = sum(sys.getsizeof(state) + sum(map(sys.getsizeof, state)) for state in self._rows)
         return self._values.nbytes + sys.getsizeof(self._rows) + keys
 
-    def save(self, path: str | Path, **header: Any) -> None:
-        """Write the table in the format of the module docstring; ``header`` adds fields (e.g. agent)."""
+    def save(self, path: str | Path, flagged: Collection[State] = (), **header: Any) -> None:
+        """Write the table in the format of the module docstring; ``header`` adds fields (e.g. agent), and
+        ``flagged`` marks states of the table that the caller keeps a set of (MPRL: the shaped ones)."""
         states = np.array(self.states(), dtype=np.int64).reshape(len(self._rows), -1)
+        flags = np.array(sorted(self._rows[state] for state in flagged), dtype=np.int64)
         meta = {
             "format": FORMAT,
             "version": VERSION,
@@ -102,17 +103,23 @@ class QTable:
         }
         with open(path, "wb") as file:  # a file object: np.savez would otherwise append ".npz"
             np.savez_compressed(
-                file, header=json.dumps(meta | header), states=states, values=self._values[: len(self._rows)]
+                file,
+                header=json.dumps(meta | header),
+                states=states,
+                values=self._values[: len(self._rows)],
+                flagged=flags,
             )
 
     @classmethod
-    def load(cls, path: str | Path, **expected: Any) -> tuple[QTable, dict[str, Any]]:
-        """Read a table written by :meth:`save`. Every ``expected`` header field (e.g. ``agent="mprl"``,
-        ``n_actions=3``) must match; a missing, corrupt or mismatched file raises CheckpointError."""
+    def load(cls, path: str | Path, **expected: Any) -> tuple[QTable, dict[str, Any], set[State]]:
+        """Read a table written by :meth:`save`, with its header and flagged states. Every ``expected`` header
+        field (e.g. ``agent="mprl"``, ``n_actions=3``) must match; a missing, corrupt or mismatched file
+        raises CheckpointError."""
         try:
             with np.load(path, allow_pickle=False) as data:
                 header = json.loads(str(data["header"]))
                 states, values = data["states"], data["values"]
+                flags = data["flagged"] if "flagged" in data.files else np.zeros(0, np.int64)  # older files: none
         except (OSError, KeyError, ValueError) as error:
             raise CheckpointError(f"cannot read Q-table {path}: {error}") from error
         if header.get("format") != FORMAT:
@@ -124,7 +131,9 @@ class QTable:
                 raise CheckpointError(f"{path} was saved with {key}={header.get(key)!r}, expected {value!r}")
         if values.shape != (len(states), header["n_actions"]):
             raise CheckpointError(f"{path} is corrupt: {len(states)} states but values of shape {values.shape}")
+        if flags.size and (flags.min() < 0 or flags.max() >= len(states)):
+            raise CheckpointError(f"{path} is corrupt: flagged rows outside its {len(states)} states")
         table = cls(header["n_actions"], header["alpha"], header["gamma"])
         for state, row in zip(map(tuple, states.tolist()), values, strict=True):
             table._values[table._row(state)] = row
-        return table, header
+        return table, header, {tuple(states[row].tolist()) for row in flags.tolist()}

@@ -48,8 +48,9 @@ def linearise(env: CartPendulum, eps: float = 1e-6) -> tuple[np.ndarray, np.ndar
     return a, b
 
 
-class PendulumMPC:
-    """The speed the MPC applies in each state, and its nearest discrete action for an env."""
+class CartPoleQP:
+    """The QP of the module docstring for an env: the speed the MPC applies in each state, and its nearest
+    discrete action."""
 
     def __init__(
         self,
@@ -60,8 +61,6 @@ class PendulumMPC:
         angle_margin: float = 5.0,
         violation_penalty: float = 1e3,
     ) -> None:
-        if horizon < 1:
-            raise ValueError("horizon must be at least 1")
         self.speeds = np.array(env.speeds)
         self.max_speed = float(self.speeds.max())
         self.horizon = horizon
@@ -121,3 +120,6 @@ class PendulumMPC:
     def action(self, observation: np.ndarray) -> int:
         """The discrete speed level nearest to the MPC's v_0."""
         return int(np.abs(self.speeds - self.speed(observation)).argmin())
+
+    def reset_stats(self) -> None:
+        self.solves = self.fallbacks = 0

@@ -17,30 +17,25 @@ first dynamics row (y_0) and the input bounds (which steps are frozen, i.e. T, c
 warm-starts from the previous solution.
 
 The first control u_0 ∈ [−1, 1] becomes up (u_0 > deadzone), down (u_0 < −deadzone) or stay. A solve
-that does not finish (infeasible, iteration limit...) is counted in :attr:`PaddleMPC.failures` and
+that does not finish (infeasible, iteration limit...) is counted in :attr:`PaddleQP.failures` and
 replaced by the safe bang-bang rule "move towards r unless within the dead-zone".
 """
 
 from __future__ import annotations
 
 import time
-from typing import ClassVar
 
 import numpy as np
 import osqp
 from scipy import sparse
 
-from agents.base import Agent
 from arena.worlds.pong.actions import DOWN, STAY, UP
-from arena.worlds.pong.ball import predict_intercept
-from arena.worlds.pong.paddle import PADDLE_GAIN, PADDLE_Y_MAX, PADDLE_Y_MIN, CoastingPaddle
-from arena.worlds.pong.perception import PongFeatures
+from arena.worlds.pong.paddle import PADDLE_GAIN, PADDLE_Y_MAX, PADDLE_Y_MIN
 
 SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
-REST_Y = 0.5 * (PADDLE_Y_MIN + PADDLE_Y_MAX)  # where pure MPC waits while the ball goes away
 
 
-class PaddleMPC:
+class PaddleQP:
     """The QP of the module docstring, built once for ``horizon`` steps; :meth:`action` per decision."""
 
     def __init__(
@@ -51,8 +46,6 @@ class PaddleMPC:
         deadzone: float = 0.5,
         max_iter: int = 4000,
     ) -> None:
-        if horizon < 1 or effort < 0 or not 0 <= deadzone < 1:
-            raise ValueError("need horizon ≥ 1, effort ≥ 0 and deadzone in [0, 1)")
         self.horizon, self.gain, self.deadzone = horizon, gain, deadzone
         n = horizon  # variables z = [y_1..y_N, u_0..u_{N-1}]
         cost = sparse.diags(np.r_[np.full(n, 2.0), np.full(n, 2.0 * effort)], format="csc")
@@ -122,31 +115,3 @@ class PaddleMPC:
     def reset_stats(self) -> None:
         self.solves = self.failures = 0
         self.solve_seconds = 0.0
-
-
-class MPCAgent(Agent):
-    """Pure MPC (the paper's baseline): defends towards the predicted intercept whenever the ball comes at
-    you, and returns to mid-court (REST_Y) while it goes away or is out of play."""
-
-    name: ClassVar[str] = "mpc"
-    envs: ClassVar[tuple[str, ...]] = ("pong",)
-
-    def __init__(self, horizon: int = 16, effort: float = 0.01, deadzone: float = 0.5) -> None:
-        super().__init__()
-        self.controller = PaddleMPC(horizon=horizon, effort=effort, deadzone=deadzone)
-        self.paddle = CoastingPaddle()
-
-    def reset(self, seed: int | None = None) -> None:
-        self.controller.reset_stats()
-        self.paddle.reset()
-
-    def act(self, observation: dict) -> int:
-        ball = PongFeatures.from_array(observation["features"])
-        paddle_y = self.paddle.update(ball.paddle_y)
-        hit = predict_intercept(ball.ball_x, ball.ball_y, ball.ball_vx, ball.ball_vy) if ball.ball_visible else None
-        if hit is None:
-            return self.controller.action(paddle_y, REST_Y, self.controller.horizon)
-        return self.controller.action(paddle_y, hit.y, hit.steps)
-
-    def stats(self) -> dict[str, float]:
-        return self.controller.stats()

@@ -7,12 +7,11 @@ from typing import Any, ClassVar
 from agents.base import Agent
 
 
-class AtariCPU(Agent):
+class CPUPlayer(Agent):
     """The Atari's own opponent: always the left (orange) paddle, played by the emulator (PongVsCPU)."""
 
     name: ClassVar[str] = "cpu"
-    envs: ClassVar[tuple[str, ...]] = ("pong",)
-    played_by_emulator: ClassVar[bool] = True
+    worlds: ClassVar[tuple[str, ...]] = ("pong",)
 
     def act(self, observation: Any) -> int:
         raise RuntimeError("the Atari CPU is played by the emulator; matches against it use PongVsCPU")

@@ -1,0 +1,73 @@
+"""DQN checkpoint files: Q-network weights with the config they fit, and the checkpoints that ship.
+
+A checkpoint is a ``torch.save`` dict ``{"format": "mprl-arena-dqn", "version": 1, "arena_version",
+"config", "steps", "q_network"}``; ``config`` is what a player must match to load the weights:
+``{"mode", "hidden", "history", "world"}`` (a checkpoint without ``world`` was trained for Pong, as
+every one written before the pendulum had DQN).
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from agents.base import CheckpointError
+from arena import __version__
+
+CHECKPOINT_FORMAT = "mprl-arena-dqn"
+CHECKPOINT_VERSION = 1
+SHIPPED = {("pong", "features"): "dqn_features.pt"}  # (world, mode) -> file in agents/checkpoints/
+
+
+def shipped_checkpoint(world: str, mode: str) -> Path | None:
+    """The checkpoint that ships with the package for ``mode`` in ``world`` (only Pong's features mode
+    has one), or None."""
+    name = SHIPPED.get((world, mode))
+    return None if name is None else Path(str(resources.files("agents") / "checkpoints" / name))
+
+
+def describe(config: object) -> str:
+    """A config as spec-like text: ``mode=features, hidden=128, history=2``."""
+    if not isinstance(config, dict):
+        return "?"
+    return ", ".join(f"{key}={value}" for key, value in config.items())
+
+
+def save_checkpoint(path: str | Path, config: dict[str, Any], q_network: dict[str, Any], steps: int) -> None:
+    """Write Q-network weights (a :class:`~torchrl.modules.QValueActor` state dict) with their config and
+    the version."""
+    torch.save(
+        {
+            "format": CHECKPOINT_FORMAT,
+            "version": CHECKPOINT_VERSION,
+            "arena_version": __version__,
+            "config": config,
+            "steps": steps,
+            "q_network": {key: value.detach().cpu() for key, value in q_network.items()},
+        },
+        path,
+    )
+
+
+def read_checkpoint(path: str | Path, device: torch.device) -> dict[str, Any]:
+    """The payload of a checkpoint written by :func:`save_checkpoint`, its config's world filled in;
+    :class:`CheckpointError` if the file is missing, corrupt or of another format or version."""
+    try:
+        payload = torch.load(path, map_location=device, weights_only=True)
+    except FileNotFoundError as error:
+        raise CheckpointError(f"dqn checkpoint {path} does not exist") from error
+    except Exception as error:  # torch raises many kinds (pickle, zip, runtime) for a bad file
+        raise CheckpointError(f"cannot read dqn checkpoint {path}: corrupt or not a torch checkpoint") from error
+    if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{path} is not a dqn checkpoint")
+    if payload.get("version") != CHECKPOINT_VERSION:
+        raise CheckpointError(
+            f"{path} has dqn checkpoint version {payload.get('version')}, expected {CHECKPOINT_VERSION}"
+        )
+    if not isinstance(payload.get("config"), dict):
+        raise CheckpointError(f"{path} is corrupt: its config is not a dict")
+    payload["config"] = {"world": "pong"} | payload["config"]
+    return payload

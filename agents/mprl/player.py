@@ -1,0 +1,93 @@
+"""MPRL as a player: Algorithm 1 (:func:`~agents.mprl.step.mprl_step`) every step, over the world's
+:class:`~agents.mprl.step.MPRLTask` (Pong: :class:`~agents.tasks.pong.PongHandover`, the pendulum:
+:class:`~agents.tasks.pendulum.PendulumHandover`). Q-learning also learns from the world's own rewards
+exactly as pure Q-L does (:mod:`agents.qlearning.player`), and breaks ties the same way.
+
+In Pong MPRL explores with ε = 0.01 by default while it learns (``ql`` keeps the paper's greedy ε = 0).
+The emulator is deterministic, and so is a greedy policy between points, so a rally can repeat itself
+exactly and never end: with the paper's ε = 0 about one MPRL game in seven reached the 20 000-step cap
+while MPRL led, and seed 0 averaged +17.5 over episodes 26-50; one random Q-L move in a hundred
+breaks those loops (docs/results.md). ``mprl(epsilon=0)`` is the paper's greedy MPRL, and the
+pendulum's default.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, ClassVar
+
+from agents.base import Task
+from agents.mprl.step import MPRLTask, Step, mprl_step
+from agents.parameters import OneOf, Range
+from agents.qlearning.player import QLearningPlayer
+from agents.qlearning.table import State
+from agents.tasks.pendulum import PendulumHandover
+from agents.tasks.pong import PongHandover
+
+
+class MPRLPlayer(QLearningPlayer):
+    """MPRL (Algorithm 1): a controller acts where the task has a model and shapes Q-L (r̄/r̲), Q-L elsewhere.
+
+    Reports the share of steps each component controlled, and ``ql_in_shaped_share``: the share of Q-L's
+    decisions taken in a state that r̄/r̲ have updated since the player was made, i.e. how often MPC's
+    reward shaping can reach what Q-L does (Figure 4)."""
+
+    name: ClassVar[str] = "mprl"
+    tasks: ClassVar[dict[str, type[Task]]] = {"pong": PongHandover, "pendulum": PendulumHandover}
+    world_defaults: ClassVar[dict[str, dict[str, Any]]] = {"pong": {"epsilon": 0.01, "ties": "stay"}}
+
+    def __init__(
+        self,
+        task: MPRLTask,
+        r_agree: float = 0.1,
+        r_disagree: float = 0.0,
+        alpha: Annotated[float, Range(0, 1)] = 0.7,
+        gamma: Annotated[float, Range(0, 1)] = 0.7,
+        epsilon: Annotated[float, Range(0, 1)] = 0.0,
+        ties: Annotated[str, OneOf("stay", "random")] = "random",
+    ) -> None:
+        """``r_agree``, ``r_disagree``: r̄ and r̲, the shaping rewards of a controller step on which Q-L
+        agreed or not; the rest as for Q-L."""
+        super().__init__(task, alpha, gamma, epsilon, ties)
+        self.task: MPRLTask = task
+        self.r_agree, self.r_disagree = r_agree, r_disagree
+        self._previous: Step | None = None
+        self._steps = {"mpc": 0, "ql": 0, "ql_in_shaped": 0}
+        self._shaped: set[State] = set()
+
+    def reset(self, seed: int | None = None) -> None:
+        super().reset(seed)
+        self._previous = None
+        self._steps = {"mpc": 0, "ql": 0, "ql_in_shaped": 0}
+
+    def act(self, observation: Any) -> int:
+        if self.training:
+            step = mprl_step(
+                self.task, self.q, observation, self._previous, self.rng, self.r_agree, self.r_disagree, self.epsilon
+            )
+        else:  # frozen: the same decisions, but Q is left untouched
+            step = mprl_step(self.task, self.q, observation, None, self.rng, self.r_agree, self.r_disagree)
+        self._previous = step
+        self._steps["mpc" if step.mpc_action is not None else "ql"] += 1
+        if step.shaped is not None:
+            self._shaped.add(step.shaped)
+        elif step.mpc_action is None and step.state in self._shaped:
+            self._steps["ql_in_shaped"] += 1
+        self.remember(step.state, step.applied)
+        return step.applied
+
+    def flagged_states(self) -> set[State]:
+        """The states r̄/r̲ have updated: a checkpoint keeps them, so a resumed run reports the same shares."""
+        return self._shaped
+
+    def restore_flagged(self, states: set[State]) -> None:
+        self._shaped = set(states)
+
+    def stats(self) -> dict[str, float]:
+        mpc, ql = self._steps["mpc"], self._steps["ql"]
+        total = max(1, mpc + ql)
+        shares = {
+            "mpc_share": mpc / total,
+            "ql_share": ql / total,
+            "ql_in_shaped_share": self._steps["ql_in_shaped"] / max(1, ql),
+        }
+        return self.table_stats() | shares | self.task.stats()

@@ -1,0 +1,1 @@
+"""The scripted players: no learning, no model; baselines and smoke tests."""

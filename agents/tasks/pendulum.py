@@ -1,0 +1,144 @@
+"""The inverted pendulum as each algorithm sees it (the paper's "MPRL to control an inverted pendulum");
+every task reads the observation ``[θ°, θ̇°/s, x, ẋ]`` of :mod:`arena.worlds.pendulum.env` and answers an
+index of the env's speed levels.
+
+:class:`PendulumState`, Q-L's state, is three ints:
+
+* the angle bin of θ with edges 135, 150, 160, 170, 175, 178, 180, 182, 185, 190, 200, 210, 225° (14 bins;
+  everything below 135° is bin 0, everything above 225° bin 13), finest around upright;
+* the bin of θ̇ with edges −200, −100, −50, −20, −5, 0, 5, 20, 50, 100, 200 °/s (12 bins);
+* the env speed level nearest to the cart's speed ẋ (the servo tracks the last command within a few steps).
+
+Every step is rewarded (±1), so Q-L learns on every step; a fall's reset is not an episode end (the env's
+episodes have a fixed length), so the update of the falling step bootstraps from the reset state.
+
+:class:`PendulumControl` is the linear MPC of :mod:`agents.mpc.cartpole_qp` alone.
+
+:class:`PendulumHandover`, MPRL's task: the model is "available" when θ is outside the safe region, i.e.
+θ ≤ 135° or θ ≥ 225°, and then the controller acts: by default the paper's rule (``controller="rule"``:
+cart full speed left at ≤ 135°, full speed right at ≥ 225°), or with ``controller="mpc"`` the same MPC as
+:class:`PendulumControl`. Inside the region Q-L acts. ``lookahead`` (seconds, default 0 = the paper's
+rule) moves the handover earlier, as Pong's handover uses the ball model's prediction: the controller
+takes over when the constant-rate prediction θ + θ̇·lookahead is outside the safe region, i.e. when the
+pole is about to leave it. Here the paper's handover acts too late for a speed-commanded cart to recover
+(benchmarks/pendulum_league.py): ``mprl(controller=mpc,lookahead=0.7)`` is the configuration that keeps
+the pole in the band.
+
+:class:`PendulumInput`, what DQN's network sees: the observation scaled to about [-1, 1].
+"""
+
+from __future__ import annotations
+
+import bisect
+from typing import Annotated, ClassVar
+
+import numpy as np
+
+from agents.base import Task, Transition
+from agents.mpc.cartpole_qp import CartPoleQP
+from agents.parameters import OneOf, Range
+from agents.qlearning.table import State
+from arena.worlds.pendulum.env import CartPendulum
+from arena.worlds.pendulum.physics import SAFE_BAND, UPRIGHT
+
+ANGLE_EDGES = (135.0, 150.0, 160.0, 170.0, 175.0, 178.0, 180.0, 182.0, 185.0, 190.0, 200.0, 210.0, 225.0)
+RATE_EDGES = (-200.0, -100.0, -50.0, -20.0, -5.0, 0.0, 5.0, 20.0, 50.0, 100.0, 200.0)
+# The observation scaled to about [-1, 1]: θ about upright by the 90° to a fall, θ̇ by a fast swing,
+# the cart's position and speed by the top speed (the track is unbounded).
+_OBSERVATION_CENTRE = np.array([UPRIGHT, 0.0, 0.0, 0.0], np.float32)
+_OBSERVATION_SCALE = np.array([90.0, 200.0, 2.0, 2.0], np.float32)
+
+
+class PendulumState(Task):
+    """Pendulum: binned angle, angular rate and cart speed level, learning from every step's ±1."""
+
+    world: ClassVar[str] = "pendulum"
+    state_dim = 3
+
+    def __init__(self) -> None:
+        self.speeds = np.array(CartPendulum().speeds)
+        self.n_actions = len(self.speeds)
+        self.stay = int(np.abs(self.speeds).argmin())  # the level that stops the cart
+
+    def state(self, observation: np.ndarray) -> State:
+        theta, rate, _, speed = (float(value) for value in observation)
+        level = int(np.abs(self.speeds - speed).argmin())
+        return (bisect.bisect(ANGLE_EDGES, theta), bisect.bisect(RATE_EDGES, rate), level)
+
+
+class PendulumControl(Task):
+    """Pendulum: the cart-pole linearised about upright, the safety band as a soft constraint."""
+
+    world: ClassVar[str] = "pendulum"
+
+    def __init__(
+        self,
+        horizon: Annotated[int, Range(1, 500)] = 20,
+        speed_weight: Annotated[float, Range(0, None, open_low=True)] = 0.1,
+        angle_margin: Annotated[float, Range(0, SAFE_BAND[1] - UPRIGHT, open_high=True)] = 5.0,
+    ) -> None:
+        """``horizon``: the QP's T steps; ``speed_weight``: R, the weight of the commanded speed;
+        ``angle_margin``: degrees inside the safety band that the constraint keeps free."""
+        self.qp = CartPoleQP(CartPendulum(), horizon, speed_weight=speed_weight, angle_margin=angle_margin)
+
+    def reset(self) -> None:
+        self.qp.reset_stats()
+
+    def action(self, observation: np.ndarray) -> int:
+        return self.qp.action(observation)
+
+    def stats(self) -> dict[str, float]:
+        return {"qp_solves": float(self.qp.solves), "qp_fallbacks": float(self.qp.fallbacks)}
+
+
+class PendulumHandover(PendulumState):
+    """Pendulum: a safety controller outside [135°, 225°] (or about to leave it), Q-L inside."""
+
+    def __init__(
+        self,
+        controller: Annotated[str, OneOf("rule", "mpc")] = "rule",
+        lookahead: Annotated[float, Range(0, 10)] = 0.0,
+    ) -> None:
+        """``controller``: the paper's rule or the MPC; ``lookahead``: seconds of constant-rate prediction
+        that move the handover earlier (see the module docstring)."""
+        super().__init__()
+        self.control = PendulumControl() if controller == "mpc" else None
+        self.lookahead = lookahead
+
+    def reset(self) -> None:
+        if self.control is not None:
+            self.control.reset()
+
+    def model_action(self, observation: np.ndarray) -> int | None:
+        theta = float(observation[0])
+        predicted = theta + self.lookahead * float(observation[1])  # θ̇ in °/s
+        if SAFE_BAND[0] < theta < SAFE_BAND[1] and SAFE_BAND[0] < predicted < SAFE_BAND[1]:
+            return None
+        if self.control is not None:
+            return self.control.action(observation)
+        outside = theta if not SAFE_BAND[0] < theta < SAFE_BAND[1] else predicted  # where the pole is leaving
+        return 0 if outside <= SAFE_BAND[0] else self.n_actions - 1  # the paper: left at ≤ 135°, right at ≥ 225°
+
+    def stats(self) -> dict[str, float]:
+        return {} if self.control is None else self.control.stats()
+
+
+class PendulumInput(Task):
+    """Pendulum: the observation [θ, θ̇, x, ẋ] scaled to about [-1, 1] (an MLP)."""
+
+    world: ClassVar[str] = "pendulum"
+    mode = "features"
+    shape = (len(_OBSERVATION_SCALE),)
+    stack = None
+
+    def __init__(self) -> None:
+        self.n_actions = len(CartPendulum().speeds)
+
+    def encode(self, observation: np.ndarray) -> np.ndarray:
+        """One observation as the network's input."""
+        return ((observation - _OBSERVATION_CENTRE) / _OBSERVATION_SCALE).astype(np.float32, copy=False)
+
+    def terminal(self, transition: Transition) -> bool:
+        """Whether the TD target of ``transition`` stops there: never before the episode's end (a fall's
+        reset is not an end, as for Q-L)."""
+        return transition.terminated
