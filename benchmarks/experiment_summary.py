@@ -14,8 +14,9 @@ from pathlib import Path
 from rich.console import Console
 
 from arena.cli.commands.experiment import summary_table
-from tournaments.competitions.experiments import RunResult, Variant, load_results
-from tournaments.reports.curve_figures import plot_curves
+from arena.core.files import write_bytes
+from tournaments.competitions.experiments import RunResult, Variant, curve_panels, load_results
+from tournaments.reports.figures.curves import learning_curves_figure
 
 
 def load(path: Path) -> list[RunResult]:
@@ -40,11 +41,9 @@ def main() -> None:
         console.print(path)
         console.print(summary_table(results, max(len(result.rows) for result in results)))
     if args.png is not None:
-        panels: dict[str, dict[str, list[list[int]]]] = {}
-        for path in args.csv:
-            for result in load(path):
-                panels.setdefault(result.variant.panel, {}).setdefault(result.variant.label, []).append(result.rewards)
-        plot_curves(args.png, panels, "game reward vs episode against the Atari CPU (mean, 95 % band over seeds)")
+        panels = curve_panels([result for path in args.csv for result in load(path)])
+        title = "game reward vs episode against the Atari CPU (mean, 95 % band over seeds)"
+        write_bytes(args.png, learning_curves_figure(panels, title))
         console.print(f"wrote {args.png}")
 
 

@@ -21,9 +21,10 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from agents.spec import split_specs
-from tournaments.competitions.executors import LocalExecutor, play
+from tournaments.competitions.executors import LocalExecutor, run_job
 from tournaments.competitions.roundrobin import run_tournament
-from tournaments.competitions.schedule import MatchTask, TournamentConfig, canonical_players, schedule
+from tournaments.competitions.schedule import MatchTask, canonical_players, schedule
+from tournaments.results.configs import TournamentConfig
 
 # Six players, 25 matches: with only a handful of matches the longest one bounds the two-worker time and the
 # benchmark measures match granularity rather than the executor (4 players, 9 matches: 1.63 on this machine).
@@ -40,12 +41,12 @@ def wall_time(config: TournamentConfig, workers: int) -> float:
 def ceiling(task: MatchTask) -> float:
     """Two copies of ``task`` at once in two warm processes, against one alone in this process."""
     started = time.perf_counter()
-    play(task)
+    run_job(task)
     alone = time.perf_counter() - started
     with ProcessPoolExecutor(2, get_context("forkserver")) as pool:
         list(pool.map(abs, range(2)))  # both processes started
         started = time.perf_counter()
-        list(pool.map(play, [task, task]))
+        list(pool.map(run_job, [task, task]))
         return 2 * alone / (time.perf_counter() - started)
 
 

@@ -1,19 +1,23 @@
-"""The execution backends on real matches: a failing match is recorded and the rest go on; Ray gives
-the same store as the local process pool."""
+"""The execution backends on real matches and learning runs: a failing job is recorded and the rest go
+on; Ray gives the same store as the local process pool, and two workers the same experiment as one."""
 
 from __future__ import annotations
 
 import importlib.util
+import math
 import socket
 
 import pytest
 
 from tournaments.competitions.executors import BackendError, LocalExecutor, RayExecutor, make_executor
+from tournaments.competitions.experiments import TrainingJob, run_experiment
 from tournaments.competitions.roundrobin import run_tournament
-from tournaments.competitions.schedule import TournamentConfig, schedule
+from tournaments.competitions.schedule import schedule
+from tournaments.results.configs import TournamentConfig
 from tournaments.results.store import ResultStore
 
-# random(actions=7) passes every check before the tournament, then plays an action Pong does not have.
+# random(actions=7) is refused when its match builds it (a config made here skips the checks `arena tournament`
+# makes before anything runs), so each of its matches fails inside a worker.
 CONFIG = TournamentConfig(
     ("random(actions=7)", "tracker", "cpu"), games=1, seed=2, points_to_win=2, max_steps=2000, learn=False
 )
@@ -45,7 +49,8 @@ def test_a_failing_match_is_recorded_and_the_others_are_played(local_results):
     assert set(local_results) == {task.key for task in schedule(CONFIG)}
     for (right, left), (_seed, error, games) in local_results.items():
         if "random(actions=7)" in (right, left):
-            assert error is not None and error.startswith("IndexError") and games == []
+            assert error is not None and error.startswith("agents.parameters.ParameterError: random parameter actions")
+            assert games == []
         else:
             assert error is None and len(games) == 2 and all(max(points.values()) == 2 for points, *_ in games)
 
@@ -82,3 +87,29 @@ def test_ray_backend_stores_what_the_local_pool_stores(tmp_path, local_results):
     finally:
         ray.shutdown()
     assert results(db) == local_results
+
+
+def test_an_experiment_on_two_workers_gives_the_rows_of_one() -> None:
+    def rows(workers: int) -> list[list[dict[str, object]]]:
+        """Every run's rows without wall times, NaN (a share a player does not have) as None."""
+        experiment = run_experiment("fig3", 2, 1, 1, 400, LocalExecutor(workers), only=("ql", "mprl"))
+        assert experiment.failed == []
+        return [
+            [
+                {k: None if isinstance(v, float) and math.isnan(v) else v for k, v in row.items() if k != "wall_s"}
+                for row in run.rows
+            ]
+            for run in experiment.runs
+        ]
+
+    one = rows(1)
+    assert [(run[0]["spec"], run[0]["seed"]) for run in one] == [("ql", 0), ("ql", 1), ("mprl", 0), ("mprl", 1)]
+    assert rows(2) == one
+
+
+def test_a_failing_learning_run_is_returned_with_its_traceback_and_the_others_finish() -> None:
+    jobs = [TrainingJob("nosuch", 0, 1, 1, 400), TrainingJob("ql", 0, 1, 1, 400)]  # no player is called nosuch
+    runs = {run.spec: run for run in LocalExecutor(workers=2).run(jobs)}
+    assert runs["nosuch"].rows == [] and (runs["nosuch"].error or "").startswith("Traceback")
+    assert "nosuch" in (runs["nosuch"].error or "").strip().splitlines()[-1]
+    assert runs["ql"].error is None and [row["episode"] for row in runs["ql"].rows] == [1]

@@ -10,8 +10,9 @@ from typer.testing import CliRunner
 
 from agents import registry
 from arena.cli.app import app
+from tournaments.competitions import experiments
 from tournaments.competitions.experiments import EXPERIMENTS
-from tournaments.reports.curve_figures import mean_band
+from tournaments.results.statistics import mean_band
 
 runner = CliRunner()
 
@@ -69,6 +70,25 @@ def test_fig4_variants_with_the_same_spec_share_one_run(tmp_path):
         rows = list(csv.DictReader(file))
     assert [row["label"] for row in rows] == ["H_y=5", "r̄=0.1"]
     assert rows[0]["game_reward"] == rows[1]["game_reward"] and rows[0]["steps"] == rows[1]["steps"]
+
+
+def test_a_failed_run_is_reported_the_finished_ones_are_written_and_the_exit_code_is_1(tmp_path, monkeypatch):
+    real_train = experiments.train
+
+    def train(config, *args, **kwargs):
+        if config.learner == "ql":
+            raise RuntimeError("the emulator broke")
+        return real_train(config, *args, **kwargs)
+
+    monkeypatch.setattr(experiments, "train", train)  # one worker: the runs are played in this process
+    args = ["experiment", "fig3", "--only", "ql,mprl", "--episodes", "1", "--seeds", "1", "--points", "1"]
+    result = runner.invoke(app, [*args, "--max-steps", "400", "--workers", "1", "--out", str(tmp_path / "fig3")])
+    assert result.exit_code == 1
+    assert "ql seed 0 failed" in result.output and "RuntimeError: the emulator broke" in result.output
+    assert "1 run(s) failed" in result.output
+    with open(tmp_path / "fig3" / "fig3.csv") as file:
+        assert [row["label"] for row in csv.DictReader(file)] == ["MPRL"]
+    assert (tmp_path / "fig3" / "fig3.png").read_bytes().startswith(b"\x89PNG")
 
 
 def test_mean_band_is_the_student_t_interval():

@@ -5,22 +5,26 @@
 * **fig4** (Figure 4): MPRL with H_y ∈ {4, 5, 6}; r̄ ∈ {0.1, 0.3, 0.5, 0.7, 0.9} (r̲ = 0); and
   r̲ ∈ {−0.1, −0.3, −0.5, −0.7, −0.9} (r̄ = 0.1); H_y = 5 wherever it is not the swept parameter.
 
-Runs are independent (agent variant × seed), so they go to a process pool. Seed ``s`` of every variant
-plays the same game seeds (``derive_seed(s, episode)``), so variants are compared on the same games.
+Runs are independent (agent variant × seed): each is a :class:`TrainingJob` for an executor
+(:mod:`tournaments.competitions.executors`: a local process pool or a Ray cluster, as tournaments). Seed
+``s`` of every variant plays the same game seeds (``derive_seed(s, episode)``), so variants are compared
+on the same games, and a run's rows depend only on (spec, seed), not on where it ran.
 """
 
 from __future__ import annotations
 
 import csv
+import io
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from arena.core.files import write_text
+from tournaments.competitions.executors import Executor
 from tournaments.competitions.training import train
-from tournaments.reports.curve_figures import plot_curves
+from tournaments.results.configs import TrainingConfig
 
 OPPONENT = "cpu"
 ROW_FIELDS = (
@@ -79,26 +83,65 @@ class RunResult:
         return [int(row["game_reward"]) for row in self.rows]
 
 
-def run_spec(spec: str, seed: int, episodes: int, points_to_win: int, max_steps: int) -> list[dict[str, object]]:
-    """One learning run (``episodes`` games against the CPU) as CSV rows without panel and label; a
-    top-level function, for the process pool."""
-    _, curve = train(spec, OPPONENT, episodes, seed, points_to_win=points_to_win, max_steps=max_steps)
-    return [
-        {
-            "spec": spec,
-            "seed": seed,
-            "episode": e.episode,
-            "game_reward": e.game_reward,
-            "steps": e.steps,
-            "truncated": int(e.truncated),
-            "wall_s": round(e.wall_s, 3),
-            "mpc_share": round(e.stats.get("mpc_share", float("nan")), 4),
-            "ql_in_shaped_share": round(e.stats.get("ql_in_shaped_share", float("nan")), 4),
-            "q_states": int(e.stats.get("q_states", 0)),
-            "q_table_mb": round(e.stats.get("q_table_mb", 0.0), 3),
-        }
-        for e in curve
-    ]
+@dataclass(frozen=True)
+class TrainingOutcome:
+    """A learning run as it finished: its CSV rows (without panel and label), or the error that stopped it."""
+
+    spec: str
+    seed: int
+    rows: list[dict[str, object]]
+    wall_s: float
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class TrainingJob:
+    """One learning run, ``episodes`` games of ``spec`` against the CPU from seed ``seed``: a job of the
+    executors (:class:`tournaments.competitions.executors.Job`)."""
+
+    spec: str
+    seed: int
+    episodes: int
+    points_to_win: int
+    max_steps: int
+
+    def run(self) -> TrainingOutcome:
+        """Learn from scratch and return one row per episode."""
+        config = TrainingConfig(
+            learner=self.spec, opponent=OPPONENT, episodes=self.episodes, steps=None, seed=self.seed,
+            points_to_win=self.points_to_win, max_steps=self.max_steps, eval_every=0, eval_games=0,
+        )  # fmt: skip
+        curve = train(config).curve  # a player that does not learn (pure MPC) just plays
+        rows: list[dict[str, object]] = [
+            {
+                "spec": self.spec,
+                "seed": self.seed,
+                "episode": e.episode,
+                "game_reward": e.game_reward,
+                "steps": e.steps,
+                "truncated": int(e.truncated),
+                "wall_s": round(e.wall_s, 3),
+                "mpc_share": round(e.stats.get("mpc_share", float("nan")), 4),
+                "ql_in_shaped_share": round(e.stats.get("ql_in_shaped_share", float("nan")), 4),
+                "q_states": int(e.stats.get("q_states", 0)),
+                "q_table_mb": round(e.stats.get("q_table_mb", 0.0), 3),
+            }
+            for e in curve
+        ]
+        return TrainingOutcome(self.spec, self.seed, rows, sum(e.wall_s for e in curve))
+
+    def failed(self, error: str, wall_s: float) -> TrainingOutcome:
+        """A run that raised: no rows, the traceback as its error."""
+        return TrainingOutcome(self.spec, self.seed, [], wall_s, error)
+
+
+@dataclass
+class ExperimentResult:
+    """The finished runs of an experiment, one per variant and seed in the order of the figure, and the
+    runs that failed (a failed run's variants have no curve for that seed)."""
+
+    runs: list[RunResult] = field(default_factory=list)
+    failed: list[TrainingOutcome] = field(default_factory=list)
 
 
 def run_experiment(
@@ -107,40 +150,56 @@ def run_experiment(
     episodes: int,
     points_to_win: int,
     max_steps: int,
-    workers: int,
+    executor: Executor,
     on_run: Callable[[RunResult], None] | None = None,
+    on_failure: Callable[[TrainingOutcome], None] | None = None,
     only: tuple[str, ...] = (),
-) -> list[RunResult]:
+) -> ExperimentResult:
     """Every variant of experiment ``name`` (or those whose spec is in ``only``) for seeds 0..seeds−1,
-    ``workers`` runs at a time. Variants with the same spec (a figure's shared default point) share
-    one run per seed: runs are deterministic in (spec, seed)."""
+    on ``executor``. Variants with the same spec (a figure's shared default point) share one run per
+    seed: runs are deterministic in (spec, seed). A run that raises is reported to ``on_failure`` and
+    in the result's ``failed``; the others go on."""
     variants = [v for v in EXPERIMENTS[name]() if not only or v.spec in only]
-    runs = [(spec, seed) for spec in dict.fromkeys(v.spec for v in variants) for seed in range(seeds)]
-    results: list[RunResult] = []
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(run_spec, spec, s, episodes, points_to_win, max_steps): (spec, s) for spec, s in runs}
-        for future in as_completed(futures):
-            spec, seed = futures[future]
-            rows = future.result()
-            for variant in (v for v in variants if v.spec == spec):
-                result = RunResult(variant, seed, [{"panel": variant.panel, "label": variant.label} | r for r in rows])
-                results.append(result)
-                if on_run is not None:
-                    on_run(result)
-    return sorted(results, key=lambda r: (variants.index(r.variant), r.seed))
+    jobs = [
+        TrainingJob(spec, seed, episodes, points_to_win, max_steps)
+        for spec in dict.fromkeys(v.spec for v in variants)
+        for seed in range(seeds)
+    ]
+    result = ExperimentResult()
+    for run in executor.run(jobs):
+        if run.error is not None:
+            result.failed.append(run)
+            if on_failure is not None:
+                on_failure(run)
+            continue
+        for variant in (v for v in variants if v.spec == run.spec):
+            rows = [{"panel": variant.panel, "label": variant.label} | row for row in run.rows]
+            finished = RunResult(variant, run.seed, rows)
+            result.runs.append(finished)
+            if on_run is not None:
+                on_run(finished)
+    result.runs.sort(key=lambda r: (variants.index(r.variant), r.seed))
+    result.failed.sort(key=lambda r: (r.spec, r.seed))
+    return result
 
 
-def write_results(results: list[RunResult], csv_path: Path, png_path: Path, title: str) -> None:
-    """All episodes as CSV rows; the figure with one mean line and 95 % band per variant."""
-    with open(csv_path, "w", newline="") as file:
-        writer = csv.DictWriter(file, fieldnames=ROW_FIELDS)
-        writer.writeheader()
-        for result in results:
-            writer.writerows(result.rows)
+def write_results(results: list[RunResult], csv_path: Path) -> None:
+    """All episodes as CSV rows, written atomically."""
+    buffer = io.StringIO(newline="")
+    writer = csv.DictWriter(buffer, fieldnames=ROW_FIELDS)
+    writer.writeheader()
+    for result in results:
+        writer.writerows(result.rows)
+    write_text(csv_path, buffer.getvalue())
+
+
+def curve_panels(results: list[RunResult]) -> dict[str, dict[str, list[list[int]]]]:
+    """The runs' game rewards per panel and label, one list per seed: what
+    :func:`tournaments.reports.figures.curves.learning_curves_figure` draws."""
     panels: dict[str, dict[str, list[list[int]]]] = {}
     for result in results:
         panels.setdefault(result.variant.panel, {}).setdefault(result.variant.label, []).append(result.rewards)
-    plot_curves(png_path, panels, title)
+    return panels
 
 
 def load_results(csv_path: Path) -> list[RunResult]:

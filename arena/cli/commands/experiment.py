@@ -1,5 +1,6 @@
 """``arena experiment fig3|fig4``: the paper's Pong learning experiments against the Atari CPU
-(:mod:`tournaments.competitions.experiments`), as a CSV of every episode, a PNG with mean and 95 % band, and a table."""
+(:mod:`tournaments.competitions.experiments`), as a CSV of every episode, a PNG with mean and 95 % band, and a table.
+The runs go to the same executors as tournaments (``--backend local|ray``)."""
 
 from __future__ import annotations
 
@@ -11,9 +12,23 @@ import typer
 from rich.table import Table
 
 from agents.spec import split_specs
-from arena.cli.commands.common import console, fail, require_positive
+from arena.cli.commands.common import console, error_console, fail, require_positive, user_errors
+from arena.core.files import write_bytes
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.competitions.experiments import EXPERIMENTS, RunResult, run_experiment, summarise, write_results
+from tournaments.competitions.executors import make_executor
+from tournaments.competitions.experiments import (
+    EXPERIMENTS,
+    RunResult,
+    TrainingOutcome,
+    curve_panels,
+    run_experiment,
+    summarise,
+    write_results,
+)
+from tournaments.reports.figures.curves import learning_curves_figure
+
+DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
+FAILED_EXIT_CODE = 1
 
 
 def experiment(
@@ -24,11 +39,16 @@ def experiment(
     max_steps: Annotated[int, typer.Option(help="Step cap of one game (its score so far counts).")] = (
         DEFAULT_MAX_STEPS
     ),
-    workers: Annotated[int, typer.Option(help="Runs in parallel (processes).")] = min(2, os.cpu_count() or 1),
+    workers: Annotated[int, typer.Option(help="Runs in parallel (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
+    backend: Annotated[str, typer.Option(help="Where runs run: 'local' (process pool) or 'ray'.")] = "local",
+    address: Annotated[str | None, typer.Option(help="Ray cluster address (default: start a local Ray).")] = None,
     out: Annotated[Path, typer.Option(help="Directory for NAME.csv and NAME.png (must be new).")] = Path("runs/exp"),
     only: Annotated[str, typer.Option(help="Comma-separated specs: run only these variants (e.g. mprl).")] = "",
 ) -> None:
     """Reproduce the paper's Figure 3 or 4: every variant learns against the CPU for --episodes over --seeds.
+
+    A run that fails is reported with its traceback; the runs that finished are still written, and the
+    command exits with 1.
 
     Example (quick): arena experiment fig3 --episodes 5 --seeds 2 --out runs/fig3-quick
     """
@@ -40,21 +60,36 @@ def experiment(
     unknown = [spec for spec in selected if spec not in specs]
     if unknown:
         fail(f"--only {', '.join(unknown)}: not a variant of {name} ({', '.join(specs)})")
+    with user_errors():
+        executor = make_executor(backend, workers, address)
     if out.exists():
         fail(f"{out} already exists; choose a new --out directory")
     out.mkdir(parents=True)
     runs = len(set(selected or specs)) * seeds  # variants with the same spec share a run
-    console.print(f"{name}: {runs} runs of {episodes} episodes on {workers} processes")
+    where = f"{workers} processes" if backend == "local" else f"Ray at {address or 'a local cluster'}"
+    console.print(f"{name}: {runs} runs of {episodes} episodes on {where}")
 
     def on_run(result: RunResult) -> None:
         mean = sum(result.rewards) / len(result.rewards)
         console.print(f"  done {result.variant.spec} seed {result.seed}: mean game reward {mean:+.2f}")
 
-    results = run_experiment(name, seeds, episodes, points, max_steps, workers, on_run, selected)
-    csv_path, png_path = out / f"{name}.csv", out / f"{name}.png"
-    write_results(results, csv_path, png_path, f"{name}: game reward vs episode against the Atari CPU")
-    console.print(summary_table(results, episodes))
-    console.print(f"wrote {csv_path} and {png_path}")
+    def on_failure(run: TrainingOutcome) -> None:
+        console.print(f"  [red]failed[/] {run.spec} seed {run.seed} after {run.wall_s:.1f} s", highlight=False)
+
+    with user_errors():
+        experiment = run_experiment(name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected)
+    if experiment.runs:
+        csv_path, png_path = out / f"{name}.csv", out / f"{name}.png"
+        write_results(experiment.runs, csv_path)
+        title = f"{name}: game reward vs episode against the Atari CPU"
+        write_bytes(png_path, learning_curves_figure(curve_panels(experiment.runs), title))
+        console.print(summary_table(experiment.runs, episodes))
+        console.print(f"wrote {csv_path} and {png_path}")
+    if experiment.failed:
+        for run in experiment.failed:
+            error_console.print(f"{run.spec} seed {run.seed} failed:\n{run.error}", markup=False, highlight=False)
+        console.print(f"[red]{len(experiment.failed)} run(s) failed[/]; tracebacks above", highlight=False)
+        raise typer.Exit(FAILED_EXIT_CODE)
 
 
 def summary_table(results: list[RunResult], episodes: int) -> Table:

@@ -1,34 +1,21 @@
-"""The figures of a batch report (``arena batch``), as PNG bytes: ratings with their intervals, the
-head-to-head matrix, and the game reward of a match game by game (its learning curve when players learn).
-
-Figures are built with :class:`matplotlib.figure.Figure` directly (no pyplot, no display, no global
-state), so they can be drawn in any process, a container included.
-"""
+"""The figures of a tournament and a match (``arena batch``'s report): ratings with their intervals, the
+head-to-head matrix, and the game reward of a match game by game (its learning curve when players learn)."""
 
 from __future__ import annotations
 
-import io
 import math
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from tournaments.competitions.roundrobin import Report
 from tournaments.play.match import MatchResult
-
-DPI = 100
-
-
-def to_png(figure: Figure) -> bytes:
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI, bbox_inches="tight")
-    return buffer.getvalue()
+from tournaments.reports.figures.style import new_figure, to_png
+from tournaments.results.standings import Report
 
 
 def ratings_figure(report: Report) -> bytes:
     """Each player's Bradley–Terry rating (Elo scale) with its 95 % bootstrap interval, best on top."""
     standings = report.standings[::-1]
-    figure = Figure(figsize=(6, 0.5 * len(standings) + 1.2))
+    figure = new_figure(6, 0.5 * len(standings) + 1.2)
     axes = figure.subplots()
     ratings = np.array([s.rating.rating for s in standings])
     low = np.array([s.rating.low for s in standings])
@@ -52,7 +39,7 @@ def head_to_head_figure(report: Report) -> bytes:
             if pair is not None and pair.rewards:
                 matrix[i, j] = float(np.mean(pair.rewards))
     size = 1.1 * len(players) + 2
-    figure = Figure(figsize=(size, size * 0.8))
+    figure = new_figure(size, size * 0.8)
     axes = figure.subplots()
     limit = max(1.0, float(np.nanmax(np.abs(matrix)))) if not np.isnan(matrix).all() else 1.0
     image = axes.imshow(matrix, cmap="RdBu", vmin=-limit, vmax=limit)
@@ -71,7 +58,7 @@ def game_rewards_figure(match: MatchResult, learning: bool) -> bytes:
     """The right player's game reward in each game of a match, and its running mean."""
     rewards = np.array([game.game_reward("right") for game in match.games], dtype=float)
     games = np.arange(1, len(rewards) + 1)
-    figure = Figure(figsize=(6, 3.2))
+    figure = new_figure(6, 3.2)
     axes = figure.subplots()
     axes.plot(games, rewards, "o", label="game reward")
     axes.plot(games, np.cumsum(rewards) / games, "-", label="running mean")
