@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import argparse
 
-from tournaments.competitions.league import run_league
+from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS
+from tournaments.competitions.league import league_config, league_store, run_league
 
 
 def main() -> None:
@@ -25,7 +26,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--mprl", default="mprl", help="the MPRL spec to compare")
     args = parser.parse_args()
-    result = run_league([args.mprl, "ql", "mpc"], args.episodes, args.seeds, args.seed)
+    config = league_config([args.mprl, "ql", "mpc"], args.episodes, args.seeds, args.seed, DEFAULT_MAX_STEPS)
+    with league_store(None) as store:
+        result = run_league(config, store)
     for player in result.players:
         summary = player.summary()
         ci = summary["reward_ci95"]

@@ -1,6 +1,6 @@
 """Cart-pendulum env throughput on one core, without rendering (issue 6's target: ≥ 50 000 steps/s).
 
-* **env**: :class:`arena.worlds.pendulum.physics.CartPendulum` stepped directly, a fixed cycle of actions (falls and
+* **env**: :class:`arena.worlds.pendulum.env.CartPendulum` stepped directly, a fixed cycle of actions (falls and
   their resets included), resetting at each truncation;
 * **gym.make**: the same through ``gymnasium.make("arena/CartPendulum-v0")`` (with Gymnasium's
   order-enforcing and passive-checker wrappers), for context.

@@ -26,10 +26,10 @@ from typing import Any
 import numpy as np
 from pettingzoo.atari import pong_v3
 
-from agents.tracker import TrackerAgent
+from agents.scripted.tracker import TrackerPlayer
 from arena.worlds.pong.actions import emulator_action
 from arena.worlds.pong.two_player import ROMS_DIR, PongArena
-from tournaments.play.match import play_game
+from tournaments.play.game import play_game
 
 FRAME_SKIP = 4
 Rates = tuple[float, float]  # agent steps per wall-clock second, per CPU second
@@ -46,7 +46,7 @@ class Clock:
         return steps / (time.perf_counter() - self.wall), steps / (time.process_time() - self.cpu)
 
 
-class RecordingTracker(TrackerAgent):
+class RecordingTracker(TrackerPlayer):
     """The tracker, noting the emulator action the arena sends for each of its actions."""
 
     def __init__(self, log: list[int]) -> None:

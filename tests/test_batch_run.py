@@ -187,7 +187,7 @@ def test_a_failing_match_is_reported_and_the_exit_code_is_1(tmp_path: Path, monk
     def broken_match(*_args: object, **_kwargs: object) -> None:
         raise RuntimeError("the emulator broke")
 
-    monkeypatch.setattr("tournaments.competitions.executors.play_match", broken_match)
+    monkeypatch.setattr("tournaments.competitions.schedule.play_match", broken_match)
     config = tmp_path / "batch.toml"
     config.write_text(
         '[[jobs]]\nkind = "tournament"\nname = "t"\nplayers = ["tracker", "cpu"]\npoints = 1\n'
@@ -213,7 +213,7 @@ def test_a_pendulum_league_is_stored_reported_and_resumed(tmp_path: Path) -> Non
     assert all(len(player["runs"][0]) == 2 for player in league["players"])
     assert sorted(p.name for p in (out / "plots" / "league").iterdir()) == ["theta.png", "violations.png"]
     _, lines = batch(out, text)
-    assert "league: resumed: league 1 already in results.sqlite" in lines
+    assert "league: resumed: the league is already in results.sqlite" in lines
     with sqlite3.connect(out / "results.sqlite") as connection:
         assert connection.execute("SELECT count(*) FROM league").fetchone() == (1,)
     assert json.loads((out / "league.json").read_text())["league"]["players"] == league["players"]

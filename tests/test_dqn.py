@@ -16,13 +16,16 @@ from typer.testing import CliRunner
 
 from agents import registry
 from agents.base import CheckpointError
-from agents.dqn import FRAME_SIZE, FRAME_STACK, DQNAgent, shipped_checkpoint
+from agents.dqn.checkpoint import shipped_checkpoint
+from agents.dqn.player import DQNPlayer
+from agents.tasks.pong import FRAME_SIZE, FRAME_STACK
 from arena.cli.app import app
 from arena.core.errors import UserError
-from tournaments.competitions.dqn_training import TrainResult, train_dqn
+from tournaments.competitions.training import TrainingRun, train, training_config
 from tournaments.play.match import play_match
 
 SMALL = dict(learning_starts=100, batch_size=32, buffer_size=2_000, train_every=1, eps_steps=1_000)
+SMALL_SPEC = "dqn(" + ",".join(f"{key}={value}" for key, value in SMALL.items()) + ")"
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -35,13 +38,15 @@ def one_torch_thread() -> Iterator[None]:
 
 
 @pytest.fixture(scope="module")
-def trained() -> TrainResult:
-    """A few hundred real steps against the Atari CPU (2-point games), evaluated once at the end."""
-    return train_dqn(300, seed=3, eval_every=10_000, eval_games=1, points_to_win=2, agent_params=SMALL)
+def trained() -> TrainingRun:
+    """A few hundred real steps against the Atari CPU (2-point games), evaluated once at the end, through
+    the one trainer every learner uses."""
+    config = training_config(SMALL_SPEC, "cpu", None, 300, seed=3, points_to_win=2, eval_every=10_000, eval_games=1)
+    return train(config)
 
 
-def test_training_is_built_from_torchrl_parts(trained: TrainResult) -> None:
-    agent = trained.agent
+def test_training_is_built_from_torchrl_parts(trained: TrainingRun) -> None:
+    agent = trained.learner
     assert isinstance(agent.actor, QValueActor)
     assert isinstance(agent.explore[1], EGreedyModule)
     assert isinstance(agent.loss, DQNLoss) and agent.loss.delay_value and agent.loss.double_dqn
@@ -51,38 +56,39 @@ def test_training_is_built_from_torchrl_parts(trained: TrainResult) -> None:
     assert len(agent.buffer) == agent.steps == trained.steps >= 300
 
 
-def test_short_training_changes_the_network_and_anneals_epsilon(trained: TrainResult) -> None:
-    torch.manual_seed(3)  # train_dqn seeds torch the same way before building its agent
-    untrained = DQNAgent(pretrained=False, **SMALL)
+def test_short_training_changes_the_network_and_anneals_epsilon(trained: TrainingRun) -> None:
+    torch.manual_seed(3)  # the trainer seeds torch the same way before building its learner
+    untrained = registry.create(SMALL_SPEC.replace("dqn(", "dqn(pretrained=false,"))
     changed = [
         not torch.equal(before, after)
         for before, after in zip(
-            untrained.actor.state_dict().values(), trained.agent.actor.state_dict().values(), strict=True
+            untrained.actor.state_dict().values(), trained.learner.actor.state_dict().values(), strict=True
         )
     ]
     assert all(changed)
-    assert trained.agent.updates == trained.steps - SMALL["learning_starts"] + 1
-    assert trained.agent.epsilon < 1.0
+    assert trained.learner.updates == trained.steps - SMALL["learning_starts"] + 1
+    assert trained.learner.epsilon < 1.0
     kinds = [point.kind for point in trained.curve]
-    assert kinds.count("eval") == 1 and kinds.count("train") == trained.games
-    assert trained.final_eval_reward is not None and -2 <= trained.final_eval_reward <= 2
+    assert kinds.count("eval") == 1 and kinds.count("train") == trained.episodes
+    assert -2 <= trained.evaluations[-1].game_reward <= 2
 
 
-def test_features_state_is_the_last_two_feature_vectors(trained: TrainResult) -> None:
-    step = trained.agent.buffer[10]
+def test_features_state_is_the_last_two_feature_vectors(trained: TrainingRun) -> None:
+    step = trained.learner.buffer[10]
     assert step["observation"].shape == (2, 7)
     assert torch.equal(step["next", "observation"][0], step["observation"][1])
 
 
-def test_checkpoint_round_trip_gives_identical_greedy_actions(trained: TrainResult, tmp_path) -> None:
+def test_checkpoint_round_trip_gives_identical_greedy_actions(trained: TrainingRun, tmp_path) -> None:
     path = tmp_path / "dqn.pt"
-    trained.agent.save(path)
+    trained.learner.save(path)
     loaded = registry.create(f"dqn@{path}")
-    assert isinstance(loaded, DQNAgent)
-    states = trained.agent.buffer[:300]["observation"]
-    assert torch.equal(loaded.greedy_actions(states), trained.agent.greedy_actions(states))
+    assert isinstance(loaded, DQNPlayer)
+    states = trained.learner.buffer[:300]["observation"]
+    assert torch.equal(loaded.greedy_actions(states), trained.learner.greedy_actions(states))
     batch = TensorDict({"observation": states}, batch_size=[len(states)])
-    assert torch.equal(loaded.actor(batch.clone())["action_value"], trained.agent.actor(batch.clone())["action_value"])
+    values = loaded.actor(batch.clone())["action_value"]
+    assert torch.equal(values, trained.learner.actor(batch.clone())["action_value"])
 
 
 @pytest.mark.parametrize(
@@ -97,13 +103,13 @@ def test_checkpoint_round_trip_gives_identical_greedy_actions(trained: TrainResu
         ("dqn(history=1)@{features}", "not a dqn(mode=features, hidden=128, history=1)"),
     ],
 )
-def test_bad_checkpoints_raise_checkpoint_error(trained: TrainResult, tmp_path, spec: str, message: str) -> None:
+def test_bad_checkpoints_raise_checkpoint_error(trained: TrainingRun, tmp_path, spec: str, message: str) -> None:
     names = ("missing", "corrupt", "json_agent", "other_torch", "features")
     paths = {name: tmp_path / f"{name}.pt" for name in names}
     torch.save({"format": "something-else", "weights": torch.zeros(3)}, paths["other_torch"])
     paths["corrupt"].write_bytes(b"\x80\x04 not a checkpoint")
     registry.create("tracker").save(paths["json_agent"])
-    trained.agent.save(paths["features"])
+    trained.learner.save(paths["features"])
     with pytest.raises(CheckpointError, match=re.escape(message)):
         registry.create(spec.format(**paths))
 
@@ -124,7 +130,8 @@ def test_bad_checkpoint_on_the_command_line_is_one_line_and_exit_2(tmp_path) -> 
 
 
 def test_shipped_checkpoint_plays_from_the_command_line() -> None:
-    assert shipped_checkpoint("features").is_file()
+    shipped = shipped_checkpoint("pong", "features")
+    assert shipped is not None and shipped.is_file()
     result = CliRunner().invoke(app, ["play", "dqn", "vs", "tracker", "--games", "1", "--points", "2"])
     assert result.exit_code == 0, result.output
     assert "dqn (right) vs tracker (left)" in result.output
@@ -136,38 +143,30 @@ def test_dqn_plays_the_left_side_of_the_two_player_arena() -> None:
 
 
 def test_pixels_mode_stacks_four_grey_frames_and_learns() -> None:
-    agent = DQNAgent(mode="pixels", pretrained=False, learning_starts=40, batch_size=4, buffer_size=100, train_every=1)
+    agent = registry.create(
+        "dqn(mode=pixels, pretrained=false, learning_starts=40, batch_size=4, buffer_size=100, train_every=1)"
+    )
     play_match("dqn(mode=pixels)", "cpu", games=1, seed=0, points_to_win=1, agents={"right": agent})
     assert agent.buffer[0]["observation"].shape == (FRAME_STACK, FRAME_SIZE, FRAME_SIZE)
     assert agent.buffer[0]["observation"].dtype == torch.uint8
     assert agent.updates == agent.steps - 40 + 1 > 0
     with pytest.raises(CheckpointError, match="no shipped dqn checkpoint for mode 'pixels'"):
-        DQNAgent(mode="pixels").reset()
+        registry.create("dqn(mode=pixels)").reset()
 
 
-def test_train_command_writes_checkpoints_curve_and_metadata(tmp_path) -> None:
+def test_a_loaded_checkpoint_goes_on_from_its_step_count_and_epsilon(trained: TrainingRun, tmp_path) -> None:
+    path = tmp_path / "dqn.pt"
+    trained.learner.save(path)
+    loaded = registry.create(f"{SMALL_SPEC}@{path}")
+    assert loaded.steps == trained.learner.steps
+    assert loaded.epsilon == pytest.approx(trained.learner.epsilon, abs=1e-4)  # float32 sums vs one product
+
+
+def test_dqn_trains_with_the_one_train_command_and_train_dqn_is_gone(tmp_path) -> None:
     out = tmp_path / "run"
-    args = ["train-dqn", "--steps", "150", "--seed", "1", "--out", str(out), "--points", "1", "--eval-games", "1"]
-    result = CliRunner().invoke(app, [*args, "--learning-starts", "50", "--batch-size", "16"])
+    result = CliRunner().invoke(app, ["train", SMALL_SPEC, "--steps", "120", "--points", "1", "--out", str(out)])
     assert result.exit_code == 0, result.output
-    for name in ("dqn_final.pt", "dqn_final.json", "dqn_best.pt", "dqn_best.json", "learning_curve.csv"):
-        assert (out / name).is_file(), name
-    assert (out / "learning_curve.png").read_bytes()[:4] == b"\x89PNG"
-    metadata = json.loads((out / "dqn_best.json").read_text())
-    assert metadata["seed"] == 1 and metadata["steps"] >= 150 and metadata["mode"] == "features"
-    assert metadata["command"] and metadata["arena_version"]
-    assert -1 <= metadata["eval_reward"] <= 1
-    registry.create(f"dqn@{out / 'dqn_best.pt'}")
-    again = CliRunner().invoke(app, args)
-    assert again.exit_code == 2 and "already exists" in again.output
-
-
-def test_arena_train_dqn_takes_steps_and_writes_the_same_outputs(tmp_path) -> None:
-    out = tmp_path / "run"
-    result = CliRunner().invoke(
-        app, ["train", "dqn", "--vs", "cpu", "--steps", "100", "--points", "1", "--out", str(out)]
-    )
-    assert result.exit_code == 0, result.output
-    assert (out / "dqn_final.pt").is_file() and (out / "learning_curve.csv").is_file()
-    refused = CliRunner().invoke(app, ["train", "mprl", "--steps", "100", "--out", str(tmp_path / "other")])
-    assert refused.exit_code == 2 and "--steps is for dqn" in refused.output
+    metadata = json.loads((out / "agent.json").read_text())
+    assert metadata["steps"] >= 120 and metadata["training"]["eval_every"] == 25_000  # dqn's default
+    registry.create(f"dqn@{out / 'agent.ckpt'}")
+    assert CliRunner().invoke(app, ["train-dqn", "--steps", "10"]).exit_code == 2

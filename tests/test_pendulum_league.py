@@ -9,12 +9,20 @@ import pytest
 from typer.testing import CliRunner
 
 from arena.cli.app import app
-from tournaments.competitions.league import LeagueError, mean_ci95, run_league
-from tournaments.reports.league_figures import write_plots
-from tournaments.results.league_store import LeagueStore
+from tournaments.competitions.league import LeagueError, league_config, run_league
+from tournaments.reports.figures.league import write_plots
+from tournaments.results.league import LeagueResult
+from tournaments.results.statistics import mean_ci95
+from tournaments.results.store import ResultStore
 
 runner = CliRunner()
 PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def league(tmp_path, agents: list[str], episodes: int, seeds: int, max_steps: int = 1000, **callbacks) -> LeagueResult:
+    """A league played into a new results file of its own."""
+    with ResultStore(tmp_path / f"league-{len(list(tmp_path.glob('league-*')))}.db") as store:
+        return run_league(league_config(agents, episodes, seeds, 0, max_steps), store, **callbacks)
 
 
 def test_mean_ci95_is_the_student_t_interval():
@@ -25,9 +33,7 @@ def test_mean_ci95_is_the_student_t_interval():
 
 def test_small_league_scores_every_player_on_the_same_episodes(tmp_path):
     seen: list[tuple[str, int, int]] = []
-    result = run_league(
-        ["mprl", "ql", "mpc"], episodes=2, seeds=2, max_steps=300, on_episode=lambda *a: seen.append(a[:3])
-    )
+    result = league(tmp_path, ["mprl", "ql", "mpc"], 2, 2, 300, on_episode=lambda *a: seen.append(a[:3]))
     assert len(seen) == 3 * 2 * 2
     mpc = result.player("mpc")
     assert mpc.violations == 0 and mpc.falls == 0 and mpc.first_clean_episodes == [1, 1]
@@ -43,19 +49,20 @@ def test_small_league_scores_every_player_on_the_same_episodes(tmp_path):
     # within the effect of one step's different command (< 0.5°), and a second league is identical
     first_thetas = [round(p.theta[0]) for p in result.players]
     assert max(first_thetas) - min(first_thetas) <= 1
-    again = run_league(["mpc"], episodes=2, seeds=2, max_steps=300)
+    again = league(tmp_path, ["mpc"], 2, 2, 300)
     assert again.player("mpc").runs == mpc.runs
     assert result.player("mprl").episodes[0].stats["mpc_share"] >= 0
-    paths = write_plots(result, tmp_path)
+    (tmp_path / "plots").mkdir()
+    paths = write_plots(result, tmp_path / "plots")
     assert [p.name for p in paths] == ["theta.png", "violations.png"]
     assert all(p.read_bytes().startswith(PNG) and p.stat().st_size > 10_000 for p in paths)
 
 
 def test_league_refuses_duplicates_and_bad_counts():
     with pytest.raises(LeagueError):
-        run_league(["ql", "ql"], episodes=1, seeds=1)
+        league_config(["ql", "ql"], episodes=1, seeds=1, seed=0, max_steps=10)
     with pytest.raises(LeagueError):
-        run_league(["ql"], episodes=0, seeds=1)
+        league_config(["ql"], episodes=0, seeds=1, seed=0, max_steps=10)
 
 
 def test_arena_pendulum_prints_the_table_and_writes_json_and_plots(tmp_path):
@@ -77,7 +84,7 @@ def test_arena_pendulum_prints_the_table_and_writes_json_and_plots(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--agents", "mprl,dqn"], "unknown pendulum agent 'dqn'"),
+        (["--agents", "mprl,tracker"], "unknown pendulum agent 'tracker'"),
         (["--agents", "ql(alpha=2)"], "alpha"),
         (["--episodes", "0"], "--episodes must be at least 1"),
         (["--plots", "/nonexistent/dir"], "not a directory"),
@@ -90,22 +97,50 @@ def test_arena_pendulum_bad_input_is_one_line_and_exit_code_2(args, message):
     assert message in result.output
 
 
-def test_league_is_stored_beside_tournaments_and_reads_back(tmp_path):
+def test_league_is_stored_beside_tournaments_and_the_same_command_reads_it_back(tmp_path):
     db = tmp_path / "results.sqlite"
     args = ["pendulum", "--agents", "ql,mpc", "--episodes", "2", "--seeds", "2", "--max-steps", "100", "--db", str(db)]
-    for expected_id in (1, 2):  # a second league gets a new row; nothing is replaced
-        result = runner.invoke(app, args)
-        assert result.exit_code == 0, result.output
-        assert f"league {expected_id} stored" in result.output
-    with LeagueStore(db, readonly=True) as store:
-        assert [league.id for league in store.leagues()] == [1, 2]
+    first = runner.invoke(app, args)
+    assert first.exit_code == 0, first.output
+    assert "league 1 stored" in first.output
+    again = runner.invoke(app, args)  # the same config: nothing left to play, the stored league is shown
+    assert again.exit_code == 0 and "8 of 8 episodes already played" in again.output
+    other = runner.invoke(app, [*args[:-2], "--seed", "1", "--db", str(db)])
+    assert other.exit_code == 0 and "league 2 stored" in other.output  # another config: another league
+    with ResultStore(db, readonly=True) as store:
+        assert [stored.id for stored in store.leagues()] == [1, 2]
         assert store.tournaments() == []  # the tournament tables are there, and empty
         stored = store.league(1)
-    rerun = run_league(["ql", "mpc"], episodes=2, seeds=2, max_steps=100)
+    rerun = league(tmp_path, ["ql", "mpc"], 2, 2, 100)
     assert [p.runs for p in stored.players] == [p.runs for p in rerun.players]
-    assert stored.player("ql").summary()["violations"] == rerun.player("ql").summary()["violations"]
+    assert [p.theta for p in stored.players] == [p.theta for p in rerun.players]
     with sqlite3.connect(db) as connection:
-        assert connection.execute("SELECT count(*) FROM league_episode").fetchone()[0] == 2 * 2 * 2 * 2
+        assert connection.execute("SELECT count(*) FROM league_episode").fetchone()[0] == 2 * (2 * 2 * 2)
+
+
+def test_a_league_stored_whole_by_an_earlier_version_still_reads(tmp_path):
+    """Files of the version that stored a league whole at its end: no wall time or θ per episode."""
+    db = tmp_path / "old.sqlite"
+    with sqlite3.connect(db) as connection:
+        connection.executescript(
+            "PRAGMA application_id = 1297109580;"
+            "CREATE TABLE league (id INTEGER PRIMARY KEY, config TEXT NOT NULL, stored_at TEXT NOT NULL,"
+            " arena_version TEXT NOT NULL);"
+            "CREATE TABLE league_episode (league_id INTEGER NOT NULL, spec TEXT NOT NULL, run INTEGER NOT NULL,"
+            " episode INTEGER NOT NULL, reward REAL NOT NULL, band_steps INTEGER NOT NULL, steps INTEGER NOT NULL,"
+            " violations INTEGER NOT NULL, falls INTEGER NOT NULL, stats TEXT NOT NULL,"
+            " PRIMARY KEY (league_id, spec, run, episode));"
+        )
+        config = {"agents": ["mpc"], "episodes": 1, "seeds": 1, "seed": 0, "max_steps": 10, "wall_s": {"mpc": 1.5}}
+        stored_at = "2026-01-01T00:00:00+00:00"
+        connection.execute("INSERT INTO league VALUES (1, ?, ?, '0.1.0')", (json.dumps(config), stored_at))
+        connection.execute("INSERT INTO league_episode VALUES (1, 'mpc', 0, 0, 10.0, 10, 10, 0, 0, '{}')")
+    with ResultStore(db, readonly=True) as store:
+        (stored,) = store.leagues()
+        result = store.league(stored.id)
+    assert result.player("mpc").wall_s == 1.5 and result.player("mpc").runs[0][0].reward == 10.0
+    with ResultStore(db) as store:  # a writable open adds what the file lacks, and it reads the same
+        assert store.league(1).player("mpc").runs == result.player("mpc").runs
 
 
 def test_a_file_that_is_not_a_results_store_is_refused_before_the_league_runs(tmp_path):

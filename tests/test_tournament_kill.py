@@ -12,7 +12,8 @@ from pathlib import Path
 
 from tournaments.competitions.executors import LocalExecutor
 from tournaments.competitions.roundrobin import run_tournament
-from tournaments.competitions.schedule import TournamentConfig, schedule
+from tournaments.competitions.schedule import schedule
+from tournaments.results.configs import TournamentConfig
 
 PLAYERS = ("random", "tracker", "cpu")
 CONFIG = TournamentConfig(PLAYERS, games=1, seed=7, points_to_win=2, max_steps=20_000, learn=False)

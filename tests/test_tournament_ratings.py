@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tournaments.competitions.roundrobin import tally
-from tournaments.competitions.schedule import TournamentConfig
 from tournaments.play.match import GameResult
+from tournaments.results.configs import TournamentConfig
 from tournaments.results.ratings import ELO_PER_LOGIT, Outcome, bradley_terry
-from tournaments.results.store import MatchRecord, StoredTournament
+from tournaments.results.records import MatchRecord
+from tournaments.results.standings import tally
+from tournaments.results.store import StoredTournament
 
 TRUE_ELO = {"strong": 400.0, "good": 150.0, "fair": 0.0, "weak": -550.0}
 
@@ -73,7 +74,7 @@ def test_standings_and_head_to_head_from_stored_matches():
     ]
     matches[0].games[0].stats = {"right": {"share": 0.5}, "left": {}}
     matches[2].games[0].stats = {"right": {"share": 1.0}}
-    report = tally(tournament, matches)
+    report = tally(tournament, matches, scheduled=4)
     assert [s.player for s in report.standings] == ["a", "b", "cpu"]
     a, b, cpu = report.standings
     assert (a.tally.record, a.tally.points_for, a.tally.points_against) == ("5-1-2", 12, 8)

@@ -11,7 +11,8 @@ import pytest
 from agents.registry import UnknownAgentError
 from agents.spec import SpecError
 from arena.core.seeds import derive_seed
-from tournaments.competitions.schedule import PlayerListError, TournamentConfig, canonical_players, schedule
+from tournaments.competitions.schedule import PlayerListError, canonical_players, schedule
+from tournaments.results.configs import TournamentConfig
 
 PLAYERS = ("random", "tracker", "tracker(deadzone=4.0)", "cpu")
 CONFIG = TournamentConfig(PLAYERS, games=3, seed=11, points_to_win=2, max_steps=500, learn=False)

@@ -9,10 +9,12 @@ from itertools import islice
 
 import pytest
 
-from tournaments.competitions.executors import play
+from tournaments.competitions.executors import run_job
 from tournaments.competitions.roundrobin import run_tournament
-from tournaments.competitions.schedule import MatchTask, TournamentConfig, schedule
-from tournaments.results.store import ConfigMismatchError, MatchRecord, ResultStore, StoreError
+from tournaments.competitions.schedule import MatchTask, schedule
+from tournaments.results.configs import TournamentConfig
+from tournaments.results.records import MatchRecord
+from tournaments.results.store import ConfigMismatchError, ResultStore, StoreError
 
 CONFIG = TournamentConfig(("random", "tracker", "cpu"), games=1, seed=5, points_to_win=2, max_steps=2000, learn=False)
 
@@ -27,7 +29,7 @@ class InProcess:
 
     def run(self, tasks: list[MatchTask]) -> Iterator[MatchRecord]:
         self.given = list(tasks)
-        return islice(map(play, tasks), self.stop_after)
+        return islice(map(run_job, tasks), self.stop_after)
 
 
 def stored(db) -> list[tuple]:
@@ -51,7 +53,7 @@ def full_run(tmp_path_factory) -> list[tuple]:
 
 def test_match_round_trip(tmp_path):
     task = schedule(CONFIG)[0]
-    played = play(task)
+    played = run_job(task)
     failed = MatchRecord("random(actions=7)", "cpu", 3, [], 0.25, "Traceback ...\nIndexError: boom")
     with ResultStore(tmp_path / "r.db") as store:
         tournament = store.start(CONFIG)

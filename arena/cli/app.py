@@ -1,7 +1,9 @@
 """The ``arena`` command line (Typer + Rich). Each subcommand lives in its own module under
-:mod:`arena.commands`; bad input prints one line and exits with code 2 (:mod:`arena.cli.commands.common`)."""
+:mod:`arena.cli.commands`; bad input prints one line and exits with code 2 (:mod:`arena.cli.commands.common`)."""
 
 from __future__ import annotations
+
+import logging
 
 import typer
 
@@ -13,7 +15,9 @@ from arena.cli.commands.play import play
 from arena.cli.commands.results import results
 from arena.cli.commands.tournament import tournament
 from arena.cli.commands.train import train_command
-from arena.cli.commands.train_dqn import train_dqn
+
+# TorchRL logs every replay buffer it allocates at INFO; the CLI's own output says what runs.
+logging.getLogger("torchrl").setLevel(logging.WARNING)
 
 app = typer.Typer(
     name="arena",
@@ -30,7 +34,6 @@ app.command()(batch)
 app.command()(pendulum)
 app.command("train")(train_command)
 app.command()(experiment)
-app.command()(train_dqn)
 
 if __name__ == "__main__":
     app()

@@ -43,7 +43,7 @@ from arena.core.errors import UserError
 from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEPS
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.schedule import canonical_players
-from tournaments.play.match import is_cpu
+from tournaments.play.envs import is_cpu
 
 JOB_KINDS = ("pendulum", "play", "tournament")
 JOB_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # a job's name is also the stem of its JSON file

@@ -3,15 +3,16 @@
 The output folder::
 
     OUT/batch.toml        the config that filled the folder; a rerun with other jobs is refused
-    OUT/results.sqlite    the tournament store (tournaments.results.store) with every tournament job's matches
+    OUT/results.sqlite    the results store (tournaments.results.store): every tournament job's matches, every league
     OUT/JOB.json          each job's results: a tournament's report, a play job's match, a league
     OUT/plots/JOB-*.png   the figures, also embedded in the report (a league's in OUT/plots/JOB/)
     OUT/report.html       the self-contained report (tournaments.reports.html)
 
 Rerunning the same config resumes: a tournament job skips the matches the store already has
-(:func:`tournaments.competitions.roundrobin.run_tournament`), a play job whose JSON exists is read back, and so
-is a pendulum league the store already holds (leagues are stored whole, when they end). The JSON
-files, plots and report are views of the results and are written again on every run.
+(:func:`tournaments.competitions.roundrobin.run_tournament`), a pendulum league goes on from its last stored
+episode (leagues are stored episode by episode, θ of their first run included) and a play job whose JSON
+exists is read back. The JSON files, plots and report are views of the results and are written again on
+every run.
 """
 
 from __future__ import annotations
@@ -24,19 +25,20 @@ from pathlib import Path
 
 from agents.spec import parse_spec
 from arena.core.errors import UserError
-from arena.core.files import write_json, write_text
+from arena.core.files import write_bytes, write_json, write_text
 from tournaments.batch.config import BatchConfig, PendulumJob, PlayJob, TournamentJob, parse_config
 from tournaments.competitions.executors import Executor, make_executor
-from tournaments.competitions.league import run_league
+from tournaments.competitions.league import league_config, run_league
 from tournaments.competitions.roundrobin import load_report, run_tournament
-from tournaments.competitions.schedule import MatchTask, TournamentConfig, canonical_players
+from tournaments.competitions.schedule import MatchTask, canonical_players
 from tournaments.play.match import GameResult, MatchResult
+from tournaments.reports.figures.league import write_plots
+from tournaments.reports.figures.tournament import game_rewards_figure, head_to_head_figure, ratings_figure
 from tournaments.reports.html import Plot, Section, write_report
-from tournaments.reports.league_figures import PLOT_NAMES, write_plots
 from tournaments.reports.tables import head_to_head_table, league_table, report_to_dict, results_table, standings_table
-from tournaments.reports.tournament_figures import game_rewards_figure, head_to_head_figure, ratings_figure
-from tournaments.results.league_store import LeagueStore
-from tournaments.results.store import MatchRecord, ResultStore, StoredTournament
+from tournaments.results.configs import TournamentConfig
+from tournaments.results.records import MatchRecord
+from tournaments.results.store import ResultStore, StoredTournament
 
 CONFIG_COPY = "batch.toml"
 STORE = "results.sqlite"
@@ -75,7 +77,7 @@ def prepare_output(out: Path, config: BatchConfig, config_text: str) -> None:
 
 
 def _write_plot(out: Path, name: str, plot: Plot) -> Plot:
-    (out / PLOTS / name).write_bytes(plot.png)
+    write_bytes(out / PLOTS / name, plot.png)
     return plot
 
 
@@ -147,31 +149,29 @@ def run_play_job(job: PlayJob, out: Path, executor: Executor, say: Say) -> tuple
 
 
 def run_pendulum_job(job: PendulumJob, out: Path, say: Say) -> tuple[Section, int]:
-    """A pendulum league, played in this process and stored in the batch's results file when it ends;
-    read back if the file already holds a league with this config."""
-    db = out / STORE
-    config = {"agents": job.players, "episodes": job.episodes, "seeds": job.seeds, "seed": job.seed,
-              "max_steps": job.max_steps}  # fmt: skip
+    """A pendulum league, played in this process and stored in the batch's results file episode by
+    episode: resumed from the last stored episode, or read back when the file holds all of it."""
+    config = league_config(job.players, job.episodes, job.seeds, job.seed, job.max_steps)
     plots = out / PLOTS / job.name
-    with LeagueStore(db) as store:
-        stored = [league.id for league in store.leagues() if {k: league.config[k] for k in config} == config]
-        result = store.league(stored[-1]) if stored else None
-    if result is not None:
-        say(f"{job.name}: resumed: league {stored[-1]} already in {STORE}")
-    else:
-        say(f"{job.name}: pendulum league, {len(job.players)} players × {job.seeds} seeds × {job.episodes} episodes")
-        result = run_league(job.players, job.episodes, job.seeds, job.seed, job.max_steps)
-        with LeagueStore(db) as store:
-            stored = [store.record_league(result)]
-        plots.mkdir(exist_ok=True)
-        write_plots(result, plots)  # θ traces are not stored: the figures are drawn once, when the league is played
-    write_json(out / f"{job.name}.json", {"job": job.model_dump(), "league": result.to_dict()})
+
+    def started(done: int, total: int) -> None:
+        if done == total:
+            say(f"{job.name}: resumed: the league is already in {STORE}")
+        elif done:
+            say(f"{job.name}: resumed: {done} of {total} episodes already in {STORE}")
+        else:
+            size = f"{len(job.players)} players × {job.seeds} seeds × {job.episodes} episodes"
+            say(f"{job.name}: pendulum league, {size}")
+
+    with ResultStore(out / STORE) as store:
+        result = run_league(config, store, on_start=started)
+        league_id = store.start_league(config).id
+    plots.mkdir(exist_ok=True)
     figures = [
-        Plot(LEAGUE_CAPTIONS.get(name, name), path.read_bytes())
-        for name in PLOT_NAMES
-        if (path := plots / name).is_file()
+        Plot(LEAGUE_CAPTIONS.get(path.name, path.name), path.read_bytes()) for path in write_plots(result, plots)
     ]
-    notes = [f"results: {STORE}, league {stored[-1]}; {job.name}.json"]
+    write_json(out / f"{job.name}.json", {"job": job.model_dump(), "league": result.to_dict()})
+    notes = [f"results: {STORE}, league {league_id}; {job.name}.json"]
     return Section(f"{job.name}: pendulum league", [league_table(result)], figures, notes), 0
 
 

@@ -15,17 +15,18 @@ result whatever the order, the number of workers or the backend that plays it.
 
 from __future__ import annotations
 
-import hashlib
-import json
-from dataclasses import asdict, dataclass
+import time
+from dataclasses import dataclass
 from itertools import combinations
-from typing import Any
 
 from agents import registry
 from agents.spec import parse_spec
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed
-from tournaments.play.match import is_cpu
+from tournaments.play.envs import is_cpu
+from tournaments.play.match import play_match
+from tournaments.results.configs import TournamentConfig
+from tournaments.results.records import MatchRecord
 
 
 class PlayerListError(UserError, ValueError):
@@ -47,34 +48,9 @@ def canonical_players(specs: list[str]) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
-class TournamentConfig:
-    """Everything that decides a tournament's results (not how it is executed: workers and backend
-    change only the wall time). ``learn`` lets learning players learn within each of their matches."""
-
-    players: tuple[str, ...]
-    games: int
-    seed: int
-    points_to_win: int
-    max_steps: int
-    learn: bool
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self) | {"players": list(self.players)}
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> TournamentConfig:
-        return cls(**(data | {"players": tuple(data["players"])}))
-
-    def digest(self) -> str:
-        """SHA-256 of the canonical JSON of the config: equal digests mean the same tournament (the
-        players' order changes nothing: every match and its seed depend only on the pairing)."""
-        canonical = self.to_dict() | {"players": sorted(self.players)}
-        return hashlib.sha256(json.dumps(canonical, sort_keys=True).encode()).hexdigest()
-
-
-@dataclass(frozen=True)
 class MatchTask:
-    """One scheduled match: everything :func:`tournaments.play.match.play_match` needs, and picklable."""
+    """One scheduled match: everything :func:`tournaments.play.match.play_match` needs, and picklable; a
+    job of the executors (:class:`tournaments.competitions.executors.Job`) whose result is its record."""
 
     right: str
     left: str
@@ -88,6 +64,24 @@ class MatchTask:
     def key(self) -> tuple[str, str]:
         """What identifies the match within its tournament (the store keeps it unique)."""
         return self.right, self.left
+
+    def run(self) -> MatchRecord:
+        """Play the match, its players built afresh from their specs."""
+        started = time.perf_counter()
+        match = play_match(
+            self.right,
+            self.left,
+            self.games,
+            self.seed,
+            points_to_win=self.points_to_win,
+            max_steps=self.max_steps,
+            learn=self.learn,
+        )
+        return MatchRecord(self.right, self.left, self.seed, match.games, time.perf_counter() - started)
+
+    def failed(self, error: str, wall_s: float) -> MatchRecord:
+        """The record of a match that raised: no games, the traceback as its error."""
+        return MatchRecord(self.right, self.left, self.seed, [], wall_s, error)
 
 
 def schedule(config: TournamentConfig) -> list[MatchTask]:

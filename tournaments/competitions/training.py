@@ -1,84 +1,238 @@
-"""Online learning against one opponent, game by game: the loop behind ``arena train`` and the
-paper's experiments (Figures 3 and 4). An *episode* is one game to 21, as in the paper; the learning
-curve is the game reward (own points − opponent points) per episode."""
+"""The one trainer, for every learning player (tabular Q-L and MPRL, DQN): ``arena train``, the paper's
+experiments (Figures 3 and 4) and the shipped checkpoints all learn here.
+
+The learner plays the right paddle against an opponent (a player, or the Atari CPU) game after game
+through the one game loop, learning from every step, until ``episodes`` games or ``steps`` env steps are
+played (the game in progress is finished). Game ``i`` (0-based) is seeded with ``derive_seed(seed, i)``, as
+game ``i`` of a match is, so a training run of N episodes plays the games of a learning match of N games.
+An *episode* is one game to 21, as in the paper; the learning curve is the game reward (own points −
+opponent points) per episode.
+
+With ``eval_every`` > 0, once the learner has played that many more env steps, at the end of the game that
+crosses the mark (and at the end of training), everyone plays ``eval_games`` greedy games with learning off
+(seeded ``derive_seed(seed, "eval", step)``): a curve point of kind ``eval``; the best-scoring learner is
+kept as well as the last.
+
+Every curve point is stored as it is made, with the checkpoint of each learner after it, in the results
+store (:meth:`~tournaments.results.store.ResultStore.record_points`): a killed run rerun with the same
+config and store goes on from its last stored game. A tabular learner resumes exactly (its Q-table is its
+whole learned state and every game reseeds its random draws); a DQN resumes from its stored network and
+step count, with a replay buffer refilled from then on.
+"""
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
+from agents import registry
 from agents.base import Agent
-from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.play.match import GameResult, create_agents, play_match
+from agents.spec import AgentSpec, parse_spec
+from arena.core.errors import UserError
+from arena.core.seeds import derive_seed, seed_torch
+from arena.core.sides import Side
+from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
+from tournaments.play.envs import is_cpu, make_pong_env
+from tournaments.play.game import StepCallback, play_game
+from tournaments.play.match import GameResult, play_match
+from tournaments.results.configs import TrainingConfig
+from tournaments.results.records import CurvePoint
+from tournaments.results.store import ResultStore, StoredTraining
 
-CURVE_FIELDS = ("episode", "game_reward", "points", "opponent_points", "steps", "truncated", "wall_s")
+BEST = "best"  # the checkpoint key of the best-evaluated learner
+PointCallback = Callable[[CurvePoint], None]
 
 
-@dataclass(frozen=True)
-class EpisodeRecord:
-    """One episode of a learning curve, with the learner's statistics after it."""
+class TrainingError(UserError, ValueError):
+    """A training run that cannot start: a player that does not learn, a bad budget."""
 
-    episode: int  # 1-based
-    game_reward: int
-    points: int
-    opponent_points: int
-    steps: int
-    truncated: bool
-    wall_s: float
-    stats: dict[str, float]
+
+def learner_spec(spec: str) -> AgentSpec:
+    """The learner as it starts training: untrained, i.e. ``pretrained=false`` for a player that could
+    start from a shipped checkpoint, unless the spec says otherwise or names a checkpoint."""
+    parsed = parse_spec(spec)
+    entry = registry.entry(parsed.name)
+    can_start_trained = any(p.name == "pretrained" for p in entry.parameters)
+    if can_start_trained and "pretrained" not in parsed.params and parsed.checkpoint is None:
+        return AgentSpec(parsed.name, parsed.params | {"pretrained": False}, None)
+    return parsed
+
+
+def training_config(
+    learner: str,
+    opponent: str,
+    episodes: int | None,
+    steps: int | None,
+    seed: int,
+    points_to_win: int = 21,
+    max_steps: int = 20_000,
+    eval_every: int = 0,
+    eval_games: int = 3,
+) -> TrainingConfig:
+    """A checked config: the learner learns, both players build, one budget is given and every count is
+    positive; nothing has run yet."""
+    if is_cpu(learner):
+        raise TrainingError("the Atari CPU does not learn; give a learning player as AGENT")
+    entry = registry.entry(parse_spec(learner).name)
+    if not entry.cls.learns:
+        raise TrainingError(f"{entry.name!r} does not learn; `arena play` plays it")
+    if (episodes is None) == (steps is None):
+        raise TrainingError("give one budget: episodes or steps")
+    for name, value in (("episodes", episodes), ("steps", steps), ("eval-games", eval_games)):
+        if value is not None and value < 1:
+            raise TrainingError(f"--{name} must be at least 1, got {value}")
+    if eval_every < 0:
+        raise TrainingError(f"--eval-every must be 0 (no evaluation) or more, got {eval_every}")
+    registry.create(learner_spec(learner))
+    if not is_cpu(opponent):
+        registry.create(opponent)
+    return TrainingConfig(
+        str(parse_spec(learner)), str(parse_spec(opponent)), episodes, steps, seed, points_to_win, max_steps,
+        eval_every, eval_games,
+    )  # fmt: skip
+
+
+@dataclass
+class TrainingRun:
+    """A finished (or resumed and finished) training run: the learners as they ended, the whole curve and
+    the best-evaluated learner's checkpoint (None without evaluations)."""
+
+    training: StoredTraining | None
+    agents: dict[Side, Agent]
+    curve: list[CurvePoint]
+    best: bytes | None
+
+    @property
+    def learner(self) -> Agent:
+        return self.agents["right"]
+
+    @property
+    def episodes(self) -> int:
+        return sum(point.kind == "train" for point in self.curve)
+
+    @property
+    def steps(self) -> int:
+        return max((point.step for point in self.curve), default=0)
+
+    @property
+    def train_s(self) -> float:
+        """Wall time of the training games (evaluations left out)."""
+        return sum(point.wall_s for point in self.curve if point.kind == "train")
+
+    @property
+    def evaluations(self) -> list[CurvePoint]:
+        return [point for point in self.curve if point.kind == "eval"]
+
+
+def _create_agents(config: TrainingConfig) -> dict[Side, Agent]:
+    """The learner (fresh, see :func:`learner_spec`) and the opponent, both learning if they can."""
+    spec = learner_spec(config.learner)
+    registry.entry(spec.name)  # imports the player's module (and torch, for a network) before seeding
+    seed_torch(config.seed)
+    agents: dict[Side, Agent] = {"right": registry.create(spec)}
+    if not is_cpu(config.opponent):
+        agents["left"] = registry.create(config.opponent)
+    for agent in agents.values():
+        agent.training = agent.learns
+    return agents
+
+
+def _checkpoints(agents: dict[Side, Agent]) -> dict[str, bytes]:
+    return {side: checkpoint_bytes(agent) for side, agent in agents.items() if agent.learns}
+
+
+def evaluate(agents: dict[Side, Agent], config: TrainingConfig, step: int, episode: int) -> CurvePoint:
+    """The greedy evaluation after ``step`` env steps: ``eval_games`` games with learning off, as one curve
+    point of their means."""
+    training = {side: agent.training for side, agent in agents.items()}
+    for agent in agents.values():
+        agent.training = False
+    try:
+        match = play_match(
+            config.learner, config.opponent, config.eval_games, derive_seed(config.seed, "eval", step),
+            points_to_win=config.points_to_win, max_steps=config.max_steps, agents=agents,
+        )  # fmt: skip
+    finally:
+        for side, agent in agents.items():
+            agent.training = training[side]
+    games = match.games
+    return CurvePoint(
+        "eval",
+        episode,
+        step,
+        sum(game.game_reward("right") for game in games) / len(games),
+        sum(game.points["right"] for game in games) / len(games),
+        sum(game.points["left"] for game in games) / len(games),
+        round(sum(game.steps for game in games) / len(games)),
+        any(game.truncated for game in games),
+        sum(game.wall_s for game in games),
+        games[-1].stats.get("right", {}),
+    )
+
+
+def _next_evaluation(config: TrainingConfig, step: int) -> int:
+    """The first mark of the grid ``eval_every``, ``2·eval_every``... after ``step``."""
+    return (step // config.eval_every + 1) * config.eval_every if config.eval_every else 0
+
+
+def _budget_left(config: TrainingConfig, episodes: int, steps: int) -> bool:
+    if config.episodes is not None:
+        return episodes < config.episodes
+    return steps < (config.steps or 0)
 
 
 def train(
-    agent: str,
-    opponent: str,
-    episodes: int,
-    seed: int,
-    points_to_win: int = 21,
-    max_steps: int = DEFAULT_MAX_STEPS,
-    on_episode: Callable[[EpisodeRecord], None] | None = None,
-) -> tuple[Agent, list[EpisodeRecord]]:
-    """Let ``agent`` (right paddle) learn for ``episodes`` games against ``opponent``; returns the trained
-    agent and its learning curve."""
-    agents = create_agents(agent, opponent, learn=True)
-    curve: list[EpisodeRecord] = []
-
-    def record(index: int, game: GameResult) -> None:
-        entry = EpisodeRecord(
-            episode=index + 1,
-            game_reward=game.game_reward("right"),
-            points=game.points["right"],
-            opponent_points=game.points["left"],
-            steps=game.steps,
-            truncated=game.truncated,
-            wall_s=game.wall_s,
-            stats=game.stats["right"],
-        )
-        curve.append(entry)
-        if on_episode is not None:
-            on_episode(entry)
-
-    play_match(
-        agent,
-        opponent,
-        episodes,
-        seed,
-        points_to_win=points_to_win,
-        max_steps=max_steps,
-        learn=True,
-        agents=agents,
-        on_game=record,
-    )
-    return agents["right"], curve
-
-
-def write_curve(path: Path, curve: list[EpisodeRecord]) -> None:
-    """The learning curve as CSV: one row per episode, the learner's statistics as extra columns."""
-    stat_names = sorted({name for entry in curve for name in entry.stats})
-    with open(path, "w", newline="") as file:
-        writer = csv.writer(file)
-        writer.writerow([*CURVE_FIELDS, *stat_names])
-        for e in curve:
-            row = [e.episode, e.game_reward, e.points, e.opponent_points, e.steps, int(e.truncated), f"{e.wall_s:.3f}"]
-            writer.writerow(row + [f"{e.stats.get(name, float('nan')):.6g}" for name in stat_names])
+    config: TrainingConfig,
+    store: ResultStore | None = None,
+    on_start: Callable[[list[CurvePoint]], None] | None = None,
+    on_point: PointCallback | None = None,
+    on_step: StepCallback | None = None,
+) -> TrainingRun:
+    """Run (or resume, or read back) ``config``'s training in ``store`` (None: keep nothing but the returned
+    run); see the module docstring. ``on_start`` gets the curve already stored, ``on_point`` every new
+    point, ``on_step`` every step's info."""
+    training = store.start_training(config) if store is not None else None
+    curve = store.curve(training) if store is not None and training is not None else []
+    agents = _create_agents(config)
+    best = None
+    if store is not None and training is not None and curve:
+        for side, agent in agents.items():
+            data = store.checkpoint(training.owner, side)
+            if data is not None:
+                restore_checkpoint(agent, data)
+        best = store.checkpoint(training.owner, BEST)
+    if on_start is not None:
+        on_start(curve)
+    episode = sum(point.kind == "train" for point in curve)
+    step = max((point.step for point in curve), default=0)
+    evaluated = [point for point in curve if point.kind == "eval"]
+    best_reward = max((point.game_reward for point in evaluated), default=None)
+    next_eval = _next_evaluation(config, evaluated[-1].step if evaluated else 0)
+    env = make_pong_env(config.learner, config.opponent, config.points_to_win, config.max_steps)
+    try:
+        while _budget_left(config, episode, step):
+            game = GameResult.of(play_game(env, agents, derive_seed(config.seed, episode), on_step=on_step))
+            episode, step = episode + 1, step + game.steps
+            points = [
+                CurvePoint(
+                    "train", episode, step, game.game_reward("right"), game.points["right"], game.points["left"],
+                    game.steps, game.truncated, game.wall_s, game.stats["right"],
+                )
+            ]  # fmt: skip
+            checkpoints = _checkpoints(agents) if store is not None else {}
+            if config.eval_every and (step >= next_eval or not _budget_left(config, episode, step)):
+                next_eval = _next_evaluation(config, step)
+                points.append(evaluate(agents, config, step, episode))
+                if best_reward is None or points[-1].game_reward >= best_reward:
+                    best_reward = points[-1].game_reward
+                    best = checkpoints["right"] if store is not None else checkpoint_bytes(agents["right"])
+                    checkpoints[BEST] = best
+            if store is not None and training is not None:
+                store.record_points(training, len(curve), points, checkpoints)
+            curve += points
+            if on_point is not None:
+                for point in points:
+                    on_point(point)
+    finally:
+        env.close()
+    return TrainingRun(training, agents, curve, best)

@@ -9,9 +9,9 @@ from typing import Any
 from rich import box
 from rich.table import Table
 
-from tournaments.competitions.league import LeagueResult
-from tournaments.competitions.roundrobin import Report, Standing
 from tournaments.play.match import MatchResult
+from tournaments.results.league import LeagueResult
+from tournaments.results.standings import Report, Standing
 
 
 def _interval(low: float, high: float, form: str = ".0f") -> str:

@@ -13,10 +13,13 @@ from agents.spec import split_specs
 from arena.cli.commands.common import check_output, console, fail, require_positive, user_errors
 from arena.core.files import write_json
 from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS
-from tournaments.competitions.league import Episode, run_league
-from tournaments.reports.league_figures import PLOT_NAMES, write_plots
+from tournaments.competitions.league import league_config, league_store, run_league
+from tournaments.reports.figures.league import PLOT_NAMES, write_plots
 from tournaments.reports.tables import league_table
-from tournaments.results.league_store import LeagueStore
+from tournaments.results.configs import LeagueConfig
+from tournaments.results.league import LeagueResult
+from tournaments.results.records import Episode
+from tournaments.results.store import ResultStore
 
 
 def pendulum(
@@ -29,7 +32,10 @@ def pendulum(
     max_steps: Annotated[int, typer.Option(help="Steps per episode (dt = 0.01 s).")] = DEFAULT_MAX_STEPS,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
     plots: Annotated[Path | None, typer.Option(help="Write theta.png and violations.png into this directory.")] = None,
-    db: Annotated[Path | None, typer.Option(help="Also store the league in this SQLite results file.")] = None,
+    db: Annotated[
+        Path | None,
+        typer.Option(help="Store the league in this SQLite results file as it goes; the same command resumes it."),
+    ] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--plots files.")] = False,
 ) -> None:
     """Balance the paper's inverted pendulum with each player on the same seeded episodes and compare
@@ -45,17 +51,9 @@ def pendulum(
         for name in PLOT_NAMES:
             check_output(plots / name, overwrite)
     with user_errors():
-        if db is not None:
-            LeagueStore(db).close()  # a bad --db fails before the league runs
-        specs = split_specs(agents)
-        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
-        with Progress(*columns, console=console, transient=True) as progress:
-            task = progress.add_task("starting", total=len(specs) * episodes * seeds)
-
-            def on_episode(spec: str, run: int, index: int, episode: Episode) -> None:
-                progress.update(task, advance=1, description=f"{spec} seed {run + 1} episode {index + 1}")
-
-            result = run_league(specs, episodes, seeds, seed, max_steps, on_episode)
+        config = league_config(split_specs(agents), episodes, seeds, seed, max_steps)
+        with league_store(db) as store:
+            result = _league_with_progress(config, store, db)
     console.print(league_table(result))
     if json_path is not None:
         write_json(json_path, {"league": result.to_dict()})
@@ -63,7 +61,23 @@ def pendulum(
     if plots is not None:
         for path in write_plots(result, plots):
             console.print(f"plot written to {path}")
+
+
+def _league_with_progress(config: LeagueConfig, store: ResultStore, db: Path | None) -> LeagueResult:
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    with Progress(*columns, console=console, transient=True) as progress:
+        task = progress.add_task("starting", total=len(config.agents) * config.episodes * config.seeds)
+
+        def on_start(done: int, total: int) -> None:
+            if done and db is not None:
+                console.print(f"resuming the league in {db}: {done} of {total} episodes already played", soft_wrap=True)
+            progress.update(task, completed=done)
+
+        def on_episode(spec: str, run: int, index: int, episode: Episode) -> None:
+            progress.update(task, advance=1, description=f"{spec} seed {run + 1} episode {index + 1}")
+
+        result = run_league(config, store, on_start, on_episode)
     if db is not None:
-        with user_errors(), LeagueStore(db) as store:
-            league_id = store.record_league(result)
-        console.print(f"league {league_id} stored in {db}")
+        league = store.start_league(config)
+        console.print(f"league {league.id} stored in {db}", soft_wrap=True)
+    return result

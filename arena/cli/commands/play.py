@@ -12,7 +12,8 @@ from agents.spec import parse_spec
 from arena.cli.commands.common import check_output, console, fail, require_positive, user_errors
 from arena.core.files import write_json
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.play.match import MatchResult, is_cpu, play_match
+from tournaments.play.envs import is_cpu
+from tournaments.play.match import MatchResult, play_match
 from tournaments.reports.tables import results_table
 from tournaments.reports.video import VideoRecorder
 

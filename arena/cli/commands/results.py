@@ -11,8 +11,9 @@ import typer
 
 from arena.cli.commands.common import check_output, console, user_errors
 from arena.core.files import write_json, write_text
-from tournaments.competitions.roundrobin import Report, load_report
+from tournaments.competitions.roundrobin import load_report
 from tournaments.reports.tables import head_to_head_table, report_to_dict, standing_row, standings_table
+from tournaments.results.standings import Report
 from tournaments.results.store import ResultStore
 
 

@@ -19,8 +19,10 @@ from arena.cli.commands.results import print_report, write_outputs
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.executors import make_executor
 from tournaments.competitions.roundrobin import load_report, run_tournament
-from tournaments.competitions.schedule import TournamentConfig, canonical_players
-from tournaments.results.store import MatchRecord, StoredTournament
+from tournaments.competitions.schedule import canonical_players
+from tournaments.results.configs import TournamentConfig
+from tournaments.results.records import MatchRecord
+from tournaments.results.store import StoredTournament
 
 LATEST = 5  # results shown in the live view
 INTERRUPTED_EXIT_CODE = 130

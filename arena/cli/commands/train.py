@@ -1,91 +1,165 @@
-"""``arena train AGENT --vs OPPONENT``: online learning with a live running mean, then the learning curve
-(CSV + PNG) and the checkpoint in the output directory. Tabular players learn over ``--episodes`` games;
-``dqn`` over ``--steps`` env steps (:func:`arena.cli.commands.train_dqn.train_dqn`, whose hyperparameters
-``arena train-dqn`` exposes)."""
+"""``arena train AGENT --vs OPPONENT``: any learning player (tabular Q-L, MPRL, DQN) learns online through
+the one trainer (:mod:`tournaments.competitions.training`), with a live progress bar; the run is stored as
+it goes in OUT/results.sqlite and the same command resumes a killed run. At the end OUT holds the learner's
+checkpoint, the best-evaluated one (with evaluations), the learning curve (CSV and PNG) and their metadata."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from agents import registry
 from agents.spec import parse_spec
 from arena.cli.commands.common import console, fail, require_positive, user_errors
-from arena.cli.commands.train_dqn import train_dqn
-from tournaments.competitions.training import EpisodeRecord, train, write_curve
-from tournaments.play.match import is_cpu
-from tournaments.reports.curve_figures import plot_curves
+from arena.core.files import write_bytes, write_json, write_text
+from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
+from tournaments.competitions.training import TrainingRun, train, training_config
+from tournaments.reports.curve_csv import curve_csv
+from tournaments.reports.figures.curves import training_curve_figure
+from tournaments.results.configs import TrainingConfig
+from tournaments.results.records import CurvePoint
+from tournaments.results.store import ResultStore
 
-CURVE_CSV, CURVE_PNG, CHECKPOINT = "curve.csv", "curve.png", "agent.ckpt"
+STORE, CHECKPOINT, BEST_CHECKPOINT = "results.sqlite", "agent.ckpt", "best.ckpt"
+CURVE_CSV, CURVE_PNG, METADATA = "curve.csv", "curve.png", "agent.json"
 
 
 def train_command(
-    agent: Annotated[str, typer.Argument(help="Learning player spec (right paddle), e.g. mprl(h_y=6).")],
+    agent: Annotated[str, typer.Argument(help="Learning player spec (right paddle), e.g. mprl(h_y=6), dqn(lr=1e-3).")],
     vs: Annotated[str, typer.Option("--vs", help="Opponent spec (left paddle); 'cpu' for the Atari.")] = "cpu",
-    episodes: Annotated[int, typer.Option(help="Episodes (games to --points) to learn over.")] = 50,
-    steps: Annotated[int | None, typer.Option(help="Env steps to learn over (dqn only; default 500000).")] = None,
+    episodes: Annotated[
+        int | None, typer.Option(help="Episodes (games to --points) to learn over (default: the player's, e.g. 50).")
+    ] = None,
+    steps: Annotated[
+        int | None, typer.Option(help="Env steps to learn over instead of episodes (default for dqn: 500000).")
+    ] = None,
     seed: Annotated[int, typer.Option(help="Seed; the same seed gives the same run.")] = 0,
     points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
-    out: Annotated[Path, typer.Option(help="Directory for curve.csv, curve.png and agent.ckpt (must be new).")] = Path(
-        "runs/train"
-    ),
+    max_steps: Annotated[int, typer.Option(help="Step cap that truncates a game.")] = DEFAULT_MAX_STEPS,
+    eval_every: Annotated[
+        int | None, typer.Option(help="Env steps between greedy evaluations; 0: none (default: the player's).")
+    ] = None,
+    eval_games: Annotated[int, typer.Option(help="Greedy games per evaluation.")] = 3,
+    threads: Annotated[int, typer.Option(help="Torch CPU threads for players built on torch (1 is fastest).")] = 1,
+    out: Annotated[
+        Path, typer.Option(help="Folder for the run: new, or one this command started (it resumes there).")
+    ] = Path("runs/train"),
 ) -> None:
-    """Let AGENT learn online against --vs for --episodes games; write the learning curve and checkpoint.
+    """Let AGENT learn online against --vs; write its checkpoint, the learning curve and their metadata to OUT.
+
+    The player's hyper-parameters are its spec's (`arena agents` lists them): e.g. dqn(lr=0.001,eps_steps=50000).
+    Rerunning the same command with the same --out resumes a killed run from its last stored game.
 
     Examples: arena train mprl --vs cpu --episodes 50 --seed 0 --out runs/mprl-s0
               arena train dqn --vs cpu --steps 300000 --seed 0 --out runs/dqn
     """
+    require_positive(points=points, max_steps=max_steps, eval_games=eval_games, threads=threads)
     with user_errors():
-        spec = parse_spec(agent)
-        if spec.name == "dqn":
-            if spec.params or spec.checkpoint:
-                fail("arena train dqn takes its settings as options; see arena train-dqn --help")
-            train_dqn(vs=vs, steps=500_000 if steps is None else steps, seed=seed, out=out, points=points)
-            return
-    if steps is not None:
-        fail("--steps is for dqn; tabular players learn over --episodes")
-    require_positive(episodes=episodes, points=points)
-    if out.exists():
-        fail(f"{out} already exists; choose a new --out directory")
-    with user_errors():
-        if is_cpu(agent):
-            fail("the Atari CPU does not learn; give a learning player as AGENT")
-        learner = registry.entry(spec.name)
-        if not learner.cls.learns:
-            fail(f"{learner.name!r} does not learn; `arena play` plays it")
-        parse_spec(vs)
-        out.mkdir(parents=True)
-        trained, curve = _train_with_progress(agent, vs, episodes, seed, points)
-    write_curve(out / CURVE_CSV, curve)
-    plot_curves(out / CURVE_PNG, {f"{agent} vs {vs}": {agent: [[e.game_reward for e in curve]]}}, f"seed {seed}")
-    trained.save(out / CHECKPOINT)
-    last = curve[-1].stats
-    mean = sum(e.game_reward for e in curve) / len(curve)
-    console.print(f"mean game reward {mean:+.2f} over {len(curve)} episodes; stats after the last: {_fmt(last)}")
-    console.print(
-        f"wrote {out / CURVE_CSV}, {out / CURVE_PNG} and {out / CHECKPOINT} (load with {agent}@{out / CHECKPOINT})"
-    )
+        defaults = registry.entry(parse_spec(agent).name).cls.training_defaults
+        if episodes is None and steps is None:
+            episodes, steps = defaults.get("episodes"), defaults.get("steps")
+        every = defaults.get("eval_every", 0) if eval_every is None else eval_every
+        config = training_config(agent, vs, episodes, steps, seed, points, max_steps, every, eval_games)
+        _set_torch_threads(threads)
+        store_path = _training_folder(out, config)
+        with ResultStore(store_path) as store:
+            run = _train_with_progress(config, store)
+    _write_outputs(out, run)
 
 
-def _fmt(stats: dict[str, float]) -> str:
-    return ", ".join(f"{name}={value:.4g}" for name, value in stats.items()) or "none"
+def _set_torch_threads(threads: int) -> None:
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_num_threads(threads)
 
 
-def _train_with_progress(agent: str, vs: str, episodes: int, seed: int, points: int):
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
-    with Progress(*columns, console=console) as progress:
-        task = progress.add_task(f"{agent} vs {vs}", total=episodes)
-        total = [0]
+def _training_folder(out: Path, config: TrainingConfig) -> Path:
+    """OUT's results file: a new folder is made for it; an existing folder must hold this very run."""
+    store = out / STORE
+    if not out.exists():
+        try:
+            out.mkdir(parents=True)
+        except OSError as error:
+            fail(f"cannot create {out}: {error.strerror}")
+        return store
+    if not store.is_file():
+        fail(f"{out} already exists and holds no training run; choose a new --out directory")
+    with ResultStore(store, readonly=True) as existing:
+        held = existing.trainings()
+    if held and all(run.config != config for run in held):
+        there, here = held[-1].config.to_dict(), config.to_dict()
+        changed = [key for key in here if here[key] != there[key]]
+        differences = "; ".join(f"{key} {here[key]} here, {there[key]} there" for key in changed)
+        fail(f"{out} holds another training run ({differences}); choose a new --out directory")
+    return store
 
-        def on_episode(entry: EpisodeRecord) -> None:
-            total[0] += entry.game_reward
-            progress.update(
-                task,
-                advance=1,
-                description=f"{agent} vs {vs}: last {entry.game_reward:+d}, mean {total[0] / entry.episode:+.2f}",
-            )
 
-        return train(agent, vs, episodes, seed, points_to_win=points, on_episode=on_episode)
+def _train_with_progress(config: TrainingConfig, store: ResultStore) -> TrainingRun:
+    by_steps = config.steps is not None
+    total = config.steps if by_steps else config.episodes
+    columns = (
+        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TimeRemainingColumn()
+    )  # fmt: skip
+    with Progress(*columns, console=console, transient=not console.is_terminal) as progress:
+        task = progress.add_task(f"{config.learner} vs {config.opponent}", total=total)
+        rewards: list[float] = []
+
+        def on_start(curve: list[CurvePoint]) -> None:
+            trained = [point for point in curve if point.kind == "train"]
+            if trained:
+                console.print(f"resuming: {len(trained)} episodes, {trained[-1].step} steps already stored")
+            rewards.extend(point.game_reward for point in trained)
+            progress.update(task, completed=(trained[-1].step if by_steps else len(trained)) if trained else 0)
+
+        def on_point(point: CurvePoint) -> None:
+            if point.kind == "eval":
+                console.print(f"step {point.step}: greedy evaluation {point.game_reward:+.2f}", highlight=False)
+                return
+            rewards.append(point.game_reward)
+            mean = sum(rewards) / len(rewards)
+            description = f"{config.learner} vs {config.opponent}: last {point.game_reward:+.0f}, mean {mean:+.2f}"
+            progress.update(task, completed=point.step if by_steps else point.episode, description=description)
+
+        return train(config, store, on_start=on_start, on_point=on_point)
+
+
+def _write_outputs(out: Path, run: TrainingRun) -> None:
+    """The checkpoints, the curve and the metadata, each file written whole (atomically)."""
+    from tournaments.competitions.checkpoints import checkpoint_bytes
+
+    write_bytes(out / CHECKPOINT, checkpoint_bytes(run.learner))
+    if run.best is not None:
+        write_bytes(out / BEST_CHECKPOINT, run.best)
+    write_text(out / CURVE_CSV, curve_csv(run.curve))
+    write_bytes(out / CURVE_PNG, training_curve_figure(run.curve))
+    write_json(out / METADATA, _metadata(run))
+    trained = [point for point in run.curve if point.kind == "train"]
+    mean = sum(point.game_reward for point in trained) / max(1, len(trained))
+    stats = ", ".join(f"{name}={value:.4g}" for name, value in trained[-1].stats.items()) if trained else "none"
+    console.print(f"mean game reward {mean:+.2f} over {len(trained)} episodes; stats after the last: {stats}")
+    names = (CHECKPOINT, BEST_CHECKPOINT, CURVE_CSV, CURVE_PNG, METADATA)
+    files = ", ".join(name for name in names if (out / name).exists())
+    learner = run.training.config.learner if run.training is not None else "AGENT"
+    console.print(f"wrote {files} in {out} (load with {learner}@{out / CHECKPOINT})", soft_wrap=True)
+
+
+def _metadata(run: TrainingRun) -> dict[str, Any]:
+    """What a checkpoint's JSON says: the run's config, its budget spent, wall time and evaluations."""
+    evaluations = run.evaluations
+    best = max(evaluations, key=lambda point: point.game_reward, default=None)
+    return {
+        "training": run.training.config.to_dict() if run.training is not None else None,
+        "checkpoint": CHECKPOINT,
+        "best_checkpoint": BEST_CHECKPOINT if run.best is not None else None,
+        "episodes": run.episodes,
+        "steps": run.steps,
+        "train_s": round(run.train_s, 1),
+        "steps_per_s": round(run.steps / run.train_s, 1) if run.train_s else None,
+        "evaluations": [{"step": point.step, "game_reward": point.game_reward} for point in evaluations],
+        "best_eval_step": best.step if best is not None else None,
+        "best_eval_reward": best.game_reward if best is not None else None,
+    }

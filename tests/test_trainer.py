@@ -1,0 +1,80 @@
+"""The one trainer (``arena train``) for every learning player: tabular and DQN, budgets in episodes or
+steps, greedy evaluations with the best learner kept, outputs and a rerun of the same command."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from agents import registry
+from arena.cli.app import app
+from tournaments.competitions.training import TrainingError, train, training_config
+from tournaments.results.store import ResultStore
+
+runner = CliRunner()
+SMALL_DQN = "dqn(learning_starts=100,batch_size=32,buffer_size=2000,train_every=1,eps_steps=1000)"
+
+
+def test_a_step_budget_ends_with_the_game_that_crosses_it_and_evaluates_on_a_grid(tmp_path):
+    config = training_config(SMALL_DQN, "cpu", episodes=None, steps=300, seed=3, points_to_win=2, eval_every=150)
+    with ResultStore(tmp_path / "run.db") as store:
+        run = train(config, store)
+        stored = store.curve(store.trainings()[0])
+    trained = [p for p in run.curve if p.kind == "train"]
+    assert run.steps >= 300 and trained[-2].step < 300 <= trained[-1].step
+    evaluations = run.evaluations
+    assert evaluations and all(p.step >= 150 for p in evaluations) and evaluations[-1].step == run.steps
+    assert [p.step // 150 for p in evaluations] == sorted({p.step // 150 for p in evaluations})
+    assert run.best is not None and stored == run.curve
+    learner = run.learner
+    assert learner.steps == run.steps and len(learner.buffer) == run.steps  # it learned from every step
+    assert learner.updates > 0
+
+
+def test_the_same_seed_gives_the_same_dqn_run():
+    config = training_config(SMALL_DQN, "cpu", episodes=2, steps=None, seed=5, points_to_win=1)
+    first, second = train(config), train(config)
+    assert [(p.game_reward, p.steps) for p in first.curve] == [(p.game_reward, p.steps) for p in second.curve]
+    for a, b in zip(first.learner.actor.state_dict().values(), second.learner.actor.state_dict().values(), strict=True):
+        assert torch.equal(a, b)
+
+
+@pytest.mark.parametrize(
+    ("learner", "opponent", "episodes", "steps", "message"),
+    [
+        ("tracker", "cpu", 1, None, "does not learn"),
+        ("cpu", "tracker", 1, None, "does not learn"),
+        ("mprl", "cpu", 1, 100, "one budget"),
+        ("mprl", "cpu", None, 0, "--steps must be at least 1"),
+        ("mprl", "nosuch", 1, None, "unknown pong agent"),
+    ],
+)
+def test_a_bad_training_config_is_refused_before_anything_runs(learner, opponent, episodes, steps, message):
+    with pytest.raises((TrainingError, registry.UnknownAgentError), match=message):
+        training_config(learner, opponent, episodes, steps, seed=0)
+
+
+def test_arena_train_dqn_goes_through_the_same_trainer_and_writes_the_same_outputs(tmp_path):
+    out = tmp_path / "run"
+    args = ["train", SMALL_DQN, "--vs", "cpu", "--steps", "150", "--points", "1", "--eval-every", "100"]
+    result = runner.invoke(app, [*args, "--eval-games", "1", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    for name in ("agent.ckpt", "best.ckpt", "curve.csv", "curve.png", "agent.json", "results.sqlite"):
+        assert (out / name).is_file(), name
+    assert (out / "curve.png").read_bytes()[:4] == b"\x89PNG"
+    metadata = json.loads((out / "agent.json").read_text())
+    assert metadata["training"]["steps"] == 150 and metadata["steps"] >= 150 and metadata["command"]
+    assert metadata["arena_version"] and -1 <= metadata["best_eval_reward"] <= 1
+    with open(out / "curve.csv") as file:
+        kinds = [row["kind"] for row in csv.DictReader(file)]
+    assert "train" in kinds and "eval" in kinds
+    registry.create(f"dqn@{out / 'best.ckpt'}")
+    again = runner.invoke(app, [*args, "--eval-games", "1", "--out", str(out)])  # finished: read back
+    assert again.exit_code == 0, again.output
+    assert "already stored" in again.output
+    other = runner.invoke(app, [*args, "--eval-games", "2", "--out", str(out)])
+    assert other.exit_code == 2 and "holds another training run (eval_games 2 here, 1 there)" in other.output

@@ -1,0 +1,62 @@
+"""The env a game is played in, as the one game loop (:mod:`tournaments.play.game`) sees it: a parallel
+env keyed by side. Pong between two players is the two-player arena itself; Pong against the Atari CPU
+and the pendulum are single-player Gymnasium envs behind the same adapter, :class:`SinglePlayer`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from agents.spec import parse_spec
+from arena.core.sides import Side
+from arena.worlds.pendulum.env import CartPendulum
+from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEPS
+from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
+from arena.worlds.pong.two_player import PongArena
+from arena.worlds.pong.vs_cpu import PongVsCPU
+
+
+class SinglePlayer:
+    """A single-player Gymnasium env as a one-agent parallel env whose agent is ``"right"``."""
+
+    def __init__(self, env: gym.Env) -> None:
+        self.env = env
+
+    def reset(self, seed: int | None = None):
+        observation, info = self.env.reset(seed=seed)
+        return {"right": observation}, {"right": info}
+
+    def step(self, actions: dict[Side, int]):
+        observation, reward, terminated, truncated, info = self.env.step(actions["right"])
+        return ({"right": observation}, {"right": reward}, {"right": terminated}, {"right": truncated}, {"right": info})
+
+    def render(self) -> np.ndarray | None:
+        return self.env.render()
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def is_cpu(spec: str) -> bool:
+    """Whether a spec names the Atari's built-in opponent."""
+    return parse_spec(spec).name == "cpu"
+
+
+def make_pong_env(
+    right: str, left: str, points_to_win: int = 21, max_steps: int = DEFAULT_MAX_STEPS, render: bool = False
+) -> Any:
+    """The env for a Pong pairing: Pong against the Atari CPU when the left side is ``cpu``, else the
+    two-player arena. The CPU only ever plays the left paddle."""
+    if is_cpu(right):
+        raise ValueError("the Atari CPU always plays the left paddle")
+    kwargs: dict[str, Any] = dict(
+        points_to_win=points_to_win, max_steps=max_steps, render_mode="rgb_array" if render else None
+    )
+    return SinglePlayer(PongVsCPU(**kwargs)) if is_cpu(left) else PongArena(**kwargs)
+
+
+def make_pendulum_env(max_steps: int = PENDULUM_MAX_STEPS) -> SinglePlayer:
+    """The pendulum, for its one player (``"right"``)."""
+    return SinglePlayer(CartPendulum(max_steps=max_steps))

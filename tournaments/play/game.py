@@ -1,0 +1,95 @@
+"""The one game loop: every game of every world, every competition, trainer and benchmark runs here.
+
+A *game* is one episode of a parallel env (PettingZoo's ``ParallelEnv`` API: dicts keyed by side): Pong
+to ``points_to_win`` between two players (:class:`~arena.worlds.pong.two_player.PongArena`), Pong against
+the Atari CPU and the pendulum, both single-player Gymnasium envs seen through
+:class:`~tournaments.play.envs.SinglePlayer`. Each step every agent acts on its own observation, the env
+steps once, and every agent that is training learns from its own transition (``Agent.learn``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from agents.base import Agent, Transition
+from arena.core.seeds import derive_seed
+from arena.core.sides import Side
+
+FrameCallback = Callable[[np.ndarray], None]
+StepCallback = Callable[[dict[str, Any]], None]  # called with the right player's info after each step
+
+
+@dataclass(frozen=True)
+class PlayedGame:
+    """What one game leaves behind, per side: the summed reward, the last step's info (a world's scores
+    live there: Pong's points, the pendulum's violations) and the agent's statistics."""
+
+    steps: int
+    rewards: dict[Side, float]
+    infos: dict[Side, dict[str, Any]]
+    stats: dict[Side, dict[str, float]]
+    wall_s: float
+
+
+def agent_seeds(seed: int, agents: Mapping[Side, Agent]) -> dict[Side, int]:
+    """The seed each agent is reset with at the start of a game seeded ``seed``: the i-th agent's is
+    ``derive_seed(seed, "agent", i)``."""
+    return {side: derive_seed(seed, "agent", index) for index, side in enumerate(agents)}
+
+
+def play_game(
+    env: Any,
+    agents: Mapping[Side, Agent],
+    seed: int,
+    on_frame: FrameCallback | None = None,
+    on_step: StepCallback | None = None,
+    seeds: Mapping[Side, int] | None = None,
+) -> PlayedGame:
+    """One game. ``agents`` maps the sides the env lets players control to agents; each is reset with
+    ``seeds[side]`` (by default :func:`agent_seeds`). ``on_frame`` gets every rendered frame (the env must
+    render), ``on_step`` every step's info of the right-hand side."""
+    started = time.perf_counter()
+    observations, infos = env.reset(seed=seed)
+    for side, agent_seed in (seeds if seeds is not None else agent_seeds(seed, agents)).items():
+        agents[side].reset(agent_seed)
+    if on_frame is not None:
+        on_frame(env.render())
+    returns = dict.fromkeys(agents, 0.0)
+    steps = 0
+    while True:
+        actions = {side: agent.act(observations[side]) for side, agent in agents.items()}
+        next_observations, rewards, terminations, truncations, infos = env.step(actions)
+        steps += 1
+        for side, agent in agents.items():
+            reward = float(rewards[side])
+            returns[side] += reward
+            if agent.training:
+                agent.learn(
+                    Transition(
+                        observations[side],
+                        actions[side],
+                        reward,
+                        next_observations[side],
+                        terminations[side],
+                        truncations[side],
+                    )
+                )
+        observations = next_observations
+        if on_frame is not None:
+            on_frame(env.render())
+        if on_step is not None:
+            on_step(infos["right"])
+        if any(terminations.values()) or any(truncations.values()):
+            break
+    return PlayedGame(
+        steps,
+        returns,
+        {side: infos[side] for side in agents},
+        {side: agent.stats() for side, agent in agents.items()},
+        time.perf_counter() - started,
+    )

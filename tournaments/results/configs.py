@@ -1,0 +1,74 @@
+"""What decides the results of each kind of stored run: a round-robin tournament, a pendulum league and a
+training run. A run is stored under its config and found again by the config's digest, so rerunning the
+same command resumes it; how it is executed (workers, backend) changes only the wall time and is not part
+of a config."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass
+from typing import Any, Self
+
+
+class _Config:
+    """A frozen dataclass config: its dict, and the SHA-256 of its canonical JSON."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {key: list(value) if isinstance(value, tuple) else value for key, value in asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Self:
+        return cls(**{key: tuple(value) if isinstance(value, list) else value for key, value in data.items()})
+
+    def canonical(self) -> dict[str, Any]:
+        """The dict the digest is taken of (subclasses drop what does not change a result)."""
+        return self.to_dict()
+
+    def digest(self) -> str:
+        """Equal digests mean the same run."""
+        return hashlib.sha256(json.dumps(self.canonical(), sort_keys=True).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class TournamentConfig(_Config):
+    """A round robin; ``learn`` lets learning players learn within each of their matches."""
+
+    players: tuple[str, ...]
+    games: int
+    seed: int
+    points_to_win: int
+    max_steps: int
+    learn: bool
+
+    def canonical(self) -> dict[str, Any]:
+        """The players' order changes nothing: every match and its seed depend only on the pairing."""
+        return self.to_dict() | {"players": sorted(self.players)}
+
+
+@dataclass(frozen=True)
+class LeagueConfig(_Config):
+    """A pendulum league: every player ``episodes`` episodes in each of ``seeds`` runs."""
+
+    agents: tuple[str, ...]
+    episodes: int
+    seeds: int
+    seed: int
+    max_steps: int
+
+
+@dataclass(frozen=True)
+class TrainingConfig(_Config):
+    """A training run: ``learner`` (right paddle) learns against ``opponent`` until ``episodes`` games or
+    ``steps`` env steps are played (whichever is given; the game in progress is finished), with a greedy
+    evaluation of ``eval_games`` games every ``eval_every`` env steps (0: none)."""
+
+    learner: str
+    opponent: str
+    episodes: int | None
+    steps: int | None
+    seed: int
+    points_to_win: int
+    max_steps: int
+    eval_every: int
+    eval_games: int

@@ -1,0 +1,56 @@
+"""The records the store holds, one per unit of work as it finishes: a match of a tournament, an episode
+of a league, a point of a learning curve."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from tournaments.play.match import GameResult
+
+
+@dataclass
+class MatchRecord:
+    """A finished match as played and as stored: its games, or the error that stopped it."""
+
+    right: str
+    left: str
+    seed: int
+    games: list[GameResult]
+    wall_s: float
+    error: str | None = None
+
+    @property
+    def key(self) -> tuple[str, str]:
+        return self.right, self.left
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One pendulum episode of one player: its reward, steps in the ±5° band, safety violations and falls."""
+
+    reward: float
+    band_steps: int
+    steps: int
+    violations: int
+    falls: int
+    stats: dict[str, float] = field(default_factory=dict)
+    wall_s: float = field(default=0.0, compare=False)  # how long it took is not what happened
+
+
+@dataclass(frozen=True)
+class CurvePoint:
+    """One point of a learning curve: a training game (``kind="train"``, played while learning) or a
+    greedy evaluation (``"eval"``: the means over its games, learning off). ``step`` counts the learner's
+    env steps so far, ``steps`` the game's own; ``stats`` are the learner's statistics after it."""
+
+    kind: str
+    episode: int
+    step: int
+    game_reward: float
+    points: float
+    opponent_points: float
+    steps: int
+    truncated: bool
+    wall_s: float
+    stats: dict[str, Any] = field(default_factory=dict)
