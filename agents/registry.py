@@ -40,7 +40,7 @@ from typing import Any
 
 from agents.base import Agent
 from agents.parameters import Argument, Parameter, arguments
-from agents.spec import AgentSpec, SpecError, parse_spec
+from agents.spec import FRESH, AgentSpec, SpecError, parse_spec
 from arena.core.errors import UserError
 
 WORLDS = ("pong", "pendulum")
@@ -177,9 +177,14 @@ def entries(world: str = "pong") -> list[AgentEntry]:
 
 def create(spec: str | AgentSpec, world: str = "pong") -> Agent:
     """Build the agent a spec names in ``world``, every parameter checked first, with its checkpoint
-    loaded if the spec gives one."""
+    loaded if the spec gives one; ``NAME@fresh`` is the untrained player (``pretrained=false`` for a
+    player that would otherwise start from a shipped checkpoint)."""
     parsed = parse_spec(spec) if isinstance(spec, str) else spec
-    agent = entry(parsed.name, world).build(parsed.params)
-    if parsed.checkpoint:
+    found = entry(parsed.name, world)
+    params = dict(parsed.params)
+    if parsed.checkpoint == FRESH and any(p.name == "pretrained" for p in found.parameters):
+        params.setdefault("pretrained", False)
+    agent = found.build(params)
+    if parsed.checkpoint and parsed.checkpoint != FRESH:
         agent.load(parsed.checkpoint)
     return agent

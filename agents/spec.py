@@ -6,7 +6,9 @@ Grammar::
     parameters := key "=" value { "," key "=" value }
 
 ``name`` and ``key`` are identifiers; ``value`` is an int, a float, ``true``/``false`` or a string
-(quote it with ``'`` or ``"`` if it holds ``,`` or ``)``). ``checkpoint`` is a file path.
+(quote it with ``'`` or ``"`` if it holds ``,`` or ``)``). ``checkpoint`` is a file path, or ``fresh``
+(:data:`FRESH`): the player untrained, even one whose bare name plays a checkpoint shipped with the
+package (a file named ``fresh`` is ``@./fresh``).
 Examples: ``tracker``, ``mprl(h_y=6,r_agree=0.3,r_disagree=-0.1)``, ``dqn@runs/dqn/model.pt``,
 ``ql(alpha=0.5)@runs/ql/qtable.npz``. A list of specs (``--agents``) is split on top-level commas.
 """
@@ -21,6 +23,7 @@ from arena.core.errors import UserError
 _SPEC = re.compile(r"^\s*(?P<name>[A-Za-z_][\w-]*)\s*(?:\((?P<params>.*)\))?\s*(?:@(?P<checkpoint>.+))?$", re.S)
 _KEY = re.compile(r"^[A-Za-z_]\w*$")
 Value = int | float | bool | str
+FRESH = "fresh"  # ``NAME@fresh``: the untrained player
 
 
 class SpecError(UserError, ValueError):

@@ -224,3 +224,13 @@ def test_bad_values_on_the_command_line_are_one_line_and_exit_2(args, message):
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 2, result.output
     assert message in " ".join(result.output.split()) and "Traceback" not in result.output
+
+
+def test_name_at_fresh_is_the_untrained_player_even_where_a_checkpoint_ships():
+    shipped, fresh = registry.create("dqn"), registry.create("dqn@fresh")
+    shipped.reset(0)
+    fresh.reset(0)
+    assert shipped.pretrained and shipped._weights_from is not None
+    assert not fresh.pretrained and fresh._weights_from is None
+    assert len(registry.create("mprl@fresh").q) == 0
+    assert str(parse_spec("mprl(h_y=6)@fresh")) == "mprl(h_y=6)@fresh"

@@ -70,22 +70,42 @@ def test_rerun_resumes_nothing_left_and_results_shows_the_same(played):
     assert first["standings"] == second["standings"] and first["matches"] == second["matches"]
 
 
-def test_another_config_is_refused_until_new(played, tmp_path):
+def test_another_config_adds_a_tournament_and_new_plays_one_again(played, tmp_path):
     db = tmp_path / "t.db"
     shutil.copy(played[0] / "t.db", db)
-    refused(
-        arena("tournament", "--agents", AGENTS, *TINY, "--points", "3", "--db", db),
-        "points_to_win 3 here, 2 there",
-        "--new",
-    )
-    started = arena("tournament", "--agents", "tracker,cpu", *TINY, "--db", db, "--new")
-    assert started.exit_code == 0 and "tournament 2 in" in started.stdout
+    other = arena("tournament", "--agents", "tracker,cpu", *TINY, "--db", db)
+    assert other.exit_code == 0 and "tournament 2 in" in other.stdout
+    again = arena("tournament", "--agents", AGENTS, *TINY, "--db", db, "--new")
+    assert again.exit_code == 0 and "tournament 3 in" in again.stdout
     with ResultStore(db, readonly=True) as store:
-        first, second = store.tournaments()
-        assert len(store.matches(first.id)) == 4 and len(store.matches(second.id)) == 1
+        first, second, third = store.tournaments()
+        assert len(store.matches(first.id)) == len(store.matches(third.id)) == 4 and len(store.matches(second.id)) == 1
     shown = arena("results", db, "--tournament", "1").stdout
-    assert "tournament 1:" in shown and "holds tournaments 1, 2" in " ".join(shown.split())
+    assert "tournament 1:" in shown and "holds tournaments 1, 2, 3" in " ".join(shown.split())
     refused(arena("results", db, "--tournament", "9"), "no tournament 9")
+
+
+def test_the_headline_command_runs_as_typed_on_a_default_results_file(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    first = arena("tournament", "--agents", "tracker,random", "--games", "1", "--points", "1")
+    assert first.exit_code == 0, first.output
+    assert "arena-results.sqlite" in first.stdout and (tmp_path / "arena-results.sqlite").is_file()
+    again = arena("tournament", "--agents", "tracker,random", "--games", "1", "--points", "1")
+    assert again.exit_code == 0 and "2 of 2 matches already played" in again.stdout
+    shown = arena("results")
+    assert shown.exit_code == 0 and "tournament 1:" in shown.stdout
+
+
+def test_a_failed_match_is_named_and_the_exit_code_is_1(tmp_path, monkeypatch):
+    def broken(*_args, **_kwargs):
+        raise RuntimeError("the emulator broke")
+
+    monkeypatch.setattr("tournaments.competitions.schedule.play_match", broken)
+    result = arena("tournament", "--agents", "tracker,random", *TINY[:4], "--workers", "1", "--db", tmp_path / "t.db")
+    assert result.exit_code == 1
+    printed = " ".join(result.stdout.split())
+    assert "failed: tracker (right) vs random (left): RuntimeError: the emulator broke" in printed
+    assert "2 match(es) failed" in result.stdout
 
 
 @pytest.mark.parametrize(

@@ -14,7 +14,7 @@ from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import MatchTask, schedule
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
-from tournaments.results.store import ConfigMismatchError, ResultStore, StoreError
+from tournaments.results.store import ResultStore, StoreError
 
 CONFIG = TournamentConfig(("random", "tracker", "cpu"), games=1, seed=5, points_to_win=2, max_steps=2000, learn=False)
 
@@ -97,26 +97,21 @@ def test_resume_plays_exactly_the_missing_matches(tmp_path, full_run):
     assert again.given == [] and stored(db) == full_run
 
 
-def test_another_config_is_refused_and_new_keeps_the_old_tournament(tmp_path):
+def test_another_config_is_another_tournament_and_new_plays_one_again(tmp_path):
     db = tmp_path / "r.db"
     record = MatchRecord("random", "cpu", 1, [], 0.0, "failed")
     with ResultStore(db) as store:
         first = store.start(CONFIG)
         store.record(first.id, record)
     other = replace(CONFIG, games=2, seed=6)
-    with (
-        ResultStore(db) as store,
-        pytest.raises(ConfigMismatchError, match="games 2 here, 1 there; seed 6 here, 5 there"),
-    ):
-        store.start(other)
     with ResultStore(db) as store:
-        assert store.tournaments() == [first]
-        second = store.start(other, new=True)
+        second = store.start(other)
         assert second.id == first.id + 1 and store.matches(second.id) == []
         assert store.matches(first.id) == [record]
         assert store.start(CONFIG) == first  # the same config resumes its own tournament
         assert store.start(other) == second
-        assert store.tournament() == second
+        third = store.start(CONFIG, new=True)  # the same config again, as a new tournament
+        assert third.id == second.id + 1 and store.tournament() == third and store.start(CONFIG) == third
 
 
 def test_files_that_are_not_results_are_refused_untouched(tmp_path):

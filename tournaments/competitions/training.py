@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 from agents import registry
 from agents.base import Agent
-from agents.spec import AgentSpec, parse_spec
+from agents.spec import FRESH, AgentSpec, parse_spec
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed, seed_torch
 from arena.core.sides import Side
@@ -48,14 +48,10 @@ class TrainingError(UserError, ValueError):
 
 
 def learner_spec(spec: str) -> AgentSpec:
-    """The learner as it starts training: untrained, i.e. ``pretrained=false`` for a player that could
-    start from a shipped checkpoint, unless the spec says otherwise or names a checkpoint."""
+    """The learner as it starts training: the spec's checkpoint, or else the untrained player
+    (``NAME@fresh``, even for a player whose bare name plays a shipped checkpoint)."""
     parsed = parse_spec(spec)
-    entry = registry.entry(parsed.name)
-    can_start_trained = any(p.name == "pretrained" for p in entry.parameters)
-    if can_start_trained and "pretrained" not in parsed.params and parsed.checkpoint is None:
-        return AgentSpec(parsed.name, parsed.params | {"pretrained": False}, None)
-    return parsed
+    return parsed if parsed.checkpoint else AgentSpec(parsed.name, parsed.params, FRESH)
 
 
 def training_config(

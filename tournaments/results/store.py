@@ -22,10 +22,11 @@ Tables (``sqlite3 FILE .schema`` shows them):
   resumed run goes on from exactly that point.
 
 Every unit of work is one transaction: a match and its games, an episode, a curve point. A file holds any
-number of runs of each kind; a run resumes the latest one with the same config, and another starts only
-when asked (``new``) or when the config differs: nothing is ever deleted. Files written before leagues
-were stored as they go (a league stored whole, without wall times or θ) and before training runs were
-stored still open: the missing columns and tables are added on a writable open, and read as absent.
+number of runs of each kind, keyed by their configs; a run resumes the latest one with the same config,
+and another starts when the config differs or when asked (``new``): nothing is ever deleted. Files
+written before leagues were stored as they go (a league stored whole, without wall times or θ) and
+before training runs were stored still open: the missing columns and tables are added on a writable
+open, and read as absent.
 """
 
 from __future__ import annotations
@@ -132,10 +133,6 @@ ADDED_COLUMNS = (("league_episode", "wall_s", "REAL"), ("league_episode", "theta
 
 class StoreError(UserError):
     """A results file that cannot be used: missing, unwritable, not SQLite, or not a results store."""
-
-
-class ConfigMismatchError(StoreError):
-    """The results file already holds a tournament with another config."""
 
 
 @dataclass(frozen=True)
@@ -276,21 +273,11 @@ class ResultStore:
 
     def start(self, config: TournamentConfig, new: bool = False) -> StoredTournament:
         """The latest tournament with this config (to resume it) or, if there is none or ``new`` is
-        given, a new one. A file that holds only tournaments with other configs is refused unless
-        ``new``: results of different tournaments never mix."""
-        existing = self.tournaments()
-        same = [t for t in existing if t.config_hash == config.digest()]
+        given, a new one beside the others: a file holds any number of tournaments, each keyed by its
+        config, and results of different tournaments never mix."""
+        same = [t for t in self.tournaments() if t.config_hash == config.digest()]
         if same and not new:
             return same[-1]
-        if existing and not new:
-            there, here = existing[-1].config.to_dict(), config.to_dict()
-            differences = "; ".join(
-                f"{key} {here[key]} here, {there[key]} there" for key in here if here[key] != there[key]
-            )
-            raise ConfigMismatchError(
-                f"{self.path} holds tournament {existing[-1].id} with another config ({differences}); "
-                "pass --new to start another tournament in the same file (earlier results are kept) or use another --db"
-            )
         with self._db:  # one transaction: committed at the end, rolled back on an exception
             cursor = self._db.execute(
                 "INSERT INTO tournament (config, config_hash, started_at, arena_version) VALUES (?, ?, ?, ?)",

@@ -16,22 +16,31 @@ def agents(
 ) -> None:
     """List the players you can name in a spec, with their parameters, defaults and allowed values.
 
-    A default marked * differs between the worlds the player plays.
+    A default marked * differs between the worlds the player plays. "plays" says what the bare name
+    resolves to: a learner's shipped checkpoint, or the untrained learner; NAME@fresh is always untrained.
     """
     worlds = registry.WORLDS if env is None else (env,)
     if env is not None and env not in registry.WORLDS:
         fail(f"unknown env {env!r}; known worlds: {', '.join(registry.WORLDS)}")
     for world in worlds:
         table = Table(title=f"{world} players", caption="* the default differs between worlds")
-        for column in ("name", "parameters", "description"):
+        for column in ("name", "plays", "parameters", "description"):
             table.add_column(column)
         for entry in registry.entries(world):
             differs = _differing_defaults(entry)
             params = "\n".join(
                 f"{p.name}={p.default!r}{'*' if p.name in differs else ''}  ({p.allowed})" for p in entry.parameters
             )
-            table.add_row(entry.name, params or "-", entry.summary)
+            table.add_row(entry.name, _plays(entry), params or "-", entry.summary)
         console.print(table)
+
+
+def _plays(entry: registry.AgentEntry) -> str:
+    """What the bare name plays (see the command's help)."""
+    if not entry.cls.learns:
+        return "-"
+    shipped = any(p.name == "pretrained" and p.default is True for p in entry.parameters)
+    return "shipped checkpoint" if shipped else "untrained"
 
 
 def _differing_defaults(entry: registry.AgentEntry) -> set[str]:

@@ -7,12 +7,9 @@ from typing import Annotated
 
 import typer
 
-from arena.cli.commands.common import console, user_errors
+from arena.cli.commands.common import FAILED_EXIT_CODE, INTERRUPTED_EXIT_CODE, console, user_errors
 from tournaments.batch.config import load_config
 from tournaments.batch.run import REPORT, run_batch
-
-FAILED_EXIT_CODE = 1
-INTERRUPTED_EXIT_CODE = 130
 
 
 def _say(line: str) -> None:

@@ -16,6 +16,9 @@ from arena.core.errors import UserError
 console = Console()
 error_console = Console(stderr=True)
 USAGE_EXIT_CODE = 2
+FAILED_EXIT_CODE = 1  # the command ran, but some of its work (a match, a run) failed; the failures are named
+INTERRUPTED_EXIT_CODE = 130
+DEFAULT_RESULTS = Path("arena-results.sqlite")  # the results file of `arena tournament` and `arena results`
 
 
 def fail(message: str) -> NoReturn:

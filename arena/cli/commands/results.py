@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from arena.cli.commands.common import check_output, console, user_errors
+from arena.cli.commands.common import DEFAULT_RESULTS, check_output, console, user_errors
 from arena.core.files import write_json, write_text
 from tournaments.competitions.roundrobin import load_report
 from tournaments.reports.tables import head_to_head_table, report_to_dict, standing_row, standings_table
@@ -46,7 +46,9 @@ def write_outputs(report: Report, json_path: Path | None, csv_path: Path | None)
 
 
 def results(
-    db: Annotated[Path, typer.Argument(help="Results file written by `arena tournament --db`.")],
+    db: Annotated[
+        Path, typer.Argument(help="Results file written by `arena tournament` (default: arena-results.sqlite here).")
+    ] = DEFAULT_RESULTS,
     tournament: Annotated[int | None, typer.Option(help="Which tournament of the file (default: the latest).")] = None,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the whole report as JSON here.")] = None,
     csv_path: Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")] = None,

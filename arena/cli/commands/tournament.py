@@ -14,7 +14,15 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from agents.spec import split_specs
-from arena.cli.commands.common import check_output, console, require_positive, user_errors
+from arena.cli.commands.common import (
+    DEFAULT_RESULTS,
+    FAILED_EXIT_CODE,
+    INTERRUPTED_EXIT_CODE,
+    check_output,
+    console,
+    require_positive,
+    user_errors,
+)
 from arena.cli.commands.results import print_report, write_outputs
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.executors import make_executor
@@ -25,7 +33,6 @@ from tournaments.results.records import MatchRecord
 from tournaments.results.store import StoredTournament
 
 LATEST = 5  # results shown in the live view
-INTERRUPTED_EXIT_CODE = 130
 DEFAULT_WORKERS = os.cpu_count() or 1
 
 
@@ -89,7 +96,9 @@ class LiveView:
 
 def tournament(
     agents: Annotated[str, typer.Option(help="Comma-separated player specs, e.g. 'mprl,dqn@runs/dqn.pt,tracker,cpu'.")],
-    db: Annotated[Path, typer.Option(help="SQLite results file: created, or resumed if it holds this tournament.")],
+    db: Annotated[
+        Path, typer.Option(help="SQLite results file: created, or resumed if it holds this tournament's config.")
+    ] = DEFAULT_RESULTS,
     games: Annotated[int, typer.Option(help="Games per side of every pair (a pair with cpu: 2×GAMES, cpu left).")] = 2,
     seed: Annotated[int, typer.Option(help="Tournament seed; every match's seed derives from it and the pairing.")] = 0,
     workers: Annotated[int, typer.Option(help="Matches played at once (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
@@ -101,7 +110,7 @@ def tournament(
     points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
     max_steps: Annotated[int, typer.Option(help="Step cap that truncates a game.")] = DEFAULT_MAX_STEPS,
     new: Annotated[
-        bool, typer.Option(help="Start another tournament in --db instead of resuming; earlier ones are kept.")
+        bool, typer.Option(help="Play this config again as a new tournament in --db; earlier ones are kept.")
     ] = False,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the whole report as JSON here.")] = None,
     csv_path: Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")] = None,
@@ -114,10 +123,12 @@ def tournament(
     Players are frozen by default: each match builds them afresh from their specs (and checkpoints), so a result never
     depends on the schedule. With --learn, learning players learn within each match only; it is discarded at its end.
 
-    The same --db with another config is refused; --new starts another tournament in the same file and keeps the
-    earlier ones (`arena results DB --tournament N` shows any of them).
+    One results file (arena-results.sqlite here by default) holds many tournaments, each keyed by its config:
+    another config adds a tournament beside the others, --new plays the same config again as a new one
+    (`arena results --tournament N` shows any of them). Exits with 1, naming them, if any match failed.
 
-    Example: arena tournament --agents mprl,dqn@runs/dqn.pt,tracker,cpu --games 5 --db league.db
+    Examples: arena tournament --agents mprl,mpc,ql
+              arena tournament --agents mprl,dqn@runs/dqn.pt,tracker,cpu --games 5 --db league.db
     """
     require_positive(games=games, workers=workers, points=points, max_steps=max_steps)
     check_output(json_path, overwrite)
@@ -138,6 +149,7 @@ def tournament(
             view.live.stop()
         report = load_report(db, stored.id)
     print_report(report)
+    write_outputs(report, json_path, csv_path)
     if report.failed:
         console.print(f"[red]{len(report.failed)} match(es) failed[/]: tracebacks in {db}, table match", soft_wrap=True)
-    write_outputs(report, json_path, csv_path)
+        raise typer.Exit(FAILED_EXIT_CODE)
