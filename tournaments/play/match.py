@@ -88,10 +88,12 @@ def play_match(
     on_frame: FrameCallback | None = None,
     on_step: StepCallback | None = None,
     first_game: int = 0,
+    stop: Callable[[list[GameResult]], bool] | None = None,
 ) -> MatchResult:
     """``games`` games of ``right`` against ``left``; game ``i`` is seeded with ``derive_seed(seed, i)``,
-    so the same arguments always give the same result. Pass ``agents`` to reuse built agents, and
-    ``first_game`` to go on with a match from its game of that index."""
+    so the same arguments always give the same result. Pass ``agents`` to reuse built agents,
+    ``first_game`` to go on with a match from its game of that index, and ``stop`` to end the match early
+    once it returns true for the games so far (a sequential test)."""
     if games < 1:
         raise ValueError("games must be at least 1")
     agents = agents if agents is not None else create_agents(right, left, learn)
@@ -103,6 +105,8 @@ def play_match(
             results.append(result)
             if on_game is not None:
                 on_game(index, result)
+            if stop is not None and stop(results):
+                break
     finally:
         env.close()
     return MatchResult(right, left, seed, results)

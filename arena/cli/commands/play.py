@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -13,16 +15,17 @@ from arena.cli.commands.common import check_output, console, fail, require_posit
 from arena.core.files import write_json
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.envs import is_cpu
-from tournaments.play.match import MatchResult, play_match
+from tournaments.play.match import GameResult, MatchResult, play_match
 from tournaments.reports.tables import results_table
 from tournaments.reports.video import VideoRecorder
+from tournaments.results.sprt import SPRT, wins_draws_losses
 
 
 def play(
     first: Annotated[str, typer.Argument(help="Player spec for the right (green) paddle, e.g. mprl(h_y=6).")],
     vs: Annotated[str, typer.Argument(metavar="vs", help="The word 'vs'.")],
     second: Annotated[str, typer.Argument(help="Player spec for the left (orange) paddle; 'cpu' for the Atari.")],
-    games: Annotated[int, typer.Option(help="Games (episodes to --points) to play.")] = 1,
+    games: Annotated[int, typer.Option(help="Games (episodes to --points) to play; with --sprt, at most.")] = 1,
     seed: Annotated[int, typer.Option(help="Match seed; the same seed gives the same result.")] = 0,
     points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
     max_steps: Annotated[int, typer.Option(help="Step cap that truncates a game.")] = DEFAULT_MAX_STEPS,
@@ -30,10 +33,18 @@ def play(
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
     video: Annotated[Path | None, typer.Option(help="Record the match to this MP4 file.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--video files.")] = False,
+    sprt: Annotated[
+        str | None,
+        typer.Option(help="Stop once a sequential test decides, e.g. elo0=0,elo1=50,alpha=0.05,beta=0.05."),
+    ] = None,
 ) -> None:
     """Play GAMES games of Pong between two players and print the score of each.
 
-    Example: arena play mprl vs cpu --games 3 --seed 1 --json out.json
+    With --sprt the match stops as soon as the sequential probability ratio test decides whether the right
+    player's Elo advantage is elo1 (H1) rather than elo0 (H0); the LLR and the games used are printed.
+
+    Examples: arena play mprl vs cpu --games 3 --seed 1 --json out.json
+              arena play tracker vs random --games 100 --sprt elo0=0,elo1=50,alpha=0.05,beta=0.05
     """
     if vs != "vs":
         fail(f"expected 'A vs B', got {first!r} {vs!r} {second!r}")
@@ -41,6 +52,7 @@ def play(
     check_output(json_path, overwrite)
     check_output(video, overwrite)
     with user_errors():
+        test = SPRT.parse(sprt) if sprt is not None else None
         for spec in (first, second):
             parse_spec(spec)
         if is_cpu(first) and is_cpu(second):
@@ -48,15 +60,51 @@ def play(
         if is_cpu(first):
             console.print("[dim]the Atari CPU always plays the left paddle: sides swapped[/]")
             first, second = second, first
-        match = _play_with_progress(first, second, games, seed, points, max_steps, learn, video)
+        stop = _sequential_stop(test) if test is not None else None
+        match = _play_with_progress(first, second, games, seed, points, max_steps, learn, video, stop)
     console.print(results_table(match))
+    document: dict[str, Any] = {"match": match.to_dict()}
+    if test is not None:
+        document["sprt"] = _report_sprt(test, match)
     if json_path is not None:
-        write_json(json_path, {"match": match.to_dict()})
+        write_json(json_path, document)
         console.print(f"results written to {json_path}")
 
 
+def _sequential_stop(test: SPRT):
+    def stop(played: list[GameResult]) -> bool:
+        return test.decision(*wins_draws_losses([game.game_reward("right") for game in played])) is not None
+
+    return stop
+
+
+def _report_sprt(test: SPRT, match: MatchResult) -> dict[str, Any]:
+    """Print the test's outcome; its JSON."""
+    counts = wins_draws_losses([game.game_reward("right") for game in match.games])
+    llr, (lower, upper), decision = test.llr(*counts), test.bounds, test.decision(*counts)
+    verdict = {"H1": f"H1 accepted (elo {test.elo1:g})", "H0": f"H0 accepted (elo {test.elo0:g})"}.get(
+        decision or "", "undecided (raise --games to go on)"
+    )
+    console.print(
+        f"SPRT elo0={test.elo0:g} elo1={test.elo1:g} alpha={test.alpha:g} beta={test.beta:g}: LLR {llr:+.2f} "
+        f"in [{lower:.2f}, {upper:.2f}] after {len(match.games)} games (W-D-L {'-'.join(map(str, counts))}): "
+        f"{verdict}",
+        soft_wrap=True,
+        highlight=False,
+    )
+    return {**asdict(test), "llr": llr, "bounds": [lower, upper], "games": len(match.games), "decision": decision}
+
+
 def _play_with_progress(
-    right: str, left: str, games: int, seed: int, points: int, max_steps: int, learn: bool, video: Path | None
+    right: str,
+    left: str,
+    games: int,
+    seed: int,
+    points: int,
+    max_steps: int,
+    learn: bool,
+    video: Path | None,
+    stop: Callable[[list[GameResult]], bool] | None,
 ) -> MatchResult:
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     recorder = VideoRecorder(video) if video is not None else None
@@ -85,6 +133,7 @@ def _play_with_progress(
                 on_game=on_game,
                 on_frame=recorder,
                 on_step=on_step,
+                stop=stop,
             )
         finally:
             if recorder is not None:
