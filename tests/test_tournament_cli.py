@@ -137,3 +137,29 @@ def test_bad_files_are_refused_untouched(tmp_path):
     refused(arena("results", notes), "not an SQLite results file")
     assert notes.read_text() == "my notes\n"
     assert sorted(path.name for path in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def test_a_gauntlet_shares_the_store_the_ratings_and_the_resume(tmp_path):
+    db = tmp_path / "g.db"
+    args = ["tournament", "--gauntlet", "tracker", "--agents", "random,cpu", *TINY, "--db", db]
+    first = arena(*args)
+    assert first.exit_code == 0, first.output
+    assert "gauntlet of tracker" in first.stdout and "3 matches" in first.stdout
+    again = arena(*args)
+    assert again.exit_code == 0 and "3 of 3 matches already played" in again.stdout
+    with ResultStore(db, readonly=True) as store:
+        (stored,) = store.tournaments()
+        assert stored.config.gauntlet == "tracker"
+        assert sorted(m.key for m in store.matches(stored.id)) == [
+            ("random", "tracker"), ("tracker", "cpu"), ("tracker", "random")
+        ]  # fmt: skip
+
+
+def test_standings_are_shown_as_the_tournament_goes(tmp_path):
+    result = arena("tournament", "--agents", AGENTS, *TINY[:4], "--workers", "1", "--rating-interval", "2",
+                   "--db", tmp_path / "r.db")  # fmt: skip
+    assert result.exit_code == 0, result.output
+    lines = [line for line in result.stdout.splitlines() if line.startswith("standings after")]
+    assert [line.split(":")[0] for line in lines] == ["standings after 2/4 matches", "standings after 4/4 matches"]
+    assert all(player in lines[-1] for player in AGENTS.split(","))
+    refused(arena("tournament", "--agents", AGENTS, "--rating-interval", "-1", "--db", tmp_path / "x.db"), "-1")

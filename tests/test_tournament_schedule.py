@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 from collections import Counter
 from dataclasses import replace
 from itertools import combinations
@@ -73,3 +75,19 @@ def test_players_are_canonical_and_checked():
         canonical_players(["trackr", "cpu"])
     with pytest.raises(SpecError, match="no parameter"):
         canonical_players(["tracker(speed=1)", "cpu"])
+
+
+def test_a_gauntlet_plays_its_player_against_each_other_one_only():
+    config = TournamentConfig(("mprl", "mpc", "ql", "cpu"), 2, 0, 21, 100, False, gauntlet="mprl")
+    keys = [task.key for task in schedule(config)]
+    assert keys == [("mprl", "mpc"), ("mpc", "mprl"), ("mprl", "ql"), ("ql", "mprl"), ("mprl", "cpu")]
+    round_robin = {task.key: task for task in schedule(replace(config, gauntlet=None))}
+    assert all(round_robin[task.key] == task for task in schedule(config))  # the same matches, same seeds
+
+
+def test_configs_stored_before_gauntlets_keep_their_digest():
+    config = TournamentConfig(("tracker", "cpu"), 1, 3, 21, 100, False)
+    before = {"players": ["cpu", "tracker"], "games": 1, "seed": 3, "points_to_win": 21, "max_steps": 100}
+    before["learn"] = False
+    assert config.digest() == hashlib.sha256(json.dumps(before, sort_keys=True).encode()).hexdigest()
+    assert TournamentConfig.from_dict(before | {"players": ["tracker", "cpu"]}) == config

@@ -1,6 +1,7 @@
-"""What a round-robin tournament is (its config) and which matches it plays (its schedule).
+"""Which matches a tournament plays (its schedule): a round robin, every pair of distinct players, or a
+gauntlet, one player against each of the others.
 
-Every pair of distinct players meets in ``2 N`` games:
+Every pair meets in ``2 N`` games:
 
 * two players of the two-player arena play two matches of ``N`` games, one with each on the right
   (green) paddle, so that any advantage of a side cancels out;
@@ -84,6 +85,14 @@ class MatchTask:
         return MatchRecord(self.right, self.left, self.seed, [], wall_s, error)
 
 
+def pairs(config: TournamentConfig) -> list[tuple[str, str]]:
+    """Who meets whom: every pair of players in a round robin, the gauntlet player and each other player
+    in a gauntlet (fastchess's two competitions over the same matches)."""
+    if config.gauntlet is None:
+        return list(combinations(config.players, 2))
+    return [(config.gauntlet, player) for player in config.players if player != config.gauntlet]
+
+
 def schedule(config: TournamentConfig) -> list[MatchTask]:
     """The tournament's matches, pair by pair in the order the players were given."""
 
@@ -92,7 +101,7 @@ def schedule(config: TournamentConfig) -> list[MatchTask]:
         return MatchTask(right, left, games, seed, config.points_to_win, config.max_steps, config.learn)
 
     tasks: list[MatchTask] = []
-    for first, second in combinations(config.players, 2):
+    for first, second in pairs(config):
         if is_cpu(first) or is_cpu(second):
             player, cpu = (second, first) if is_cpu(first) else (first, second)
             tasks.append(task(player, cpu, 2 * config.games))

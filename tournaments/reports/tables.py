@@ -22,7 +22,8 @@ def standings_table(report: Report) -> Table:
     """Rank, player, Bradley–Terry rating with its 95 % interval, W-D-L, points, mean game reward."""
     config = report.tournament.config
     table = Table(
-        title=f"tournament {report.tournament.id}: {len(report.matches)}/{report.scheduled} matches, "
+        title=f"{'gauntlet of ' + config.gauntlet + ', ' if config.gauntlet else ''}"
+        f"tournament {report.tournament.id}: {len(report.matches)}/{report.scheduled} matches, "
         f"{config.games} games a side, {config.points_to_win} points, seed {config.seed}, "
         f"{'learning' if config.learn else 'frozen'} players",
         caption="rating: Bradley–Terry, Elo scale, mean 0; for/against: points; reward: mean game reward "

@@ -22,8 +22,9 @@ class _Config:
         return cls(**{key: tuple(value) if isinstance(value, list) else value for key, value in data.items()})
 
     def canonical(self) -> dict[str, Any]:
-        """The dict the digest is taken of (subclasses drop what does not change a result)."""
-        return self.to_dict()
+        """The dict the digest is taken of: fields left at None are left out, so a field added later with
+        a None default keeps the digests of the configs stored before it."""
+        return {key: value for key, value in self.to_dict().items() if value is not None}
 
     def digest(self) -> str:
         """Equal digests mean the same run."""
@@ -32,7 +33,8 @@ class _Config:
 
 @dataclass(frozen=True)
 class TournamentConfig(_Config):
-    """A round robin; ``learn`` lets learning players learn within each of their matches."""
+    """A round robin, or with ``gauntlet`` (one of ``players``) a gauntlet: that player against each of the
+    others. ``learn`` lets learning players learn within each of their matches."""
 
     players: tuple[str, ...]
     games: int
@@ -40,10 +42,11 @@ class TournamentConfig(_Config):
     points_to_win: int
     max_steps: int
     learn: bool
+    gauntlet: str | None = None
 
     def canonical(self) -> dict[str, Any]:
         """The players' order changes nothing: every match and its seed depend only on the pairing."""
-        return self.to_dict() | {"players": sorted(self.players)}
+        return super().canonical() | {"players": sorted(self.players)}
 
 
 @dataclass(frozen=True)

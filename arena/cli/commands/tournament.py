@@ -20,6 +20,7 @@ from arena.cli.commands.common import (
     INTERRUPTED_EXIT_CODE,
     check_output,
     console,
+    fail,
     require_positive,
     user_errors,
 )
@@ -28,6 +29,7 @@ from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.executors import make_executor
 from tournaments.competitions.roundrobin import load_report, run_tournament
 from tournaments.competitions.schedule import canonical_players
+from tournaments.reports.tables import standings_table
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
 from tournaments.results.store import StoredTournament
@@ -47,11 +49,15 @@ def _summary(match: MatchRecord) -> tuple[str, str]:
 
 
 class LiveView:
-    """While the tournament runs: matches done/total with an ETA and the latest results, live on a
-    terminal (cleared at the end); one line per finished match elsewhere (a log file, CI)."""
+    """While the tournament runs: matches done/total with an ETA, the latest results and, every
+    ``rating_interval`` finished matches, the standings so far, live on a terminal (cleared at the end);
+    elsewhere (a log file, CI) one line per finished match and one line of standings."""
 
-    def __init__(self, db: Path) -> None:
-        self.db = db
+    def __init__(self, db: Path, rating_interval: int = 0) -> None:
+        self.db, self.rating_interval = db, rating_interval
+        self.tournament: StoredTournament | None = None
+        self.standings: Table | None = None
+        self.played = 0
         self.progress = Progress(
             TextColumn("matches"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TextColumn("ETA"),
             TimeRemainingColumn(), console=console,
@@ -66,7 +72,7 @@ class LiveView:
             table.add_column(column)
         for match in self.latest:
             table.add_row(match.right, match.left, *_summary(match), f"{match.wall_s:.1f}")
-        return Group(self.progress, table)
+        return Group(self.progress, table, *([self.standings] if self.standings is not None else []))
 
     def started(self, tournament: StoredTournament, done: int, total: int) -> None:
         if done:
@@ -74,6 +80,7 @@ class LiveView:
         else:
             message = f"tournament {tournament.id} in {self.db}: {total} match{'es' if total != 1 else ''}"
         console.print(message, soft_wrap=True)
+        self.tournament = tournament
         self.progress.update(self.task, total=total, completed=done)
         if console.is_terminal:
             self.live.start()  # only now: a refused --db prints its one line and nothing else
@@ -81,7 +88,12 @@ class LiveView:
     def finished(self, match: MatchRecord) -> None:
         self.latest.append(match)
         self.progress.advance(self.task)
+        self.played += 1
+        rate = self.rating_interval and self.played % self.rating_interval == 0 and self.tournament is not None
+        report = load_report(self.db, self.tournament.id) if rate and self.tournament is not None else None
         if console.is_terminal:
+            if report is not None:
+                self.standings = standings_table(report)
             self.live.update(self._render())
             return
         task = self.progress.tasks[0]
@@ -92,10 +104,20 @@ class LiveView:
             highlight=False,
             soft_wrap=True,
         )
+        if report is not None:
+            ranking = ", ".join(
+                f"{rank}. {standing.player} {standing.rating.rating:+.0f}"
+                for rank, standing in enumerate(report.standings, start=1)
+            )
+            summary = f"standings after {len(report.matches)}/{report.scheduled} matches: {ranking}"
+            console.print(summary, soft_wrap=True, highlight=False, markup=False)
 
 
 def tournament(
     agents: Annotated[str, typer.Option(help="Comma-separated player specs, e.g. 'mprl,dqn@runs/dqn.pt,tracker,cpu'.")],
+    gauntlet: Annotated[
+        str | None, typer.Option(help="A gauntlet: this player against each of --agents (no other pairs).")
+    ] = None,
     db: Annotated[
         Path, typer.Option(help="SQLite results file: created, or resumed if it holds this tournament's config.")
     ] = DEFAULT_RESULTS,
@@ -112,6 +134,9 @@ def tournament(
     new: Annotated[
         bool, typer.Option(help="Play this config again as a new tournament in --db; earlier ones are kept.")
     ] = False,
+    rating_interval: Annotated[
+        int, typer.Option(help="Show the standings so far every N finished matches (0: only at the end).")
+    ] = 5,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the whole report as JSON here.")] = None,
     csv_path: Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--csv files.")] = False,
@@ -128,16 +153,19 @@ def tournament(
     (`arena results --tournament N` shows any of them). Exits with 1, naming them, if any match failed.
 
     Examples: arena tournament --agents mprl,mpc,ql
+              arena tournament --gauntlet mprl --agents mpc,ql,dqn,cpu
               arena tournament --agents mprl,dqn@runs/dqn.pt,tracker,cpu --games 5 --db league.db
     """
     require_positive(games=games, workers=workers, points=points, max_steps=max_steps)
+    if rating_interval < 0:
+        fail(f"--rating-interval must be 0 (only at the end) or more, got {rating_interval}")
     check_output(json_path, overwrite)
     check_output(csv_path, overwrite)
     with user_errors():
-        players = canonical_players(split_specs(agents))
+        players = canonical_players(([gauntlet] if gauntlet is not None else []) + split_specs(agents))
         executor = make_executor(backend, workers, address)
-        config = TournamentConfig(players, games, seed, points, max_steps, learn)
-        view = LiveView(db)
+        config = TournamentConfig(players, games, seed, points, max_steps, learn, players[0] if gauntlet else None)
+        view = LiveView(db, rating_interval)
         try:
             stored = run_tournament(db, config, executor, new, on_start=view.started, on_match=view.finished)
         except KeyboardInterrupt:
