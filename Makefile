@@ -29,6 +29,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/mpc_latency.py
 	$(PY) benchmarks/pendulum_speed.py
 	$(PY) benchmarks/tournament_scaling.py
+	$(PY) benchmarks/dqn_throughput.py
 
 container-smoke:
 	PYTHON=$(PYTHON) scripts/container-smoke.sh

@@ -20,6 +20,9 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from arena.core.errors import UserError
+from arena.core.files import write_text
+
+AGENT_FORMAT, AGENT_VERSION = "mprl-arena-agent", 1  # the JSON checkpoint of Agent.save
 
 
 class CheckpointError(UserError, ValueError):
@@ -44,6 +47,7 @@ class Agent(ABC):
     name: ClassVar[str]
     worlds: ClassVar[tuple[str, ...]] = ("pong",)  # the worlds it plays (arena.worlds.WORLDS)
     learns: ClassVar[bool] = False  # whether learn() changes anything
+    takes_checkpoint: ClassVar[bool] = True  # whether NAME@FILE means anything (not for the emulator's CPU)
     # what `arena train` learns over when no budget is given (episodes or steps, and eval_every in env steps)
     training_defaults: ClassVar[dict[str, int]] = {"episodes": 50}
 
@@ -72,21 +76,30 @@ class Agent(ABC):
         """Inverse of :meth:`state_dict`."""
 
     def save(self, path: str | Path) -> None:
-        """Write a checkpoint: the agent's name and its :meth:`state_dict`, as JSON."""
-        payload = {"format": "mprl-arena-agent", "version": 1, "agent": self.name, "state": self.state_dict()}
-        Path(path).write_text(json.dumps(payload))
+        """Write a checkpoint: the agent's name and its :meth:`state_dict`, as JSON, atomically (a kill
+        mid-save leaves the previous checkpoint, never a truncated one)."""
+        payload = {"format": AGENT_FORMAT, "version": AGENT_VERSION, "agent": self.name, "state": self.state_dict()}
+        write_text(path, json.dumps(payload))
 
     def load(self, path: str | Path) -> None:
         """Read a checkpoint written by :meth:`save`; raises :class:`CheckpointError` if it does not fit."""
         try:
             payload = json.loads(Path(path).read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
             raise CheckpointError(f"cannot read checkpoint {path}: {error}") from error
-        if not isinstance(payload, dict) or payload.get("format") != "mprl-arena-agent":
+        if not isinstance(payload, dict) or payload.get("format") != AGENT_FORMAT:
             raise CheckpointError(f"{path} is not an MPRL Arena agent checkpoint")
+        if payload.get("version") != AGENT_VERSION:
+            raise CheckpointError(f"{path} has agent checkpoint version {payload.get('version')!r}, expected 1")
         if payload.get("agent") != self.name:
             raise CheckpointError(f"{path} holds a {payload.get('agent')!r} agent, not {self.name!r}")
-        self.load_state_dict(payload.get("state", {}))
+        state = payload.get("state", {})
+        if not isinstance(state, dict):
+            raise CheckpointError(f"{path} is corrupt: its state is a {type(state).__name__}, not an object")
+        try:
+            self.load_state_dict(state)
+        except (KeyError, TypeError, ValueError) as error:  # a state of the right shape, wrong content
+            raise CheckpointError(f"{path} does not fit a {self.name} agent: {error}") from error
 
 
 class Task:

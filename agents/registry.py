@@ -175,16 +175,52 @@ def entries(world: str = "pong") -> list[AgentEntry]:
     return [entry(name, world) for name in names(world)]
 
 
+def _params(found: AgentEntry, parsed: AgentSpec) -> dict[str, Any]:
+    """The spec's parameters, with what ``@fresh`` means for this player (``pretrained=false`` where the
+    bare name would start from a shipped checkpoint); a checkpoint for a player that takes none is refused."""
+    if parsed.checkpoint and not found.cls.takes_checkpoint:
+        raise SpecError(f"{parsed.name} takes no checkpoint (got @{parsed.checkpoint}): {found.summary}")
+    params = dict(parsed.params)
+    if parsed.checkpoint == FRESH and any(p.name == "pretrained" for p in found.parameters):
+        params.setdefault("pretrained", False)
+    return params
+
+
+def canonical(spec: str | AgentSpec, world: str = "pong") -> str:
+    """The one spelling of the player a spec names in ``world``, for comparing, storing and showing specs:
+    every value converted to its parameter's type and written one way (``deadzone=3.0`` is written
+    ``deadzone=3``, ``lr=1e-5`` ``lr=1e-05``), the parameters left at their default dropped, the rest
+    sorted, and ``@fresh`` written as what it means (``dqn(pretrained=false)``; nothing for a player that
+    starts untrained anyway). So ``tracker(deadzone=2)``, ``tracker( deadzone=2.0 )`` and ``tracker`` are
+    one player. A checkpoint path is kept as written. Refuses what :func:`create` refuses of the spec
+    itself (an unknown name or parameter, a bad value), without building the player or reading its
+    checkpoint."""
+    parsed = parse_spec(spec) if isinstance(spec, str) else spec
+    found = entry(parsed.name, world)
+    by_name = {parameter.name: parameter for parameter in found.parameters}
+    params = {}
+    for key, value in _params(found, parsed).items():
+        if key not in by_name:
+            known = ", ".join(by_name) or "none"
+            raise SpecError(f"agent {found.name!r} has no parameter {key!r} (parameters: {known})")
+        checked = by_name[key].check(found.name, value)
+        default = by_name[key].default
+        if type(checked) is type(default) and checked == default:
+            continue
+        if isinstance(checked, float) and checked.is_integer() and abs(checked) < 2**53:
+            checked = int(checked)  # written 6, as typed most often (h_y=6); -0.0 is 0
+        params[key] = checked
+    checkpoint = None if parsed.checkpoint == FRESH else parsed.checkpoint
+    return str(AgentSpec(parsed.name, params, checkpoint))
+
+
 def create(spec: str | AgentSpec, world: str = "pong") -> Agent:
     """Build the agent a spec names in ``world``, every parameter checked first, with its checkpoint
     loaded if the spec gives one; ``NAME@fresh`` is the untrained player (``pretrained=false`` for a
     player that would otherwise start from a shipped checkpoint)."""
     parsed = parse_spec(spec) if isinstance(spec, str) else spec
     found = entry(parsed.name, world)
-    params = dict(parsed.params)
-    if parsed.checkpoint == FRESH and any(p.name == "pretrained" for p in found.parameters):
-        params.setdefault("pretrained", False)
-    agent = found.build(params)
+    agent = found.build(_params(found, parsed))
     if parsed.checkpoint and parsed.checkpoint != FRESH:
         agent.load(parsed.checkpoint)
     return agent

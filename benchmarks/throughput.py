@@ -125,6 +125,8 @@ def main() -> None:
         print(f"{name:>22}: {wall:7.0f} agent steps/s wall, {cpu:7.0f} per CPU second ({FRAME_SKIP} frames each)")
     wall_ratio, cpu_ratio = (best["arena"][i] / best["raw ALE"][i] for i in range(2))
     print(f"{'arena / raw ALE':>22}: {wall_ratio:.3f} wall, {cpu_ratio:.3f} CPU time  (target >= 0.90)")
+    wall_us, cpu_us = (1e6 / best["arena"][i] - 1e6 / best["raw ALE"][i] for i in range(2))
+    print(f"{'arena overhead':>22}: {wall_us:7.1f} µs wall, {cpu_us:7.1f} µs CPU time per agent step")
 
 
 if __name__ == "__main__":

@@ -68,7 +68,7 @@ def finished(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_a_batch_writes_the_store_json_plots_and_report(finished: Path) -> None:
     assert sorted(p.name for p in finished.iterdir() if not p.name.startswith("results.sqlite-")) == [
-        "batch.toml", "plots", "rematch.json", "report.html", "results.sqlite", "scripted.json",
+        ".arena-batch", "batch.toml", "plots", "rematch.json", "report.html", "results.sqlite", "scripted.json",
         "tracker-vs-random.json",
     ]  # fmt: skip
     assert sorted(p.name for p in (finished / "plots").iterdir()) == [

@@ -87,7 +87,7 @@ def test_arena_pendulum_prints_the_table_and_writes_json_and_plots(tmp_path):
         (["--agents", "mprl,tracker"], "unknown pendulum agent 'tracker'"),
         (["--agents", "ql(alpha=2)"], "alpha"),
         (["--episodes", "0"], "--episodes must be at least 1"),
-        (["--plots", "/nonexistent/dir"], "not a directory"),
+        (["--plots", "/dev/null"], "not a directory"),  # a new folder is made; a file is refused
         (["--agents", "ql,ql"], "distinct"),
     ],
 )

@@ -13,10 +13,14 @@ from pathlib import Path
 from tournaments.competitions.executors import LocalExecutor
 from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import schedule
+from tournaments.play.openings import TOURNAMENT
 from tournaments.results.configs import TournamentConfig
 
 PLAYERS = ("random", "tracker", "cpu")
-CONFIG = TournamentConfig(PLAYERS, games=1, seed=7, points_to_win=2, max_steps=20_000, learn=False)
+# what the command below plays: its default openings, no sticky actions
+CONFIG = TournamentConfig(
+    PLAYERS, games=1, seed=7, points_to_win=2, max_steps=20_000, learn=False, openings=TOURNAMENT, sticky=0.0
+)
 COMMAND = [sys.executable, "-m", "arena.cli.app", "tournament", "--agents", ",".join(PLAYERS), "--games", "1",
            "--seed", "7", "--points", "2", "--workers", "2"]  # fmt: skip
 ROOT = Path(__file__).resolve().parents[1]

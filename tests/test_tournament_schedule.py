@@ -66,7 +66,7 @@ def test_config_digest_is_stable_and_sees_every_field():
 
 
 def test_players_are_canonical_and_checked():
-    assert canonical_players(["tracker( deadzone = 4.0 )", "cpu"]) == ("tracker(deadzone=4.0)", "cpu")
+    assert canonical_players(["tracker( deadzone = 4.0 )", "cpu"]) == ("tracker(deadzone=4)", "cpu")
     with pytest.raises(PlayerListError, match="at least two"):
         canonical_players(["tracker"])
     with pytest.raises(PlayerListError, match="more than once"):

@@ -16,6 +16,7 @@ import torch
 
 from agents.base import CheckpointError
 from arena import __version__
+from arena.core.files import atomic_writer
 
 CHECKPOINT_FORMAT = "mprl-arena-dqn"
 CHECKPOINT_VERSION = 1
@@ -38,18 +39,17 @@ def describe(config: object) -> str:
 
 def save_checkpoint(path: str | Path, config: dict[str, Any], q_network: dict[str, Any], steps: int) -> None:
     """Write Q-network weights (a :class:`~torchrl.modules.QValueActor` state dict) with their config and
-    the version."""
-    torch.save(
-        {
-            "format": CHECKPOINT_FORMAT,
-            "version": CHECKPOINT_VERSION,
-            "arena_version": __version__,
-            "config": config,
-            "steps": steps,
-            "q_network": {key: value.detach().cpu() for key, value in q_network.items()},
-        },
-        path,
-    )
+    the version, atomically (a kill mid-save leaves the previous checkpoint, never a truncated one)."""
+    payload = {
+        "format": CHECKPOINT_FORMAT,
+        "version": CHECKPOINT_VERSION,
+        "arena_version": __version__,
+        "config": config,
+        "steps": steps,
+        "q_network": {key: value.detach().cpu() for key, value in q_network.items()},
+    }
+    with atomic_writer(path) as file:
+        torch.save(payload, file)
 
 
 def read_checkpoint(path: str | Path, device: torch.device) -> dict[str, Any]:
@@ -67,7 +67,23 @@ def read_checkpoint(path: str | Path, device: torch.device) -> dict[str, Any]:
         raise CheckpointError(
             f"{path} has dqn checkpoint version {payload.get('version')}, expected {CHECKPOINT_VERSION}"
         )
-    if not isinstance(payload.get("config"), dict):
-        raise CheckpointError(f"{path} is corrupt: its config is not a dict")
+    _check_contents(path, payload)
     payload["config"] = {"world": "pong"} | payload["config"]
     return payload
+
+
+def _check_contents(path: str | Path, payload: dict[str, Any]) -> None:
+    """Refuse a payload of the right format whose parts are not what :func:`save_checkpoint` writes
+    (:class:`CheckpointError`), so that a forged or damaged file fails when it is opened."""
+    config, weights, steps = payload.get("config"), payload.get("q_network"), payload.get("steps", 0)
+    if not isinstance(config, dict) or not all(isinstance(key, str) for key in config):
+        raise CheckpointError(f"{path} is corrupt: its config is not a dict")
+    if not isinstance(weights, dict) or not weights:
+        raise CheckpointError(f"{path} is corrupt: its q_network is a {type(weights).__name__}, not a state dict")
+    for key, value in weights.items():
+        if not isinstance(key, str) or not isinstance(value, torch.Tensor):
+            raise CheckpointError(f"{path} is corrupt: q_network entry {key!r} is not a tensor")
+        if value.is_floating_point() and not bool(torch.isfinite(value).all()):
+            raise CheckpointError(f"{path} is corrupt: q_network entry {key!r} holds NaN or infinite weights")
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+        raise CheckpointError(f"{path} is corrupt: steps={steps!r} is not a non-negative int")

@@ -14,7 +14,8 @@ features or pixels; the pendulum: :class:`~agents.tasks.pendulum.PendulumInput`,
 over the 5 speed levels); the hyper-parameters are one :class:`~agents.dqn.config.DQNConfig`.
 
 The agent learns inside the arena's own game loops (Pong's match loop and the pendulum league call
-:meth:`DQNPlayer.act` and :meth:`DQNPlayer.learn` every step), so it trains and plays against anything —
+:meth:`DQNPlayer.act` and :meth:`DQNPlayer.learn` every step; the trainer's batched loop plays many games
+at once through :meth:`DQNPlayer.batch`), so it trains and plays against anything —
 the Atari CPU, the tracker, another learner, either side of the two-player arena — with the egocentric
 observation every player gets. A TorchRL collector and env wrapper are not used for that reason: the
 collector would own the env loop, which here belongs to the arena (two players sharing one emulator
@@ -40,6 +41,7 @@ from torchrl.modules import EGreedyModule, QValueActor
 from torchrl.objectives import DQNLoss, SoftUpdate, ValueEstimators
 
 from agents.base import CheckpointError, Task, TaskPlayer, Transition
+from agents.dqn.batch import DQNGames
 from agents.dqn.checkpoint import describe, read_checkpoint, save_checkpoint, shipped_checkpoint
 from agents.dqn.config import DQNConfig
 from agents.dqn.network import default_device, q_network
@@ -140,6 +142,11 @@ class DQNPlayer(TaskPlayer):
         with torch.no_grad():
             step = TensorDict({"observation": state[None]}, batch_size=[1], device=self.device)
             return int((self.explore if self.training else self.actor)(step)["action"][0])
+
+    def batch(self, envs: int) -> DQNGames:
+        """This player in ``envs`` games at once: one forward pass acts in all of them (see
+        :mod:`agents.dqn.batch`)."""
+        return DQNGames(self, envs)
 
     def greedy_actions(self, states: torch.Tensor) -> torch.Tensor:
         """Argmax-Q actions for a batch of network inputs."""

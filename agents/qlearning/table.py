@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import json
 import sys
+import zipfile
+import zlib
 from collections.abc import Collection
 from pathlib import Path
 from typing import Any
@@ -21,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import CheckpointError
+from arena.core.files import atomic_writer
 
 State = tuple[int, ...]
 FORMAT, VERSION = "mprl-arena-qtable", 1
@@ -91,7 +94,9 @@ class QTable:
     def save(self, path: str | Path, flagged: Collection[State] = (), **header: Any) -> None:
         """Write the table in the format of the module docstring; ``header`` adds fields (e.g. agent), and
         ``flagged`` marks states of the table that the caller keeps a set of (MPRL: the shaped ones)."""
-        states = np.array(self.states(), dtype=np.int64).reshape(len(self._rows), -1)
+        states = np.zeros((0, 0), np.int64)  # an empty table has no state dimension to reshape to
+        if self._rows:
+            states = np.array(self.states(), dtype=np.int64).reshape(len(self._rows), -1)
         flags = np.array(sorted(self._rows[state] for state in flagged), dtype=np.int64)
         meta = {
             "format": FORMAT,
@@ -101,7 +106,7 @@ class QTable:
             "alpha": self.alpha,
             "gamma": self.gamma,
         }
-        with open(path, "wb") as file:  # a file object: np.savez would otherwise append ".npz"
+        with atomic_writer(path) as file:  # a file object: np.savez would otherwise append ".npz"
             np.savez_compressed(
                 file,
                 header=json.dumps(meta | header),
@@ -120,20 +125,54 @@ class QTable:
                 header = json.loads(str(data["header"]))
                 states, values = data["states"], data["values"]
                 flags = data["flagged"] if "flagged" in data.files else np.zeros(0, np.int64)  # older files: none
-        except (OSError, KeyError, ValueError) as error:
-            raise CheckpointError(f"cannot read Q-table {path}: {error}") from error
-        if header.get("format") != FORMAT:
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as error:
+            # a truncated or byte-flipped file fails in zipfile (BadZipFile, EOFError) or zlib
+            raise CheckpointError(f"cannot read Q-table {path}: corrupt or not a Q-table ({error})") from error
+        if not isinstance(header, dict) or header.get("format") != FORMAT:
             raise CheckpointError(f"{path} is not an MPRL Arena Q-table")
         if header.get("version") != VERSION:
             raise CheckpointError(f"{path} has Q-table format version {header.get('version')}, expected {VERSION}")
         for key, value in expected.items():
             if header.get(key) != value:
                 raise CheckpointError(f"{path} was saved with {key}={header.get(key)!r}, expected {value!r}")
-        if values.shape != (len(states), header["n_actions"]):
-            raise CheckpointError(f"{path} is corrupt: {len(states)} states but values of shape {values.shape}")
-        if flags.size and (flags.min() < 0 or flags.max() >= len(states)):
-            raise CheckpointError(f"{path} is corrupt: flagged rows outside its {len(states)} states")
+        _check_contents(path, header, states, values, flags)
         table = cls(header["n_actions"], header["alpha"], header["gamma"])
         for state, row in zip(map(tuple, states.tolist()), values, strict=True):
-            table._values[table._row(state)] = row
+            index = table._row(state)  # first: it may grow the value array, which the assignment must see
+            table._values[index] = row
         return table, header, {tuple(states[row].tolist()) for row in flags.tolist()}
+
+
+def _check_contents(path: str | Path, header: dict[str, Any], states: Any, values: Any, flags: Any) -> None:
+    """Refuse a Q-table whose header or arrays do not describe a table (:class:`CheckpointError`): a forged
+    or corrupted file must fail when it is opened, not in the middle of a game."""
+
+    def corrupt(problem: str) -> CheckpointError:
+        return CheckpointError(f"{path} is corrupt: {problem}")
+
+    def is_int(value: Any) -> bool:
+        return isinstance(value, int) and not isinstance(value, bool)
+
+    n_actions, state_dim = header.get("n_actions"), header.get("state_dim")
+    if not is_int(n_actions) or n_actions < 1:
+        raise corrupt(f"n_actions={n_actions!r} is not a positive int")
+    if not is_int(state_dim) or state_dim < 0:
+        raise corrupt(f"state_dim={state_dim!r} is not a non-negative int")
+    for key in ("alpha", "gamma"):
+        value = header.get(key)
+        if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value <= 1:
+            raise corrupt(f"{key}={value!r} is not a number in [0, 1]")
+    arrays = {"states": (states, np.integer, 2), "values": (values, np.floating, 2), "flagged": (flags, np.integer, 1)}
+    for name, (array, kind, dimensions) in arrays.items():
+        if not isinstance(array, np.ndarray) or not np.issubdtype(array.dtype, kind) or array.ndim != dimensions:
+            raise corrupt(f"its {name} are not a {dimensions}-D array of {kind.__name__}s")
+    if len(states) and states.shape[1] != state_dim:
+        raise corrupt(f"its states have {states.shape[1]} dimensions, the header says {state_dim}")
+    if values.shape != (len(states), n_actions):
+        raise corrupt(f"{len(states)} states but values of shape {values.shape}")
+    if not np.isfinite(values).all():
+        raise corrupt("some Q-values are NaN or infinite")
+    if len({tuple(row) for row in states.tolist()}) != len(states):
+        raise corrupt("a state appears twice")
+    if flags.size and (flags.min() < 0 or flags.max() >= len(states)):
+        raise corrupt(f"flagged rows outside its {len(states)} states")

@@ -4,14 +4,18 @@
 from __future__ import annotations
 
 import logging
+from typing import Annotated
 
 import typer
 
+from arena import __version__
 from arena.cli.commands.agents import agents
 from arena.cli.commands.batch import batch
+from arena.cli.commands.common import console, one_line_errors
 from arena.cli.commands.experiment import experiment
 from arena.cli.commands.pendulum import pendulum
 from arena.cli.commands.play import play
+from arena.cli.commands.replay import replay_command
 from arena.cli.commands.results import results
 from arena.cli.commands.tournament import tournament
 from arena.cli.commands.train import train_command
@@ -26,14 +30,36 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"arena {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+) -> None:
+    """MPRL Arena: MPC-augmented Q-learning and friends playing Atari Pong and balancing a pendulum."""
+    console.stderr = False  # status lines go to stdout unless this command sends an output there (--json -)
+
+
 app.command()(play)
 app.command()(agents)
 app.command()(tournament)
 app.command()(results)
+app.command("replay")(replay_command)
 app.command()(batch)
 app.command()(pendulum)
 app.command("train")(train_command)
 app.command()(experiment)
+
+for _registered in app.registered_commands:  # every command, whatever it forgets to catch: one line, exit 2
+    _registered.callback = one_line_errors(_registered.callback)
 
 if __name__ == "__main__":
     app()

@@ -1,34 +1,164 @@
-"""Result files written atomically: a reader never sees half a file, and a crash never leaves one."""
+"""Every file the project writes is written atomically: a reader never sees half a file, and a crash never
+leaves one.
+
+The one mechanism is :func:`atomic_writer`: the data goes to a temporary file beside the target (named
+``.NAME.RANDOM.partial`` plus the target's suffix, so that writers that pick a format by the suffix, as
+OpenCV's video writer does, still can), which is flushed to disk (``fsync``) and then renamed over the
+target, so the target is at every moment absent, the old file or the complete new one, even after a
+``SIGKILL`` or a power cut. On any failure the temporary file is removed; a full disk is one
+:class:`OutputError` line ("disk full writing X"), never a traceback. Only a regular file (or nothing)
+is ever replaced: a device node, a FIFO or a directory at the target is refused, so that
+``--json /dev/full --overwrite`` run as root cannot replace the device. A symlink is followed: the file it
+points to is replaced and the link kept.
+
+Only ``SIGKILL`` (or a crash) can leave a temporary file behind; :func:`remove_partials` clears those of a
+folder when a run takes it up again.
+"""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
+import stat
 import sys
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from arena import __version__
+from arena.core.errors import UserError
+
+PARTIAL = ".partial"  # in the name of every temporary file of atomic_writer, and of nothing else
+_FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
 
 
-def write_bytes(path: Path, data: bytes) -> None:
-    """Write a file atomically: a temporary file beside it, renamed into place, with the permissions
-    a plain new file gets (the temporary file's own are private)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    with tempfile.NamedTemporaryFile("wb", dir=path.parent, prefix=f".{path.name}.", delete=False) as tmp:
-        tmp.write(data)
-    os.chmod(tmp.name, 0o666 & ~umask)
-    os.replace(tmp.name, path)
+class OutputError(UserError):
+    """An output file that cannot be written: a full disk, a folder without write permission, or a target
+    that is not a regular file."""
 
 
-def write_text(path: Path, text: str) -> None:
-    """Write a UTF-8 text file atomically (:func:`write_bytes`)."""
+def target_of(path: str | Path) -> Path:
+    """The file a write to ``path`` replaces: ``path`` itself, or the end of the symlink chain it starts."""
+    path = Path(path)
+    return Path(os.path.realpath(path)) if path.is_symlink() else path
+
+
+def check_replaceable(path: str | Path) -> None:
+    """Refuse a target that exists and is not a regular file (a device, a FIFO, a socket, a directory)."""
+    target = target_of(path)
+    try:
+        mode = target.stat().st_mode
+    except FileNotFoundError:
+        return
+    except OSError as error:
+        raise OutputError(f"cannot write {path}: {error.strerror}") from None
+    if stat.S_ISDIR(mode):
+        raise OutputError(f"{path} is a directory, not a file")
+    if not stat.S_ISREG(mode):
+        raise OutputError(f"{path} is not a regular file (a device, FIFO or socket); refusing to replace it")
+
+
+def _failure(path: Path, error: OSError) -> OutputError:
+    if error.errno in _FULL:
+        return OutputError(f"disk full writing {path}; the earlier file, if any, is unchanged")
+    return OutputError(f"cannot write {path}: {error.strerror or error}")
+
+
+def _fsync_folder(folder: Path) -> None:
+    """Make the rename itself durable (a no-op where folders cannot be opened, e.g. Windows)."""
+    try:
+        descriptor = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(descriptor)
+    except OSError:
+        pass  # some filesystems refuse fsync on a folder; the rename is still atomic
+    finally:
+        os.close(descriptor)
+
+
+@contextmanager
+def temporary_beside(path: str | Path) -> Iterator[Path]:
+    """A new empty temporary file beside ``path``'s target, for writers that need a path of their own
+    (OpenCV); it is removed unless the block renamed it (:func:`commit`)."""
+    target = target_of(path)
+    check_replaceable(target)
+    try:
+        descriptor, name = tempfile.mkstemp(
+            dir=target.parent, prefix=f".{target.name}.", suffix=PARTIAL + target.suffix
+        )
+    except OSError as error:
+        raise _failure(Path(path), error) from None
+    os.close(descriptor)
+    temporary = Path(name)
+    try:
+        yield temporary
+    finally:
+        temporary.unlink(missing_ok=True)
+
+
+def commit(temporary: Path, path: str | Path) -> None:
+    """Flush ``temporary`` to disk, give it the permissions a plain new file gets (the temporary file's own
+    are private) and rename it over ``path``'s target."""
+    target = target_of(path)
+    try:
+        with open(temporary, "rb+") as file:
+            os.fsync(file.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)
+        check_replaceable(target)  # again: something may have appeared there while the data was written
+        os.replace(temporary, target)
+    except OSError as error:
+        raise _failure(Path(path), error) from None
+    _fsync_folder(target.parent)
+
+
+@contextmanager
+def atomic_writer(path: str | Path) -> Iterator[IO[bytes]]:
+    """A binary file to write ``path``'s new content into; it replaces ``path`` when the block ends without
+    an exception, and nothing changes otherwise (see the module docstring)."""
+    with temporary_beside(path) as temporary:
+        try:
+            with open(temporary, "wb") as file:
+                yield file
+        except OSError as error:
+            raise _failure(Path(path), error) from None
+        commit(temporary, path)
+
+
+def write_bytes(path: str | Path, data: bytes) -> None:
+    """Write a file atomically (:func:`atomic_writer`)."""
+    with atomic_writer(path) as file:
+        file.write(data)
+
+
+def write_text(path: str | Path, text: str) -> None:
+    """Write a UTF-8 text file atomically (:func:`atomic_writer`)."""
     write_bytes(path, text.encode())
 
 
-def write_json(path: Path, payload: dict[str, Any]) -> None:
-    """Write JSON atomically, with the command line and version."""
-    document = {"arena_version": __version__, "command": sys.argv, **payload}
-    write_text(path, json.dumps(document, indent=2))
+def json_document(payload: dict[str, Any]) -> str:
+    """The JSON the project writes: the payload with the command line and version."""
+    return json.dumps({"arena_version": __version__, "command": sys.argv, **payload}, indent=2)
+
+
+def write_json(path: str | Path, payload: dict[str, Any]) -> None:
+    """Write JSON atomically, with the command line and version (:func:`json_document`)."""
+    write_text(path, json_document(payload))
+
+
+def remove_partials(folder: str | Path) -> list[Path]:
+    """Remove the temporary files that killed writers left in ``folder`` and below (nothing else carries
+    :data:`PARTIAL` in its name); returns them. Only for a folder one run owns (a batch's output), since a
+    concurrent writer's temporary file would go too."""
+    removed = []
+    for path in Path(folder).rglob(f".*{PARTIAL}*"):
+        if path.is_file() and not path.is_symlink():
+            path.unlink(missing_ok=True)
+            removed.append(path)
+    return removed

@@ -44,6 +44,8 @@ from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEP
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.schedule import canonical_players
 from tournaments.play.envs import is_cpu
+from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
+from tournaments.play.openings import OpeningBook
 
 JOB_KINDS = ("pendulum", "play", "tournament")
 JOB_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # a job's name is also the stem of its JSON file
@@ -74,12 +76,22 @@ class _Named(_Strict):
     name: Annotated[str, Field(pattern=JOB_NAME_PATTERN)]
 
 
+def check_openings(text: str) -> str:
+    """An openings option as ``arena tournament --openings`` takes it (tournaments.play.openings)."""
+    try:
+        return str(OpeningBook.parse(text))
+    except UserError as error:
+        raise ValueError(str(error).replace("--openings", "openings")) from None
+
+
 class _Job(_Named):
     games: Annotated[int, Field(ge=1)] = 1
     seed: int = 0
     points: Annotated[int, Field(ge=1)] = 21
     max_steps: Annotated[int, Field(ge=1)] = DEFAULT_MAX_STEPS
     learn: bool = False
+    openings: Annotated[str, AfterValidator(check_openings)] = TOURNAMENT_OPENINGS
+    sticky: Annotated[float, Field(ge=0, lt=1)] = 0.0
 
 
 class PlayJob(_Job):

@@ -2,6 +2,8 @@
 
 The output folder::
 
+    OUT/.arena-batch      the marker that claims the folder: a batch writes only into a new or empty folder,
+                          or one with this marker
     OUT/batch.toml        the config that filled the folder; a rerun with other jobs is refused
     OUT/results.sqlite    the results store (tournaments.results.store): every tournament job's matches, every league
     OUT/JOB.json          each job's results: a tournament's report, a play job's match, a league
@@ -23,9 +25,9 @@ from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 
-from agents.spec import parse_spec
+from agents import registry
 from arena.core.errors import UserError
-from arena.core.files import write_bytes, write_json, write_text
+from arena.core.files import PARTIAL, remove_partials, write_bytes, write_json, write_text
 from tournaments.batch.config import BatchConfig, PendulumJob, PlayJob, TournamentJob, parse_config
 from tournaments.competitions.executors import Executor, make_executor
 from tournaments.competitions.league import league_config, run_league
@@ -35,12 +37,21 @@ from tournaments.play.match import GameResult, MatchResult
 from tournaments.reports.figures.league import write_plots
 from tournaments.reports.figures.tournament import game_rewards_figure, head_to_head_figure, ratings_figure
 from tournaments.reports.html import Plot, Section, write_report
-from tournaments.reports.tables import head_to_head_table, league_table, report_to_dict, results_table, standings_table
+from tournaments.reports.tables import (
+    head_to_head_table,
+    league_table,
+    report_to_dict,
+    results_table,
+    standings_table,
+    stats_table,
+)
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
 from tournaments.results.store import ResultStore, StoredTournament
 
 CONFIG_COPY = "batch.toml"
+MARKER = ".arena-batch"  # claims a folder for batch results: a batch writes only into a folder with one
+MARKER_TEXT = "This folder holds the results of `arena batch`; its config is batch.toml.\n"
 STORE = "results.sqlite"
 REPORT = "report.html"
 PLOTS = "plots"
@@ -58,22 +69,47 @@ class BatchOutputError(UserError):
 
 
 def prepare_output(out: Path, config: BatchConfig, config_text: str) -> None:
-    """Create ``out`` (or check that it holds this config's results) and keep a copy of the config."""
-    copy = out / CONFIG_COPY
+    """Claim ``out`` for this batch (or check that it holds this config's results) and keep a copy of the
+    config. A folder is a batch's when it holds the marker file (:data:`MARKER`); an existing folder without
+    one is taken only if it is empty (or it is a batch folder of an older version: the config copy and
+    results beside it), so that a batch never writes over files it did not make. Temporary files that a
+    killed run left (:func:`arena.core.files.remove_partials`) are cleared."""
+    copy, marker = out / CONFIG_COPY, out / MARKER
     if out.exists() and not out.is_dir():
         raise BatchOutputError(f"{out} is a file, not an output folder")
+    others = out.is_dir() and any(PARTIAL not in path.name for path in out.iterdir())  # a kill's leftovers: ours
+    if others and not marker.is_file() and not _older_batch_folder(out, config):
+        raise BatchOutputError(
+            f"{out} is not empty and holds no batch results (no {MARKER}); use a new or empty --out folder"
+        )
     if copy.is_file():
-        previous = parse_config(tomllib.loads(copy.read_text()), str(copy))
+        try:
+            previous = parse_config(tomllib.loads(copy.read_text()), str(copy))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+            raise BatchOutputError(f"cannot read {copy}, the config of the results in {out}: {error}") from None
         if previous.jobs != config.jobs:
             raise BatchOutputError(
                 f"{out} holds the results of other jobs (see {copy}); use another --out, or rerun that config"
             )
     try:
-        (out / PLOTS).mkdir(parents=True, exist_ok=True)
+        out.mkdir(parents=True, exist_ok=True)
+        if not marker.is_file():
+            write_text(marker, MARKER_TEXT)
+        remove_partials(out)
+        (out / PLOTS).mkdir(exist_ok=True)
         if not copy.is_file():
             write_text(copy, config_text)
     except OSError as error:
         raise BatchOutputError(f"cannot write to {out}: {error.strerror}") from None
+
+
+def _older_batch_folder(out: Path, config: BatchConfig) -> bool:
+    """Whether ``out`` was filled by a batch before folders were marked: the config copy and, beside it,
+    the results store, the report or a job's JSON."""
+    if not (out / CONFIG_COPY).is_file():
+        return False
+    results = [STORE, REPORT, *(f"{job.name}.json" for job in config.jobs)]
+    return any((out / name).is_file() for name in results)
 
 
 def _write_plot(out: Path, name: str, plot: Plot) -> Plot:
@@ -95,16 +131,18 @@ def _failure(record: MatchRecord) -> str:
 def run_tournament_job(job: TournamentJob, out: Path, executor: Executor, say: Say) -> tuple[Section, int]:
     """A round robin in the batch's store: resumed if the store has this tournament, started if not."""
     db = out / STORE
-    config = TournamentConfig(canonical_players(job.players), job.games, job.seed, job.points, job.max_steps, job.learn)
-    with ResultStore(db) as store:  # several tournaments share the file: resume this one, start it if absent
-        known = any(stored.config_hash == config.digest() for stored in store.tournaments())
+    config = TournamentConfig(
+        canonical_players(job.players), job.games, job.seed, job.points, job.max_steps, job.learn, None, job.openings,
+        job.sticky,
+    )  # fmt: skip
 
     def started(tournament: StoredTournament, done: int, total: int) -> None:
         state = f"resumed: {done} of {total} matches already in {STORE}" if done else f"{total} matches"
         say(f"{job.name}: tournament {tournament.id}, {state}")
 
+    # several tournaments share the file: this one is resumed if the file has it, started if not
     tournament = run_tournament(
-        db, config, executor, new=not known, on_start=started, on_match=lambda r: say(f"{job.name}: {_match_line(r)}")
+        db, config, executor, on_start=started, on_match=lambda r: say(f"{job.name}: {_match_line(r)}")
     )
     report = load_report(db, tournament.id)
     write_json(out / f"{job.name}.json", {"job": job.model_dump()} | report_to_dict(report))
@@ -113,27 +151,34 @@ def run_tournament_job(job: TournamentJob, out: Path, executor: Executor, say: S
         _write_plot(out, f"{job.name}-head-to-head.png", Plot("head to head", head_to_head_figure(report))),
     ]
     errors = [_failure(match) for match in report.failed]
-    tables = [standings_table(report), head_to_head_table(report)]
+    per_game = stats_table(report)
+    tables = [standings_table(report), *([per_game] if per_game is not None else []), head_to_head_table(report)]
     notes = [f"results: {STORE}, tournament {tournament.id}; {job.name}.json"]
     return Section(f"{job.name}: tournament", tables, plots, notes, errors), len(errors)
 
 
 def _read_match(path: Path) -> MatchResult:
-    match = json.loads(path.read_text())["match"]
-    games = [GameResult(g["points"], g["steps"], g["truncated"], g["wall_s"], g["stats"]) for g in match["games"]]
-    return MatchResult(match["right"], match["left"], match["seed"], games)
+    """A play job's match as an earlier run wrote it; one line naming the file if it cannot be read."""
+    try:
+        match = json.loads(path.read_text())["match"]
+        games = [GameResult(g["points"], g["steps"], g["truncated"], g["wall_s"], g["stats"]) for g in match["games"]]
+        return MatchResult(match["right"], match["left"], match["seed"], games)
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as error:
+        raise BatchOutputError(f"cannot read {path} ({error!r}); remove it to play that job again") from None
 
 
 def run_play_job(job: PlayJob, out: Path, executor: Executor, say: Say) -> tuple[Section, int]:
     """One match, ``players[0]`` on the right; read back from its JSON if an earlier run played it."""
     path = out / f"{job.name}.json"
-    right, left = (str(parse_spec(player)) for player in job.players)
+    right, left = (registry.canonical(player) for player in job.players)
     section = Section(f"{job.name}: {right} vs {left}", notes=[f"results: {path.name}"])
     if path.is_file():
         match = _read_match(path)
         say(f"{job.name}: resumed: already played ({path})")
     else:
-        task = MatchTask(right, left, job.games, job.seed, job.points, job.max_steps, job.learn)
+        task = MatchTask(
+            right, left, job.games, job.seed, job.points, job.max_steps, job.learn, job.openings, job.sticky
+        )
         (record,) = executor.run([task])
         say(f"{job.name}: {_match_line(record)}")
         if record.error is not None:
@@ -165,7 +210,7 @@ def run_pendulum_job(job: PendulumJob, out: Path, say: Say) -> tuple[Section, in
 
     with ResultStore(out / STORE) as store:
         result = run_league(config, store, on_start=started)
-        league_id = store.start_league(config).id
+        league_id = store.start_league(result.config).id  # as stored (a league stored before specs were canonical)
     plots.mkdir(exist_ok=True)
     figures = [
         Plot(LEAGUE_CAPTIONS.get(path.name, path.name), path.read_bytes()) for path in write_plots(result, plots)

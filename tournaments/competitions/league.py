@@ -21,12 +21,14 @@ from __future__ import annotations
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 
 from agents import registry
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed, seed_torch
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
+from tournaments.competitions.schedule import respelt
 from tournaments.play.envs import make_pendulum_env
 from tournaments.play.game import PlayedGame, play_game
 from tournaments.results.configs import LeagueConfig
@@ -52,14 +54,28 @@ def pendulum_episode(game: PlayedGame) -> Episode:
 
 
 def league_config(agents: list[str], episodes: int, seeds: int, seed: int, max_steps: int) -> LeagueConfig:
-    """A checked league config: every player is built once, so a bad spec fails before anything runs."""
+    """A checked league config, its players in canonical spelling (:func:`agents.registry.canonical`, so
+    that two spellings of one player are refused as one given twice): every player is built once, so a bad
+    spec fails before anything runs."""
     if episodes < 1 or seeds < 1 or max_steps < 1:
         raise LeagueError("episodes, seeds and max_steps must be at least 1")
-    if not agents or len(set(agents)) != len(agents):
-        raise LeagueError(f"a league needs one or more distinct players, got {agents}")
-    for spec in agents:
+    players = [registry.canonical(spec, world="pendulum") for spec in agents]
+    if not players or len(set(players)) != len(players):
+        raise LeagueError(f"a league needs one or more distinct players, got {', '.join(agents) or 'none'}")
+    for spec in players:
         registry.create(spec, world="pendulum")
-    return LeagueConfig(tuple(agents), episodes, seeds, seed, max_steps)
+    return LeagueConfig(tuple(players), episodes, seeds, seed, max_steps)
+
+
+def _as_stored(store: ResultStore, config: LeagueConfig) -> LeagueConfig:
+    """The latest stored league config that is ``config`` but for how its players are spelt (a league
+    stored before specs were canonical), so that it is resumed as stored; else ``config``."""
+    for stored in reversed(store.leagues()):
+        if stored.config == config:
+            return config
+        if replace(stored.config, agents=respelt(stored.config.agents, "pendulum")) == config:
+            return stored.config
+    return config
 
 
 @contextmanager
@@ -81,6 +97,7 @@ def run_league(
 ) -> LeagueResult:
     """Play (or finish) ``config``'s league, every episode stored in ``store`` as it ends; returns the league
     as stored. See the module docstring for the seeds and the resume."""
+    config = _as_stored(store, config)
     league = store.start_league(config)
     done = store.league(league.id)
     if on_start is not None:

@@ -15,14 +15,15 @@ in each match; what it learned is not saved and never carried into another match
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 from tournaments.competitions.executors import Executor
-from tournaments.competitions.schedule import schedule
+from tournaments.competitions.schedule import respelt, schedule
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
 from tournaments.results.standings import Report, tally
-from tournaments.results.store import ResultStore, StoredTournament
+from tournaments.results.store import ResultStore, StoredTournament, StoreError
 
 StartCallback = Callable[[StoredTournament, int, int], None]  # (tournament, matches already done, total)
 MatchCallback = Callable[[MatchRecord], None]
@@ -37,10 +38,12 @@ def run_tournament(
     on_match: MatchCallback | None = None,
 ) -> StoredTournament:
     """Play (or finish) ``config``'s tournament and store it in ``db``; ``new`` starts another
-    tournament in the file instead of resuming the latest one with the same config."""
+    tournament in the file instead of resuming the latest one with the same config. A stored tournament
+    whose players are these but spelt as before specs were canonical is the same config: it is resumed with
+    its own spelling, which its matches (and their seeds) are keyed by."""
     with ResultStore(db) as store:
-        tournament = store.start(config, new)
-        tasks = schedule(config)
+        tournament = store.start(config if new else _as_stored(store, config), new)
+        tasks = schedule(tournament.config)
         finished = {match.key for match in store.matches(tournament.id)}
         if on_start is not None:
             on_start(tournament, len(finished), len(tasks))
@@ -52,8 +55,36 @@ def run_tournament(
     return tournament
 
 
+def _as_stored(store: ResultStore, config: TournamentConfig) -> TournamentConfig:
+    """The latest stored config that is ``config`` (players in canonical spelling) but for how its players
+    are spelt, or ``config`` itself when the file holds it as spelt or not at all."""
+    for stored in reversed(store.tournaments()):
+        if stored.config_hash == config.digest():
+            return config
+        gauntlet = stored.config.gauntlet
+        spelt = replace(
+            stored.config,
+            players=respelt(stored.config.players),
+            gauntlet=None if gauntlet is None else respelt((gauntlet,))[0],
+        )
+        if spelt.digest() == config.digest():
+            return stored.config
+    return config
+
+
 def load_report(db: str | Path, tournament_id: int | None = None) -> Report:
-    """The report of a stored tournament (the latest in the file by default), read without writing."""
+    """The report of a stored tournament (the latest in the file by default), read without writing; a
+    match of a player the tournament does not have (a damaged or edited file) is a :class:`StoreError`."""
     with ResultStore(db, readonly=True) as store:
         tournament = store.tournament(tournament_id)
-        return tally(tournament, store.matches(tournament.id), len(schedule(tournament.config)))
+        matches = store.matches(tournament.id)
+    players = set(tournament.config.players)
+    strangers = [match for match in matches if not {match.right, match.left} <= players]
+    if strangers:
+        match = strangers[0]
+        spec = match.right if match.right not in players else match.left
+        raise StoreError(
+            f"{db} is corrupt: tournament {tournament.id} has a match of {match.right} vs {match.left}, "
+            f"but {spec} is not one of its players"
+        )
+    return tally(tournament, matches, len(schedule(tournament.config)))

@@ -21,11 +21,11 @@ from dataclasses import dataclass
 from itertools import combinations
 
 from agents import registry
-from agents.spec import parse_spec
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed
 from tournaments.play.envs import is_cpu
 from tournaments.play.match import play_match
+from tournaments.play.openings import OpeningBook
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
 
@@ -35,17 +35,33 @@ class PlayerListError(UserError, ValueError):
 
 
 def canonical_players(specs: list[str]) -> tuple[str, ...]:
-    """The players as canonical spec strings, in the order given; every one is built once so that an
-    unknown name, a bad parameter or a missing checkpoint is refused before anything is played."""
-    players = tuple(str(parse_spec(spec)) for spec in specs)
+    """The players as canonical spec strings (:func:`agents.registry.canonical`), in the order given, so
+    that two spellings of one player (``tracker(deadzone=2)``, ``tracker( deadzone=2.0 )``) are refused as
+    one player given twice; every one is built once so that an unknown name, a bad parameter or a missing
+    checkpoint is refused before anything is played."""
+    players = tuple(registry.canonical(spec) for spec in specs)
     if len(players) < 2:
         raise PlayerListError(f"a tournament needs at least two players, got {len(players)}")
     duplicated = sorted({player for player in players if players.count(player) > 1})
     if duplicated:
-        raise PlayerListError(f"player {', '.join(duplicated)} given more than once")
+        spellings = ", ".join(spec for spec, player in zip(specs, players, strict=True) if player in duplicated)
+        raise PlayerListError(f"player {', '.join(duplicated)} given more than once (as {spellings})")
     for player in players:
         registry.create(player)
     return players
+
+
+def respelt(specs: tuple[str, ...], world: str = "pong") -> tuple[str, ...]:
+    """Stored player specs as they are spelt now (:func:`agents.registry.canonical`), to find the run a
+    file stored before specs were canonical (``tracker(deadzone=2.0)``, now ``tracker``); a spec that no
+    longer names a player (a plugin since removed) is kept as it was."""
+    spelt = []
+    for spec in specs:
+        try:
+            spelt.append(registry.canonical(spec, world))
+        except UserError:
+            spelt.append(spec)
+    return tuple(spelt)
 
 
 @dataclass(frozen=True)
@@ -60,6 +76,9 @@ class MatchTask:
     points_to_win: int
     max_steps: int
     learn: bool
+    openings: str = "none"  # an OpeningBook's text (tournaments.play.openings)
+    sticky: float = 0.0
+    opening_seed: int | None = None  # shared by both sides of a pairing: its game pairs
 
     @property
     def key(self) -> tuple[str, str]:
@@ -77,12 +96,19 @@ class MatchTask:
             points_to_win=self.points_to_win,
             max_steps=self.max_steps,
             learn=self.learn,
+            openings=OpeningBook.parse(self.openings, self.sticky),
+            opening_seed=self.opening_seed,
         )
         return MatchRecord(self.right, self.left, self.seed, match.games, time.perf_counter() - started)
 
     def failed(self, error: str, wall_s: float) -> MatchRecord:
         """The record of a match that raised: no games, the traceback as its error."""
         return MatchRecord(self.right, self.left, self.seed, [], wall_s, error)
+
+
+def opening_seed(config: TournamentConfig, right: str, left: str) -> int:
+    """The seed of a pairing's openings, the same for both of its matches: opening ``i`` is a game pair."""
+    return derive_seed(config.seed, "openings", *sorted((right, left)))
 
 
 def pairs(config: TournamentConfig) -> list[tuple[str, str]]:
@@ -96,9 +122,14 @@ def pairs(config: TournamentConfig) -> list[tuple[str, str]]:
 def schedule(config: TournamentConfig) -> list[MatchTask]:
     """The tournament's matches, pair by pair in the order the players were given."""
 
+    openings, sticky = config.openings or "none", config.sticky or 0.0
+
     def task(right: str, left: str, games: int) -> MatchTask:
         seed = derive_seed(config.seed, right, left)
-        return MatchTask(right, left, games, seed, config.points_to_win, config.max_steps, config.learn)
+        return MatchTask(
+            right, left, games, seed, config.points_to_win, config.max_steps, config.learn, openings, sticky,
+            opening_seed(config, right, left),
+        )  # fmt: skip
 
     tasks: list[MatchTask] = []
     for first, second in pairs(config):

@@ -24,8 +24,8 @@ class SinglePlayer:
     def __init__(self, env: gym.Env) -> None:
         self.env = env
 
-    def reset(self, seed: int | None = None):
-        observation, info = self.env.reset(seed=seed)
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        observation, info = self.env.reset(seed=seed, options=options)
         return {"right": observation}, {"right": info}
 
     def step(self, actions: dict[Side, int]):
@@ -45,14 +45,22 @@ def is_cpu(spec: str) -> bool:
 
 
 def make_pong_env(
-    right: str, left: str, points_to_win: int = 21, max_steps: int = DEFAULT_MAX_STEPS, render: bool = False
+    right: str,
+    left: str,
+    points_to_win: int = 21,
+    max_steps: int = DEFAULT_MAX_STEPS,
+    render: bool = False,
+    sticky: float = 0.0,
 ) -> Any:
     """The env for a Pong pairing: Pong against the Atari CPU when the left side is ``cpu``, else the
-    two-player arena. The CPU only ever plays the left paddle."""
+    two-player arena. The CPU only ever plays the left paddle. ``sticky``: ALE's repeat-action probability."""
     if is_cpu(right):
         raise ValueError("the Atari CPU always plays the left paddle")
     kwargs: dict[str, Any] = dict(
-        points_to_win=points_to_win, max_steps=max_steps, render_mode="rgb_array" if render else None
+        points_to_win=points_to_win,
+        max_steps=max_steps,
+        render_mode="rgb_array" if render else None,
+        repeat_action_probability=sticky,
     )
     return SinglePlayer(PongVsCPU(**kwargs)) if is_cpu(left) else PongArena(**kwargs)
 

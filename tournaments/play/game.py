@@ -49,12 +49,14 @@ def play_game(
     on_frame: FrameCallback | None = None,
     on_step: StepCallback | None = None,
     seeds: Mapping[Side, int] | None = None,
+    options: dict[str, Any] | None = None,
 ) -> PlayedGame:
     """One game. ``agents`` maps the sides the env lets players control to agents; each is reset with
-    ``seeds[side]`` (by default :func:`agent_seeds`). ``on_frame`` gets every rendered frame (the env must
-    render), ``on_step`` every step's info of the right-hand side."""
+    ``seeds[side]`` (by default :func:`agent_seeds`). ``options`` go to the env's reset (an opening,
+    :mod:`tournaments.play.openings`). ``on_frame`` gets every rendered frame (the env must render),
+    ``on_step`` every step's info of the right-hand side."""
     started = time.perf_counter()
-    observations, infos = env.reset(seed=seed)
+    observations, infos = env.reset(seed=seed, options=options)
     for side, agent_seed in (seeds if seeds is not None else agent_seeds(seed, agents)).items():
         agents[side].reset(agent_seed)
     if on_frame is not None:

@@ -18,20 +18,27 @@ from arena.core.sides import SIDES, Side, other_side
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.envs import is_cpu, make_pong_env
 from tournaments.play.game import FrameCallback, PlayedGame, StepCallback, play_game
+from tournaments.play.openings import Opening, OpeningBook
+
+NO_OPENINGS = OpeningBook()  # the paper's protocol: every game from the power-on position, no sticky actions
 
 
 @dataclass
 class GameResult:
-    """One finished Pong game, from the right player's point of view and the left's."""
+    """One finished Pong game, from the right player's point of view and the left's: the points, the
+    opening it started from (None: the power-on position) and its fingerprint (the scoreboard's digest
+    of when each point fell: two games with the same fingerprint are replays of one game)."""
 
     points: dict[str, int]
     steps: int
     truncated: bool
     wall_s: float
     stats: dict[str, dict[str, float]] = field(default_factory=dict)
+    opening: Opening | None = None
+    fingerprint: str | None = None
 
     @classmethod
-    def of(cls, game: PlayedGame) -> GameResult:
+    def of(cls, game: PlayedGame, opening: Opening | None = None) -> GameResult:
         """The Pong result of a game the loop played (the scoreboard's points are in the right side's info)."""
         right = game.infos["right"]
         return cls(
@@ -40,6 +47,8 @@ class GameResult:
             truncated=right["truncated_by_step_cap"],
             wall_s=game.wall_s,
             stats=dict(game.stats),
+            opening=opening,
+            fingerprint=right.get("fingerprint"),
         )
 
     def game_reward(self, side: Side) -> int:
@@ -89,19 +98,27 @@ def play_match(
     on_step: StepCallback | None = None,
     first_game: int = 0,
     stop: Callable[[list[GameResult]], bool] | None = None,
+    openings: OpeningBook = NO_OPENINGS,
+    opening_seed: int | None = None,
 ) -> MatchResult:
-    """``games`` games of ``right`` against ``left``; game ``i`` is seeded with ``derive_seed(seed, i)``,
-    so the same arguments always give the same result. Pass ``agents`` to reuse built agents,
-    ``first_game`` to go on with a match from its game of that index, and ``stop`` to end the match early
-    once it returns true for the games so far (a sequential test)."""
+    """``games`` games of ``right`` against ``left``; game ``i`` is seeded with ``derive_seed(seed, i)`` and
+    starts from ``openings``' opening ``i`` of ``opening_seed`` (by default ``seed``; a tournament gives
+    both sides of a pairing the same one, so that each opening is a game pair), so the
+    same arguments always give the same result. Pass ``agents`` to reuse built agents, ``first_game`` to
+    go on with a match from its game of that index, and ``stop`` to end the match early once it returns
+    true for the games so far (a sequential test)."""
     if games < 1:
         raise ValueError("games must be at least 1")
     agents = agents if agents is not None else create_agents(right, left, learn)
-    env = make_pong_env(right, left, points_to_win, max_steps, render=on_frame is not None)
+    env = make_pong_env(right, left, points_to_win, max_steps, render=on_frame is not None, sticky=openings.sticky)
+    openings_from = derive_seed(seed if opening_seed is None else opening_seed, "openings")
     results: list[GameResult] = []
     try:
         for index in range(first_game, first_game + games):
-            result = GameResult.of(play_game(env, agents, derive_seed(seed, index), on_frame, on_step))
+            opening = openings.opening(openings_from, index)
+            options = None if opening is None else {"opening": opening}
+            game = play_game(env, agents, derive_seed(seed, index), on_frame, on_step, options=options)
+            result = GameResult.of(game, opening)
             results.append(result)
             if on_game is not None:
                 on_game(index, result)

@@ -1,5 +1,11 @@
 """Results as Rich tables and as plain dicts: the one rendering the CLI, ``arena batch`` and the HTML
-report share."""
+report share.
+
+Player specs are user text: they go into tables as :class:`~rich.text.Text`, never as markup, so that a
+checkpoint path with ``[/]`` cannot break a table and ``[red]`` is shown as typed. The tables fit an
+80-column terminal: long players wrap whole where they can, and the per-game statistics have a table of
+their own (:func:`stats_table`) rather than a column squeezed to nothing.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +14,7 @@ from typing import Any
 
 from rich import box
 from rich.table import Table
+from rich.text import Text
 
 from tournaments.play.match import MatchResult
 from tournaments.results.league import LeagueResult
@@ -18,54 +25,74 @@ def _interval(low: float, high: float, form: str = ".0f") -> str:
     return "-" if math.isnan(low) else f"[{low:{form}}, {high:{form}}]"
 
 
+def _spec(spec: str) -> Text:
+    """A player spec as a table cell: plain text, never markup."""
+    return Text(spec)
+
+
 def standings_table(report: Report) -> Table:
-    """Rank, player, Bradley–Terry rating with its 95 % interval, W-D-L, points, mean game reward."""
+    """Rank, player, Bradley–Terry rating with its 95 % interval, W-D-L, points for-against, mean game
+    reward with its interval."""
     config = report.tournament.config
     table = Table(
-        title=f"{'gauntlet of ' + config.gauntlet + ', ' if config.gauntlet else ''}"
-        f"tournament {report.tournament.id}: {len(report.matches)}/{report.scheduled} matches, "
+        title=Text(
+            f"{'gauntlet of ' + config.gauntlet + ', ' if config.gauntlet else ''}"
+            f"tournament {report.tournament.id}: {len(report.matches)}/{report.scheduled} matches, "
         f"{config.games} games a side, {config.points_to_win} points, seed {config.seed}, "
-        f"{'learning' if config.learn else 'frozen'} players",
-        caption="rating: Bradley–Terry, Elo scale, mean 0; for/against: points; reward: mean game reward "
-        "(own minus opponent points); CI: 95 % bootstrap over games",
+        f"{'learning' if config.learn else 'frozen'} players"
+        ),
+        caption="rating: Bradley–Terry, Elo scale, mean 0; points: for-against; reward: mean game reward "
+        "(own minus opponent points); CI: 95 % bootstrap over distinct games (game pairs with openings)",
         box=box.SIMPLE_HEAD,
         padding=(0, 1, 0, 0),
     )
     table.add_column("#", justify="right")
     table.add_column("player", overflow="fold")
-    for column in ("rating", "CI", "W-D-L", "for", "against", "reward", "CI"):
+    for column in ("rating", "CI", "W-D-L", "points", "reward", "CI"):
         table.add_column(column, justify="right", no_wrap=True)
-    with_stats = any(standing.stats for standing in report.standings)
-    if with_stats:
-        table.add_column("mean stats per game")
     for rank, standing in enumerate(report.standings, start=1):
         rating, tally = standing.rating, standing.tally
         row = [
             str(rank),
-            standing.player,
+            _spec(standing.player),
             "-" if math.isnan(rating.rating) else f"{rating.rating:.0f}",
             _interval(rating.low, rating.high),
             tally.record,
-            str(tally.points_for),
-            str(tally.points_against),
+            f"{tally.points_for}-{tally.points_against}",
             "-" if math.isnan(standing.mean_reward) else f"{standing.mean_reward:+.2f}",
             _interval(standing.reward_low, standing.reward_high, "+.1f"),
         ]
-        if with_stats:
-            row.append(", ".join(f"{key}={value:.3g}" for key, value in standing.stats.items()))
         table.add_row(*row)
     return table
 
 
+def stats_table(report: Report) -> Table | None:
+    """Each player's statistics per game (e.g. MPRL's MPC share), averaged; None if no player has any.
+    Fields wrap whole, one ``key=value`` at a time."""
+    with_stats = [standing for standing in report.standings if standing.stats]
+    if not with_stats:
+        return None
+    table = Table(title="mean statistics per game", box=box.SIMPLE_HEAD)
+    table.add_column("player", ratio=1)
+    table.add_column("statistics", ratio=2)
+    for standing in with_stats:
+        fields = ", ".join(f"{key}={value:.3g}" for key, value in standing.stats.items())
+        table.add_row(_spec(standing.player), Text(fields))
+    return table
+
+
 def head_to_head_table(report: Report) -> Table:
-    """Each row player's W-D-L and mean game reward against each column player."""
+    """Each row player's W-D-L and mean game reward against each column player; columns are named by the
+    players' ranks (the rows say who is who), so that long specs do not squeeze the cells."""
     players = [standing.player for standing in report.standings]
     table = Table(
-        title="head to head: row player's W-D-L and mean game reward against the column player", box=box.SIMPLE_HEAD
+        title="head to head: row player's W-D-L and mean game reward against the column player (by rank)",
+        box=box.SIMPLE_HEAD,
     )
-    table.add_column("")
-    for player in players:
-        table.add_column(player, justify="center")
+    table.add_column("#", justify="right")
+    table.add_column("player")
+    for rank in range(1, len(players) + 1):
+        table.add_column(str(rank), justify="center", no_wrap=True)
     for player in players:
         cells = []
         for opponent in players:
@@ -76,17 +103,39 @@ def head_to_head_table(report: Report) -> Table:
                 cells.append("-")
             else:
                 cells.append(f"{pair.record} ({sum(pair.rewards) / len(pair.rewards):+.1f})")
-        table.add_row(player, *cells)
+        table.add_row(str(players.index(player) + 1), _spec(player), *cells)
+    return table
+
+
+def pairings_table(report: Report) -> Table:
+    """Per pairing: games played, how many were distinct (not replays of another), and with openings the
+    pentanomial counts of its game pairs from the first player's view."""
+    paired = report.tournament.config.openings not in (None, "none")
+    table = Table(
+        title="evidence per pairing",
+        caption="distinct: games that are not replays of another; pairs: both sides of one opening, scored "
+        "0 / ½ / 1 / 1½ / 2 for the first player" if paired else "distinct: games that are not replays of another",
+        box=box.SIMPLE_HEAD,
+    )
+    for column in ("pairing", "games", "distinct"):
+        table.add_column(column, justify="right" if column != "pairing" else "left")
+    if paired:
+        table.add_column("pairs 0-½-1-1½-2", justify="right")
+    for (first, second), pairing in sorted(report.pairings.items()):
+        row = [Text(f"{first} – {second}"), str(pairing.games), str(pairing.distinct)]
+        if paired:
+            row.append("-".join(map(str, pairing.pentanomial)))
+        table.add_row(*row)
     return table
 
 
 def results_table(match: MatchResult) -> Table:
     """Per-game points and game reward (own points - opponent points, the paper's metric)."""
-    table = Table(title=f"{match.right} (right) vs {match.left} (left), seed {match.seed}")
+    table = Table(title=Text(f"{match.right} (right) vs {match.left} (left), seed {match.seed}"))
     for column in (
         "game",
-        f"{match.right} points",
-        f"{match.left} points",
+        Text(f"{match.right} points"),
+        Text(f"{match.left} points"),
         "game reward (right)",
         "steps",
         "truncated",
@@ -126,7 +175,7 @@ def league_table(result: LeagueResult) -> Table:
         half_width = summary["reward_ci95"]
         first = summary["first_clean_episode"]
         table.add_row(
-            player.spec,
+            _spec(player.spec),
             f"{summary['mean_reward']:+.1f}" + ("" if half_width is None else f" ± {half_width:.1f}"),
             f"{100 * summary['band_share']:.1f}%",
             str(summary["violations"]),
@@ -160,6 +209,10 @@ def report_to_dict(report: Report) -> dict[str, Any]:
             {"player": player, "opponent": opponent, "wins": t.wins, "draws": t.draws, "losses": t.losses,
              "points_for": t.points_for, "points_against": t.points_against}
             for (player, opponent), t in report.head_to_head.items()
+        ],
+        "pairings": [
+            {"players": list(players), "games": p.games, "distinct_games": p.distinct, "pentanomial": p.pentanomial}
+            for players, p in sorted(report.pairings.items())
         ],
         "matches": [
             MatchResult(m.right, m.left, m.seed, m.games).to_dict() | {"wall_s": m.wall_s, "error": m.error}

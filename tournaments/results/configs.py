@@ -34,7 +34,9 @@ class _Config:
 @dataclass(frozen=True)
 class TournamentConfig(_Config):
     """A round robin, or with ``gauntlet`` (one of ``players``) a gauntlet: that player against each of the
-    others. ``learn`` lets learning players learn within each of their matches."""
+    others. ``learn`` lets learning players learn within each of their matches; ``openings`` and
+    ``sticky`` say where games start (:mod:`tournaments.play.openings`; None: the power-on position, no
+    sticky actions, as tournaments stored before openings were)."""
 
     players: tuple[str, ...]
     games: int
@@ -43,6 +45,8 @@ class TournamentConfig(_Config):
     max_steps: int
     learn: bool
     gauntlet: str | None = None
+    openings: str | None = None
+    sticky: float | None = None
 
     def canonical(self) -> dict[str, Any]:
         """The players' order changes nothing: every match and its seed depend only on the pairing."""
@@ -63,8 +67,9 @@ class LeagueConfig(_Config):
 @dataclass(frozen=True)
 class TrainingConfig(_Config):
     """A training run: ``learner`` (right paddle) learns against ``opponent`` until ``episodes`` games or
-    ``steps`` env steps are played (whichever is given; the game in progress is finished), with a greedy
-    evaluation of ``eval_games`` games every ``eval_every`` env steps (0: none)."""
+    ``steps`` env steps are played (whichever is given; the games in progress are finished), with a greedy
+    evaluation of ``eval_games`` games every ``eval_every`` env steps (0: none), playing ``envs`` games at
+    once (1: one after another)."""
 
     learner: str
     opponent: str
@@ -75,3 +80,11 @@ class TrainingConfig(_Config):
     max_steps: int
     eval_every: int
     eval_games: int
+    envs: int = 1  # added later: a stored config without it played one game at a time
+
+    def canonical(self) -> dict[str, Any]:
+        """One game at a time is left out, so the configs stored before ``envs`` keep their digests."""
+        data = super().canonical()
+        if self.envs == 1:
+            del data["envs"]
+        return data

@@ -12,8 +12,9 @@ always has a winner unless the step cap truncated it level; a truncated game cou
 at the cap (3-2 is a win, 2-2 a draw).
 
 The confidence interval of each rating is the 2.5-97.5 % percentile interval of the refitted ratings
-over games resampled with replacement (``scipy.stats.bootstrap``, seeded: the same games give the
-same intervals). It says how sure the order is given these games, relative to the field's mean.
+over units of independent evidence (distinct games, or game pairs) resampled with replacement
+(``scipy.stats.bootstrap``, seeded: the same games give the same intervals). It says how sure the order
+is given these games, relative to the field's mean.
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.special import expit
 from scipy.stats import bootstrap
+
+from tournaments.results.statistics import seeded_rng
 
 ELO_PER_LOGIT = 400 / np.log(10)
 PRIOR_SD = 1000 / ELO_PER_LOGIT  # 1000 Elo points: weak next to any real difference in play
@@ -75,28 +78,35 @@ def fit_strengths(
     return minimize(loss, start, jac=True, hess=hessian, method="trust-exact").x
 
 
-def bradley_terry(players: list[str], outcomes: list[Outcome], seed: int = 0) -> dict[str, Rating]:
-    """Each player's rating with its bootstrap confidence interval (``seed`` seeds the resampling)."""
+def bradley_terry(
+    players: list[str], outcomes: list[Outcome], seed: int = 0, units: list[int] | None = None
+) -> dict[str, Rating]:
+    """Each player's rating with its bootstrap confidence interval (``seed`` seeds the resampling).
+    ``units[i]`` is the unit of independent evidence outcome ``i`` belongs to (a game pair); the bootstrap
+    resamples units, never single games of one (by default every game is its own unit)."""
     index = {player: i for i, player in enumerate(players)}
     first = np.array([index[o.first] for o in outcomes], dtype=int)
     second = np.array([index[o.second] for o in outcomes], dtype=int)
     score = np.array([o.score for o in outcomes], dtype=float)
+    unit_of = np.arange(len(outcomes)) if units is None else np.asarray(units, dtype=int)
+    members = [np.flatnonzero(unit_of == unit) for unit in np.unique(unit_of)]
 
     estimate = fit_strengths(first, second, score, len(players))
 
-    def ratings(games: np.ndarray) -> np.ndarray:  # a resample's fit starts from the full one's
+    def ratings(resampled: np.ndarray) -> np.ndarray:  # a resample's fit starts from the full one's
+        games = np.concatenate([members[unit] for unit in resampled])
         return ELO_PER_LOGIT * fit_strengths(first[games], second[games], score[games], len(players), estimate)
 
     low = high = np.full(len(players), np.nan)
-    if len(outcomes) >= 2:
+    if len(members) >= 2:
         interval = bootstrap(
-            (np.arange(len(outcomes)),),
+            (np.arange(len(members)),),
             ratings,
             vectorized=False,
             n_resamples=RESAMPLES,
             confidence_level=CONFIDENCE,
             method="percentile",
-            rng=np.random.default_rng(seed),
+            rng=seeded_rng(seed),
         ).confidence_interval
         low, high = interval.low, interval.high
     rating = np.where(np.isin(np.arange(len(players)), [*first, *second]), ELO_PER_LOGIT * estimate, np.nan)

@@ -31,6 +31,13 @@ def mean_band(runs: np.ndarray, level: float = CONFIDENCE) -> tuple[np.ndarray, 
     return mean, mean - half, mean + half
 
 
+def seeded_rng(seed: int) -> np.random.Generator:
+    """The generator of a run's resampling, for any seed the CLI takes: numpy refuses negative seeds
+    (``arena tournament --seed -7`` stored its matches and then could never be reported), so seed ``-n``
+    draws from the entropy ``(n, 1)``, which no seed ``0 ≤ s < 2**32`` shares; seeds ``≥ 0`` are as they were."""
+    return np.random.default_rng(seed if seed >= 0 else [-seed, 1])
+
+
 def bootstrap_mean_interval(values: list[int] | list[float], seed: int) -> tuple[float, float]:
     """The 95 % percentile bootstrap interval of the mean (NaN with fewer than two values), seeded."""
     if len(values) < 2:
@@ -41,6 +48,6 @@ def bootstrap_mean_interval(values: list[int] | list[float], seed: int) -> tuple
         n_resamples=RESAMPLES,
         confidence_level=CONFIDENCE,
         method="percentile",
-        rng=np.random.default_rng(seed),
+        rng=seeded_rng(seed),
     ).confidence_interval
     return float(interval.low), float(interval.high)

@@ -10,7 +10,8 @@ Tables (``sqlite3 FILE .schema`` shows them):
   match failed (a failed match has no games); ``UNIQUE (tournament_id, right_spec, left_spec)``;
 * ``game``: the games of each match: points per side, ``game_reward`` (the paper's metric, own minus
   opponent points, from the right player's view), steps, whether the step cap truncated it, wall
-  time, and each player's statistics as JSON (``{"right": {...}, "left": {...}}``);
+  time, each player's statistics as JSON (``{"right": {...}, "left": {...}}``), the opening it started
+  from (JSON) and its fingerprint (replays of one game share it);
 * ``league``: one row per pendulum league: its config as JSON, when it started, the ``arena`` version;
 * ``league_episode``: every episode of every player: run (seed index) and episode (0-based), reward,
   steps in the ±5° band, steps, safety violations, falls, the player's statistics as JSON, the wall time
@@ -31,12 +32,15 @@ open, and read as absent.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import sqlite3
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -128,11 +132,69 @@ CREATE TABLE IF NOT EXISTS checkpoint (
 );
 """
 # Columns added to tables of older files: (table, column, declaration).
-ADDED_COLUMNS = (("league_episode", "wall_s", "REAL"), ("league_episode", "theta", "BLOB"))
+ADDED_COLUMNS = (
+    ("league_episode", "wall_s", "REAL"),
+    ("league_episode", "theta", "BLOB"),
+    ("game", "opening", "TEXT"),
+    ("game", "fingerprint", "TEXT"),
+)
 
 
 class StoreError(UserError):
-    """A results file that cannot be used: missing, unwritable, not SQLite, or not a results store."""
+    """A results file that cannot be used: missing, unwritable, not SQLite, not a results store, or
+    damaged."""
+
+
+Method = TypeVar("Method", bound=Callable[..., Any])
+
+
+def _guarded(method: Method) -> Method:
+    """SQLite's errors on a damaged, full, locked or vanished file as one :class:`StoreError` naming the
+    file. A unit of work that fails is rolled back whole (every write is one transaction), so the file
+    stays as it was before it."""
+
+    @functools.wraps(method)
+    def guarded(self: ResultStore, *args: Any, **kwargs: Any) -> Any:
+        try:
+            return method(self, *args, **kwargs)
+        except sqlite3.DatabaseError as error:
+            raise _store_error(self.path, error) from error
+
+    return guarded  # type: ignore[return-value]
+
+
+def _store_error(path: Path, error: sqlite3.DatabaseError) -> StoreError:
+    """What an SQLite error means for the user of a results file."""
+    text = str(error)
+    if "malformed" in text or "not a database" in text or isinstance(error, sqlite3.DataError):
+        return StoreError(f"{path} is corrupt ({text}); nothing was changed: restore it from a copy")
+    if "full" in text:
+        return StoreError(f"disk full writing {path}; the last unit of work was rolled back, the rest is kept")
+    if "readonly" in text:
+        return StoreError(f"cannot write {path}: the file or its folder is read-only")
+    if "locked" in text or "busy" in text:
+        return StoreError(f"{path} is locked by another process; try again when it is done")
+    return StoreError(f"cannot use {path} as a results file: {text}")
+
+
+def _decoded(path: Path, text: str, what: str = "statistics") -> Any:
+    """A JSON column of the file; a :class:`StoreError` if it is not JSON (a damaged file)."""
+    try:
+        return json.loads(text)
+    except (TypeError, ValueError) as error:
+        raise StoreError(f"{path} is corrupt: a stored {what} is not JSON ({error})") from error
+
+
+Config = TypeVar("Config", TournamentConfig, LeagueConfig, TrainingConfig)
+
+
+def _config(path: Path, kind: type[Config], data: Any) -> Config:
+    """A stored config (its JSON text, or the dict decoded from it); a :class:`StoreError` if it does not
+    describe one."""
+    try:
+        return kind.from_dict(_decoded(path, data, "config") if isinstance(data, str) else data)
+    except (AttributeError, TypeError) as error:
+        raise StoreError(f"{path} is corrupt: a stored {kind.__name__} does not fit ({error})") from error
 
 
 @dataclass(frozen=True)
@@ -186,6 +248,16 @@ def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
+def _in_wal_mode(path: Path) -> bool:
+    """Whether the SQLite header of ``path`` says WAL mode (file format versions 2 at bytes 18 and 19)."""
+    try:
+        with path.open("rb") as file:
+            header = file.read(20)
+    except OSError:
+        return False
+    return header[:16] == b"SQLite format 3\x00" and header[18:20] == b"\x02\x02"
+
+
 def _check_writable(path: Path) -> None:
     parent = path.parent
     if path.is_dir():
@@ -206,28 +278,62 @@ class ResultStore:
             raise StoreError(f"no results file {self.path}")
         if not readonly:
             _check_writable(self.path)
-        uri = f"{self.path.resolve().as_uri()}?mode={'ro' if readonly else 'rwc'}"
-        self._db = sqlite3.connect(uri, uri=True)
+        created = not self.path.exists()
+        self._db = self._connect(readonly)
         try:
             self._check_format(readonly)
             if not readonly:
                 self._db.execute("PRAGMA journal_mode = WAL")
                 self._db.executescript(f"BEGIN; PRAGMA application_id = {APPLICATION_ID}; {SCHEMA} COMMIT;")
                 self._add_missing_columns()
-        except Exception:
+        except BaseException as error:
             self._db.close()
+            if created:  # a file this open made and could not set up (a full disk) is not left behind
+                for suffix in ("", "-wal", "-shm"):
+                    self.path.with_name(self.path.name + suffix).unlink(missing_ok=True)
+            if isinstance(error, sqlite3.DatabaseError):
+                raise _store_error(self.path, error) from error
             raise
+
+    def _connect(self, readonly: bool, immutable: bool = False) -> sqlite3.Connection:
+        mode = "ro&immutable=1" if immutable else "ro" if readonly else "rwc"
+        try:
+            return sqlite3.connect(f"{self.path.resolve().as_uri()}?mode={mode}", uri=True)
+        except sqlite3.Error as error:  # e.g. a folder that holds no files (/proc)
+            raise StoreError(f"cannot open {self.path} as a results file: {error}") from error
 
     def _check_format(self, readonly: bool) -> None:
         try:
             application_id = self._db.execute("PRAGMA application_id").fetchone()[0]
-            tables = self._db.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]
+        except sqlite3.OperationalError as error:  # the file cannot be opened at all
+            if not readonly or not _in_wal_mode(self.path):
+                raise StoreError(f"cannot open {self.path} as a results file: {error}") from error
+            self._open_wal_in_readonly_folder()
+            application_id = self._db.execute("PRAGMA application_id").fetchone()[0]
         except sqlite3.DatabaseError as error:
             raise StoreError(f"{self.path} is not an SQLite results file ({error})") from error
+        tables = self._db.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]
         if application_id != APPLICATION_ID and tables:
             raise StoreError(f"{self.path} is an SQLite database but not an MPRL Arena results file")
         if readonly and not tables:
             raise StoreError(f"{self.path} holds no tournament")
+        problems = [row[0] for row in self._db.execute("PRAGMA quick_check(3)")]
+        if problems != ["ok"]:  # never read from, nor write into, a damaged file
+            detail = "; ".join(problems)
+            raise StoreError(f"{self.path} is corrupt ({detail}); nothing was changed: restore it from a copy")
+
+    def _open_wal_in_readonly_folder(self) -> None:
+        """Read a WAL-mode file whose folder cannot take the ``-shm`` file SQLite needs to read it: as an
+        immutable file, which is exact when no ``-wal`` file holds changes not merged into it yet."""
+        wal = self.path.with_name(self.path.name + "-wal")
+        if wal.exists() and wal.stat().st_size > 0:
+            raise StoreError(
+                f"cannot read {self.path}: changes not yet merged into it are in {wal.name}, and its folder is "
+                "read-only (SQLite needs to write beside it); open it once where its folder is writable, or copy "
+                f"{self.path.name} and {wal.name} to a writable folder"
+            )
+        self._db.close()
+        self._db = self._connect(True, immutable=True)
 
     def _columns(self, table: str) -> set[str]:
         return {row[1] for row in self._db.execute(f"PRAGMA table_info({table})")}
@@ -251,16 +357,18 @@ class ResultStore:
     def __exit__(self, *_exc: object) -> None:
         self.close()
 
+    @_guarded
     def tournaments(self) -> list[StoredTournament]:
         """Every tournament in the file, oldest first."""
         rows = self._db.execute(
             "SELECT id, config, config_hash, started_at, arena_version FROM tournament ORDER BY id"
         ).fetchall()
         return [
-            StoredTournament(id_, TournamentConfig.from_dict(json.loads(config)), digest, started, version)
+            StoredTournament(id_, _config(self.path, TournamentConfig, config), digest, started, version)
             for id_, config, digest, started, version in rows
         ]
 
+    @_guarded
     def tournament(self, tournament_id: int | None = None) -> StoredTournament:
         """The tournament with that id, or the latest one."""
         found = self.tournaments()
@@ -271,6 +379,7 @@ class ResultStore:
             raise StoreError(f"{self.path} holds no {which}")
         return found[-1]
 
+    @_guarded
     def start(self, config: TournamentConfig, new: bool = False) -> StoredTournament:
         """The latest tournament with this config (to resume it) or, if there is none or ``new`` is
         given, a new one beside the others: a file holds any number of tournaments, each keyed by its
@@ -285,6 +394,7 @@ class ResultStore:
             )
         return self.tournament(cursor.lastrowid)
 
+    @_guarded
     def record(self, tournament_id: int, match: MatchRecord) -> None:
         """Commit one finished match and its games in a single transaction."""
         try:
@@ -296,7 +406,7 @@ class ResultStore:
                 )
                 self._db.executemany(
                     "INSERT INTO game (match_id, game_index, right_points, left_points, steps, truncated, wall_s,"
-                    " stats) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                    " stats, opening, fingerprint) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                     [
                         (
                             cursor.lastrowid,
@@ -307,6 +417,8 @@ class ResultStore:
                             game.truncated,
                             game.wall_s,
                             json.dumps(game.stats, sort_keys=True, default=float),
+                            None if game.opening is None else json.dumps(game.opening),
+                            game.fingerprint,
                         )
                         for index, game in enumerate(match.games)
                     ],
@@ -317,6 +429,7 @@ class ResultStore:
                 "is another run writing to the same file?"
             ) from error
 
+    @_guarded
     def matches(self, tournament_id: int) -> list[MatchRecord]:
         """The finished matches of a tournament, in the order they finished."""
         matches = self._db.execute(
@@ -324,13 +437,26 @@ class ResultStore:
             (tournament_id,),
         ).fetchall()
         games: dict[int, list[GameResult]] = {match_id: [] for match_id, *_ in matches}
-        for match_id, right, left, steps, truncated, wall_s, stats in self._db.execute(
-            "SELECT game.match_id, right_points, left_points, steps, truncated, game.wall_s, stats FROM game"
-            " JOIN match ON match.id = game.match_id WHERE tournament_id = ? ORDER BY match_id, game_index",
+        columns = self._columns("game")
+        extra = ", ".join(column if column in columns else "NULL" for column in ("opening", "fingerprint"))
+        for match_id, right, left, steps, truncated, wall_s, stats, opening, fingerprint in self._db.execute(
+            "SELECT game.match_id, right_points, left_points, steps, truncated, game.wall_s, stats, "
+            f"{extra} FROM game JOIN match ON match.id = game.match_id WHERE tournament_id = ?"
+            " ORDER BY match_id, game_index",
             (tournament_id,),
         ):
             points = {"right": right, "left": left}
-            games[match_id].append(GameResult(points, steps, bool(truncated), wall_s, json.loads(stats)))
+            games[match_id].append(
+                GameResult(
+                    points,
+                    steps,
+                    bool(truncated),
+                    wall_s,
+                    _decoded(self.path, stats),
+                    None if opening is None else _decoded(self.path, opening, "opening"),
+                    fingerprint,
+                )
+            )
         return [
             MatchRecord(right, left, seed, games[match_id], wall_s, error)
             for match_id, right, left, seed, wall_s, error in matches
@@ -345,6 +471,7 @@ class ResultStore:
             [(owner, key, data) for key, data in checkpoints.items()],
         )
 
+    @_guarded
     def checkpoint(self, owner: str, key: str) -> bytes | None:
         """The latest checkpoint stored under ``owner`` and ``key``, or None."""
         if not self._has_table("checkpoint"):
@@ -354,6 +481,7 @@ class ResultStore:
 
     # -- pendulum leagues ----------------------------------------------------------------------------
 
+    @_guarded
     def leagues(self) -> list[StoredLeague]:
         """Every league in the file, oldest first (none in a file from before leagues were stored)."""
         if not self._has_table("league"):
@@ -362,11 +490,12 @@ class ResultStore:
         for id_, text, started, version in self._db.execute(
             "SELECT id, config, stored_at, arena_version FROM league ORDER BY id"
         ):
-            data = json.loads(text)
-            wall_s = data.pop("wall_s", None)  # a league stored whole kept its players' wall times here
-            leagues.append(StoredLeague(id_, LeagueConfig.from_dict(data), started, version, wall_s))
+            data = _decoded(self.path, text, "league config")
+            wall_s = data.pop("wall_s", None) if isinstance(data, dict) else None  # a league stored whole kept them
+            leagues.append(StoredLeague(id_, _config(self.path, LeagueConfig, data), started, version, wall_s))
         return leagues
 
+    @_guarded
     def start_league(self, config: LeagueConfig) -> StoredLeague:
         """The latest league with this config (to resume or read it) or, if there is none, a new one."""
         same = [league for league in self.leagues() if league.config == config]
@@ -379,6 +508,7 @@ class ResultStore:
             )
         return next(league for league in self.leagues() if league.id == cursor.lastrowid)
 
+    @_guarded
     def record_episode(
         self,
         league_id: int,
@@ -413,6 +543,7 @@ class ResultStore:
             if checkpoint is not None:
                 self._put_checkpoints(league_owner(league_id), {league_key(spec, run): checkpoint})
 
+    @_guarded
     def league(self, league_id: int) -> LeagueResult:
         """A stored league, as far as it was played (θ where it was stored: run 0 of leagues stored as they
         went)."""
@@ -433,7 +564,7 @@ class ResultStore:
                 (league_id, spec),
             ):
                 runs[run].append(
-                    Episode(reward, band, steps, violations, falls, json.loads(stats), wall_s or 0.0)
+                    Episode(reward, band, steps, violations, falls, _decoded(self.path, stats), wall_s or 0.0)
                 )
                 if trace is not None:
                     theta.extend(np.frombuffer(trace, np.float32).tolist())
@@ -443,17 +574,19 @@ class ResultStore:
 
     # -- training runs -------------------------------------------------------------------------------
 
+    @_guarded
     def trainings(self) -> list[StoredTraining]:
         """Every training run in the file, oldest first."""
         if not self._has_table("training"):
             return []
         return [
-            StoredTraining(id_, TrainingConfig.from_dict(json.loads(config)), started, version)
+            StoredTraining(id_, _config(self.path, TrainingConfig, config), started, version)
             for id_, config, started, version in self._db.execute(
                 "SELECT id, config, started_at, arena_version FROM training ORDER BY id"
             )
         ]
 
+    @_guarded
     def start_training(self, config: TrainingConfig) -> StoredTraining:
         """The latest training run with this config (to resume or read it) or, if there is none, a new one."""
         same = [run for run in self.trainings() if run.config == config]
@@ -466,6 +599,7 @@ class ResultStore:
             )
         return next(run for run in self.trainings() if run.id == cursor.lastrowid)
 
+    @_guarded
     def record_points(
         self, training: StoredTraining, first: int, points: list[CurvePoint], checkpoints: dict[str, bytes]
     ) -> None:
@@ -495,10 +629,22 @@ class ResultStore:
             )
             self._put_checkpoints(training.owner, checkpoints)
 
+    @_guarded
     def curve(self, training: StoredTraining) -> list[CurvePoint]:
         """A training run's learning curve so far, in order."""
         return [
-            CurvePoint(kind, episode, step, reward, points, opponent, steps, bool(truncated), wall_s, json.loads(stats))
+            CurvePoint(
+                kind,
+                episode,
+                step,
+                reward,
+                points,
+                opponent,
+                steps,
+                bool(truncated),
+                wall_s,
+                _decoded(self.path, stats),
+            )
             for kind, episode, step, reward, points, opponent, steps, truncated, wall_s, stats in self._db.execute(
                 "SELECT kind, episode, step, game_reward, points, opponent_points, steps, truncated, wall_s, stats"
                 " FROM curve_point WHERE training_id = ? ORDER BY point",

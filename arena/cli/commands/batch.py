@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 
 from arena.cli.commands.common import FAILED_EXIT_CODE, INTERRUPTED_EXIT_CODE, console, user_errors
 from tournaments.batch.config import load_config
@@ -13,8 +14,9 @@ from tournaments.batch.run import REPORT, run_batch
 
 
 def _say(line: str) -> None:
-    """One progress line, never wrapped (logs of a container are read with grep)."""
-    console.print(line, soft_wrap=True, highlight=False)
+    """One progress line, never wrapped (logs of a container are read with grep), printed as it is (specs
+    and paths are not Rich markup)."""
+    console.print(line, soft_wrap=True, highlight=False, markup=False)
 
 
 def batch(
@@ -37,5 +39,5 @@ def batch(
             _say(f"interrupted: finished matches are in {folder}; rerun the same command to resume")
             raise typer.Exit(INTERRUPTED_EXIT_CODE) from None
     if failed:
-        console.print(f"[red]{failed} match(es) failed[/]; see {folder / REPORT}")
+        console.print(f"[red]{failed} match(es) failed[/]; see {escape(str(folder / REPORT))}", soft_wrap=True)
         raise typer.Exit(FAILED_EXIT_CODE)

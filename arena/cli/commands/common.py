@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import functools
 import os
-from collections.abc import Iterator
+import sys
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from arena.core.errors import UserError
+from arena.core.files import check_replaceable, json_document, write_json
 
 console = Console()
 error_console = Console(stderr=True)
@@ -19,11 +23,14 @@ USAGE_EXIT_CODE = 2
 FAILED_EXIT_CODE = 1  # the command ran, but some of its work (a match, a run) failed; the failures are named
 INTERRUPTED_EXIT_CODE = 130
 DEFAULT_RESULTS = Path("arena-results.sqlite")  # the results file of `arena tournament` and `arena results`
+STDOUT = Path("-")  # an output option given as `-` writes to standard output (see reserve_stdout)
 
 
 def fail(message: str) -> NoReturn:
-    """Print ``error: message`` on one line to stderr and exit with code 2."""
-    error_console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    """Print ``error: message`` on one line to stderr and exit with code 2. The message is plain text:
+    a spec or path in it (``ql@runs/[red]/q.npz``) is never read as Rich markup."""
+    line = "; ".join(part.strip() for part in message.strip().splitlines() if part.strip())
+    error_console.print(f"[bold red]error:[/] {escape(line)}", highlight=False, soft_wrap=True)
     raise typer.Exit(USAGE_EXIT_CODE)
 
 
@@ -36,6 +43,19 @@ def user_errors() -> Iterator[None]:
         fail(str(error))
 
 
+def one_line_errors(command: Callable[..., Any]) -> Callable[..., Any]:
+    """``command`` with :func:`user_errors` around all of it, so that a :class:`UserError` its own blocks do
+    not catch (one raised while it writes its outputs at the end) is still one line and exit code 2.
+    The signature is the command's (``functools.wraps``), which is what Typer reads its options from."""
+
+    @functools.wraps(command)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        with user_errors():
+            return command(*args, **kwargs)
+
+    return run
+
+
 def require_positive(**values: int) -> None:
     """Refuse counts below 1 (``--games 0``) with one line naming the option."""
     for name, value in values.items():
@@ -43,13 +63,20 @@ def require_positive(**values: int) -> None:
             fail(f"--{name.replace('_', '-')} must be at least 1, got {value}")
 
 
-def check_output(path: Path | None, overwrite: bool = False) -> None:
+def check_output(path: Path | None, overwrite: bool = False, stdout: bool = False) -> None:
     """Make sure ``path`` can be written before any work starts, and never replace earlier results
-    unless ``overwrite`` is given."""
+    unless ``overwrite`` is given; only a regular file is ever replaced (:mod:`arena.core.files`).
+    ``stdout``: the option takes ``-``, standard output (:data:`STDOUT`)."""
     if path is None:
+        return
+    if path == STDOUT:
+        if not stdout:
+            fail("this output cannot go to standard output ('-'); give a file")
         return
     if path.is_dir():
         fail(f"{path} is a directory, not a file")
+    with user_errors():
+        check_replaceable(path)
     if path.exists() and not overwrite:
         fail(f"{path} already exists; pass --overwrite to replace it")
     parent = path.parent if str(path.parent) else Path(".")
@@ -57,3 +84,44 @@ def check_output(path: Path | None, overwrite: bool = False) -> None:
         fail(f"cannot write {path}: directory {parent} does not exist")
     if not os.access(parent, os.W_OK):
         fail(f"cannot write {path}: directory {parent} is not writable")
+
+
+def check_distinct(paths: dict[str, Path | None]) -> None:
+    """Refuse two of a command's files (its outputs, its results file), given by the options that name
+    them (``{"--json": ..., "--db": ...}``), that are one file: the later write would replace the earlier,
+    or the results."""
+    seen: dict[str, str] = {}
+    for option, path in paths.items():
+        if path is None:
+            continue
+        key = str(STDOUT) if path == STDOUT else os.path.realpath(path)
+        if key in seen:
+            fail(f"{seen[key]} and {option} are the same file ({path}); give each its own")
+        seen[key] = option
+
+
+def reserve_stdout(*paths: Path | None) -> None:
+    """When an output goes to standard output (``--json -``), send every status line, table and progress
+    bar to stderr, so that stdout holds that output alone."""
+    if any(path == STDOUT for path in paths):
+        console.stderr = True
+
+
+def write_json_output(path: Path | None, payload: dict[str, Any], what: str = "results") -> None:
+    """``--json PATH``: the document written atomically (and a line saying so), or to stdout for ``-``."""
+    if path is None:
+        return
+    if path == STDOUT:
+        sys.stdout.write(json_document(payload) + "\n")
+        sys.stdout.flush()
+        return
+    with user_errors():
+        write_json(path, payload)
+    console.print(f"{what} written to {escape(str(path))}", highlight=False, soft_wrap=True)
+
+
+OPENINGS_HELP = (
+    "Where games start: none (the power-on position, the paper's protocol), noop[:K] (0..K no-op frames, "
+    "the Atari evaluation protocol; K=30) or random[:K] (K random moves of both paddles; K=8)."
+)
+STICKY_HELP = "Sticky actions: ALE's repeat_action_probability (0.25 in Machado et al. 2018; 0: deterministic)."

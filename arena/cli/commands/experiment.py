@@ -11,6 +11,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from agents import registry
 from agents.spec import split_specs
 from arena.cli.commands.common import console, error_console, fail, require_positive, user_errors
 from arena.core.files import write_bytes
@@ -55,19 +56,25 @@ def experiment(
     if name not in EXPERIMENTS:
         fail(f"unknown experiment {name!r}; choose one of {', '.join(EXPERIMENTS)}")
     require_positive(episodes=episodes, seeds=seeds, points=points, max_steps=max_steps, workers=workers)
-    selected = tuple(split_specs(only))
     specs = [variant.spec for variant in EXPERIMENTS[name]()]
-    unknown = [spec for spec in selected if spec not in specs]
+    with user_errors():  # --only names variants in any spelling of their specs (mprl(h_y=6.0) is mprl(h_y=6))
+        variants = {spec: registry.canonical(spec) for spec in specs}
+        wanted = {given: registry.canonical(given) for given in split_specs(only)}
+    unknown = [given for given, spelt in wanted.items() if spelt not in variants.values()]
     if unknown:
         fail(f"--only {', '.join(unknown)}: not a variant of {name} ({', '.join(specs)})")
+    selected = tuple(dict.fromkeys(spec for spec, spelt in variants.items() if spelt in wanted.values()))
     with user_errors():
         executor = make_executor(backend, workers, address)
     if out.exists():
         fail(f"{out} already exists; choose a new --out directory")
-    out.mkdir(parents=True)
+    try:
+        out.mkdir(parents=True)
+    except OSError as error:
+        fail(f"cannot create --out {out}: {error.strerror}")
     runs = len(set(selected or specs)) * seeds  # variants with the same spec share a run
     where = f"{workers} processes" if backend == "local" else f"Ray at {address or 'a local cluster'}"
-    console.print(f"{name}: {runs} runs of {episodes} episodes on {where}")
+    console.print(f"{name}: {runs} runs of {episodes} episodes on {where}", markup=False)
 
     def on_run(result: RunResult) -> None:
         mean = sum(result.rewards) / len(result.rewards)
@@ -80,11 +87,12 @@ def experiment(
         experiment = run_experiment(name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected)
     if experiment.runs:
         csv_path, png_path = out / f"{name}.csv", out / f"{name}.png"
-        write_results(experiment.runs, csv_path)
         title = f"{name}: game reward vs episode against the Atari CPU"
-        write_bytes(png_path, learning_curves_figure(curve_panels(experiment.runs), title))
+        with user_errors():
+            write_results(experiment.runs, csv_path)
+            write_bytes(png_path, learning_curves_figure(curve_panels(experiment.runs), title))
         console.print(summary_table(experiment.runs, episodes))
-        console.print(f"wrote {csv_path} and {png_path}")
+        console.print(f"wrote {csv_path} and {png_path}", markup=False, soft_wrap=True)
     if experiment.failed:
         for run in experiment.failed:
             error_console.print(f"{run.spec} seed {run.seed} failed:\n{run.error}", markup=False, highlight=False)

@@ -7,11 +7,20 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from agents.spec import split_specs
-from arena.cli.commands.common import check_output, console, fail, require_positive, user_errors
-from arena.core.files import write_json
+from arena.cli.commands.common import (
+    check_distinct,
+    check_output,
+    console,
+    fail,
+    require_positive,
+    reserve_stdout,
+    user_errors,
+    write_json_output,
+)
 from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS
 from tournaments.competitions.league import league_config, league_store, run_league
 from tournaments.reports.figures.league import PLOT_NAMES, write_plots
@@ -44,23 +53,35 @@ def pendulum(
     Example: arena pendulum --agents mprl,ql,mpc --episodes 20 --seeds 3 --plots plots/ --db results.sqlite
     """
     require_positive(episodes=episodes, seeds=seeds, max_steps=max_steps)
-    check_output(json_path, overwrite)
+    check_output(json_path, overwrite, stdout=True)
+    plot_paths = {f"--plots' {name}": plots / name for name in PLOT_NAMES} if plots is not None else {}
+    check_distinct({"--json": json_path, "--db": db, **plot_paths})
+    reserve_stdout(json_path)
     if plots is not None:
-        if not plots.is_dir():
-            fail(f"--plots {plots} is not a directory")
-        for name in PLOT_NAMES:
-            check_output(plots / name, overwrite)
+        _plots_folder(plots)
+        for path in plot_paths.values():
+            check_output(path, overwrite)
     with user_errors():
         config = league_config(split_specs(agents), episodes, seeds, seed, max_steps)
         with league_store(db) as store:
             result = _league_with_progress(config, store, db)
     console.print(league_table(result))
-    if json_path is not None:
-        write_json(json_path, {"league": result.to_dict()})
-        console.print(f"results written to {json_path}")
+    write_json_output(json_path, {"league": result.to_dict()})
     if plots is not None:
-        for path in write_plots(result, plots):
-            console.print(f"plot written to {path}")
+        with user_errors():
+            written = write_plots(result, plots)
+        for path in written:
+            console.print(f"plot written to {escape(str(path))}", highlight=False, soft_wrap=True)
+
+
+def _plots_folder(plots: Path) -> None:
+    """``--plots``: an existing folder, or a new one made for it (with its parents), as ``--out`` is."""
+    if plots.exists() and not plots.is_dir():
+        fail(f"--plots {plots} is not a directory")
+    try:
+        plots.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        fail(f"cannot create --plots {plots}: {error.strerror}")
 
 
 def _league_with_progress(config: LeagueConfig, store: ResultStore, db: Path | None) -> LeagueResult:
@@ -70,14 +91,18 @@ def _league_with_progress(config: LeagueConfig, store: ResultStore, db: Path | N
 
         def on_start(done: int, total: int) -> None:
             if done and db is not None:
-                console.print(f"resuming the league in {db}: {done} of {total} episodes already played", soft_wrap=True)
+                console.print(
+                    f"resuming the league in {escape(str(db))}: {done} of {total} episodes already played",
+                    soft_wrap=True,
+                    highlight=False,
+                )
             progress.update(task, completed=done)
 
         def on_episode(spec: str, run: int, index: int, episode: Episode) -> None:
-            progress.update(task, advance=1, description=f"{spec} seed {run + 1} episode {index + 1}")
+            progress.update(task, advance=1, description=f"{escape(spec)} seed {run + 1} episode {index + 1}")
 
         result = run_league(config, store, on_start, on_episode)
     if db is not None:
-        league = store.start_league(config)
-        console.print(f"league {league.id} stored in {db}", soft_wrap=True)
+        league = store.start_league(result.config)  # as stored: a league stored before specs were canonical
+        console.print(f"league {league.id} stored in {escape(str(db))}", soft_wrap=True, highlight=False)
     return result

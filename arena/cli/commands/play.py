@@ -3,19 +3,33 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from agents.spec import parse_spec
-from arena.cli.commands.common import check_output, console, fail, require_positive, user_errors
-from arena.core.files import write_json
+from agents import registry
+from arena.cli.commands.common import (
+    OPENINGS_HELP,
+    STICKY_HELP,
+    check_distinct,
+    check_output,
+    console,
+    fail,
+    require_positive,
+    reserve_stdout,
+    user_errors,
+    write_json_output,
+)
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.envs import is_cpu
 from tournaments.play.match import GameResult, MatchResult, play_match
+from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
+from tournaments.play.openings import OpeningBook
 from tournaments.reports.tables import results_table
 from tournaments.reports.video import VideoRecorder
 from tournaments.results.sprt import SPRT, wins_draws_losses
@@ -33,12 +47,17 @@ def play(
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
     video: Annotated[Path | None, typer.Option(help="Record the match to this MP4 file.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--video files.")] = False,
+    openings: Annotated[str, typer.Option(help=OPENINGS_HELP)] = TOURNAMENT_OPENINGS,
+    sticky: Annotated[float, typer.Option(help=STICKY_HELP)] = 0.0,
     sprt: Annotated[
         str | None,
         typer.Option(help="Stop once a sequential test decides, e.g. elo0=0,elo1=50,alpha=0.05,beta=0.05."),
     ] = None,
 ) -> None:
     """Play GAMES games of Pong between two players and print the score of each.
+
+    Each game starts from its own opening (--openings: no-op starts by default; none for the paper's
+    power-on position, where a deterministic pair plays the same game every time).
 
     With --sprt the match stops as soon as the sequential probability ratio test decides whether the right
     player's Elo advantage is elo1 (H1) rather than elo0 (H0); the LLR and the games used are printed.
@@ -49,26 +68,26 @@ def play(
     if vs != "vs":
         fail(f"expected 'A vs B', got {first!r} {vs!r} {second!r}")
     require_positive(games=games, points=points, max_steps=max_steps)
-    check_output(json_path, overwrite)
+    check_output(json_path, overwrite, stdout=True)
     check_output(video, overwrite)
+    check_distinct({"--json": json_path, "--video": video})
+    reserve_stdout(json_path)
     with user_errors():
         test = SPRT.parse(sprt) if sprt is not None else None
-        for spec in (first, second):
-            parse_spec(spec)
+        book = OpeningBook.parse(openings, sticky)
+        first, second = registry.canonical(first), registry.canonical(second)
         if is_cpu(first) and is_cpu(second):
             fail("the Atari CPU cannot play itself; give one learning or scripted player")
         if is_cpu(first):
             console.print("[dim]the Atari CPU always plays the left paddle: sides swapped[/]")
             first, second = second, first
         stop = _sequential_stop(test) if test is not None else None
-        match = _play_with_progress(first, second, games, seed, points, max_steps, learn, video, stop)
+        match = _play_with_progress(first, second, games, seed, points, max_steps, learn, video, stop, book)
     console.print(results_table(match))
     document: dict[str, Any] = {"match": match.to_dict()}
     if test is not None:
         document["sprt"] = _report_sprt(test, match)
-    if json_path is not None:
-        write_json(json_path, document)
-        console.print(f"results written to {json_path}")
+    write_json_output(json_path, document)
 
 
 def _sequential_stop(test: SPRT):
@@ -105,6 +124,7 @@ def _play_with_progress(
     learn: bool,
     video: Path | None,
     stop: Callable[[list[GameResult]], bool] | None,
+    openings: OpeningBook,
 ) -> MatchResult:
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     recorder = VideoRecorder(video) if video is not None else None
@@ -113,15 +133,14 @@ def _play_with_progress(
         game_index = [1]
 
         def on_step(info: dict[str, Any]) -> None:
-            progress.update(
-                task, description=f"game {game_index[0]}: {right} {info['points']} - {info['opponent_points']} {left}"
-            )
+            score = f"{escape(right)} {info['points']} - {info['opponent_points']} {escape(left)}"
+            progress.update(task, description=f"game {game_index[0]}: {score}")
 
         def on_game(index: int, _result: object) -> None:
             game_index[0] = index + 2
             progress.advance(task)
 
-        try:
+        with recorder if recorder is not None else nullcontext():  # a video only of a match played whole
             return play_match(
                 right,
                 left,
@@ -134,7 +153,5 @@ def _play_with_progress(
                 on_frame=recorder,
                 on_step=on_step,
                 stop=stop,
+                openings=openings,
             )
-        finally:
-            if recorder is not None:
-                recorder.close()

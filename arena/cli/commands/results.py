@@ -4,45 +4,72 @@ from __future__ import annotations
 
 import csv
 import io
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 
-from arena.cli.commands.common import DEFAULT_RESULTS, check_output, console, user_errors
-from arena.core.files import write_json, write_text
+from arena.cli.commands.common import (
+    DEFAULT_RESULTS,
+    STDOUT,
+    check_distinct,
+    check_output,
+    console,
+    reserve_stdout,
+    user_errors,
+    write_json_output,
+)
+from arena.core.files import write_text
 from tournaments.competitions.roundrobin import load_report
-from tournaments.reports.tables import head_to_head_table, report_to_dict, standing_row, standings_table
+from tournaments.reports.tables import (
+    head_to_head_table,
+    pairings_table,
+    report_to_dict,
+    standing_row,
+    standings_table,
+    stats_table,
+)
 from tournaments.results.standings import Report
 from tournaments.results.store import ResultStore
 
+STATS_HELP = "Also show each player's statistics per game (e.g. MPRL's MPC share), averaged."
 
-def print_report(report: Report) -> None:
-    """Both tables, and one line per failed match."""
+
+def print_report(report: Report, stats: bool = False) -> None:
+    """The tables (with ``stats`` the players' mean statistics per game too), and one line per failed match."""
     console.print(standings_table(report))
+    per_game = stats_table(report) if stats else None
+    if per_game is not None:
+        console.print(per_game)
     console.print(head_to_head_table(report))
+    console.print(pairings_table(report))
     for match in report.failed:
         last_line = match.error.strip().splitlines()[-1] if match.error else ""
         console.print(
-            f"[red]failed:[/] {match.right} (right) vs {match.left} (left): {last_line}",
+            f"[red]failed:[/] {escape(f'{match.right} (right) vs {match.left} (left): {last_line}')}",
             highlight=False,
             soft_wrap=True,
         )
 
 
 def write_outputs(report: Report, json_path: Path | None, csv_path: Path | None) -> None:
-    """``--json``: the whole report; ``--csv``: the standings, one row per player."""
-    if json_path is not None:
-        write_json(json_path, report_to_dict(report))
-        console.print(f"report written to {json_path}", soft_wrap=True)
+    """``--json``: the whole report; ``--csv``: the standings, one row per player (either to stdout for
+    ``-``)."""
+    write_json_output(json_path, report_to_dict(report), "report")
     if csv_path is not None:
         rows = [standing_row(rank, standing) for rank, standing in enumerate(report.standings, start=1)]
         buffer = io.StringIO()
         writer = csv.DictWriter(buffer, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-        write_text(csv_path, buffer.getvalue())
-        console.print(f"standings written to {csv_path}", soft_wrap=True)
+        if csv_path == STDOUT:
+            sys.stdout.write(buffer.getvalue())
+            return
+        with user_errors():
+            write_text(csv_path, buffer.getvalue())
+        console.print(f"standings written to {escape(str(csv_path))}", soft_wrap=True, highlight=False)
 
 
 def results(
@@ -53,18 +80,23 @@ def results(
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the whole report as JSON here.")] = None,
     csv_path: Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--csv files.")] = False,
+    stats: Annotated[bool, typer.Option(help=STATS_HELP)] = False,
 ) -> None:
     """Show a stored tournament's standings and head-to-head table again (the file is only read).
 
     Example: arena results league.db --csv standings.csv
     """
-    check_output(json_path, overwrite)
-    check_output(csv_path, overwrite)
+    check_output(json_path, overwrite, stdout=True)
+    check_output(csv_path, overwrite, stdout=True)
+    check_distinct({"the results file": db, "--json": json_path, "--csv": csv_path})
+    reserve_stdout(json_path, csv_path)
     with user_errors():
         report = load_report(db, tournament)
         with ResultStore(db, readonly=True) as store:
             held = [str(stored.id) for stored in store.tournaments()]
-    print_report(report)
+    print_report(report, stats)
     if len(held) > 1:
-        console.print(f"{db} holds tournaments {', '.join(held)}; --tournament N shows another", soft_wrap=True)
+        console.print(
+            f"{db} holds tournaments {', '.join(held)}; --tournament N shows another", soft_wrap=True, markup=False
+        )
     write_outputs(report, json_path, csv_path)

@@ -10,25 +10,33 @@ from typing import Annotated
 import typer
 from rich.console import Group
 from rich.live import Live
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
+from rich.text import Text
 
 from agents.spec import split_specs
 from arena.cli.commands.common import (
     DEFAULT_RESULTS,
     FAILED_EXIT_CODE,
     INTERRUPTED_EXIT_CODE,
+    OPENINGS_HELP,
+    STICKY_HELP,
+    check_distinct,
     check_output,
     console,
     fail,
     require_positive,
+    reserve_stdout,
     user_errors,
 )
-from arena.cli.commands.results import print_report, write_outputs
+from arena.cli.commands.results import STATS_HELP, print_report, write_outputs
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.executors import make_executor
 from tournaments.competitions.roundrobin import load_report, run_tournament
 from tournaments.competitions.schedule import canonical_players
+from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
+from tournaments.play.openings import OpeningBook
 from tournaments.reports.tables import standings_table
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
@@ -38,10 +46,10 @@ LATEST = 5  # results shown in the live view
 DEFAULT_WORKERS = os.cpu_count() or 1
 
 
-def _summary(match: MatchRecord) -> tuple[str, str]:
+def _summary(match: MatchRecord) -> tuple[Text | str, str]:
     """A finished match's W-D-L and points, from the right player's view."""
     if match.error is not None:
-        return "[red]failed[/]", ""
+        return Text("failed", style="red"), ""
     rewards = [game.game_reward("right") for game in match.games]
     record = f"{sum(r > 0 for r in rewards)}-{sum(r == 0 for r in rewards)}-{sum(r < 0 for r in rewards)}"
     points = f"{sum(g.points['right'] for g in match.games)}-{sum(g.points['left'] for g in match.games)}"
@@ -71,7 +79,7 @@ class LiveView:
         for column in ("right", "left", "W-D-L (right)", "points", "wall s"):
             table.add_column(column)
         for match in self.latest:
-            table.add_row(match.right, match.left, *_summary(match), f"{match.wall_s:.1f}")
+            table.add_row(Text(match.right), Text(match.left), *_summary(match), f"{match.wall_s:.1f}")
         return Group(self.progress, table, *([self.standings] if self.standings is not None else []))
 
     def started(self, tournament: StoredTournament, done: int, total: int) -> None:
@@ -79,7 +87,7 @@ class LiveView:
             message = f"resuming tournament {tournament.id} in {self.db}: {done} of {total} matches already played"
         else:
             message = f"tournament {tournament.id} in {self.db}: {total} match{'es' if total != 1 else ''}"
-        console.print(message, soft_wrap=True)
+        console.print(message, soft_wrap=True, highlight=False, markup=False)
         self.tournament = tournament
         self.progress.update(self.task, total=total, completed=done)
         if console.is_terminal:
@@ -103,6 +111,7 @@ class LiveView:
             f" in {match.wall_s:.1f} s",
             highlight=False,
             soft_wrap=True,
+            markup=False,
         )
         if report is not None:
             ranking = ", ".join(
@@ -134,16 +143,22 @@ def tournament(
     new: Annotated[
         bool, typer.Option(help="Play this config again as a new tournament in --db; earlier ones are kept.")
     ] = False,
+    openings: Annotated[str, typer.Option(help=OPENINGS_HELP)] = TOURNAMENT_OPENINGS,
+    sticky: Annotated[float, typer.Option(help=STICKY_HELP)] = 0.0,
     rating_interval: Annotated[
         int, typer.Option(help="Show the standings so far every N finished matches (0: only at the end).")
     ] = 5,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the whole report as JSON here.")] = None,
     csv_path: Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--csv files.")] = False,
+    stats: Annotated[bool, typer.Option(help=STATS_HELP)] = False,
 ) -> None:
     """Play a round robin: every pair of players meets in GAMES games on each side, each match stored when it ends.
 
     Rerunning the same command resumes: finished matches are skipped, the rest are played.
+
+    Every game starts from its own opening (--openings, no-op starts by default) and both sides of a pairing
+    play each opening: a game pair. Ratings and intervals count distinct games and resample game pairs.
 
     Players are frozen by default: each match builds them afresh from their specs (and checkpoints), so a result never
     depends on the schedule. With --learn, learning players learn within each match only; it is discarded at its end.
@@ -159,25 +174,35 @@ def tournament(
     require_positive(games=games, workers=workers, points=points, max_steps=max_steps)
     if rating_interval < 0:
         fail(f"--rating-interval must be 0 (only at the end) or more, got {rating_interval}")
-    check_output(json_path, overwrite)
-    check_output(csv_path, overwrite)
+    check_output(json_path, overwrite, stdout=True)
+    check_output(csv_path, overwrite, stdout=True)
+    check_distinct({"--db": db, "--json": json_path, "--csv": csv_path})
+    reserve_stdout(json_path, csv_path)
     with user_errors():
         players = canonical_players(([gauntlet] if gauntlet is not None else []) + split_specs(agents))
         executor = make_executor(backend, workers, address)
-        config = TournamentConfig(players, games, seed, points, max_steps, learn, players[0] if gauntlet else None)
+        book = OpeningBook.parse(openings, sticky)
+        config = TournamentConfig(
+            players, games, seed, points, max_steps, learn, players[0] if gauntlet else None, str(book), book.sticky
+        )
         view = LiveView(db, rating_interval)
         try:
             stored = run_tournament(db, config, executor, new, on_start=view.started, on_match=view.finished)
         except KeyboardInterrupt:
             console.print(
-                f"interrupted: finished matches are in {db}; rerun the same command to resume", soft_wrap=True
+                f"interrupted: finished matches are in {db}; rerun the same command to resume",
+                soft_wrap=True,
+                markup=False,
             )
             raise typer.Exit(INTERRUPTED_EXIT_CODE) from None
         finally:
             view.live.stop()
         report = load_report(db, stored.id)
-    print_report(report)
+    print_report(report, stats)
     write_outputs(report, json_path, csv_path)
     if report.failed:
-        console.print(f"[red]{len(report.failed)} match(es) failed[/]: tracebacks in {db}, table match", soft_wrap=True)
+        console.print(
+            f"[red]{len(report.failed)} match(es) failed[/]: tracebacks in {escape(str(db))}, table match",
+            soft_wrap=True,
+        )
         raise typer.Exit(FAILED_EXIT_CODE)

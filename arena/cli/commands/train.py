@@ -45,6 +45,9 @@ def train_command(
     ] = None,
     eval_games: Annotated[int, typer.Option(help="Greedy games per evaluation.")] = 3,
     threads: Annotated[int, typer.Option(help="Torch CPU threads for players built on torch (1 is fastest).")] = 1,
+    envs: Annotated[
+        int, typer.Option(help="Games played at once, the learner acting in all in one call (dqn); 1: one by one.")
+    ] = 1,
     out: Annotated[
         Path, typer.Option(help="Folder for the run: new, or one this command started (it resumes there).")
     ] = Path("runs/train"),
@@ -56,14 +59,15 @@ def train_command(
 
     Examples: arena train mprl --vs cpu --episodes 50 --seed 0 --out runs/mprl-s0
               arena train dqn --vs cpu --steps 300000 --seed 0 --out runs/dqn
+              arena train dqn --vs cpu --steps 300000 --seed 0 --envs 8 --out runs/dqn-8
     """
-    require_positive(points=points, max_steps=max_steps, eval_games=eval_games, threads=threads)
+    require_positive(points=points, max_steps=max_steps, eval_games=eval_games, threads=threads, envs=envs)
     with user_errors():
         defaults = registry.entry(parse_spec(agent).name).cls.training_defaults
         if episodes is None and steps is None:
             episodes, steps = defaults.get("episodes"), defaults.get("steps")
         every = defaults.get("eval_every", 0) if eval_every is None else eval_every
-        config = training_config(agent, vs, episodes, steps, seed, points, max_steps, every, eval_games)
+        config = training_config(agent, vs, episodes, steps, seed, points, max_steps, every, eval_games, envs)
         _set_torch_threads(threads)
         store_path = _training_folder(out, config)
         with ResultStore(store_path) as store:

@@ -11,17 +11,15 @@ both ways and compares frames and RAM).
 
 from __future__ import annotations
 
-import numpy as np
-
 ACTION_NAMES = ("stay", "up", "down")
 STAY, UP, DOWN = 0, 1, 2
-# Indices into Pong's minimal action set [NOOP, FIRE, RIGHT, LEFT, RIGHTFIRE, LEFTFIRE].
-SERVING_ACTIONS = np.array([1, 4, 5])
-PLAIN_ACTIONS = np.array([0, 2, 3])
+# Indices into Pong's minimal action set [NOOP, FIRE, RIGHT, LEFT, RIGHTFIRE, LEFTFIRE] (tuples of ints:
+# this is looked up for every player every step).
+SERVING_ACTIONS = (1, 4, 5)
+PLAIN_ACTIONS = (0, 2, 3)
 
 
 def emulator_action(action: int, serve: bool, ball_in_play: bool) -> int:
     """The index in Pong's minimal action set for stay/up/down: the FIRE variants while a ball is to be
     served (and ``serve`` is on), the plain moves otherwise."""
-    table = SERVING_ACTIONS if serve and not ball_in_play else PLAIN_ACTIONS
-    return int(table[action])
+    return (SERVING_ACTIONS if serve and not ball_in_play else PLAIN_ACTIONS)[action]

@@ -1,8 +1,14 @@
 """What every Pong player observes: ``Dict(pixels=Box(210, 160, 3), features=Box(7))``, the frame as the
 right-hand player sees it (the left player's is mirrored with the paddle colours swapped) and the paper's
-perception features (:mod:`arena.worlds.pong.perception`) in the same egocentric frame."""
+perception features (:mod:`arena.worlds.pong.perception`) in the same egocentric frame.
+
+The left player's mirrored frame costs about as much as the whole perception, and most players read only
+the features, so it is built when first read (:class:`LazyPixels`)."""
 
 from __future__ import annotations
+
+from collections.abc import Callable, ItemsView, Iterator, ValuesView
+from typing import Any
 
 import cv2
 import numpy as np
@@ -54,3 +60,73 @@ def egocentric_frame(frame: np.ndarray, side: Side) -> np.ndarray:
     for region in _COLOUR_REGIONS:
         mirrored[region] = cv2.LUT(np.ascontiguousarray(mirrored[region]), _SWAP_LUT)
     return mirrored
+
+
+_UNBUILT: Any = object()  # the stored "pixels" of a LazyPixels until they are first read
+
+
+class LazyPixels(dict[str, np.ndarray]):
+    """An observation ``{"pixels": ..., "features": ...}`` whose pixels are built on first read and kept.
+
+    A real ``dict`` (Gymnasium's ``Dict.contains`` and PettingZoo's checks ask for one) holding a placeholder
+    until then: every way of reading a value (indexing, ``get``, ``values``, ``items``, copying, pickling,
+    comparing, ``dict(observation)`` and ``**observation``) builds the pixels first, so a reader can never
+    tell it from the plain dict it stands for. ``build`` must give the same frame whenever it is called,
+    here: it mirrors a frame that is never written to again."""
+
+    __slots__ = ("_build",)
+
+    def __init__(self, features: np.ndarray, build: Callable[[], np.ndarray]) -> None:
+        super().__init__(pixels=_UNBUILT, features=features)
+        self._build = build
+
+    def _built(self) -> LazyPixels:
+        if dict.get(self, "pixels") is _UNBUILT:
+            dict.__setitem__(self, "pixels", self._build())
+        return self
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        value = dict.__getitem__(self, key)
+        return dict.__getitem__(self._built(), key) if value is _UNBUILT else value
+
+    def __iter__(self) -> Iterator[str]:
+        # Defined in Python so that CPython's dict merging (dict(x), {**x}, f(**x), update) reads the values
+        # through __getitem__ rather than straight from the table, where the placeholder is.
+        return dict.__iter__(self)
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return dict.get(self._built(), key, default)
+
+    def values(self) -> ValuesView[np.ndarray]:
+        return dict.values(self._built())
+
+    def items(self) -> ItemsView[str, np.ndarray]:
+        return dict.items(self._built())
+
+    def pop(self, *args: Any) -> Any:
+        return dict.pop(self._built(), *args)
+
+    def popitem(self) -> tuple[str, np.ndarray]:
+        return dict.popitem(self._built())
+
+    def setdefault(self, key: str, default: Any = None) -> Any:
+        return dict.setdefault(self._built(), key, default)
+
+    def copy(self) -> dict[str, np.ndarray]:
+        return dict.copy(self._built())
+
+    def __or__(self, other: Any) -> Any:
+        return dict.__or__(self._built(), other)
+
+    def __eq__(self, other: object) -> bool:
+        return dict.__eq__(self._built(), other._built() if isinstance(other, LazyPixels) else other)
+
+    def __ne__(self, other: object) -> bool:
+        return not self == other
+
+    def __repr__(self) -> str:
+        return dict.__repr__(self._built())
+
+    def __reduce__(self) -> tuple[type, tuple[dict[str, np.ndarray]]]:
+        """Pickled and deep-copied as the plain dict it stands for (the builder may not pickle)."""
+        return dict, (self.copy(),)

@@ -20,11 +20,11 @@ players' features are two views of that one detection.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-from arena.core.sides import Side, other_side
+from arena.core.sides import Side
 
 CROP_TOP, CROP_BOTTOM = 35, 195  # rows kept: below the score and top wall, above the bottom wall
 GRID = 80  # the cropped 160x160 court downsampled by 2
@@ -41,9 +41,11 @@ FEATURES_LOW = np.array([0, 0, -MAX_SPEED, -MAX_SPEED, 0, 0, 0], dtype=np.float3
 FEATURES_HIGH = np.array([GRID - 1, GRID - 1, MAX_SPEED, MAX_SPEED, 1, GRID - 1, GRID - 1], dtype=np.float32)
 
 
-@dataclass(frozen=True, slots=True)
-class PongFeatures:
-    """What one player perceives, in its egocentric frame (see the module docstring)."""
+class PongFeatures(NamedTuple):
+    """What one player perceives, in its egocentric frame (see the module docstring).
+
+    A named tuple: immutable, and built in half the time of a frozen dataclass (every Pong player builds
+    one from its observation every step)."""
 
     ball_x: float
     ball_y: float
@@ -60,12 +62,49 @@ class PongFeatures:
         return cls(bx, by, vx, vy, visible >= 0.5, paddle, opponent)
 
 
-def court(frame: np.ndarray) -> np.ndarray:
-    """The 80x80 red-channel court of a 210x160x3 frame (a strided view, no copy)."""
-    return frame[CROP_TOP:CROP_BOTTOM:2, ::2, 0]
+def court_bytes(frame: np.ndarray) -> bytes:
+    """The 80x80 red-channel court of a 210x160x3 frame, row by row, as bytes: the detection's input.
+
+    Bytes, not an array: ``bytes.find`` finds the few ball pixels and the paddles' first and last rows in
+    well under a microsecond each, where numpy's per-call overhead would dominate a pass this small."""
+    return frame[CROP_TOP:CROP_BOTTOM:2, ::2, 0].tobytes()
 
 
-def estimate_velocity(history: list[tuple[float, float]], rng: np.random.Generator) -> tuple[float, float]:
+def _offsets(data: bytes, value: int) -> list[int]:
+    """Every offset of ``value`` in ``data`` (a court holds a handful of ball pixels)."""
+    offsets, at = [], data.find(value)
+    while at >= 0:
+        offsets.append(at)
+        at = data.find(value, at + 1)
+    return offsets
+
+
+class NormalDraws:
+    """A generator's standard normal draws, fetched :attr:`BATCH` at a time.
+
+    The same numbers in the same order as one ``standard_normal`` call per step (numpy fills an array one
+    draw after another), as plain floats: a call into numpy's random API costs more than the whole rest of
+    the velocity estimate, and the perception needs two draws every step."""
+
+    BATCH = 1024
+
+    def __init__(self, seed: int | None) -> None:
+        self._rng = np.random.default_rng(seed)
+        self._draws: list[float] = []
+        self._next = 0
+
+    def standard_normal(self, size: int) -> list[float]:
+        """The next ``size`` draws."""
+        if self._next + size > len(self._draws):
+            self._draws = self._draws[self._next :] + self._rng.standard_normal(self.BATCH).tolist()
+            self._next = 0
+        self._next += size
+        return self._draws[self._next - size : self._next]
+
+
+def estimate_velocity(
+    history: list[tuple[float, float]], rng: np.random.Generator | NormalDraws
+) -> tuple[float, float]:
     """Eq. (5): ball velocity from the current and two previous positions, per axis.
 
     With three positions: the mean of the two differences plus N(0, var(differences)) noise, or
@@ -96,7 +135,7 @@ class PongPerception:
 
     def reset(self, seed: int | None = None) -> None:
         """Forget the ball; reseed the velocity noise."""
-        self._rng = np.random.default_rng(seed)
+        self._rng = NormalDraws(seed)
         self._history: list[tuple[float, float]] = []  # ball (column, row) in grid units, oldest first
         self._last_column: float | None = None
         self._paddle_row: dict[Side, float] = {"right": GRID / 2, "left": GRID / 2}
@@ -105,7 +144,7 @@ class PongPerception:
 
     def update(self, frame: np.ndarray) -> None:
         """Detect ball and paddles in one 210x160x3 frame (blank frames and a missing ball are normal)."""
-        red = court(frame)
+        red = court_bytes(frame)
         ball = self._find_ball(red)
         if ball is None:
             self._history.clear()
@@ -113,24 +152,28 @@ class PongPerception:
         else:
             self._history = [*self._history[-2:], ball]
             self._last_column = ball[0]
-            self._velocity = estimate_velocity(self._history, self._rng)
+            d_column, d_row = estimate_velocity(self._history, self._rng)
+            self._velocity = _clamp_speed(d_column), _clamp_speed(d_row)  # within the observation space
         for side, value in PADDLE_VALUE.items():
-            rows = np.flatnonzero(red[:, PADDLE_COLUMN[side]] == value)
-            if rows.size:  # a paddle hidden off the court keeps its last known position
-                self._paddle_row[side] = (rows[0] + rows[-1]) / 2  # a paddle is one vertical run
+            column = red[PADDLE_COLUMN[side] :: GRID]
+            top = column.find(value)
+            if top >= 0:  # a paddle hidden off the court keeps its last known position
+                self._paddle_row[side] = (top + column.rindex(value)) / 2  # a paddle is one vertical run
 
-    def _find_ball(self, red: np.ndarray) -> tuple[float, float] | None:
+    def _find_ball(self, red: bytes) -> tuple[float, float] | None:
+        """The mean (column, row) of the ball pixels in the window around the last column, or, when the
+        window holds none, of all ball pixels of the court."""
+        pixels = _offsets(red, BALL_VALUE)
         if self._last_column is not None:
             left = max(0, int(self._last_column) - WINDOW_COLUMNS // 2)
-            rows, cols = np.nonzero(red[:, left : left + WINDOW_COLUMNS] == BALL_VALUE)
-            if rows.size:
-                return cols.sum() / cols.size + left, rows.sum() / rows.size
+            window = [offset for offset in pixels if 0 <= offset % GRID - left < WINDOW_COLUMNS]
+            if window:
+                return _centre(window, left)
         self.full_scans += 1
-        rows, cols = np.nonzero(red == BALL_VALUE)
-        if not rows.size:
+        if not pixels:
             self._last_column = None
             return None
-        return cols.sum() / cols.size, rows.sum() / rows.size
+        return _centre(pixels, 0)
 
     @property
     def ball_visible(self) -> bool:
@@ -143,22 +186,25 @@ class PongPerception:
 
     def features_array(self, side: Side) -> np.ndarray:
         """:meth:`features` as the observation's float32 vector (built directly: it runs every step)."""
-        visible = bool(self._history)
-        column, row = self._history[-1] if visible else (GRID / 2, GRID / 2)
-        d_column, d_row = self._velocity
-        opponent = other_side(side)
-        return np.array(
-            [
-                GRID - 1 - column if side == "right" else column,
-                GRID - 1 - row,
-                _clamp_speed(-d_column if side == "right" else d_column),
-                _clamp_speed(-d_row),
-                visible,
-                GRID - 1 - self._paddle_row[side],
-                GRID - 1 - self._paddle_row[opponent],
-            ],
-            dtype=np.float32,
-        )
+        history = self._history
+        column, row = history[-1] if history else (GRID / 2, GRID / 2)
+        d_column, d_row = self._velocity  # clamped, and the bounds are symmetric: negating keeps them
+        right, left = GRID - 1 - self._paddle_row["right"], GRID - 1 - self._paddle_row["left"]
+        visible = bool(history)
+        if side == "right":
+            return np.array([GRID - 1 - column, GRID - 1 - row, -d_column, -d_row, visible, right, left], np.float32)
+        return np.array([column, GRID - 1 - row, d_column, -d_row, visible, left, right], np.float32)
+
+
+def _centre(offsets: list[int], left: int) -> tuple[float, float]:
+    """The mean (column, row) of pixels at these court offsets, the columns averaged from ``left`` on and
+    shifted back (as the paper's window search computes them: the same float to the last bit)."""
+    columns = rows = 0
+    for offset in offsets:
+        row, column = divmod(offset, GRID)
+        rows += row
+        columns += column - left
+    return columns / len(offsets) + left, rows / len(offsets)
 
 
 def _clamp_speed(speed: float) -> float:

@@ -8,6 +8,8 @@ endless rallies end; ``info["truncated_by_step_cap"]`` says which happened.
 
 from __future__ import annotations
 
+import hashlib
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -29,20 +31,29 @@ class Scoreboard:
     def reset(self) -> None:
         self.points: dict[Side, int] = {"right": 0, "left": 0}
         self.steps = 0
+        self._timeline = hashlib.sha256()
+        self.fingerprint = self._timeline.hexdigest()[:16]
 
-    def record(self, emulator_reward: float) -> float:
-        """Count one step; returns the right player's reward: +1, −1 or 0.
+    def record(self, emulator_reward: float, ram: Callable[[], np.ndarray] | None = None) -> float:
+        """Count one step; returns the right player's reward: +1, −1 or 0. ``ram`` reads the emulator's RAM,
+        which the game's fingerprint takes in at every point (with the step and who scored), so that two
+        games share a fingerprint only if they are the same game.
 
         A step of 4 frames holds at most one point, so only the sign of the emulator's reward counts. The
         emulator's own reward is the change of the score difference, and after very long rallies the ROM
         has been seen to reset the CPU's score (a +9 "reward" at step 16 303 of a game vs the CPU,
         tests/test_pong.py), which would otherwise count as nine points."""
         self.steps += 1
-        reward = float(np.sign(emulator_reward))
+        reward = float((emulator_reward > 0) - (emulator_reward < 0))  # its sign, without a numpy call every step
         if reward > 0:
             self.points["right"] += 1
         elif reward < 0:
             self.points["left"] += 1
+        if reward:  # the fingerprint: a digest of who scored at which step, in which emulator state
+            self._timeline.update(f"{self.steps}{'+' if reward > 0 else '-'}".encode())
+            if ram is not None:
+                self._timeline.update(ram().tobytes())
+            self.fingerprint = self._timeline.hexdigest()[:16]
         return reward
 
     @property
@@ -60,4 +71,5 @@ class Scoreboard:
             "opponent_points": self.points[other],
             "steps": self.steps,
             "truncated_by_step_cap": self.capped,
+            "fingerprint": self.fingerprint,
         }

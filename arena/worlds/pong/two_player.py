@@ -7,6 +7,7 @@ the observations of :mod:`arena.worlds.pong.observation` and the points of :mod:
 from __future__ import annotations
 
 import os
+from functools import partial
 from typing import Any, ClassVar
 
 import ale_py
@@ -17,7 +18,8 @@ from pettingzoo.atari import pong_v3
 
 from arena.core.sides import SIDES, Side
 from arena.worlds.pong.actions import ACTION_NAMES, STAY, emulator_action
-from arena.worlds.pong.observation import FRAME_SHAPE, egocentric_frame, observation_space
+from arena.worlds.pong.observation import FRAME_SHAPE, LazyPixels, egocentric_frame, observation_space
+from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
 
@@ -36,7 +38,9 @@ class PongArena(ParallelEnv):
         max_steps: int = DEFAULT_MAX_STEPS,
         render_mode: str | None = None,
         serve: bool = True,
+        repeat_action_probability: float = 0.0,
     ) -> None:
+        """``repeat_action_probability``: sticky actions (Machado et al. 2018), from the next seeded reset."""
         if frame_skip < 1:
             raise ValueError("frame_skip must be positive")
         self.frame_skip, self.render_mode = frame_skip, render_mode
@@ -49,6 +53,9 @@ class PongArena(ParallelEnv):
         # (benchmarks/throughput.py).
         self._pong = pong_v3.raw_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62).unwrapped
         self.ale = self._pong.ale
+        minimal = range(len(self._pong.action_mapping))  # every pair of moves, mapped once, not every step
+        self._ale_actions = {(a, b): self._pong.action_mapping[[a, b]] for a in minimal for b in minimal}
+        self.ale.setFloat("repeat_action_probability", repeat_action_probability)  # read when a seed loads the ROM
         self._space = observation_space()
         self._actions = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()
@@ -62,28 +69,36 @@ class PongArena(ParallelEnv):
         return self._actions
 
     def reset(self, seed: int | None = None, options: dict | None = None):
+        """A new game; ``options={"opening": ...}`` plays an opening first (:mod:`arena.worlds.pong.opening`)."""
         frames, _ = self._pong.reset(seed=seed)
         self.perception.reset(seed)
         self.scoreboard.reset()
         self.agents = list(SIDES)
         self._frame = frames["first_0"]
+        opening = opening_frames((options or {}).get("opening"), self.frame_skip)
+        for moves in opening:  # both paddles, in pong_v3's player order
+            self.ale.act(self._pong.action_mapping[list(moves)])
+        if opening:
+            self._frame = self.ale.getScreenRGB()
         self.perception.update(self._frame)
         return self._observations(), {side: self.scoreboard.info(side) for side in SIDES}
 
     def step(self, actions: dict[Side, int]):
         in_play = self.perception.ball_visible
-        moves = [emulator_action(actions.get(side, STAY), self.serve, in_play) for side in SIDES]
-        ale_actions = self._pong.action_mapping[moves]  # both paddles, in pong_v3's player order
+        ale_actions = self._ale_actions[  # both paddles, in pong_v3's player order (right, left)
+            emulator_action(actions.get("right", STAY), self.serve, in_play),
+            emulator_action(actions.get("left", STAY), self.serve, in_play),
+        ]
         right_reward = 0.0
         game_over = False
         for _ in range(self.frame_skip):  # what pong_v3's step does per frame, without its frame grab
-            right_reward += float(self.ale.act(ale_actions)[0])
+            right_reward += self.ale.act(ale_actions).item(0)  # the right player's, as a plain int
             if self.ale.game_over():
                 game_over = True
                 break
-        self._frame = self.ale.getScreenRGB()  # the one frame the players see
+        self._frame = self.ale.getScreenRGB()  # the one frame the players see (a new array every step)
         self.perception.update(self._frame)
-        right_reward = self.scoreboard.record(right_reward)
+        right_reward = self.scoreboard.record(right_reward, self.ale.getRAM)
         terminated = game_over or self.scoreboard.decided
         truncated = self.scoreboard.capped
         rewards_out = {"right": right_reward, "left": -right_reward}
@@ -96,12 +111,13 @@ class PongArena(ParallelEnv):
         return observations, rewards_out, terms, truncs, infos
 
     def _observations(self) -> dict[Side, dict[str, np.ndarray]]:
+        """The right player's pixels are the frame itself; the left player's mirrored frame is only built if
+        read (:class:`LazyPixels`), from this step's frame: a new array every step, made read-only here so
+        that nothing (the right player included) can change what the mirror will be built from."""
+        self._frame.flags.writeable = False
         return {
-            side: {
-                "pixels": egocentric_frame(self._frame, side),
-                "features": self.perception.features_array(side),
-            }
-            for side in SIDES
+            "right": {"pixels": self._frame, "features": self.perception.features_array("right")},
+            "left": LazyPixels(self.perception.features_array("left"), partial(egocentric_frame, self._frame, "left")),
         }
 
     def render(self) -> np.ndarray | None:

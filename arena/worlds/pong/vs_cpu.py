@@ -11,6 +11,7 @@ from gymnasium import spaces
 
 from arena.worlds.pong.actions import ACTION_NAMES, emulator_action
 from arena.worlds.pong.observation import FRAME_SHAPE, observation_space
+from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
 
@@ -29,11 +30,14 @@ class PongVsCPU(gym.Env):
         max_steps: int = DEFAULT_MAX_STEPS,
         render_mode: str | None = None,
         serve: bool = True,
+        repeat_action_probability: float = 0.0,
     ) -> None:
+        """``repeat_action_probability``: sticky actions (Machado et al. 2018; 0 is PongDeterministic)."""
         gym.register_envs(ale_py)
         self.serve = serve
+        self.frame_skip = frame_skip
         self._ale_env = gym.make(
-            "ALE/Pong-v5", frameskip=frame_skip, repeat_action_probability=0.0, render_mode=None
+            "ALE/Pong-v5", frameskip=frame_skip, repeat_action_probability=repeat_action_probability, render_mode=None
         ).unwrapped
         self.ale = self._ale_env.ale
         self.render_mode = render_mode
@@ -44,8 +48,14 @@ class PongVsCPU(gym.Env):
         self._frame = np.zeros(FRAME_SHAPE, np.uint8)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """A new game; ``options={"opening": ...}`` plays an opening first (:mod:`arena.worlds.pong.opening`)."""
         super().reset(seed=seed)
         self._frame, _ = self._ale_env.reset(seed=seed)
+        opening = opening_frames((options or {}).get("opening"), self.frame_skip)
+        for right, _cpu in opening:  # the CPU plays its own paddle
+            self.ale.act(self._ale_env._action_set[right])
+        if opening:
+            self._frame = self.ale.getScreenRGB()
         self.perception.reset(seed)
         self.scoreboard.reset()
         self.perception.update(self._frame)
@@ -56,7 +66,7 @@ class PongVsCPU(gym.Env):
             emulator_action(int(action), self.serve, self.perception.ball_visible)
         )
         self.perception.update(self._frame)
-        reward = self.scoreboard.record(float(reward))
+        reward = self.scoreboard.record(float(reward), self.ale.getRAM)
         terminated = bool(game_over) or self.scoreboard.decided
         return (
             self._observation(),

@@ -1,0 +1,67 @@
+"""``arena replay [FILE] [GAME]``: list a stored tournament's games, or play one again from its stored
+opening (optionally recording it) and check that it is the stored game."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from arena.cli.commands.common import DEFAULT_RESULTS, FAILED_EXIT_CODE, check_output, console, user_errors
+from tournaments.competitions.replay import find_game, replay
+from tournaments.reports.video import VideoRecorder
+from tournaments.results.store import ResultStore
+
+
+def replay_command(
+    db: Annotated[Path, typer.Argument(help="Results file (default: arena-results.sqlite here).")] = DEFAULT_RESULTS,
+    game: Annotated[str | None, typer.Argument(help="MATCH/GAME to replay, as listed without it (e.g. 3/1).")] = None,
+    tournament: Annotated[int | None, typer.Option(help="Which tournament of the file (default: the latest).")] = None,
+    video: Annotated[Path | None, typer.Option(help="Record the replay to this MP4 file.")] = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace an existing --video file.")] = False,
+) -> None:
+    """Without GAME, list the tournament's games; with it, play that game again from its stored opening.
+
+    Exits with 1 if the replay is not the stored game (same points and steps).
+
+    Example: arena replay league.db 3/1 --video game.mp4
+    """
+    check_output(video, overwrite)
+    with user_errors():
+        with ResultStore(db, readonly=True) as store:
+            stored_tournament = store.tournament(tournament)
+            matches = store.matches(stored_tournament.id)
+        if game is None:
+            table = Table(title=f"tournament {stored_tournament.id}: games")
+            for column in ("game", "right", "left", "points", "steps", "opening"):
+                table.add_column(column)
+            for number, match in enumerate(matches, start=1):
+                for index, played in enumerate(match.games, start=1):
+                    points = f"{played.points['right']}-{played.points['left']}"
+                    table.add_row(f"{number}/{index}", match.right, match.left, points, str(played.steps),
+                                  str(played.opening or "-"))  # fmt: skip
+            console.print(table)
+            return
+        stored = find_game(stored_tournament, matches, game)
+        recorder = VideoRecorder(video) if video is not None else None
+        try:
+            again = replay(stored, recorder)
+        finally:
+            if recorder is not None:
+                recorder.close()
+    was = stored.game
+    same = (again.points, again.steps) == (was.points, was.steps)
+    console.print(
+        f"game {game}: {stored.match.right} {again.points['right']}-{again.points['left']} {stored.match.left} in "
+        f"{again.steps} steps; stored {was.points['right']}-{was.points['left']} in {was.steps}: "
+        f"{'the same game' if same else 'a different game'}",
+        soft_wrap=True,
+        highlight=False,
+        markup=False,
+    )
+    if video is not None:
+        console.print(f"video written to {video}", soft_wrap=True)
+    if not same:
+        raise typer.Exit(FAILED_EXIT_CODE)

@@ -1,0 +1,141 @@
+"""Batched acting (``arena train --envs N``): a DQN acting in several games at once plays exactly the games it
+would play one at a time, learns at the same update-to-data ratio, and the trainer's curve, store, resume and
+command line work as with one game at a time."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator
+
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from agents import registry
+from arena.cli.app import app
+from tournaments.competitions.training import TrainingError, TrainingRun, train, training_config
+from tournaments.play.batch import play_batch_match
+from tournaments.play.match import play_match
+from tournaments.results.configs import TrainingConfig
+from tournaments.results.store import ResultStore
+
+runner = CliRunner()
+# ε = 0 and no update within the run: every game is played greedily by the same (seeded) initial network
+FROZEN = "dqn(eps_start=0,eps_end=0,learning_starts=1000000,batch_size=32,buffer_size=5000)"
+SMALL = "dqn(learning_starts=100,batch_size=32,buffer_size=4000,eps_steps=1000)"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def one_torch_thread() -> Iterator[None]:
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def _transitions(run: TrainingRun) -> tuple[torch.Tensor, torch.Tensor]:
+    """The learner's replay buffer as a multiset of rows (the distinct rows and their counts): the same
+    transitions in whatever order the games interleaved them."""
+    data = run.learner.buffer[:]
+    columns = [
+        data["observation"].flatten(1), data["action"][:, None].float(), data["next", "observation"].flatten(1),
+        data["next", "reward"], data["next", "terminated"].float(), data["next", "done"].float(),
+    ]  # fmt: skip
+    rows, counts = torch.unique(torch.cat(columns, dim=1), dim=0, return_counts=True)
+    return rows, counts
+
+
+@pytest.mark.parametrize("opponent", ["cpu", "tracker"])
+def test_a_batch_of_games_plays_the_games_one_at_a_time_would(opponent):
+    """Same seeds, same fixed greedy policy: the same games (points, steps) and the very same transitions
+    (each game with its own frame stack), whether the games run one after another or three at once."""
+    runs = [
+        train(training_config(FROZEN, opponent, episodes=5, steps=None, seed=4, points_to_win=1, envs=envs))
+        for envs in (1, 3)
+    ]
+    one, batched = ([(p.game_reward, p.steps) for p in run.curve] for run in runs)
+    assert sorted(one) == sorted(batched) and len(one) == 5
+    assert runs[0].steps == runs[1].steps == runs[1].learner.steps
+    for a, b in zip(_transitions(runs[0]), _transitions(runs[1]), strict=True):
+        assert torch.equal(a, b)
+
+
+@pytest.mark.parametrize("opponent", ["cpu", "tracker"])
+def test_a_batched_greedy_match_plays_the_games_of_the_match(opponent):
+    learner = registry.create("dqn")
+    learner.training = False
+    agents = {"right": learner} | ({} if opponent == "cpu" else {"left": registry.create(opponent)})
+    single = play_match("dqn", opponent, 3, seed=7, points_to_win=2, agents=agents)
+    batched = play_batch_match("dqn", opponent, 3, 7, learner, envs=2, points_to_win=2, max_steps=20_000)
+    assert [(g.points, g.steps) for g in batched.games] == [(g.points, g.steps) for g in single.games]
+
+
+def test_batched_training_curve_is_one_point_per_game_in_order_with_the_same_update_ratio(tmp_path):
+    config = training_config(SMALL, "cpu", None, 500, seed=2, points_to_win=1, eval_every=200, eval_games=2, envs=4)
+    with ResultStore(tmp_path / "run.db") as store:
+        run = train(config, store)
+        stored = store.curve(store.trainings()[0])
+    assert stored == run.curve
+    trained = [p for p in run.curve if p.kind == "train"]
+    assert [p.episode for p in trained] == list(range(1, len(trained) + 1))
+    assert all(a.step <= b.step for a, b in itertools.pairwise(trained))
+    assert trained[-1].step == run.steps == run.learner.steps == len(run.learner.buffer)  # every step learned
+    assert sum(p.steps for p in trained) == run.steps  # every game that started ended, and is on the curve
+    assert trained[-5].step < 500 <= trained[-4].step  # no game starts once the budget is spent
+    evaluations = run.evaluations
+    assert evaluations[-1].step == run.steps  # the run ends with one, after the game that ended it
+    marks = [p.step // 200 for p in evaluations[:-1]]  # before it, one at the game that crosses each mark
+    assert marks == sorted(set(marks)) and all(mark >= 1 for mark in marks)
+    # one update of batch_size every train_every (4) env steps from learning_starts on, as one game at a time
+    assert run.learner.updates == len(range(100, run.steps + 1, 4))
+    assert run.best is not None and run.train_s > 0
+
+
+def test_a_killed_batched_run_resumes_from_its_last_stored_game(tmp_path):
+    config = training_config(SMALL, "cpu", episodes=6, steps=None, seed=1, points_to_win=1, envs=2)
+
+    def kill_after_three(point):
+        if point.episode == 3:
+            raise KeyboardInterrupt
+
+    with ResultStore(tmp_path / "run.db") as store:
+        with pytest.raises(KeyboardInterrupt):
+            train(config, store, on_point=kill_after_three)
+        assert len(store.curve(store.trainings()[0])) == 3
+        run = train(config, store)
+    assert [p.episode for p in run.curve] == [1, 2, 3, 4, 5, 6]
+    assert run.learner.steps == run.steps  # the stored checkpoint's steps, then the games after the resume
+
+
+def test_a_config_without_envs_is_read_back_with_one_and_keeps_its_digest():
+    config = training_config("mprl", "cpu", episodes=2, steps=None, seed=0)
+    old = {key: value for key, value in config.to_dict().items() if key != "envs"}  # stored before the field
+    assert TrainingConfig.from_dict(old) == config and config.envs == 1
+    assert "envs" not in config.canonical()
+    batched = training_config("dqn", "cpu", episodes=2, steps=None, seed=0, envs=4)
+    assert batched.canonical()["envs"] == 4 and TrainingConfig.from_dict(batched.to_dict()) == batched
+
+
+@pytest.mark.parametrize(
+    ("learner", "opponent", "message"),
+    [("mprl", "cpu", "plays one game at a time"), ("dqn", "ql", "learns"), ("dqn", "cpu", "--envs must be")],
+)
+def test_envs_above_one_needs_a_batch_learner_and_a_fixed_opponent(learner, opponent, message):
+    with pytest.raises(TrainingError, match=message):
+        training_config(learner, opponent, 1, None, seed=0, envs=4 if message != "--envs must be" else 0)
+
+
+def test_arena_train_dqn_with_envs_runs_end_to_end(tmp_path):
+    out = tmp_path / "run"
+    args = ["train", "dqn", "--vs", "cpu", "--envs", "4", "--steps", "600", "--points", "1", "--out", str(out)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    for name in ("agent.ckpt", "curve.csv", "curve.png", "agent.json", "results.sqlite"):
+        assert (out / name).is_file(), name
+    with ResultStore(out / "results.sqlite", readonly=True) as store:
+        (training,) = store.trainings()
+        assert training.config.envs == 4 and len(store.curve(training)) >= 4
+    again = runner.invoke(app, args)
+    assert again.exit_code == 0 and "already stored" in again.output
+    refused = runner.invoke(app, ["train", "mprl", "--vs", "cpu", "--envs", "2", "--out", str(tmp_path / "mprl")])
+    assert refused.exit_code == 2 and "one game at a time" in refused.output

@@ -1,0 +1,70 @@
+"""A stored game played again: the same players (built from their stored specs), the same seeds and the
+stored opening give the same game, step for step, e.g. to record it (``arena replay``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from arena.core.errors import UserError
+from arena.core.seeds import derive_seed
+from tournaments.competitions.schedule import opening_seed
+from tournaments.play.envs import make_pong_env
+from tournaments.play.game import FrameCallback, play_game
+from tournaments.play.match import GameResult, create_agents, play_match
+from tournaments.play.openings import OpeningBook
+from tournaments.results.records import MatchRecord
+from tournaments.results.store import StoredTournament
+
+
+class ReplayError(UserError, LookupError):
+    """No such game in the results file."""
+
+
+@dataclass(frozen=True)
+class StoredGame:
+    """Game ``index`` (0-based) of ``match`` in ``tournament``."""
+
+    tournament: StoredTournament
+    match: MatchRecord
+    index: int
+
+    @property
+    def game(self) -> GameResult:
+        return self.match.games[self.index]
+
+
+def find_game(tournament: StoredTournament, matches: list[MatchRecord], label: str) -> StoredGame:
+    """The game labelled ``M/G``: game G (1-based) of the M-th stored match (1-based, as listed)."""
+    number, sep, game = label.partition("/")
+    if not sep or not number.isdigit() or not game.isdigit():
+        raise ReplayError(f"a game is MATCH/GAME (e.g. 3/1, as `arena replay FILE` lists them), got {label!r}")
+    m, g = int(number), int(game)
+    if not 1 <= m <= len(matches) or not 1 <= g <= len(matches[m - 1].games):
+        raise ReplayError(f"tournament {tournament.id} has no game {label}")
+    return StoredGame(tournament, matches[m - 1], g - 1)
+
+
+def replay(stored: StoredGame, on_frame: FrameCallback | None = None) -> GameResult:
+    """Play the stored game again from its opening (after its match's earlier games, when players learned)."""
+    config, match = stored.tournament.config, stored.match
+    agents = create_agents(match.right, match.left, config.learn)
+    book = OpeningBook.parse(config.openings or "none", config.sticky or 0.0)
+    if config.learn and stored.index:  # what the players learned in the match's earlier games
+        seeds = opening_seed(config, match.right, match.left)
+        play_match(match.right, match.left, stored.index, match.seed, config.points_to_win, config.max_steps,
+                   agents=agents, openings=book, opening_seed=seeds)  # fmt: skip
+    env = make_pong_env(
+        match.right, match.left, config.points_to_win, config.max_steps, render=on_frame is not None, sticky=book.sticky
+    )
+    opening = stored.game.opening
+    try:
+        played = play_game(
+            env,
+            agents,
+            derive_seed(match.seed, stored.index),
+            on_frame,
+            options=None if opening is None else {"opening": opening},
+        )
+    finally:
+        env.close()
+    return GameResult.of(played, opening)

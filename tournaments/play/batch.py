@@ -1,0 +1,225 @@
+"""Several games at once, for a learner that acts on a batch: each step every game in progress steps its own
+env, and each side acts for all of those games in one call.
+
+The one game loop (:mod:`tournaments.play.game`) plays one game a step at a time with one observation per
+call; a DQN spends most of such a step (outside its updates) on fixed per-call overhead, so it acts on a
+batch instead (:meth:`~agents.dqn.player.DQNPlayer.batch`). What each game sees is what the one game loop
+would show it: game slot ``k`` has its own env, and a game starts there with ``env.reset(seed=seed)`` and
+each side reset with the seed :func:`~tournaments.play.game.agent_seeds` gives; it ends at its own
+termination or truncation, and the slot then starts the next game, if any. A player without a batch of its
+own plays through :class:`OnePerGame`, one instance per slot (a scripted opponent keeps per-game state).
+
+A game's ``wall_s`` is its share of the loop's time (each batch step's time split evenly among the games in
+it), so the shares of all games add up to the loop's time.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+from agents import registry
+from agents.base import Agent, Transition
+from arena.core.seeds import derive_seed
+from arena.core.sides import Side
+from tournaments.play.envs import is_cpu, make_pong_env
+from tournaments.play.game import PlayedGame, StepCallback, agent_seeds
+from tournaments.play.match import GameResult, MatchResult
+
+# (games started so far, env steps of all games so far) -> the seed of the next game, None: start no more
+NextSeed = Callable[[int, int], int | None]
+
+
+@dataclass(frozen=True)
+class EndedGame:
+    """A game that ended in a batch."""
+
+    index: int  # the games started before it
+    game: PlayedGame
+    steps: int  # the env steps of all games so far
+    last: bool  # no game is in progress and none starts after it
+
+
+GameCallback = Callable[[EndedGame], None]
+
+
+class GameBatch(Protocol):
+    """One side of the games in slots ``0..envs-1``; ``envs`` (a list of slots) names the games a call is for."""
+
+    @property
+    def training(self) -> bool: ...
+
+    def reset(self, env: int, seed: int | None) -> None:
+        """A new game starts in slot ``env``."""
+        ...
+
+    def act(self, envs: Sequence[int], observations: Sequence[Any]) -> list[int]:
+        """One action for each game, on its observation."""
+        ...
+
+    def learn(self, envs: Sequence[int], transitions: Sequence[Transition]) -> None:
+        """Each game's transition from the observation it was last shown."""
+        ...
+
+    def stats(self, env: int) -> dict[str, float]:
+        """The statistics :meth:`~agents.base.Agent.stats` gives for the game in slot ``env``."""
+        ...
+
+
+@runtime_checkable
+class BatchActing(Protocol):
+    """A player that acts in many games at once (DQN)."""
+
+    def batch(self, envs: int) -> GameBatch: ...
+
+
+class OnePerGame:
+    """Players that act one game at a time, one instance per slot."""
+
+    def __init__(self, agents: Sequence[Agent]) -> None:
+        self.agents = list(agents)
+
+    @property
+    def training(self) -> bool:
+        return any(agent.training for agent in self.agents)
+
+    def reset(self, env: int, seed: int | None) -> None:
+        self.agents[env].reset(seed)
+
+    def act(self, envs: Sequence[int], observations: Sequence[Any]) -> list[int]:
+        return [self.agents[env].act(observation) for env, observation in zip(envs, observations, strict=True)]
+
+    def learn(self, envs: Sequence[int], transitions: Sequence[Transition]) -> None:
+        for env, transition in zip(envs, transitions, strict=True):
+            self.agents[env].learn(transition)
+
+    def stats(self, env: int) -> dict[str, float]:
+        return self.agents[env].stats()
+
+
+def pairing_batch(learner: Agent, opponent: str, envs: int) -> dict[Side, GameBatch]:
+    """The sides of ``envs`` games of ``learner`` (right, acting on the batch) against ``opponent`` (left:
+    one instance per slot built from its spec, none for the Atari CPU), in the order the one game loop
+    seeds them."""
+    if not isinstance(learner, BatchActing):
+        raise TypeError(f"{learner.name!r} does not act in several games at once")
+    players: dict[Side, GameBatch] = {"right": learner.batch(envs)}
+    if not is_cpu(opponent):
+        players["left"] = OnePerGame([registry.create(opponent) for _ in range(envs)])
+    return players
+
+
+@dataclass
+class _Game:
+    """A game in progress in one slot."""
+
+    index: int
+    observations: dict[Side, Any]
+    infos: dict[Side, dict[str, Any]]
+    returns: dict[Side, float]
+    wall_s: float
+    steps: int = 0
+    stats: dict[Side, dict[str, float]] = field(default_factory=dict)
+
+
+def _transition(side: Side, game: _Game, action: int, step: tuple) -> Transition:
+    """``side``'s transition in ``game`` from the parallel env's return of its step."""
+    observations, rewards, terminations, truncations, _ = step
+    return Transition(
+        game.observations[side], action, float(rewards[side]), observations[side], terminations[side], truncations[side]
+    )
+
+
+def play_games(
+    envs: Sequence[Any],
+    players: Mapping[Side, GameBatch],
+    next_seed: NextSeed,
+    on_game: GameCallback,
+    on_step: StepCallback | None = None,
+) -> int:
+    """Play games in all ``envs`` at once until ``next_seed`` starts no more and every game has ended; the
+    env steps played. Each slot starts a game, and the next as soon as that one ends, before ``on_game`` has
+    it (games ending in the same step come in slot order), so that ``on_game`` knows which is the last;
+    ``next_seed`` is asked for each start. ``on_step`` gets every step's info of the right-hand side."""
+    games: dict[int, _Game] = {}
+    total = begun = 0
+
+    def start(slot: int) -> None:
+        nonlocal begun
+        started = time.perf_counter()
+        seed = next_seed(begun, total)
+        if seed is None:
+            return
+        observations, infos = envs[slot].reset(seed=seed)
+        for side, agent_seed in agent_seeds(seed, players).items():
+            players[side].reset(slot, agent_seed)
+        games[slot] = _Game(begun, observations, infos, dict.fromkeys(players, 0.0), time.perf_counter() - started)
+        begun += 1
+
+    for slot in range(len(envs)):
+        start(slot)
+    while games:
+        started = time.perf_counter()
+        slots = list(games)
+        actions = {
+            side: player.act(slots, [games[slot].observations[side] for slot in slots])
+            for side, player in players.items()
+        }
+        stepped = [envs[slot].step({side: actions[side][k] for side in players}) for k, slot in enumerate(slots)]
+        total += len(slots)
+        for side, player in players.items():
+            if player.training:
+                moves = zip(slots, actions[side], stepped, strict=True)
+                player.learn(slots, [_transition(side, games[slot], action, step) for slot, action, step in moves])
+        share = (time.perf_counter() - started) / len(slots)
+        ended = []
+        for slot, (observations, rewards, terminations, truncations, infos) in zip(slots, stepped, strict=True):
+            game = games[slot]
+            game.observations, game.infos = observations, infos
+            game.steps += 1
+            game.wall_s += share
+            for side in players:
+                game.returns[side] += float(rewards[side])
+            if on_step is not None:
+                on_step(infos["right"])
+            if any(terminations.values()) or any(truncations.values()):
+                game.stats = {side: player.stats(slot) for side, player in players.items()}
+                ended.append(slot)
+        for slot in ended:
+            game = games.pop(slot)
+            start(slot)
+            played = PlayedGame(
+                game.steps, game.returns, {side: game.infos[side] for side in players}, game.stats, game.wall_s
+            )
+            on_game(EndedGame(game.index, played, total, last=not games))
+    return total
+
+
+def play_batch_match(
+    right: str,
+    left: str,
+    games: int,
+    seed: int,
+    agent: Agent,
+    envs: int,
+    points_to_win: int,
+    max_steps: int,
+) -> MatchResult:
+    """:func:`~tournaments.play.match.play_match`'s ``games`` games of ``agent`` (playing ``right``) against
+    ``left``, seeded the same (game ``i``: ``derive_seed(seed, i)``), played ``envs`` at a time; the games
+    come back in the order of their index."""
+    pongs = [make_pong_env(right, left, points_to_win, max_steps) for _ in range(min(envs, games))]
+    players = pairing_batch(agent, left, len(pongs))
+    results: dict[int, GameResult] = {}
+
+    def on_game(ended: EndedGame) -> None:
+        results[ended.index] = GameResult.of(ended.game)
+
+    try:
+        play_games(pongs, players, lambda index, _: derive_seed(seed, index) if index < games else None, on_game)
+    finally:
+        for env in pongs:
+            env.close()
+    return MatchResult(right, left, seed, [results[index] for index in sorted(results)])
