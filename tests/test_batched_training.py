@@ -117,12 +117,12 @@ def test_a_config_without_envs_is_read_back_with_one_and_keeps_its_digest():
 
 
 @pytest.mark.parametrize(
-    ("learner", "opponent", "message"),
-    [("mprl", "cpu", "plays one game at a time"), ("dqn", "ql", "learns"), ("dqn", "cpu", "--envs must be")],
+    ("learner", "opponent", "envs", "message"),
+    [("mprl", "cpu", 4, "plays one game at a time"), ("dqn", "ql", 4, "learns"), ("dqn", "cpu", 0, "--envs must be")],
 )
-def test_envs_above_one_needs_a_batch_learner_and_a_fixed_opponent(learner, opponent, message):
+def test_envs_above_one_needs_a_batch_learner_and_a_fixed_opponent(learner, opponent, envs, message):
     with pytest.raises(TrainingError, match=message):
-        training_config(learner, opponent, 1, None, seed=0, envs=4 if message != "--envs must be" else 0)
+        training_config(learner, opponent, 1, None, seed=0, envs=envs)
 
 
 def test_arena_train_dqn_with_envs_runs_end_to_end(tmp_path):
