@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from arena.core.sides import SIDES, Side, other_side
+from arena.worlds.pong import observation as observation_module
 from arena.worlds.pong.actions import DOWN, STAY, UP
 from arena.worlds.pong.observation import FRAME_SHAPE, PADDLE_RGB, LazyPixels, observation_space
 from arena.worlds.pong.two_player import PongArena
@@ -195,23 +196,26 @@ def test_observations_equal_the_original_path_and_the_recorded_replay():
     assert replay() == json.loads(DIGESTS.read_text())
 
 
-def test_lazy_pixels_are_built_once_on_first_read_and_read_like_a_plain_dict():
+def test_lazy_pixels_are_built_once_on_first_read_and_read_like_a_plain_dict(monkeypatch):
     features = np.array([1, 2, 0.5, -0.5, 1, 30, 40], np.float32)
-    frame = np.full(FRAME_SHAPE, 7, np.uint8)
-    builds: list[int] = []
+    source, frame = np.zeros(FRAME_SHAPE, np.uint8), np.full(FRAME_SHAPE, 7, np.uint8)
+    builds: list[Side] = []
 
-    def build() -> np.ndarray:
-        builds.append(1)
+    def build(built_from: np.ndarray, side: Side) -> np.ndarray:  # counts the mirrors built
+        assert built_from is source
+        builds.append(side)
         return frame
 
+    monkeypatch.setattr(observation_module, "egocentric_frame", build)
+
     def lazy() -> LazyPixels:
-        return LazyPixels(features, build)
+        return LazyPixels(features, source, "left")
 
     plain = {"pixels": frame, "features": features}
     observation = lazy()
     assert isinstance(observation, dict) and list(observation) == ["pixels", "features"] and len(observation) == 2
     assert "pixels" in observation and observation["features"] is features and not builds
-    assert observation["pixels"] is frame and observation["pixels"] is frame and len(builds) == 1
+    assert observation["pixels"] is frame and observation["pixels"] is frame and builds == ["left"]
     space = observation_space()
     readers = {
         "get": lambda o: o.get("pixels"),

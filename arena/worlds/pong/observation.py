@@ -7,7 +7,7 @@ the features, so it is built when first read (:class:`LazyPixels`)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, ItemsView, Iterator, ValuesView
+from collections.abc import ItemsView, Iterator, ValuesView
 from typing import Any
 
 import cv2
@@ -66,23 +66,24 @@ _UNBUILT: Any = object()  # the stored "pixels" of a LazyPixels until they are f
 
 
 class LazyPixels(dict[str, np.ndarray]):
-    """An observation ``{"pixels": ..., "features": ...}`` whose pixels are built on first read and kept.
+    """An observation ``{"pixels": egocentric_frame(frame, side), "features": ...}`` whose pixels are built
+    on first read and kept.
 
     A real ``dict`` (Gymnasium's ``Dict.contains`` and PettingZoo's checks ask for one) holding a placeholder
     until then: every way of reading a value (indexing, ``get``, ``values``, ``items``, copying, pickling,
     comparing, ``dict(observation)`` and ``**observation``) builds the pixels first, so a reader can never
-    tell it from the plain dict it stands for. ``build`` must give the same frame whenever it is called,
-    here: it mirrors a frame that is never written to again."""
+    tell it from the plain dict it stands for, provided ``frame`` is never written to (the arena makes it
+    read-only)."""
 
-    __slots__ = ("_build",)
+    __slots__ = ("_frame", "_side")
 
-    def __init__(self, features: np.ndarray, build: Callable[[], np.ndarray]) -> None:
-        super().__init__(pixels=_UNBUILT, features=features)
-        self._build = build
+    def __init__(self, features: np.ndarray, frame: np.ndarray, side: Side) -> None:
+        dict.__init__(self, pixels=_UNBUILT, features=features)
+        self._frame, self._side = frame, side
 
     def _built(self) -> LazyPixels:
         if dict.get(self, "pixels") is _UNBUILT:
-            dict.__setitem__(self, "pixels", self._build())
+            dict.__setitem__(self, "pixels", egocentric_frame(self._frame, self._side))
         return self
 
     def __getitem__(self, key: str) -> np.ndarray:
@@ -128,5 +129,5 @@ class LazyPixels(dict[str, np.ndarray]):
         return dict.__repr__(self._built())
 
     def __reduce__(self) -> tuple[type, tuple[dict[str, np.ndarray]]]:
-        """Pickled and deep-copied as the plain dict it stands for (the builder may not pickle)."""
+        """Pickled and deep-copied as the plain dict it stands for."""
         return dict, (self.copy(),)

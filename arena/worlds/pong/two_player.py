@@ -7,7 +7,6 @@ the observations of :mod:`arena.worlds.pong.observation` and the points of :mod:
 from __future__ import annotations
 
 import os
-from functools import partial
 from typing import Any, ClassVar
 
 import ale_py
@@ -18,7 +17,7 @@ from pettingzoo.atari import pong_v3
 
 from arena.core.sides import SIDES, Side
 from arena.worlds.pong.actions import ACTION_NAMES, STAY, emulator_action
-from arena.worlds.pong.observation import FRAME_SHAPE, LazyPixels, egocentric_frame, observation_space
+from arena.worlds.pong.observation import FRAME_SHAPE, LazyPixels, observation_space
 from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
@@ -114,10 +113,10 @@ class PongArena(ParallelEnv):
         """The right player's pixels are the frame itself; the left player's mirrored frame is only built if
         read (:class:`LazyPixels`), from this step's frame: a new array every step, made read-only here so
         that nothing (the right player included) can change what the mirror will be built from."""
-        self._frame.flags.writeable = False
+        self._frame.setflags(write=False)
         return {
             "right": {"pixels": self._frame, "features": self.perception.features_array("right")},
-            "left": LazyPixels(self.perception.features_array("left"), partial(egocentric_frame, self._frame, "left")),
+            "left": LazyPixels(self.perception.features_array("left"), self._frame, "left"),
         }
 
     def render(self) -> np.ndarray | None:
