@@ -33,8 +33,8 @@ def test_books_parse_and_refuse_what_is_not_an_opening():
 
 def test_noop_starts_give_a_match_distinct_frame_counts_reproducibly():
     book = OpeningBook.parse("noop:30")
-    counts = [book.opening(7, index)["noop_frames"] for index in range(31)]
-    assert sorted(counts) == list(range(31)) and counts == [book.opening(7, i)["noop_frames"] for i in range(31)]
+    counts = [book.opening(7, index)["noop_steps"] for index in range(31)]
+    assert sorted(counts) == list(range(31)) and counts == [book.opening(7, i)["noop_steps"] for i in range(31)]
     assert book.opening(8, 0) != book.opening(7, 0) or book.opening(8, 1) != book.opening(7, 1)
     assert OpeningBook().opening(7, 0) is None
 
@@ -87,7 +87,7 @@ def test_a_stored_game_replays_from_its_opening_exactly(tmp_path):
     played = runner.invoke(app, ["tournament", "--agents", "tracker,cpu", "--games", "2", "--points", "2", "--db", db])
     assert played.exit_code == 0, played.output
     listing = runner.invoke(app, ["replay", str(db)])
-    assert listing.exit_code == 0 and "1/4" in listing.stdout and "noop_frames" in listing.stdout
+    assert listing.exit_code == 0 and "1/4" in listing.stdout and "noop_steps" in listing.stdout
     for label in ("1/1", "1/3"):
         again = runner.invoke(app, ["replay", str(db), label])
         assert again.exit_code == 0, again.output

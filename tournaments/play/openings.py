@@ -6,9 +6,11 @@ Pong on the ALE is deterministic (frame skip 4, no sticky actions) and so are mo
 openings repeated games are replays of one game. An :class:`OpeningBook` offers:
 
 * ``noop[:K]`` — the Atari evaluation protocol's no-op starts (Mnih et al. 2015): 0 to K (30) no-op
-  frames for both paddles before the players take over, the counts of a match's games a seeded
-  permutation of 0..K, so that its first K + 1 games all start differently (the serve's timing, and so
-  the ball's flight, moves with the frame count);
+  actions (agent steps, 4 frames each) for both paddles before the players take over, the counts of a
+  match's games a seeded permutation of 0..K, so that its first K + 1 games all start differently (the
+  serve's timing, and so the ball's flight, moves with the count). Whole steps, not single frames: a
+  fraction of a step shifts the phase every later observation is taken at, and the controllers lose to
+  the CPU from some phases (:mod:`arena.worlds.pong.opening`);
 * ``random[:K]`` — K (8) seeded random moves (stay/up/down) of both paddles, one agent step each;
 * ``none`` — the paper's protocol (PongDeterministic): every game from the power-on position;
 
@@ -16,7 +18,7 @@ and, independently, **sticky actions** (``sticky`` = ALE's ``repeat_action_proba
 et al. 2018, "Revisiting the ALE"): on every frame the emulator repeats the previous action with that
 probability, seeded with the game.
 
-An opening is a small JSON-able dict (``{"noop_frames": 17}`` or ``{"moves": [[1, 2], ...]}``) the env
+An opening is a small JSON-able dict (``{"noop_steps": 17}`` or ``{"moves": [[1, 2], ...]}``) the env
 applies on reset (``options={"opening": ...}``) before its first observation; it is stored with the game,
 so a stored game can be replayed from its opening exactly.
 """
@@ -78,5 +80,5 @@ class OpeningBook:
             return None
         if self.kind == "noop":
             counts = np.random.default_rng(seed).permutation(self.size + 1)
-            return {"noop_frames": int(counts[index % len(counts)])}
+            return {"noop_steps": int(counts[index % len(counts)])}
         return {"moves": np.random.default_rng([seed, index]).integers(0, 3, size=(self.size, 2)).tolist()}

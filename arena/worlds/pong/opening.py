@@ -1,7 +1,13 @@
 """How a Pong env plays an opening before a game's first observation (the openings themselves are the
-play layer's, :mod:`tournaments.play.openings`): ``{"noop_frames": K}`` is K emulator frames in which
-neither paddle moves; ``{"moves": [[right, left], ...]}`` is one agent step (``frame_skip`` frames) per
-move, each paddle's stay/up/down sent as the plain moves (never FIRE, so no ball is served early)."""
+play layer's, :mod:`tournaments.play.openings`): ``{"noop_steps": K}`` is K agent steps (``frame_skip``
+frames each) in which neither paddle moves, and ``{"noop_frames": K}`` K emulator frames (the form games
+stored before no-op steps keep); ``{"moves": [[right, left], ...]}`` is one agent step per move, each
+paddle's stay/up/down sent as the plain moves (never FIRE, so no ball is served early).
+
+A count of frames that is not a multiple of ``frame_skip`` shifts every later observation by a fraction of
+an agent step against the game's own frame cycle; the controllers are tuned on whole steps and lose to the
+Atari CPU from some of those phases (MPC: 1–5 to 5 points after 1 or 5 frames, 5–0 after 0, 4 or 8), so the
+openings a book makes are whole steps, as the DQN protocol's no-op actions are."""
 
 from __future__ import annotations
 
@@ -14,8 +20,10 @@ def opening_frames(opening: dict[str, Any] | None, frame_skip: int) -> list[tupl
     """Per emulator frame, the (right, left) indices into Pong's minimal action set."""
     if not opening:
         return []
+    noop = int(PLAIN_ACTIONS[STAY])
+    if "noop_steps" in opening:
+        return [(noop, noop)] * (int(opening["noop_steps"]) * frame_skip)
     if "noop_frames" in opening:
-        noop = int(PLAIN_ACTIONS[STAY])
         return [(noop, noop)] * int(opening["noop_frames"])
     frames: list[tuple[int, int]] = []
     for right, left in opening["moves"]:
