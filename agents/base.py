@@ -50,6 +50,7 @@ class Agent(ABC):
     takes_checkpoint: ClassVar[bool] = True  # whether NAME@FILE means anything (not for the emulator's CPU)
     # what `arena train` learns over when no budget is given (episodes or steps, and eval_every in env steps)
     training_defaults: ClassVar[dict[str, int]] = {"episodes": 50}
+    pretrained: bool = False  # starts from its shipped checkpoint (agents.shipped); a `pretrained` parameter sets it
 
     def __init__(self) -> None:
         self.training = self.learns
@@ -67,6 +68,11 @@ class Agent(ABC):
     def stats(self) -> dict[str, float]:
         """Per-game statistics to report (e.g. MPRL's share of MPC steps); reset by :meth:`reset`."""
         return {}
+
+    @property
+    def checkpoint_variant(self) -> str:
+        """What a shipped checkpoint must fit beyond the player's name (:mod:`agents.shipped`); none here."""
+        return ""
 
     def state_dict(self) -> dict[str, Any]:
         """JSON-serialisable learned state; agents with large state override :meth:`save`/:meth:`load`."""

@@ -36,10 +36,12 @@ import importlib
 import inspect
 from dataclasses import dataclass, replace
 from importlib.metadata import entry_points
+from pathlib import Path
 from typing import Any
 
-from agents.base import Agent
+from agents.base import Agent, CheckpointError
 from agents.parameters import Argument, Parameter, arguments
+from agents.shipped import shipped_checkpoint
 from agents.spec import FRESH, AgentSpec, SpecError, parse_spec
 from arena.core.errors import UserError
 
@@ -223,4 +225,19 @@ def create(spec: str | AgentSpec, world: str = "pong") -> Agent:
     agent = found.build(_params(found, parsed))
     if parsed.checkpoint and parsed.checkpoint != FRESH:
         agent.load(parsed.checkpoint)
+    elif agent.pretrained:
+        agent.load(_shipped(found, agent))
     return agent
+
+
+def _shipped(found: AgentEntry, agent: Agent) -> Path:
+    """The shipped checkpoint a ``pretrained`` player starts from (:mod:`agents.shipped`)."""
+    variant = agent.checkpoint_variant
+    path = shipped_checkpoint(found.world, found.name, variant)
+    if path is None or not path.is_file():
+        of = f" for {variant}" if variant else ""
+        raise CheckpointError(
+            f"no shipped {found.name} checkpoint{of} in {found.world}; play {found.name}@fresh to start "
+            f"untrained, or load a trained one with {found.name}@FILE"
+        )
+    return path

@@ -16,8 +16,8 @@ from typer.testing import CliRunner
 
 from agents import registry
 from agents.base import CheckpointError
-from agents.dqn.checkpoint import shipped_checkpoint
 from agents.dqn.player import DQNPlayer
+from agents.shipped import shipped_checkpoint
 from agents.tasks.pong import FRAME_SIZE, FRAME_STACK
 from arena.cli.app import app
 from arena.core.errors import UserError
@@ -130,7 +130,7 @@ def test_bad_checkpoint_on_the_command_line_is_one_line_and_exit_2(tmp_path) -> 
 
 
 def test_shipped_checkpoint_plays_from_the_command_line() -> None:
-    shipped = shipped_checkpoint("pong", "features")
+    shipped = shipped_checkpoint("pong", "dqn", "features")
     assert shipped is not None and shipped.is_file()
     result = CliRunner().invoke(app, ["play", "dqn", "vs", "tracker", "--games", "1", "--points", "2"])
     assert result.exit_code == 0, result.output
@@ -150,7 +150,7 @@ def test_pixels_mode_stacks_four_grey_frames_and_learns() -> None:
     assert agent.buffer[0]["observation"].shape == (FRAME_STACK, FRAME_SIZE, FRAME_SIZE)
     assert agent.buffer[0]["observation"].dtype == torch.uint8
     assert agent.updates == agent.steps - 40 + 1 > 0
-    with pytest.raises(CheckpointError, match="no shipped dqn checkpoint for mode 'pixels'"):
+    with pytest.raises(CheckpointError, match="no shipped dqn checkpoint for pixels in pong"):
         registry.create("dqn(mode=pixels)").reset()
 
 

@@ -8,8 +8,8 @@ import torch
 
 from agents import registry
 from agents.base import CheckpointError, Transition
-from agents.dqn.checkpoint import shipped_checkpoint
 from agents.mpc.cartpole_qp import CartPoleQP, linearise
+from agents.shipped import shipped_checkpoint
 from agents.tasks.pendulum import ANGLE_EDGES, RATE_EDGES, PendulumHandover, PendulumState
 from arena.core.errors import UserError
 from arena.worlds.pendulum.env import CartPendulum
@@ -200,9 +200,9 @@ def test_pendulum_dqn_checkpoints_fit_only_the_pendulum(pendulum_dqn, tmp_path):
 
 
 def test_pong_checkpoints_are_refused_in_the_pendulum():
-    shipped = shipped_checkpoint("pong", "features")
-    assert shipped is not None and shipped_checkpoint("pendulum", "features") is None
+    shipped = shipped_checkpoint("pong", "dqn", "features")
+    assert shipped is not None and shipped_checkpoint("pendulum", "dqn", "features") is None
     with pytest.raises(CheckpointError, match="trained for pong, not for pendulum"):
         registry.create(f"dqn@{shipped}", world="pendulum")
-    with pytest.raises(CheckpointError, match="no shipped dqn checkpoint for mode 'features' in pendulum"):
+    with pytest.raises(CheckpointError, match="no shipped dqn checkpoint for features in pendulum"):
         registry.create("dqn(pretrained=true)", world="pendulum").reset()

@@ -100,7 +100,7 @@ def test_mprl_agent_counts_controllers_and_frozen_agent_does_not_learn():
     assert len(frozen.q) == 0
 
 
-def test_learning_mprl_explores_with_epsilon_and_a_frozen_one_is_greedy():
+def test_mprl_explores_with_epsilon_learning_or_frozen_and_only_learning_changes_q():
     def actions(agent: MPRLPlayer) -> set[int]:
         agent.reset(0)
         return {agent.act({"s": (0, 0), "u": None}) for _ in range(200)}
@@ -108,7 +108,7 @@ def test_learning_mprl_explores_with_epsilon_and_a_frozen_one_is_greedy():
     assert actions(MPRLPlayer(ScriptedTask(), epsilon=0.5, ties="stay")) == {0, 1, 2}
     frozen = MPRLPlayer(ScriptedTask(), epsilon=0.5, ties="stay")
     frozen.training = False
-    assert actions(frozen) == {0}
+    assert actions(frozen) == {0, 1, 2} and len(frozen.q) == 0  # the same policy, no Q update
     assert actions(MPRLPlayer(ScriptedTask(), epsilon=0.0, ties="stay")) == {0}
 
 

@@ -31,7 +31,6 @@ class DQNGames:
     so a batch of greedy evaluation games can run while a batch of training games is paused."""
 
     def __init__(self, player: DQNPlayer, envs: int) -> None:
-        player._ensure_weights()
         self.player = player
         self._stacks: torch.Tensor | None = None  # (envs, history, *shape): each game's network input
         self._fresh = [True] * envs  # a game that has not seen an observation yet

@@ -8,7 +8,6 @@ every one written before the pendulum had DQN).
 
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -20,14 +19,6 @@ from arena.core.files import atomic_writer
 
 CHECKPOINT_FORMAT = "mprl-arena-dqn"
 CHECKPOINT_VERSION = 1
-SHIPPED = {("pong", "features"): "dqn_features.pt"}  # (world, mode) -> file in agents/checkpoints/
-
-
-def shipped_checkpoint(world: str, mode: str) -> Path | None:
-    """The checkpoint that ships with the package for ``mode`` in ``world`` (only Pong's features mode
-    has one), or None."""
-    name = SHIPPED.get((world, mode))
-    return None if name is None else Path(str(resources.files("agents") / "checkpoints" / name))
 
 
 def describe(config: object) -> str:

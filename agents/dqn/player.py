@@ -42,7 +42,7 @@ from torchrl.objectives import DQNLoss, SoftUpdate, ValueEstimators
 
 from agents.base import CheckpointError, Task, TaskPlayer, Transition
 from agents.dqn.batch import DQNGames
-from agents.dqn.checkpoint import describe, read_checkpoint, save_checkpoint, shipped_checkpoint
+from agents.dqn.checkpoint import describe, read_checkpoint, save_checkpoint
 from agents.dqn.config import DQNConfig
 from agents.dqn.network import default_device, q_network
 from agents.tasks.pendulum import PendulumInput
@@ -81,8 +81,8 @@ class DQNPlayer(TaskPlayer):
     training_defaults: ClassVar[dict[str, int]] = {"steps": 500_000, "eval_every": 25_000}
 
     def __init__(self, task: DQNInput, config: DQNConfig, pretrained: bool = True) -> None:
-        """``pretrained``: start from the shipped checkpoint (Pong's features mode) unless one is given
-        with ``dqn@FILE``; a trainer starts from scratch."""
+        """``pretrained``: start from the shipped checkpoint (Pong's features mode, :mod:`agents.shipped`)
+        unless one is given with ``dqn@FILE``; a trainer starts from scratch."""
         super().__init__(task)
         self.task: DQNInput = task
         self.settings, self.pretrained = config, pretrained
@@ -131,12 +131,10 @@ class DQNPlayer(TaskPlayer):
         return float(self.explore[1].eps)
 
     def reset(self, seed: int | None = None) -> None:
-        self._ensure_weights()
         self._stack = self._last = self._next = None
 
     def act(self, observation: Any) -> int:
         """Epsilon-greedy while training, greedy otherwise."""
-        self._ensure_weights()
         state = self._state(observation)
         self._last = (observation, state)
         with torch.no_grad():
@@ -211,20 +209,14 @@ class DQNPlayer(TaskPlayer):
         return {"mode": self.task.mode, "hidden": self.settings.hidden, "history": self.history}
 
     @property
+    def checkpoint_variant(self) -> str:
+        """What a shipped checkpoint must fit beyond the name (:mod:`agents.shipped`): the input mode."""
+        return self.task.mode
+
+    @property
     def config(self) -> dict[str, Any]:
         """What a checkpoint must match to be loaded into this agent: the network and the world."""
         return self.network_config | {"world": self.task.world}
-
-    def _ensure_weights(self) -> None:
-        """Load the shipped checkpoint on first use when ``pretrained`` and no other was loaded."""
-        if self.pretrained and self._weights_from is None:
-            path = shipped_checkpoint(self.task.world, self.task.mode)
-            if path is None or not path.is_file():
-                raise CheckpointError(
-                    f"no shipped dqn checkpoint for mode {self.task.mode!r} in {self.task.world}; "
-                    "play dqn(pretrained=false) to start untrained, or load a trained one with dqn@FILE"
-                )
-            self.load(path)
 
     def save(self, path: str | Path) -> None:
         """A ``.pt`` file: the Q-network's weights, the config they fit and the project version."""

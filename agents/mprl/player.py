@@ -7,17 +7,28 @@ In Pong MPRL explores with ε = 0.01 by default while it learns (``ql`` keeps th
 The emulator is deterministic, and so is a greedy policy between points, so a rally can repeat itself
 exactly and never end: with the paper's ε = 0 about one MPRL game in seven reached the 20 000-step cap
 while MPRL led, and seed 0 averaged +17.5 over episodes 26-50; one random Q-L move in a hundred
-breaks those loops (docs/results.md). ``mprl(epsilon=0)`` is the paper's greedy MPRL, and the
-pendulum's default.
+breaks those loops (docs/results.md). A frozen MPRL (playing, not learning) keeps that ε for the same
+reason: greedy, the trained MPRL of 50 episodes looped to the step cap in 3 of 4 games against the CPU
+(+9 a game on average). ``mprl(epsilon=0)`` is the paper's greedy MPRL, and the pendulum's default.
+
+``crediting`` says how a Pong point reaches Q-L: ``"paper"`` (eq. 2 on the scoring step, as pure Q-L) or
+``"authors"``, the crediting of the authors' published script (every Q-L decision of a won rally +1, the
+last three of a lost one −1; :mod:`agents.mprl.crediting`).
+
+``mprl(alpha=0)`` learns nothing (eq. 2 with α = 0 writes nothing, whatever the crediting), so in Pong it
+is a fixed controller: MPC where the handover gives it the ball, else Q-L's all-zero table, whose ties go
+to "stay", with the ε = 0.01 random moves; ``mprl(alpha=0,epsilon=0)`` is that controller without them:
+MPC when the ball comes and its intercept is more than H_y from the paddle, else stay.
 """
 
 from __future__ import annotations
 
 from typing import Annotated, Any, ClassVar
 
-from agents.base import Task
+from agents.base import Task, Transition
+from agents.mprl.crediting import CREDITING, credit_point
 from agents.mprl.step import MPRLTask, Step, mprl_step
-from agents.parameters import OneOf, Range
+from agents.parameters import OneOf, ParameterError, Range
 from agents.qlearning.player import QLearningPlayer
 from agents.qlearning.table import State
 from agents.tasks.pendulum import PendulumHandover
@@ -33,7 +44,9 @@ class MPRLPlayer(QLearningPlayer):
 
     name: ClassVar[str] = "mprl"
     tasks: ClassVar[dict[str, type[Task]]] = {"pong": PongHandover, "pendulum": PendulumHandover}
-    world_defaults: ClassVar[dict[str, dict[str, Any]]] = {"pong": {"epsilon": 0.01, "ties": "stay"}}
+    world_defaults: ClassVar[dict[str, dict[str, Any]]] = {
+        "pong": {"epsilon": 0.01, "ties": "stay", "pretrained": True}
+    }
 
     def __init__(
         self,
@@ -44,19 +57,26 @@ class MPRLPlayer(QLearningPlayer):
         gamma: Annotated[float, Range(0, 1)] = 0.7,
         epsilon: Annotated[float, Range(0, 1)] = 0.0,
         ties: Annotated[str, OneOf("stay", "random")] = "random",
+        pretrained: bool = False,
+        crediting: Annotated[str, OneOf(*CREDITING)] = "paper",
     ) -> None:
         """``r_agree``, ``r_disagree``: r̄ and r̲, the shaping rewards of a controller step on which Q-L
-        agreed or not; the rest as for Q-L."""
-        super().__init__(task, alpha, gamma, epsilon, ties)
+        agreed or not; ``crediting``: how a Pong point reaches Q-L (module docstring); the rest as for Q-L."""
+        if crediting == "authors" and isinstance(task, PendulumHandover):
+            raise ParameterError("mprl: crediting='authors' credits Pong's points; the pendulum rewards every step")
+        super().__init__(task, alpha, gamma, epsilon, ties, pretrained)
         self.task: MPRLTask = task
         self.r_agree, self.r_disagree = r_agree, r_disagree
         self._previous: Step | None = None
         self._steps = {"mpc": 0, "ql": 0, "ql_in_shaped": 0}
         self._shaped: set[State] = set()
+        self.crediting = crediting
+        self._rally: list[tuple[State, int]] = []  # crediting="authors": Q-L's decisions since the last point
 
     def reset(self, seed: int | None = None) -> None:
         super().reset(seed)
         self._previous = None
+        self._rally = []
         self._steps = {"mpc": 0, "ql": 0, "ql_in_shaped": 0}
 
     def act(self, observation: Any) -> int:
@@ -64,8 +84,10 @@ class MPRLPlayer(QLearningPlayer):
             step = mprl_step(
                 self.task, self.q, observation, self._previous, self.rng, self.r_agree, self.r_disagree, self.epsilon
             )
-        else:  # frozen: the same decisions, but Q is left untouched
-            step = mprl_step(self.task, self.q, observation, None, self.rng, self.r_agree, self.r_disagree)
+        else:  # frozen: the same policy, ε included (see the module docstring), but Q is left untouched
+            step = mprl_step(
+                self.task, self.q, observation, None, self.rng, self.r_agree, self.r_disagree, self.epsilon
+            )
         self._previous = step
         self._steps["mpc" if step.mpc_action is not None else "ql"] += 1
         if step.shaped is not None:
@@ -73,7 +95,18 @@ class MPRLPlayer(QLearningPlayer):
         elif step.mpc_action is None and step.state in self._shaped:
             self._steps["ql_in_shaped"] += 1
         self.remember(step.state, step.applied)
+        if self.training and self.crediting == "authors" and step.mpc_action is None:
+            self._rally.append((step.state, step.ql_action))
         return step.applied
+
+    def learn(self, transition: Transition) -> None:
+        """A point's reward: eq. 2 on the scoring step (``crediting="paper"``), or the authors' crediting of
+        the rally's Q-L decisions (``"authors"``, :func:`~agents.mprl.crediting.credit_point`)."""
+        if self.crediting == "paper":
+            super().learn(transition)
+        elif transition.reward != 0:
+            credit_point(self.q, self._rally, transition.reward)
+            self._rally = []
 
     def flagged_states(self) -> set[State]:
         """The states r̄/r̲ have updated: a checkpoint keeps them, so a resumed run reports the same shares."""

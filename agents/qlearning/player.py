@@ -65,11 +65,15 @@ class QLearningPlayer(TaskPlayer):
         gamma: Annotated[float, Range(0, 1)] = 0.7,
         epsilon: Annotated[float, Range(0, 1)] = 0.0,
         ties: Annotated[str, OneOf("stay", "random")] = "random",
+        pretrained: bool = False,
     ) -> None:
         """``alpha``, ``gamma``: eq. 2's learning rate and discount; ``epsilon``: the share of random
-        actions while learning (a frozen player is greedy); ``ties``: see the module docstring."""
+        actions while learning (a frozen player is greedy); ``ties``: see the module docstring;
+        ``pretrained``: start from the world's shipped table (:mod:`agents.shipped`) unless the spec names
+        a checkpoint (``@FILE``; ``@fresh``: an empty table)."""
         super().__init__(task)
         self.task: TabularTask = task
+        self.pretrained = pretrained
         self.epsilon = epsilon
         self.q = QTable(task.n_actions, alpha, gamma, task.stay if ties == "stay" else None)
         self.rng = np.random.default_rng()

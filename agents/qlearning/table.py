@@ -70,7 +70,10 @@ class QTable:
 
     def update(self, state: State, action: int, reward: float, next_state: State | None) -> float:
         """Eq. 2 for one transition; ``next_state=None`` means the episode ended there (no bootstrap).
-        Returns the new Q(state, action)."""
+        Returns the new Q(state, action). With α = 0 eq. 2 is the identity: nothing is written, not even
+        a row of zeros, so a table that does not learn stays exactly as it was (``mprl(alpha=0)``)."""
+        if self.alpha == 0:
+            return float(self.values(state)[action])
         future = 0.0 if next_state is None else float(self.values(next_state).max())
         row = self._row(state)
         old = self._values[row, action]

@@ -1,9 +1,12 @@
-"""The paper's Pong experiments, each agent variant learning against the Atari CPU over several seeds:
+"""The paper's Pong experiments, each agent variant learning against an opponent (the paper's: the Atari
+CPU) over several seeds:
 
 * **fig3** (Figure 3): pure MPC and pure Q-L (left panel) and MPRL with r̄ = 0.1, r̲ = 0, H_y = 5
   (right panel);
 * **fig4** (Figure 4): MPRL with H_y ∈ {4, 5, 6}; r̄ ∈ {0.1, 0.3, 0.5, 0.7, 0.9} (r̲ = 0); and
-  r̲ ∈ {−0.1, −0.3, −0.5, −0.7, −0.9} (r̄ = 0.1); H_y = 5 wherever it is not the swept parameter.
+  r̲ ∈ {−0.1, −0.3, −0.5, −0.7, −0.9} (r̄ = 0.1); H_y = 5 wherever it is not the swept parameter;
+* **ablation** (beyond the paper): what each part of MPRL contributes (:func:`_ablation`), each variant
+  compared with the paper's ``mprl`` seed by seed (:func:`paired_contrasts`).
 
 Runs are independent (agent variant × seed): each is a :class:`TrainingJob` for an executor
 (:mod:`tournaments.competitions.executors`: a local process pool or a Ray cluster, as tournaments). Seed
@@ -16,7 +19,7 @@ from __future__ import annotations
 import csv
 import io
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -25,8 +28,9 @@ from arena.core.files import write_text
 from tournaments.competitions.executors import Executor
 from tournaments.competitions.training import train
 from tournaments.results.configs import TrainingConfig
+from tournaments.results.statistics import mean_ci95
 
-OPPONENT = "cpu"
+OPPONENT = "cpu"  # the paper's opponent, the default of every experiment
 ROW_FIELDS = (
     "panel",
     "label",
@@ -69,7 +73,38 @@ def _fig4() -> list[Variant]:
     return variants
 
 
-EXPERIMENTS: dict[str, Callable[[], list[Variant]]] = {"fig3": _fig3, "fig4": _fig4}
+BASELINES: dict[str, str] = {"ablation": "mprl"}  # the spec an experiment's variants are compared with
+
+
+def _ablation() -> list[Variant]:
+    """MPRL with one part taken out or changed at a time, and the controllers it is made of. The paper's
+    ``mprl`` is drawn in both panels (one run per seed).
+
+    * α = 0: Q-L never learns (eq. 2 writes nothing), so MPRL is the fixed controller "MPC on the
+      handover, else stay" with ε = 0.01 random Q-L moves; with ε = 0 too ("fixed: MPC or stay") it is
+      that controller exactly: MPC when the ball comes and its intercept is more than H_y from the
+      paddle, else "stay" (the ties of an all-zero table);
+    * ε = 0: the paper's greedy Q-L; r̄ = r̲ = 0: no reward shaping by MPC (Algorithm 1, lines 11-16);
+    * random ties: Q-L's ties broken at random instead of going to "stay" (:mod:`agents.qlearning.player`);
+    * the authors' crediting of points (:mod:`agents.mprl.crediting`), learning and with α = 0 (which
+      must play the games of α = 0: nothing learns, whatever the crediting);
+    * ``mpc``: pure MPC, the paper's baseline."""
+    parts, others = "MPRL's parts", "crediting and fixed controllers"
+    return [
+        Variant(parts, "MPRL", BASELINES["ablation"]),
+        Variant(parts, "α=0 (no learning)", "mprl(alpha=0)"),
+        Variant(parts, "ε=0 (greedy)", "mprl(epsilon=0)"),
+        Variant(parts, "r̄=r̲=0 (no shaping)", "mprl(r_agree=0,r_disagree=0)"),
+        Variant(parts, "random ties", "mprl(ties=random)"),
+        Variant(others, "MPRL", BASELINES["ablation"]),
+        Variant(others, "authors' crediting", "mprl(crediting=authors)"),
+        Variant(others, "authors' crediting, α=0", "mprl(alpha=0,crediting=authors)"),
+        Variant(others, "fixed: MPC or stay", "mprl(alpha=0,epsilon=0)"),
+        Variant(others, "MPC", "mpc"),
+    ]
+
+
+EXPERIMENTS: dict[str, Callable[[], list[Variant]]] = {"fig3": _fig3, "fig4": _fig4, "ablation": _ablation}
 
 
 @dataclass(frozen=True)
@@ -96,19 +131,20 @@ class TrainingOutcome:
 
 @dataclass(frozen=True)
 class TrainingJob:
-    """One learning run, ``episodes`` games of ``spec`` against the CPU from seed ``seed``: a job of the
-    executors (:class:`tournaments.competitions.executors.Job`)."""
+    """One learning run, ``episodes`` games of ``spec`` against ``opponent`` (a spec, or ``cpu``: the Atari
+    CPU) from seed ``seed``: a job of the executors (:class:`tournaments.competitions.executors.Job`)."""
 
     spec: str
     seed: int
     episodes: int
     points_to_win: int
     max_steps: int
+    opponent: str = OPPONENT
 
     def run(self) -> TrainingOutcome:
         """Learn from scratch and return one row per episode."""
         config = TrainingConfig(
-            learner=self.spec, opponent=OPPONENT, episodes=self.episodes, steps=None, seed=self.seed,
+            learner=self.spec, opponent=self.opponent, episodes=self.episodes, steps=None, seed=self.seed,
             points_to_win=self.points_to_win, max_steps=self.max_steps, eval_every=0, eval_games=0,
         )  # fmt: skip
         curve = train(config).curve  # a player that does not learn (pure MPC) just plays
@@ -154,14 +190,15 @@ def run_experiment(
     on_run: Callable[[RunResult], None] | None = None,
     on_failure: Callable[[TrainingOutcome], None] | None = None,
     only: tuple[str, ...] = (),
+    opponent: str = OPPONENT,
 ) -> ExperimentResult:
-    """Every variant of experiment ``name`` (or those whose spec is in ``only``) for seeds 0..seeds−1,
-    on ``executor``. Variants with the same spec (a figure's shared default point) share one run per
-    seed: runs are deterministic in (spec, seed). A run that raises is reported to ``on_failure`` and
+    """Every variant of experiment ``name`` (or those whose spec is in ``only``) for seeds 0..seeds−1
+    against ``opponent``, on ``executor``. Variants with the same spec (a figure's shared default point)
+    share one run per seed: runs are deterministic in (spec, seed). A run that raises is reported to ``on_failure`` and
     in the result's ``failed``; the others go on."""
     variants = [v for v in EXPERIMENTS[name]() if not only or v.spec in only]
     jobs = [
-        TrainingJob(spec, seed, episodes, points_to_win, max_steps)
+        TrainingJob(spec, seed, episodes, points_to_win, max_steps, opponent)
         for spec in dict.fromkeys(v.spec for v in variants)
         for seed in range(seeds)
     ]
@@ -234,11 +271,14 @@ def _mean_of(run: RunResult, field: str) -> float:
 
 
 def summarise(results: list[RunResult]) -> list[Summary]:
-    by_label: dict[str, list[RunResult]] = {}
+    """One summary per label; a spec drawn in two panels under one label (the ablation's MPRL) counts its
+    run of each seed once."""
+    by_label: dict[str, dict[tuple[str, int], RunResult]] = {}
     for result in results:
-        by_label.setdefault(result.variant.label, []).append(result)
+        by_label.setdefault(result.variant.label, {}).setdefault((result.variant.spec, result.seed), result)
     summaries = []
-    for label, runs in by_label.items():
+    for label, keyed in by_label.items():
+        runs = list(keyed.values())
         rewards = [np.array(run.rewards) for run in runs]
         half = len(rewards[0]) // 2
         summaries.append(
@@ -257,3 +297,116 @@ def summarise(results: list[RunResult]) -> list[Summary]:
             )
         )
     return summaries
+
+
+Interval = tuple[float, float]
+CONTRAST_FIELDS = (
+    "label",
+    "spec",
+    "seeds",
+    "late_mean_per_seed",
+    "late_mean",
+    "late_ci95_low",
+    "late_ci95_high",
+    "difference_per_seed",
+    "difference",
+    "difference_ci95_low",
+    "difference_ci95_high",
+    "ci_excludes_zero",
+)
+
+
+@dataclass(frozen=True)
+class Contrast:
+    """One variant against an experiment's baseline: per seed, the mean game reward over the second half of
+    the run (episodes 26-50 of 50), and its paired difference to the baseline's on the same seed (the
+    same games: seed ``s`` plays ``derive_seed(s, episode)``), each with its 95 % Student-t interval over
+    the seeds (None with fewer than two); no difference where the baseline did not run."""
+
+    label: str
+    spec: str
+    seeds: list[int]
+    late_mean: list[float]
+    mean: float
+    ci95: Interval | None
+    difference: list[float]
+    difference_mean: float | None
+    difference_ci95: Interval | None
+
+    @property
+    def excludes_zero(self) -> bool | None:
+        """Whether the difference's interval excludes 0 (None without an interval)."""
+        if self.difference_ci95 is None:
+            return None
+        low, high = self.difference_ci95
+        return bool(low > 0 or high < 0)
+
+
+def _interval(values: list[float]) -> tuple[float, Interval | None]:
+    """The mean of ``values`` and its 95 % Student-t interval (None for one value)."""
+    mean, half = mean_ci95(values)
+    return mean, None if half is None else (mean - half, mean + half)
+
+
+def paired_contrasts(results: list[RunResult], baseline: str) -> list[Contrast]:
+    """One :class:`Contrast` per spec of ``results`` (in their order, labelled as first drawn) against the
+    runs of spec ``baseline``, paired over the seeds both finished."""
+    labels: dict[str, str] = {}
+    late: dict[str, dict[int, float]] = {}
+    for result in results:
+        labels.setdefault(result.variant.spec, result.variant.label)
+        rewards = np.array(result.rewards, dtype=float)
+        late.setdefault(result.variant.spec, {})[result.seed] = float(rewards[len(rewards) // 2 :].mean())
+    base = late.get(baseline, {})
+    contrasts = []
+    for spec, by_seed in late.items():
+        seeds = sorted(by_seed)
+        values = [by_seed[seed] for seed in seeds]
+        difference = [by_seed[seed] - base[seed] for seed in seeds if seed in base]
+        difference_mean, difference_ci95 = _interval(difference) if difference else (None, None)
+        contrasts.append(Contrast(labels[spec], spec, seeds, values, *_interval(values), difference,
+                                  difference_mean, difference_ci95))  # fmt: skip
+    return contrasts
+
+
+def contrast_row(contrast: Contrast) -> dict[str, object]:
+    """A contrast as a row of :data:`CONTRAST_FIELDS`: values to 4 decimals, per-seed ones joined by spaces,
+    a missing one (an interval of one seed, a difference without the baseline) an empty cell."""
+
+    def cell(value: float | None) -> str:
+        return "" if value is None else f"{value:.4f}"
+
+    late, difference = contrast.ci95 or (None, None), contrast.difference_ci95 or (None, None)
+    return {
+        "label": contrast.label,
+        "spec": contrast.spec,
+        "seeds": " ".join(map(str, contrast.seeds)),
+        "late_mean_per_seed": " ".join(map(cell, contrast.late_mean)),
+        "late_mean": cell(contrast.mean),
+        "late_ci95_low": cell(late[0]),
+        "late_ci95_high": cell(late[1]),
+        "difference_per_seed": " ".join(map(cell, contrast.difference)),
+        "difference": cell(contrast.difference_mean),
+        "difference_ci95_low": cell(difference[0]),
+        "difference_ci95_high": cell(difference[1]),
+        "ci_excludes_zero": "" if contrast.excludes_zero is None else int(contrast.excludes_zero),
+    }
+
+
+def write_contrasts(contrasts: list[Contrast], csv_path: Path) -> None:
+    """One row per variant (:func:`contrast_row`), written atomically."""
+    buffer = io.StringIO(newline="")
+    writer = csv.DictWriter(buffer, fieldnames=CONTRAST_FIELDS)
+    writer.writeheader()
+    writer.writerows(map(contrast_row, contrasts))
+    write_text(csv_path, buffer.getvalue())
+
+
+def contrasts_summary(contrasts: list[Contrast], baseline: str, episodes: int) -> dict[str, object]:
+    """The JSON summary of the contrasts: the baseline, the episodes averaged and every variant."""
+    return {
+        "baseline": baseline,
+        "late_episodes": [episodes // 2 + 1, episodes],
+        "confidence": "95 % Student-t interval over seeds",
+        "variants": [asdict(contrast) | {"excludes_zero": contrast.excludes_zero} for contrast in contrasts],
+    }

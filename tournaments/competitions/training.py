@@ -8,6 +8,16 @@ game ``i`` of a match is, so a training run of N episodes plays the games of a l
 An *episode* is one game to 21, as in the paper; the learning curve is the game reward (own points −
 opponent points) per episode.
 
+**A pool of opponents** (``opponent`` a comma-separated list, e.g. ``cpu,tracker,mpc,mprl,self``): game
+``i`` is played against the ``i mod n``-th opponent, and with ``sides="both"`` on the right paddle in the
+even rounds through the pool and on the left in the odd ones (against every opponent but the Atari CPU,
+which only plays the left paddle), so that a player whose observation is egocentric learns both sides.
+The pool's players do not learn. ``self`` is a frozen snapshot of the learner, taken before every
+:data:`SNAPSHOT_GAMES`-th game (self-play against its own earlier play). Every curve point names its
+opponent and the learner's side; an evaluation plays each opponent but ``self`` (alternating sides with
+``"both"``), one curve point each, and the best learner is the one with the best mean over them. With
+one opponent (the paper's runs) the learner plays the right paddle and the opponent learns too if it can.
+
 With ``eval_every`` > 0, once the learner has played that many more env steps, at the end of the game that
 crosses the mark (and at the end of training), everyone plays ``eval_games`` greedy games with learning off
 (seeded ``derive_seed(seed, "eval", step)``): a curve point of kind ``eval``; the best-scoring learner is
@@ -18,6 +28,9 @@ store (:meth:`~tournaments.results.store.ResultStore.record_points`): a killed r
 config and store goes on from its last stored game. A tabular learner resumes exactly (its Q-table is its
 whole learned state and every game reseeds its random draws); a DQN resumes from its stored network and
 step count, with a replay buffer refilled from then on.
+
+``openings`` and ``sticky`` (:mod:`tournaments.play.openings`) start game ``i`` from opening ``i`` of
+``derive_seed(seed, "openings")``; by default there are none, the paper's protocol.
 
 With ``envs`` > 1 a learner that acts on a batch (DQN) plays that many games at once through
 :func:`~tournaments.play.batch.play_games`, each game against an opponent of its own (so it must not
@@ -33,25 +46,30 @@ the games that were in progress are lost, and the ``i``-th game started after th
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from agents import registry
 from agents.base import Agent
-from agents.spec import FRESH, AgentSpec, parse_spec
+from agents.spec import FRESH, AgentSpec, parse_spec, split_specs
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed, seed_torch
-from arena.core.sides import Side
+from arena.core.sides import Side, other_side
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
-from tournaments.play.batch import BatchActing, pairing_batch, play_batch_match, play_games
+from tournaments.play.batch import BatchActing, EndedGame, pairing_batch, play_batch_match, play_games
 from tournaments.play.envs import is_cpu, make_pong_env
 from tournaments.play.game import StepCallback, play_game
-from tournaments.play.match import GameResult, play_match
+from tournaments.play.match import NO_OPENINGS, GameResult, play_match
+from tournaments.play.openings import PAPER, OpeningBook
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.records import CurvePoint
 from tournaments.results.store import ResultStore, StoredTraining
 
 BEST = "best"  # the checkpoint key of the best-evaluated learner
+SELF = "self"  # in a pool, a frozen snapshot of the learner; also its checkpoint key
+SNAPSHOT_GAMES = 20  # the learner's snapshot (``self``) is retaken before every this many-th game
+LEARNER, OPPONENT = "right", "left"  # the checkpoint keys of the learner and of a single learning opponent
+SIDES_CHOICES = ("right", "both")  # where the learner plays: the right paddle, or both in turn
 PointCallback = Callable[[CurvePoint], None]
 
 
@@ -66,6 +84,17 @@ def learner_spec(spec: str) -> AgentSpec:
     return parsed if parsed.checkpoint else AgentSpec(parsed.name, parsed.params, FRESH)
 
 
+def _pool(opponent: str) -> list[str]:
+    """The opponents of a pool spec, each checked (``self`` stands for the learner's snapshot)."""
+    pool = [spec.strip() for spec in split_specs(opponent)]
+    if not pool:
+        raise TrainingError("give an opponent: a spec, cpu, or a comma-separated pool")
+    for spec in pool:
+        if spec != SELF and not is_cpu(spec):
+            registry.canonical(spec)
+    return pool
+
+
 def training_config(
     learner: str,
     opponent: str,
@@ -77,10 +106,13 @@ def training_config(
     eval_every: int = 0,
     eval_games: int = 3,
     envs: int = 1,
+    sides: str = "right",
+    openings: str = PAPER,
+    sticky: float = 0.0,
 ) -> TrainingConfig:
-    """A checked config: the learner learns, both players build, one budget is given and every count is
-    positive, and with ``envs`` > 1 the learner acts on a batch against an opponent that does not learn
-    (one per game); nothing has run yet."""
+    """A checked config: the learner learns, every player builds, one budget is given and every count is
+    positive, and with ``envs`` > 1 the learner acts on a batch against one opponent that does not learn
+    (one per game), from the power-on position; nothing has run yet."""
     if is_cpu(learner):
         raise TrainingError("the Atari CPU does not learn; give a learning player as AGENT")
     entry = registry.entry(parse_spec(learner).name)
@@ -93,16 +125,49 @@ def training_config(
             raise TrainingError(f"--{name} must be at least 1, got {value}")
     if eval_every < 0:
         raise TrainingError(f"--eval-every must be 0 (no evaluation) or more, got {eval_every}")
+    if sides not in SIDES_CHOICES:
+        raise TrainingError(f"--sides must be one of {', '.join(SIDES_CHOICES)}, got {sides!r}")
+    book = OpeningBook.parse(openings, sticky)
+    pool = _pool(opponent)
     built = registry.create(learner_spec(learner))
-    rival = None if is_cpu(opponent) else registry.create(opponent)
-    if envs > 1 and not isinstance(built, BatchActing):
-        raise TrainingError(f"{entry.name!r} plays one game at a time; --envs above 1 needs a learner like dqn")
-    if envs > 1 and rival is not None and rival.learns:
-        raise TrainingError(f"{rival.name!r} learns; --envs above 1 needs an opponent that does not (cpu, tracker...)")
+    if envs > 1:
+        rival = None if is_cpu(pool[0]) or pool[0] == SELF else registry.create(pool[0])
+        if not isinstance(built, BatchActing):
+            raise TrainingError(f"{entry.name!r} plays one game at a time; --envs above 1 needs a learner like dqn")
+        if len(pool) > 1 or pool[0] == SELF or sides != "right" or book != NO_OPENINGS:
+            raise TrainingError("--envs above 1 plays one opponent from the right, without openings; use --envs 1")
+        if rival is not None and rival.learns:
+            raise TrainingError(
+                f"{rival.name!r} learns; --envs above 1 needs an opponent that does not (cpu, tracker...)"
+            )
     return TrainingConfig(
-        str(parse_spec(learner)), str(parse_spec(opponent)), episodes, steps, seed, points_to_win, max_steps,
-        eval_every, eval_games, envs,
+        str(parse_spec(learner)), ",".join(spec if spec == SELF else str(parse_spec(spec)) for spec in pool),
+        episodes, steps, seed, points_to_win, max_steps, eval_every, eval_games, envs,
+        None if sides == "right" else sides,
+        None if book.kind == PAPER else str(book),
+        book.sticky or None,
     )  # fmt: skip
+
+
+def openings_of(config: TrainingConfig) -> OpeningBook:
+    """The openings and sticky actions the config's games are played with."""
+    return OpeningBook.parse(config.openings or PAPER, config.sticky or 0.0)
+
+
+@dataclass(frozen=True)
+class Fixture:
+    """Training game ``index``: whom the learner plays and from which side."""
+
+    index: int
+    opponent: str
+    side: Side
+
+    @classmethod
+    def of(cls, config: TrainingConfig, index: int) -> Fixture:
+        pool = config.pool
+        opponent = pool[index % len(pool)]
+        flipped = config.sides == "both" and not is_cpu(opponent) and (index // len(pool)) % 2 == 1
+        return cls(index, opponent, "left" if flipped else "right")
 
 
 @dataclass
@@ -117,7 +182,7 @@ class TrainingRun:
 
     @property
     def learner(self) -> Agent:
-        return self.agents["right"]
+        return self.agents[LEARNER]
 
     @property
     def episodes(self) -> int:
@@ -137,56 +202,136 @@ class TrainingRun:
         return [point for point in self.curve if point.kind == "eval"]
 
 
-def _create_agents(config: TrainingConfig) -> dict[Side, Agent]:
-    """The learner (fresh, see :func:`learner_spec`) and the opponent, both learning if they can."""
-    spec = learner_spec(config.learner)
-    registry.entry(spec.name)  # imports the player's module (and torch, for a network) before seeding
-    seed_torch(config.seed)
-    agents: dict[Side, Agent] = {"right": registry.create(spec)}
-    if not is_cpu(config.opponent):
-        agents["left"] = registry.create(config.opponent)
-    for agent in agents.values():
-        agent.training = agent.learns
-    return agents
+class _Players:
+    """The learner and its opponents, built once: ``opponents`` by spec (none for the Atari CPU), ``self``
+    the learner's snapshot."""
+
+    def __init__(self, config: TrainingConfig) -> None:
+        spec = learner_spec(config.learner)
+        registry.entry(spec.name)  # imports the player's module (and torch, for a network) before seeding
+        seed_torch(config.seed)
+        self.learner = registry.create(spec)
+        self.learner.training = True
+        self.single = len(config.pool) == 1 and config.pool[0] != SELF
+        self.opponents: dict[str, Agent] = {}
+        for opponent in dict.fromkeys(config.pool):
+            if not is_cpu(opponent):
+                agent = registry.create(spec if opponent == SELF else opponent)
+                agent.training = self.single and agent.learns  # the paper's runs: both learn if they can
+                self.opponents[opponent] = agent
+
+    def learning(self) -> dict[Side, Agent]:
+        """The players that learn, by checkpoint key."""
+        agents = {LEARNER: self.learner}
+        if self.single and self.opponents:
+            opponent = next(iter(self.opponents.values()))
+            if opponent.learns:
+                agents[OPPONENT] = opponent
+        return agents
+
+    def checkpoints(self) -> dict[str, bytes]:
+        """The checkpoints a stored point is followed by: every learning player's, and the snapshot's."""
+        data = {key: checkpoint_bytes(agent) for key, agent in self.learning().items()}
+        if SELF in self.opponents:
+            data[SELF] = checkpoint_bytes(self.opponents[SELF])
+        return data
+
+    def restore(self, store: ResultStore, training: StoredTraining) -> None:
+        for key, agent in [
+            *self.learning().items(),
+            *([(SELF, self.opponents[SELF])] if SELF in self.opponents else []),
+        ]:
+            data = store.checkpoint(training.owner, key)
+            if data is not None:
+                restore_checkpoint(agent, data)
+
+    def game(self, fixture: Fixture) -> dict[Side, Agent]:
+        """The sides of a game, the learner first (the order the game loop seeds them in)."""
+        if SELF in self.opponents and fixture.index % SNAPSHOT_GAMES == 0:
+            restore_checkpoint(self.opponents[SELF], checkpoint_bytes(self.learner))
+        agents = {fixture.side: self.learner}
+        if not is_cpu(fixture.opponent):
+            agents[other_side(fixture.side)] = self.opponents[fixture.opponent]
+        return agents
 
 
-def _checkpoints(agents: dict[Side, Agent]) -> dict[str, bytes]:
-    return {side: checkpoint_bytes(agent) for side, agent in agents.items() if agent.learns}
-
-
-def evaluate(agents: dict[Side, Agent], config: TrainingConfig, step: int, episode: int) -> CurvePoint:
-    """The greedy evaluation after ``step`` env steps: ``eval_games`` games with learning off (up to
-    ``envs`` at a time, against opponents of their own), as one curve point of their means."""
-    training = {side: agent.training for side, agent in agents.items()}
-    for agent in agents.values():
-        agent.training = False
-    seed = derive_seed(config.seed, "eval", step)
-    try:
-        if config.envs == 1:
-            match = play_match(
-                config.learner, config.opponent, config.eval_games, seed,
-                points_to_win=config.points_to_win, max_steps=config.max_steps, agents=agents,
-            )  # fmt: skip
-        else:
-            match = play_batch_match(
-                config.learner, config.opponent, config.eval_games, seed, agents["right"], config.envs,
-                config.points_to_win, config.max_steps,
-            )  # fmt: skip
-    finally:
-        for side, agent in agents.items():
-            agent.training = training[side]
-    games = match.games
+def _mean_point(kind: str, episode: int, step: int, games: list[GameResult], side: Side, opponent: str,
+                stats: dict[str, float]) -> CurvePoint:  # fmt: skip
+    """A curve point of the means over ``games``, seen from ``side``."""
+    n = len(games)
     return CurvePoint(
-        "eval",
+        kind,
         episode,
         step,
-        sum(game.game_reward("right") for game in games) / len(games),
-        sum(game.points["right"] for game in games) / len(games),
-        sum(game.points["left"] for game in games) / len(games),
-        round(sum(game.steps for game in games) / len(games)),
+        sum(game.game_reward(side) for game in games) / n,
+        sum(game.points[side] for game in games) / n,
+        sum(game.points[other_side(side)] for game in games) / n,
+        round(sum(game.steps for game in games) / n),
         any(game.truncated for game in games),
         sum(game.wall_s for game in games),
-        games[-1].stats.get("right", {}),
+        stats,
+        opponent,
+        side,
+    )
+
+
+def evaluate(players: _Players, config: TrainingConfig, step: int, episode: int) -> list[CurvePoint]:
+    """The greedy evaluation after ``step`` env steps: ``eval_games`` games with learning off against each
+    opponent but ``self`` (up to ``envs`` at a time), a curve point each of their means; with
+    ``sides="both"``, game ``j`` against a player is played from the left when ``j`` is odd."""
+    learning = {agent: agent.training for agent in (players.learner, *players.opponents.values())}
+    for agent in learning:
+        agent.training = False
+    seed = derive_seed(config.seed, "eval", step)
+    points = []
+    try:
+        for opponent in dict.fromkeys(config.pool):
+            if opponent == SELF:
+                continue
+            if config.envs > 1:
+                games = play_batch_match(
+                    config.learner, opponent, config.eval_games, seed, players.learner, config.envs,
+                    config.points_to_win, config.max_steps,
+                ).games  # fmt: skip
+                stats = games[-1].stats.get("right", {})
+                points.append(_mean_point("eval", episode, step, games, "right", opponent, stats))
+                continue
+            both = config.sides == "both" and not is_cpu(opponent)
+            agents = {"right": players.learner, **({} if is_cpu(opponent) else {"left": players.opponents[opponent]})}
+            games = [] if both else play_match(
+                config.learner, opponent, config.eval_games, seed, points_to_win=config.points_to_win,
+                max_steps=config.max_steps, agents=agents,
+            ).games  # fmt: skip
+            for j in range(config.eval_games if both else 0):
+                side: Side = "left" if both and j % 2 == 1 else "right"
+                agents = {side: players.learner}
+                if not is_cpu(opponent):
+                    agents[other_side(side)] = players.opponents[opponent]
+                right, left = (config.learner, opponent) if side == "right" else (opponent, config.learner)
+                game = play_match(
+                    right, left, 1, seed, points_to_win=config.points_to_win, max_steps=config.max_steps,
+                    agents=agents, first_game=j,
+                ).games[0]  # fmt: skip
+                games.append(_seen_from_right(game, side))
+            stats = games[-1].stats.get("right", {})
+            points.append(_mean_point("eval", episode, step, games, "right", opponent, stats))
+            if both:
+                points[-1] = replace(points[-1], side="both")
+    finally:
+        for agent, training in learning.items():
+            agent.training = training
+    return points
+
+
+def _seen_from_right(game: GameResult, side: Side) -> GameResult:
+    """``game`` with the learner's side called right (a left-side game mirrored)."""
+    if side == "right":
+        return game
+    swap = {"right": "left", "left": "right"}
+    return replace(
+        game,
+        points={swap[key]: value for key, value in game.points.items()},
+        stats={swap[key]: value for key, value in game.stats.items()},
     )
 
 
@@ -207,47 +352,48 @@ def train(
     on_start: Callable[[list[CurvePoint]], None] | None = None,
     on_point: PointCallback | None = None,
     on_step: StepCallback | None = None,
+    on_checkpoint: Callable[[TrainingRun], None] | None = None,
+    save_every: int = 0,
 ) -> TrainingRun:
     """Run (or resume, or read back) ``config``'s training in ``store`` (None: keep nothing but the returned
     run); see the module docstring. ``on_start`` gets the curve already stored, ``on_point`` every new
-    point, ``on_step`` every step's info."""
+    point, ``on_step`` every step's info, and ``on_checkpoint`` the run so far after every
+    ``save_every``-th training game (0: never)."""
     training = store.start_training(config) if store is not None else None
     curve = store.curve(training) if store is not None and training is not None else []
-    agents = _create_agents(config)
+    players = _Players(config)
     best = None
     if store is not None and training is not None and curve:
-        for side, agent in agents.items():
-            data = store.checkpoint(training.owner, side)
-            if data is not None:
-                restore_checkpoint(agent, data)
+        players.restore(store, training)
         best = store.checkpoint(training.owner, BEST)
     if on_start is not None:
         on_start(curve)
     episode = sum(point.kind == "train" for point in curve)
     step = max((point.step for point in curve), default=0)
     evaluated = [point for point in curve if point.kind == "eval"]
-    best_reward = max((point.game_reward for point in evaluated), default=None)
+    best_reward = _best_reward(evaluated)
     next_eval = _next_evaluation(config, evaluated[-1].step if evaluated else 0)
 
-    def finish(game: GameResult, steps: int, last: bool) -> None:
+    def run_so_far() -> TrainingRun:
+        return TrainingRun(training, {LEARNER: players.learner, **_opponent_side(players)}, curve, best)
+
+    def finish(game: GameResult, steps: int, last: bool, fixture: Fixture) -> None:
         """Game ``episode + 1`` ended with the learner at ``steps`` env steps (``last``: the last of the
         run): its curve point, an evaluation if one is due, the checkpoints after them, all stored in one
         transaction."""
         nonlocal episode, step, next_eval, best_reward, best
         episode, step = episode + 1, steps
-        points = [
-            CurvePoint(
-                "train", episode, step, game.game_reward("right"), game.points["right"], game.points["left"],
-                game.steps, game.truncated, game.wall_s, game.stats["right"],
-            )
-        ]  # fmt: skip
-        checkpoints = _checkpoints(agents) if store is not None else {}
+        learner_stats = game.stats[fixture.side]
+        points = [_mean_point("train", episode, step, [game], fixture.side, fixture.opponent, learner_stats)]
+        checkpoints = players.checkpoints() if store is not None else {}
         if config.eval_every and (step >= next_eval or last):
             next_eval = _next_evaluation(config, step)
-            points.append(evaluate(agents, config, step, episode))
-            if best_reward is None or points[-1].game_reward >= best_reward:
-                best_reward = points[-1].game_reward
-                best = checkpoints["right"] if store is not None else checkpoint_bytes(agents["right"])
+            evaluation = evaluate(players, config, step, episode)
+            points.extend(evaluation)
+            reward = _best_reward(evaluation)
+            if best_reward is None or (reward is not None and reward >= best_reward):
+                best_reward = reward
+                best = checkpoints[LEARNER] if store is not None else checkpoint_bytes(players.learner)
                 checkpoints[BEST] = best
         if store is not None and training is not None:
             store.record_points(training, len(curve), points, checkpoints)
@@ -255,29 +401,63 @@ def train(
         if on_point is not None:
             for point in points:
                 on_point(point)
+        if on_checkpoint is not None and save_every and episode % save_every == 0:
+            on_checkpoint(run_so_far())
 
-    envs = [make_pong_env(config.learner, config.opponent, config.points_to_win, config.max_steps)
-            for _ in range(config.envs)]  # fmt: skip
+    book = openings_of(config)
+    openings_from = derive_seed(config.seed, "openings")
+    envs: dict[bool | int, Any] = {}  # by whether the opponent is the CPU; a batch by slot
+
+    def env_for(opponent: str) -> Any:
+        cpu = is_cpu(opponent)
+        if cpu not in envs:
+            envs[cpu] = make_pong_env(config.learner, opponent, config.points_to_win, config.max_steps,
+                                      sticky=book.sticky)  # fmt: skip
+        return envs[cpu]
+
     try:
         if config.envs == 1:
             while _budget_left(config, episode, step):
-                game = GameResult.of(play_game(envs[0], agents, derive_seed(config.seed, episode), on_step=on_step))
-                finish(game, step + game.steps, not _budget_left(config, episode + 1, step + game.steps))
+                fixture = Fixture.of(config, episode)
+                opening = book.opening(openings_from, episode)
+                played = play_game(
+                    env_for(fixture.opponent), players.game(fixture), derive_seed(config.seed, episode),
+                    on_step=on_step, options=None if opening is None else {"opening": opening},
+                )  # fmt: skip
+                game = GameResult.of(played, opening)
+                finish(game, step + game.steps, not _budget_left(config, episode + 1, step + game.steps), fixture)
         else:
-            _train_batched(config, agents, envs, episode, step, finish, on_step)
+            batch = [make_pong_env(config.learner, config.opponent, config.points_to_win, config.max_steps)
+                     for _ in range(config.envs)]  # fmt: skip
+            envs.update(enumerate(batch))
+            _train_batched(config, players.learner, batch, episode, step, finish, on_step)
     finally:
-        for env in envs:
+        for env in envs.values():
             env.close()
-    return TrainingRun(training, agents, curve, best)
+    return run_so_far()
+
+
+def _opponent_side(players: _Players) -> dict[Side, Agent]:
+    """A single opponent, as the left side of the run's agents (none for the CPU or a pool)."""
+    return {OPPONENT: next(iter(players.opponents.values()))} if players.single and players.opponents else {}
+
+
+def _best_reward(evaluations: list[CurvePoint]) -> float | None:
+    """What the best learner is chosen by: the best of the evaluations' mean game rewards over their
+    opponents (an evaluation is the points of one step)."""
+    by_step: dict[int, list[float]] = {}
+    for point in evaluations:
+        by_step.setdefault(point.step, []).append(point.game_reward)
+    return max((sum(rewards) / len(rewards) for rewards in by_step.values()), default=None)
 
 
 def _train_batched(
     config: TrainingConfig,
-    agents: dict[Side, Agent],
+    learner: Agent,
     envs: list[Any],
     episode: int,
     step: int,
-    finish: Callable[[GameResult, int, bool], None],
+    finish: Callable[[GameResult, int, bool, Fixture], None],
     on_step: StepCallback | None,
 ) -> None:
     """The games from ``episode`` finished games and ``step`` env steps on, ``config.envs`` at a time: a
@@ -288,10 +468,8 @@ def _train_batched(
         begun = episode + started
         return derive_seed(config.seed, begun) if _budget_left(config, begun, step + steps) else None
 
-    play_games(
-        envs,
-        pairing_batch(agents["right"], config.opponent, config.envs),
-        next_seed,
-        lambda ended: finish(GameResult.of(ended.game), step + ended.steps, ended.last),
-        on_step,
-    )
+    def on_game(ended: EndedGame) -> None:
+        fixture = Fixture(episode + ended.index, config.opponent, "right")
+        finish(GameResult.of(ended.game), step + ended.steps, ended.last, fixture)
+
+    play_games(envs, pairing_batch(learner, config.opponent, config.envs), next_seed, on_game, on_step)

@@ -10,6 +10,8 @@ import json
 from dataclasses import asdict, dataclass
 from typing import Any, Self
 
+from agents.spec import split_specs
+
 
 class _Config:
     """A frozen dataclass config: its dict, and the SHA-256 of its canonical JSON."""
@@ -66,10 +68,17 @@ class LeagueConfig(_Config):
 
 @dataclass(frozen=True)
 class TrainingConfig(_Config):
-    """A training run: ``learner`` (right paddle) learns against ``opponent`` until ``episodes`` games or
-    ``steps`` env steps are played (whichever is given; the games in progress are finished), with a greedy
-    evaluation of ``eval_games`` games every ``eval_every`` env steps (0: none), playing ``envs`` games at
-    once (1: one after another)."""
+    """A training run: ``learner`` learns against ``opponent`` until ``episodes`` games or ``steps`` env
+    steps are played (whichever is given; the games in progress are finished), with a greedy evaluation
+    of ``eval_games`` games every ``eval_every`` env steps (0: none), playing ``envs`` games at once (1:
+    one after another).
+
+    ``opponent`` is one spec, or a pool of them joined by commas (``cpu,tracker,mpc,self``: game ``i``
+    plays the ``i mod n``-th, see :mod:`tournaments.competitions.training`). ``sides`` is where the
+    learner plays: None, the right paddle; ``"both"``, the right and the left paddle in turn against every
+    opponent but the Atari CPU. ``openings`` and ``sticky`` say where games start
+    (:mod:`tournaments.play.openings`); None is the paper's protocol (the power-on position, no sticky
+    actions), as every run stored before they existed was played."""
 
     learner: str
     opponent: str
@@ -81,6 +90,14 @@ class TrainingConfig(_Config):
     eval_every: int
     eval_games: int
     envs: int = 1  # added later: a stored config without it played one game at a time
+    sides: str | None = None
+    openings: str | None = None
+    sticky: float | None = None
+
+    @property
+    def pool(self) -> tuple[str, ...]:
+        """The opponents, one per game in turn."""
+        return tuple(split_specs(self.opponent))
 
     def canonical(self) -> dict[str, Any]:
         """One game at a time is left out, so the configs stored before ``envs`` keep their digests."""

@@ -42,7 +42,9 @@ class Episode:
 class CurvePoint:
     """One point of a learning curve: a training game (``kind="train"``, played while learning) or a
     greedy evaluation (``"eval"``: the means over its games, learning off). ``step`` counts the learner's
-    env steps so far, ``steps`` the game's own; ``stats`` are the learner's statistics after it."""
+    env steps so far, ``steps`` the game's own; ``stats`` are the learner's statistics after it;
+    ``opponent`` is whom the game or evaluation was against ("" in runs stored before pools of opponents:
+    the run's one opponent) and ``side`` where the learner played (``"both"``: an evaluation on both)."""
 
     kind: str
     episode: int
@@ -54,3 +56,5 @@ class CurvePoint:
     truncated: bool
     wall_s: float
     stats: dict[str, Any] = field(default_factory=dict)
+    opponent: str = ""
+    side: str = "right"

@@ -122,6 +122,8 @@ CREATE TABLE IF NOT EXISTS curve_point (
     truncated INTEGER NOT NULL,
     wall_s REAL NOT NULL,
     stats TEXT NOT NULL,
+    opponent TEXT NOT NULL DEFAULT '',
+    side TEXT NOT NULL DEFAULT 'right',
     PRIMARY KEY (training_id, point)
 );
 CREATE TABLE IF NOT EXISTS checkpoint (
@@ -137,6 +139,8 @@ ADDED_COLUMNS = (
     ("league_episode", "theta", "BLOB"),
     ("game", "opening", "TEXT"),
     ("game", "fingerprint", "TEXT"),
+    ("curve_point", "opponent", "TEXT NOT NULL DEFAULT ''"),
+    ("curve_point", "side", "TEXT NOT NULL DEFAULT 'right'"),
 )
 
 
@@ -608,7 +612,8 @@ class ResultStore:
         with self._db:
             self._db.executemany(
                 "INSERT INTO curve_point (training_id, point, kind, episode, step, game_reward, points,"
-                " opponent_points, steps, truncated, wall_s, stats) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                " opponent_points, steps, truncated, wall_s, stats, opponent, side)"
+                " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 [
                     (
                         training.id,
@@ -623,6 +628,8 @@ class ResultStore:
                         point.truncated,
                         point.wall_s,
                         json.dumps(point.stats, sort_keys=True, default=float),
+                        point.opponent,
+                        point.side,
                     )
                     for index, point in enumerate(points, start=first)
                 ],
@@ -644,10 +651,14 @@ class ResultStore:
                 bool(truncated),
                 wall_s,
                 _decoded(self.path, stats),
+                against,
+                side,
             )
-            for kind, episode, step, reward, points, opponent, steps, truncated, wall_s, stats in self._db.execute(
-                "SELECT kind, episode, step, game_reward, points, opponent_points, steps, truncated, wall_s, stats"
-                " FROM curve_point WHERE training_id = ? ORDER BY point",
-                (training.id,),
+            for kind, episode, step, reward, points, opponent, steps, truncated, wall_s, stats, against, side in (
+                self._db.execute(
+                    "SELECT kind, episode, step, game_reward, points, opponent_points, steps, truncated, wall_s,"
+                    " stats, opponent, side FROM curve_point WHERE training_id = ? ORDER BY point",
+                    (training.id,),
+                )
             )
         ]

@@ -8,6 +8,7 @@ import typer
 from rich.table import Table
 
 from agents import registry
+from agents.shipped import SHIPPED
 from arena.cli.commands.common import console, fail
 
 
@@ -39,8 +40,10 @@ def _plays(entry: registry.AgentEntry) -> str:
     """What the bare name plays (see the command's help)."""
     if not entry.cls.learns:
         return "-"
-    shipped = any(p.name == "pretrained" and p.default is True for p in entry.parameters)
-    return "shipped checkpoint" if shipped else "untrained"
+    if not any(p.name == "pretrained" and p.default is True for p in entry.parameters):
+        return "untrained"
+    files = [file for (world, name, _), file in SHIPPED.items() if (world, name) == (entry.world, entry.name)]
+    return f"shipped {', '.join(files)}" if files else "shipped checkpoint (missing)"
 
 
 def _differing_defaults(entry: registry.AgentEntry) -> set[str]:

@@ -1,6 +1,8 @@
-"""``arena experiment fig3|fig4``: the paper's Pong learning experiments against the Atari CPU
-(:mod:`tournaments.competitions.experiments`), as a CSV of every episode, a PNG with mean and 95 % band, and a table.
-The runs go to the same executors as tournaments (``--backend local|ray``)."""
+"""``arena experiment fig3|fig4|ablation``: the paper's Pong learning experiments, and the ablation of MPRL,
+against the Atari CPU or any ``--vs`` opponent (:mod:`tournaments.competitions.experiments`), as a CSV of
+every episode, a PNG with mean and 95 % band, and a table. The ablation also writes each variant's
+paired difference to ``mprl`` with its 95 % interval over seeds, as a CSV and a JSON summary. The runs go
+to the same executors as tournaments (``--backend local|ray``)."""
 
 from __future__ import annotations
 
@@ -14,18 +16,25 @@ from rich.table import Table
 from agents import registry
 from agents.spec import split_specs
 from arena.cli.commands.common import console, error_console, fail, require_positive, user_errors
-from arena.core.files import write_bytes
+from arena.core.files import write_bytes, write_json
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.executors import make_executor
 from tournaments.competitions.experiments import (
+    BASELINES,
     EXPERIMENTS,
+    OPPONENT,
+    Contrast,
     RunResult,
     TrainingOutcome,
+    contrasts_summary,
     curve_panels,
+    paired_contrasts,
     run_experiment,
     summarise,
+    write_contrasts,
     write_results,
 )
+from tournaments.play.envs import is_cpu
 from tournaments.reports.figures.curves import learning_curves_figure
 
 DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
@@ -33,7 +42,9 @@ FAILED_EXIT_CODE = 1
 
 
 def experiment(
-    name: Annotated[str, typer.Argument(help="Which experiment: fig3 (MPC, Q-L, MPRL) or fig4 (MPRL sweeps).")],
+    name: Annotated[
+        str, typer.Argument(help="Which experiment: fig3 (MPC, Q-L, MPRL), fig4 (MPRL sweeps) or ablation.")
+    ],
     episodes: Annotated[int, typer.Option(help="Episodes (games) per run.")] = 50,
     seeds: Annotated[int, typer.Option(help="Seeds (runs) per agent variant.")] = 3,
     points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
@@ -43,10 +54,17 @@ def experiment(
     workers: Annotated[int, typer.Option(help="Runs in parallel (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
     backend: Annotated[str, typer.Option(help="Where runs run: 'local' (process pool) or 'ray'.")] = "local",
     address: Annotated[str | None, typer.Option(help="Ray cluster address (default: start a local Ray).")] = None,
-    out: Annotated[Path, typer.Option(help="Directory for NAME.csv and NAME.png (must be new).")] = Path("runs/exp"),
+    out: Annotated[Path, typer.Option(help="Directory for NAME.csv, NAME.png... (must be new).")] = Path("runs/exp"),
     only: Annotated[str, typer.Option(help="Comma-separated specs: run only these variants (e.g. mprl).")] = "",
+    vs: Annotated[str, typer.Option(help="The opponent every variant learns against: cpu or a spec.")] = OPPONENT,
 ) -> None:
-    """Reproduce the paper's Figure 3 or 4: every variant learns against the CPU for --episodes over --seeds.
+    """Reproduce the paper's Figure 3 or 4, or run the ablation of MPRL: every variant learns against --vs
+    (the paper's Atari CPU by default) for --episodes over --seeds, seed s of every variant playing the
+    same games. An opponent that learns learns too, as in `arena train`.
+
+    The ablation compares each variant with `mprl` seed by seed: the mean game reward over the second half
+    of each run (episodes 26-50 of 50) and its difference to mprl's, each with a 95 % Student-t interval
+    over the seeds (NAME-contrasts.csv and NAME.json).
 
     A run that fails is reported with its traceback; the runs that finished are still written, and the
     command exits with 1.
@@ -60,6 +78,11 @@ def experiment(
     with user_errors():  # --only names variants in any spelling of their specs (mprl(h_y=6.0) is mprl(h_y=6))
         variants = {spec: registry.canonical(spec) for spec in specs}
         wanted = {given: registry.canonical(given) for given in split_specs(only)}
+        if not split_specs(vs):
+            fail("--vs: give an opponent, cpu or a spec")
+        for opponent in split_specs(vs):
+            if not is_cpu(opponent):
+                registry.canonical(opponent)
     unknown = [given for given, spelt in wanted.items() if spelt not in variants.values()]
     if unknown:
         fail(f"--only {', '.join(unknown)}: not a variant of {name} ({', '.join(specs)})")
@@ -74,7 +97,7 @@ def experiment(
         fail(f"cannot create --out {out}: {error.strerror}")
     runs = len(set(selected or specs)) * seeds  # variants with the same spec share a run
     where = f"{workers} processes" if backend == "local" else f"Ray at {address or 'a local cluster'}"
-    console.print(f"{name}: {runs} runs of {episodes} episodes on {where}", markup=False)
+    console.print(f"{name}: {runs} runs of {episodes} episodes against {vs} on {where}", markup=False)
 
     def on_run(result: RunResult) -> None:
         mean = sum(result.rewards) / len(result.rewards)
@@ -84,15 +107,29 @@ def experiment(
         console.print(f"  [red]failed[/] {run.spec} seed {run.seed} after {run.wall_s:.1f} s", highlight=False)
 
     with user_errors():
-        experiment = run_experiment(name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected)
+        experiment = run_experiment(
+            name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected, vs
+        )
     if experiment.runs:
         csv_path, png_path = out / f"{name}.csv", out / f"{name}.png"
-        title = f"{name}: game reward vs episode against the Atari CPU"
+        title = f"{name}: game reward vs episode against {'the Atari CPU' if is_cpu(vs) else vs}"
         with user_errors():
             write_results(experiment.runs, csv_path)
             write_bytes(png_path, learning_curves_figure(curve_panels(experiment.runs), title))
         console.print(summary_table(experiment.runs, episodes))
-        console.print(f"wrote {csv_path} and {png_path}", markup=False, soft_wrap=True)
+        written = [csv_path, png_path]
+        if name in BASELINES:
+            baseline = BASELINES[name]
+            contrasts = paired_contrasts(experiment.runs, baseline)
+            contrasts_path, json_path = out / f"{name}-contrasts.csv", out / f"{name}.json"
+            run = {"experiment": name, "opponent": vs, "seeds": list(range(seeds)), "episodes": episodes,
+                   "points": points, "max_steps": max_steps}  # fmt: skip
+            with user_errors():
+                write_contrasts(contrasts, contrasts_path)
+                write_json(json_path, run | contrasts_summary(contrasts, baseline, episodes))
+            console.print(contrast_table(contrasts, baseline, episodes))
+            written += [contrasts_path, json_path]
+        console.print(f"wrote {', '.join(map(str, written))}", markup=False, soft_wrap=True)
     if experiment.failed:
         for run in experiment.failed:
             error_console.print(f"{run.spec} seed {run.seed} failed:\n{run.error}", markup=False, highlight=False)
@@ -122,4 +159,24 @@ def summary_table(results: list[RunResult], episodes: int) -> Table:
             " ".join(f"{value:.3f}" for value in s.mpc_share),
             " ".join(f"{value:.3f}" for value in s.ql_in_shaped),
         )
+    return table
+
+
+def _interval(interval: tuple[float, float] | None) -> str:
+    return "—" if interval is None else f"[{interval[0]:+.2f}, {interval[1]:+.2f}]"
+
+
+def contrast_table(contrasts: list[Contrast], baseline: str, episodes: int) -> Table:
+    """Per variant: the mean game reward over the second half of each run, per seed and over seeds with
+    its 95 % interval, and the paired difference to ``baseline`` with its interval."""
+    window = f"ep {episodes // 2 + 1}-{episodes}"
+    table = Table(title=f"paired with {baseline} on the same seeds (95 % Student-t intervals over seeds)")
+    for column in ("variant", "spec", f"mean {window} per seed", "mean", "95 % CI", f"− {baseline}", "95 % CI"):
+        table.add_column(column, justify="right")
+    for c in contrasts:
+        difference = "—" if c.difference_mean is None else f"{c.difference_mean:+.2f}"
+        table.add_row(
+            c.label, c.spec, " ".join(f"{value:+.1f}" for value in c.late_mean), f"{c.mean:+.2f}",
+            _interval(c.ci95), difference, _interval(c.difference_ci95),
+        )  # fmt: skip
     return table

@@ -32,13 +32,14 @@ from arena.cli.commands.common import (
 )
 from arena.cli.commands.results import STATS_HELP, print_report, write_outputs
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
+from tournaments.competitions.entrants import train_entrants
 from tournaments.competitions.executors import make_executor
 from tournaments.competitions.roundrobin import load_report, run_tournament
 from tournaments.competitions.schedule import canonical_players
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
 from tournaments.reports.tables import standings_table
-from tournaments.results.configs import TournamentConfig
+from tournaments.results.configs import TournamentConfig, TrainingConfig
 from tournaments.results.records import MatchRecord
 from tournaments.results.store import StoredTournament
 
@@ -122,6 +123,12 @@ class LiveView:
             console.print(summary, soft_wrap=True, highlight=False, markup=False)
 
 
+def _training_started(player: str, config: TrainingConfig, stored: int) -> None:
+    going_on = f" (going on from episode {stored})" if stored else ""
+    message = f"training {player}: {config.episodes} episodes vs {config.opponent}{going_on}"
+    console.print(message, soft_wrap=True, highlight=False, markup=False)
+
+
 def tournament(
     agents: Annotated[str, typer.Option(help="Comma-separated player specs, e.g. 'mprl,dqn@runs/dqn.pt,tracker,cpu'.")],
     gauntlet: Annotated[
@@ -152,6 +159,12 @@ def tournament(
     csv_path: Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--csv files.")] = False,
     stats: Annotated[bool, typer.Option(help=STATS_HELP)] = False,
+    train: Annotated[
+        int, typer.Option(help="First let every learning player learn this many episodes (stored, resumable); 0: none.")
+    ] = 0,
+    train_vs: Annotated[
+        str, typer.Option(help="Whom --train learns against: cpu, or pool (the other players, both sides).")
+    ] = "cpu",
 ) -> None:
     """Play a round robin: every pair of players meets in GAMES games on each side, each match stored when it ends.
 
@@ -167,11 +180,17 @@ def tournament(
     another config adds a tournament beside the others, --new plays the same config again as a new one
     (`arena results --tournament N` shows any of them). Exits with 1, naming them, if any match failed.
 
+    With --train N, every learning player first learns N episodes from scratch (against the CPU, or the pool of
+    the other players with --train-vs pool), stored in --db; the frozen round robin then plays the trained players.
+
     Examples: arena tournament --agents mprl,mpc,ql
+              arena tournament --agents mprl,mpc,ql --train 50
               arena tournament --gauntlet mprl --agents mpc,ql,dqn,cpu
               arena tournament --agents mprl,dqn@runs/dqn.pt,tracker,cpu --games 5 --db league.db
     """
     require_positive(games=games, workers=workers, points=points, max_steps=max_steps)
+    if train < 0:
+        fail(f"--train must be 0 (no training) or more episodes, got {train}")
     if rating_interval < 0:
         fail(f"--rating-interval must be 0 (only at the end) or more, got {rating_interval}")
     check_output(json_path, overwrite, stdout=True)
@@ -180,6 +199,8 @@ def tournament(
     reserve_stdout(json_path, csv_path)
     with user_errors():
         players = canonical_players(([gauntlet] if gauntlet is not None else []) + split_specs(agents))
+        if train:
+            players = train_entrants(db, players, train, train_vs, seed, points, max_steps, _training_started)
         executor = make_executor(backend, workers, address)
         book = OpeningBook.parse(openings, sticky)
         config = TournamentConfig(

@@ -6,6 +6,7 @@ checkpoint, the best-evaluated one (with evaluations), the learning curve (CSV a
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -18,6 +19,7 @@ from arena.cli.commands.common import console, fail, require_positive, user_erro
 from arena.core.files import write_bytes, write_json, write_text
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.training import TrainingRun, train, training_config
+from tournaments.play.openings import PAPER
 from tournaments.reports.curve_csv import curve_csv
 from tournaments.reports.figures.curves import training_curve_figure
 from tournaments.results.configs import TrainingConfig
@@ -29,8 +31,18 @@ CURVE_CSV, CURVE_PNG, METADATA = "curve.csv", "curve.png", "agent.json"
 
 
 def train_command(
-    agent: Annotated[str, typer.Argument(help="Learning player spec (right paddle), e.g. mprl(h_y=6), dqn(lr=1e-3).")],
-    vs: Annotated[str, typer.Option("--vs", help="Opponent spec (left paddle); 'cpu' for the Atari.")] = "cpu",
+    agent: Annotated[
+        str | None,
+        typer.Argument(help="Learning player spec, e.g. mprl(h_y=6), dqn(lr=1e-3); with --resume, OUT's run's."),
+    ] = None,
+    vs: Annotated[
+        str,
+        typer.Option(
+            "--vs",
+            help="Opponent spec; 'cpu' for the Atari; or a pool, one per game in turn, e.g. cpu,tracker,mpc,self "
+            "(self: the learner's own snapshot).",
+        ),
+    ] = "cpu",
     episodes: Annotated[
         int | None, typer.Option(help="Episodes (games to --points) to learn over (default: the player's, e.g. 50).")
     ] = None,
@@ -43,11 +55,26 @@ def train_command(
     eval_every: Annotated[
         int | None, typer.Option(help="Env steps between greedy evaluations; 0: none (default: the player's).")
     ] = None,
-    eval_games: Annotated[int, typer.Option(help="Greedy games per evaluation.")] = 3,
+    eval_games: Annotated[int, typer.Option(help="Greedy games per evaluation (per opponent).")] = 3,
+    sides: Annotated[
+        str, typer.Option(help="right: the learner plays the right paddle; both: right and left in turn.")
+    ] = "right",
+    openings: Annotated[
+        str, typer.Option(help="Where games start: none (the paper's protocol), noop[:K] or random[:K].")
+    ] = PAPER,
+    sticky: Annotated[float, typer.Option(help="Sticky-action probability (0.25 in Machado et al. 2018).")] = 0.0,
     threads: Annotated[int, typer.Option(help="Torch CPU threads for players built on torch (1 is fastest).")] = 1,
     envs: Annotated[
         int, typer.Option(help="Games played at once, the learner acting in all in one call (dqn); 1: one by one.")
     ] = 1,
+    save_every: Annotated[
+        int,
+        typer.Option(help="Also write the checkpoint and the curve to OUT every this many episodes; 0: at the end."),
+    ] = 0,
+    resume: Annotated[
+        bool,
+        typer.Option("--resume", help="Go on with the run stored in OUT (its AGENT and options), from its last game."),
+    ] = False,
     out: Annotated[
         Path, typer.Option(help="Folder for the run: new, or one this command started (it resumes there).")
     ] = Path("runs/train"),
@@ -55,24 +82,51 @@ def train_command(
     """Let AGENT learn online against --vs; write its checkpoint, the learning curve and their metadata to OUT.
 
     The player's hyper-parameters are its spec's (`arena agents` lists them): e.g. dqn(lr=0.001,eps_steps=50000).
-    Rerunning the same command with the same --out resumes a killed run from its last stored game.
+    Rerunning the same command with the same --out resumes a killed run from its last stored game, and so does
+    `arena train --resume --out OUT`.
 
     Examples: arena train mprl --vs cpu --episodes 50 --seed 0 --out runs/mprl-s0
-              arena train dqn --vs cpu --steps 300000 --seed 0 --out runs/dqn
               arena train dqn --vs cpu --steps 300000 --seed 0 --envs 8 --out runs/dqn-8
+              arena train dqn --vs cpu,tracker,mpc,mprl,self --sides both --steps 1000000 --out runs/dqn-league
+              arena train --resume --out runs/dqn-league
     """
     require_positive(points=points, max_steps=max_steps, eval_games=eval_games, threads=threads, envs=envs)
+    if save_every < 0:
+        fail(f"--save-every must be 0 (at the end) or more, got {save_every}")
     with user_errors():
-        defaults = registry.entry(parse_spec(agent).name).cls.training_defaults
-        if episodes is None and steps is None:
-            episodes, steps = defaults.get("episodes"), defaults.get("steps")
-        every = defaults.get("eval_every", 0) if eval_every is None else eval_every
-        config = training_config(agent, vs, episodes, steps, seed, points, max_steps, every, eval_games, envs)
+        if resume:
+            config = _stored_config(out, agent)
+        else:
+            if agent is None:
+                fail("give the learning player AGENT, or --resume to go on with the run in --out")
+            defaults = registry.entry(parse_spec(agent).name).cls.training_defaults
+            if episodes is None and steps is None:
+                episodes, steps = defaults.get("episodes"), defaults.get("steps")
+            every = defaults.get("eval_every", 0) if eval_every is None else eval_every
+            config = training_config(
+                agent, vs, episodes, steps, seed, points, max_steps, every, eval_games, envs, sides, openings, sticky
+            )
         _set_torch_threads(threads)
         store_path = _training_folder(out, config)
         with ResultStore(store_path) as store:
-            run = _train_with_progress(config, store)
+            run = _train_with_progress(
+                config, store, lambda so_far: _write_outputs(out, so_far, quiet=True), save_every
+            )
     _write_outputs(out, run)
+
+
+def _stored_config(out: Path, agent: str | None) -> TrainingConfig:
+    """The config of the run ``--resume`` goes on with: the latest in OUT's results file."""
+    if agent is not None:
+        fail("--resume goes on with the run stored in --out: give no AGENT (nor other options)")
+    store = out / STORE
+    if not store.is_file():
+        fail(f"nothing to resume: {out} holds no training run ({STORE} is missing)")
+    with ResultStore(store, readonly=True) as existing:
+        held = existing.trainings()
+    if not held:
+        fail(f"nothing to resume: {store} holds no training run")
+    return held[-1].config
 
 
 def _set_torch_threads(threads: int) -> None:
@@ -102,7 +156,9 @@ def _training_folder(out: Path, config: TrainingConfig) -> Path:
     return store
 
 
-def _train_with_progress(config: TrainingConfig, store: ResultStore) -> TrainingRun:
+def _train_with_progress(
+    config: TrainingConfig, store: ResultStore, on_checkpoint: Callable[[TrainingRun], None], save_every: int
+) -> TrainingRun:
     by_steps = config.steps is not None
     total = config.steps if by_steps else config.episodes
     columns = (
@@ -121,18 +177,26 @@ def _train_with_progress(config: TrainingConfig, store: ResultStore) -> Training
 
         def on_point(point: CurvePoint) -> None:
             if point.kind == "eval":
-                console.print(f"step {point.step}: greedy evaluation {point.game_reward:+.2f}", highlight=False)
+                against = f" vs {point.opponent}" if len(config.pool) > 1 else ""
+                console.print(
+                    f"step {point.step}: greedy evaluation{against} {point.game_reward:+.2f}",
+                    highlight=False,
+                    markup=False,
+                )
                 return
             rewards.append(point.game_reward)
             mean = sum(rewards) / len(rewards)
             description = f"{config.learner} vs {config.opponent}: last {point.game_reward:+.0f}, mean {mean:+.2f}"
             progress.update(task, completed=point.step if by_steps else point.episode, description=description)
 
-        return train(config, store, on_start=on_start, on_point=on_point)
+        return train(
+            config, store, on_start=on_start, on_point=on_point, on_checkpoint=on_checkpoint, save_every=save_every
+        )
 
 
-def _write_outputs(out: Path, run: TrainingRun) -> None:
-    """The checkpoints, the curve and the metadata, each file written whole (atomically)."""
+def _write_outputs(out: Path, run: TrainingRun, quiet: bool = False) -> None:
+    """The checkpoints, the curve and the metadata, each file written whole (atomically); ``quiet``: a
+    periodic save (``--save-every``), reported by nothing but the files."""
     from tournaments.competitions.checkpoints import checkpoint_bytes
 
     write_bytes(out / CHECKPOINT, checkpoint_bytes(run.learner))
@@ -141,6 +205,8 @@ def _write_outputs(out: Path, run: TrainingRun) -> None:
     write_text(out / CURVE_CSV, curve_csv(run.curve))
     write_bytes(out / CURVE_PNG, training_curve_figure(run.curve))
     write_json(out / METADATA, _metadata(run))
+    if quiet:
+        return
     trained = [point for point in run.curve if point.kind == "train"]
     mean = sum(point.game_reward for point in trained) / max(1, len(trained))
     stats = ", ".join(f"{name}={value:.4g}" for name, value in trained[-1].stats.items()) if trained else "none"
@@ -152,10 +218,18 @@ def _write_outputs(out: Path, run: TrainingRun) -> None:
 
 
 def _metadata(run: TrainingRun) -> dict[str, Any]:
-    """What a checkpoint's JSON says: the run's config, its budget spent, wall time and evaluations."""
-    evaluations = run.evaluations
-    best = max(evaluations, key=lambda point: point.game_reward, default=None)
+    """What a checkpoint's JSON says: the command and the run's config (seed, opponents, budget), the
+    budget spent, wall time, the evaluations (each opponent's mean game reward) and the arena version."""
+    from arena import __version__
+
+    by_step: dict[int, list[float]] = {}
+    for point in run.evaluations:
+        by_step.setdefault(point.step, []).append(point.game_reward)
+    means = {step: sum(rewards) / len(rewards) for step, rewards in by_step.items()}
+    best = max(means, key=lambda step: (means[step], step), default=None)  # the trainer keeps the last of equals
     return {
+        "command": ["arena", *sys.argv[1:]],
+        "arena_version": __version__,
         "training": run.training.config.to_dict() if run.training is not None else None,
         "checkpoint": CHECKPOINT,
         "best_checkpoint": BEST_CHECKPOINT if run.best is not None else None,
@@ -163,7 +237,10 @@ def _metadata(run: TrainingRun) -> dict[str, Any]:
         "steps": run.steps,
         "train_s": round(run.train_s, 1),
         "steps_per_s": round(run.steps / run.train_s, 1) if run.train_s else None,
-        "evaluations": [{"step": point.step, "game_reward": point.game_reward} for point in evaluations],
-        "best_eval_step": best.step if best is not None else None,
-        "best_eval_reward": best.game_reward if best is not None else None,
+        "evaluations": [
+            {"step": point.step, "opponent": point.opponent, "side": point.side, "game_reward": point.game_reward}
+            for point in run.evaluations
+        ],
+        "best_eval_step": best,
+        "best_eval_reward": means[best] if best is not None else None,
     }

@@ -1,0 +1,174 @@
+"""Regenerate every shipped checkpoint (``make checkpoints``): each recipe is an ``arena train`` command
+run to its end (a killed run resumes where it stopped: rerun the script), then the greedy evaluation of
+the trained player with ``arena play``, 4 games from each side against each evaluation opponent; the
+checkpoint is copied into ``agents/checkpoints/`` beside a metadata JSON of the same stem: the exact
+commands, the training config (seeds, opponents, budget), the wall time, the evaluation scores and the
+arena version (:mod:`agents.shipped`).
+
+Usage: ``python scripts/make_checkpoints.py [NAME ...] [--runs DIR]``, NAME a file stem of
+:data:`RECIPES` (all by default). Times on the 2-core machine the numbers were measured on are in the
+README.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CHECKPOINTS = ROOT / "agents" / "checkpoints"
+ARENA = [sys.executable, "-m", "arena.cli.app"]
+EVAL_GAMES = 4  # per side and opponent
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """One training run: the ``arena train`` arguments, which of the run's checkpoints is kept
+    (``agent.ckpt``, the last; ``best.ckpt``, the best evaluated), whom it is evaluated against, and
+    whether it ships (or is a stage another recipe starts from: ``start_from``, appended to the learner
+    spec as ``@<that run's kept checkpoint>``)."""
+
+    stem: str  # agents/checkpoints/<stem><suffix>, and the run's folder under --runs
+    suffix: str
+    player: str
+    train: tuple[str, ...]
+    keeps: str
+    evaluate: tuple[str, ...]
+    start_from: Recipe | None = None
+    ships: bool = True
+
+
+# The DQN first learns the Atari CPU alone (the checkpoint shipped before the league), then a league:
+# the CPU, the scripted tracker, pure MPC, the shipped MPRL and its own snapshots, from both sides.
+DQN_CPU = Recipe(
+    "pong_dqn_cpu", ".pt", "dqn",
+    ("dqn(eps_steps=50000)", "--vs", "cpu", "--steps", "400000", "--seed", "0", "--eval-every", "20000",
+     "--eval-games", "3"),
+    "best.ckpt", ("cpu",), ships=False,
+)  # fmt: skip
+LEAGUE = ("cpu", "tracker", "mpc", "mprl")
+RECIPES = (
+    Recipe(
+        "pong_mprl", ".ckpt", "mprl",
+        ("mprl", "--vs", "cpu", "--episodes", "50", "--seed", "0", "--eval-every", "0"),
+        "agent.ckpt", ("cpu",),
+    ),
+    Recipe(
+        "pong_ql", ".ckpt", "ql",
+        ("ql", "--vs", "cpu", "--episodes", "300", "--seed", "0", "--eval-every", "0"),
+        "agent.ckpt", ("cpu",),
+    ),
+    DQN_CPU,
+    Recipe(
+        "pong_dqn_features", ".pt", "dqn",
+        ("dqn(eps_start=0.3,eps_steps=400000)", "--vs", ",".join((*LEAGUE, "self")), "--sides", "both",
+         "--steps", "500000", "--seed", "0", "--eval-every", "100000", "--eval-games", "2"),
+        "best.ckpt", LEAGUE, start_from=DQN_CPU,
+    ),
+)  # fmt: skip
+
+
+def arena(*args: str) -> subprocess.CompletedProcess[str]:
+    """Run an ``arena`` command, its output shown, failing loudly."""
+    print("$ arena " + " ".join(args), flush=True)
+    return subprocess.run([*ARENA, *args], cwd=ROOT, check=True, text=True, stdout=subprocess.PIPE)
+
+
+def mean_reward(player: str, opponent: str, side: str) -> float:
+    """The mean game reward of ``player`` over ``EVAL_GAMES`` greedy games from ``side``."""
+    right, left = (player, opponent) if side == "right" else (opponent, player)
+    result = json.loads(arena("play", right, "vs", left, "--games", str(EVAL_GAMES), "--json", "-").stdout)
+    games = result["match"]["games"]
+    return sum(game["game_reward"][side] for game in games) / len(games)
+
+
+def make(recipe: Recipe, runs: Path, given: dict[str, Path]) -> None:
+    """Train (or resume, or find done) ``recipe``'s run in ``runs``, then evaluate and ship it; a stage
+    in ``given`` (by stem) is that file instead of a run."""
+    out = runs / recipe.stem
+    learner, *options = recipe.train
+    if recipe.start_from is not None:
+        start = recipe.start_from
+        learner += f"@{given.get(start.stem, runs / start.stem / start.keeps)}"
+    started = time.perf_counter()
+    arena("train", learner, *options, "--out", str(out))
+    wall_s = time.perf_counter() - started
+    if not recipe.ships:
+        return
+    kept = out / recipe.keeps
+    spec = f"{recipe.player}@{kept}"
+    evaluation = {}
+    for opponent in recipe.evaluate:
+        sides = ("right",) if opponent == "cpu" else ("right", "left")
+        evaluation[opponent] = {side: mean_reward(spec, opponent, side) for side in sides}
+    stages = [recipe]
+    while stages[0].start_from is not None:
+        stages.insert(0, stages[0].start_from)
+    metadata = json.loads((out / "agent.json").read_text())
+    metadata |= {
+        "regenerate": f"python scripts/make_checkpoints.py {' '.join(stage.stem for stage in stages)}",
+        "commands": [_command(stage) for stage in stages if stage.stem not in given],
+        "started_from": {stem: _described(path) for stem, path in given.items()},
+        "shipped": recipe.keeps,
+        "wall_s": round(wall_s, 1),
+        "evaluation": {
+            "games_per_side": EVAL_GAMES,
+            "command": f"arena play {recipe.player} vs OPPONENT --games {EVAL_GAMES} (and OPPONENT vs {recipe.player})",
+            "mean_game_reward": evaluation,
+        },
+    }
+    target = CHECKPOINTS / f"{recipe.stem}{recipe.suffix}"
+    partial = target.with_name(target.name + ".partial")
+    shutil.copyfile(kept, partial)
+    partial.replace(target)
+    target.with_suffix(".json").write_text(json.dumps(metadata, indent=2, sort_keys=True) + "\n")
+    print(f"shipped {target.relative_to(ROOT)}: {json.dumps(evaluation)}", flush=True)
+
+
+def _described(path: Path) -> dict[str, object]:
+    """A given stage's file and what its own metadata says made it."""
+    beside = path.with_suffix(".json")
+    return {"file": str(path), "metadata": json.loads(beside.read_text()) if beside.is_file() else None}
+
+
+def _command(recipe: Recipe) -> str:
+    """The ``arena train`` command line of a stage, its runs folder written runs/checkpoints."""
+    learner, *options = recipe.train
+    if recipe.start_from is not None:
+        learner += f"@runs/checkpoints/{recipe.start_from.stem}/{recipe.start_from.keeps}"
+    return " ".join(["arena", "train", repr(learner) if "(" in learner else learner, *options,
+                     "--out", f"runs/checkpoints/{recipe.stem}"])  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("names", nargs="*", help="recipes to run (file stems); all by default")
+    parser.add_argument("--runs", type=Path, default=ROOT / "runs" / "checkpoints", help="folder of the runs")
+    parser.add_argument(
+        "--start-from", action="append", default=[], metavar="STEM=FILE",
+        help="use FILE as stage STEM's checkpoint instead of running that stage (recorded in the metadata)",
+    )  # fmt: skip
+    args = parser.parse_args()
+    given = {}
+    for item in args.start_from:
+        stem, _, file = item.partition("=")
+        if not file or not Path(file).is_file():
+            parser.error(f"--start-from needs STEM=FILE with an existing FILE, got {item!r}")
+        given[stem] = Path(file).resolve()
+    chosen = [recipe for recipe in RECIPES if not args.names or recipe.stem in args.names]
+    unknown = set(args.names) - {recipe.stem for recipe in RECIPES}
+    if unknown:
+        parser.error(f"unknown recipe(s) {', '.join(sorted(unknown))}; known: {', '.join(r.stem for r in RECIPES)}")
+    for recipe in chosen:
+        if recipe.stem not in given:
+            make(recipe, args.runs, given)
+
+
+if __name__ == "__main__":
+    main()

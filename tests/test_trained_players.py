@@ -1,0 +1,136 @@
+"""Trained players: a learner trained against a pool of opponents from both sides, `arena tournament
+--train N` (stored, reused on a rerun, resumed after a SIGKILL), `arena train --resume` and `--save-every`,
+and the shipped checkpoints with their metadata."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+from typer.testing import CliRunner
+
+from agents import registry
+from agents.shipped import SHIPPED, shipped, shipped_checkpoint, shipped_metadata
+from arena.cli.app import app
+from tests.test_resume_kill import ARENA, _count, _env, _kill_once_stored
+from tournaments.competitions.entrants import checkpoint_path, entrant_training, train_entrants
+from tournaments.competitions.training import SELF, SNAPSHOT_GAMES, Fixture, train, training_config
+from tournaments.results.store import ResultStore
+
+POOL = "cpu,tracker,random,self"
+
+
+def test_a_pool_gives_each_game_its_opponent_and_side_in_turn():
+    config = training_config("ql", POOL, episodes=8, steps=None, seed=0, sides="both")
+    fixtures = [Fixture.of(config, index) for index in range(8)]
+    assert [f.opponent for f in fixtures] == ["cpu", "tracker", "random", SELF] * 2
+    # the CPU only plays the left paddle; every other opponent is met from the left in odd rounds
+    assert [f.side for f in fixtures] == ["right"] * 4 + ["right", "left", "left", "left"]
+    right_only = training_config("ql", POOL, episodes=8, steps=None, seed=0)
+    assert {Fixture.of(right_only, index).side for index in range(8)} == {"right"}
+
+
+def test_pool_training_stores_each_point_with_its_opponent_and_side_and_evaluates_each_opponent(tmp_path):
+    config = training_config(
+        "ql", POOL, episodes=8, steps=None, seed=0, points_to_win=1, max_steps=400, eval_every=1, eval_games=2,
+        sides="both",
+    )  # fmt: skip
+    with ResultStore(tmp_path / "run.db") as store:
+        run = train(config, store)
+        stored = store.curve(store.trainings()[-1])
+    trained = [point for point in run.curve if point.kind == "train"]
+    assert [(p.opponent, p.side) for p in trained] == [(Fixture.of(config, i).opponent, Fixture.of(config, i).side)
+                                                        for i in range(8)]  # fmt: skip
+    evaluations = [point for point in run.curve if point.kind == "eval"]
+    assert {p.opponent for p in evaluations} == {"cpu", "tracker", "random"}  # not the moving snapshot
+    assert {p.side for p in evaluations if p.opponent != "cpu"} == {"both"}
+    assert stored == run.curve  # opponent and side survive the store
+
+
+def test_the_self_snapshot_is_the_learner_as_it_was_every_snapshot_games():
+    config = training_config("ql", "self", episodes=SNAPSHOT_GAMES + 1, steps=None, seed=0, points_to_win=1,
+                             max_steps=300)  # fmt: skip
+    run = train(config)
+    assert run.episodes == SNAPSHOT_GAMES + 1 and all(p.opponent == SELF for p in run.curve)
+
+
+def test_a_pool_refuses_an_unknown_player_and_a_batch():
+    with pytest.raises(Exception, match="unknown pong agent 'trakcer'"):
+        training_config("ql", "cpu,trakcer", episodes=2, steps=None, seed=0)
+    with pytest.raises(Exception, match="--envs above 1 plays one opponent"):
+        training_config("dqn@fresh", "cpu,tracker", episodes=2, steps=None, seed=0, envs=2)
+
+
+def test_train_entrants_trains_each_learner_once_and_a_rerun_reuses_it(tmp_path):
+    db = tmp_path / "arena-results.sqlite"
+    players = ("mprl", "mpc", "ql")
+    trained = train_entrants(db, players, 2, "pool", 0, 1, 400)
+    assert trained[1] == "mpc" and [spec.split("@")[0] for spec in trained] == list(players)
+    for player, spec in zip(players, trained, strict=True):
+        if player != "mpc":
+            config = entrant_training(player, players, 2, "pool", 0, 1, 400)
+            assert spec == f"{player}@{checkpoint_path(db, config)}" and checkpoint_path(db, config).is_file()
+            registry.create(spec)
+    points = _count(db, "curve_point")
+    assert train_entrants(db, players, 2, "pool", 0, 1, 400) == trained and _count(db, "curve_point") == points
+
+
+def test_tournament_train_resumes_its_training_after_a_sigkill(tmp_path):
+    args = ["tournament", "--agents", "ql,tracker", "--train", "6", "--points", "2", "--games", "1", "--workers", "1"]
+    db = tmp_path / "arena-results.sqlite"
+    survived = _kill_once_stored([*ARENA, *args], tmp_path, db, "curve_point")
+    assert 1 <= survived < 6, "the kill did not land mid-training"
+    with ResultStore(db, readonly=True) as store:
+        before = store.curve(store.trainings()[-1])
+    rerun = subprocess.run([*ARENA, *args], cwd=tmp_path, env=_env(), capture_output=True, text=True)
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"going on from episode {len(before)}" in rerun.stdout
+    with ResultStore(db, readonly=True) as store:
+        (training,) = store.trainings()
+        after = store.curve(training)
+    assert after[: len(before)] == before and len(after) == 6  # kept, then continued: not from zero
+    reference = train(training.config)
+    assert [(p.game_reward, p.steps) for p in after] == [(p.game_reward, p.steps) for p in reference.curve]
+
+
+def test_train_resume_goes_on_with_the_stored_run_and_save_every_writes_as_it_goes(tmp_path):
+    out = tmp_path / "run"
+    runner = CliRunner()
+    args = ["train", "ql", "--vs", "tracker", "--episodes", "4", "--points", "1", "--save-every", "2"]
+    first = runner.invoke(app, [*args, "--out", str(out)])
+    assert first.exit_code == 0, first.output
+    assert json.loads((out / "agent.json").read_text())["episodes"] == 4
+    resumed = runner.invoke(app, ["train", "--resume", "--out", str(out)])
+    assert resumed.exit_code == 0 and "resuming: 4 episodes" in resumed.output
+    nothing = runner.invoke(app, ["train", "--resume", "--out", str(tmp_path / "none")])
+    assert nothing.exit_code == 2 and "nothing to resume" in nothing.output
+    both = runner.invoke(app, ["train", "ql", "--resume", "--out", str(out)])
+    assert both.exit_code == 2 and "give no AGENT" in both.output
+
+
+def test_save_every_writes_the_checkpoint_before_the_run_ends(tmp_path):
+    out = tmp_path / "run"
+    command = [*ARENA, "train", "ql", "--vs", "tracker", "--episodes", "50", "--points", "3", "--save-every", "1",
+               "--out", str(out)]  # fmt: skip
+    _kill_once_stored(command, tmp_path, out / "results.sqlite", "curve_point")
+    # killed as soon as the first game was stored: its checkpoint may or may not be out yet, but any file
+    # that is there is whole
+    if (out / "agent.ckpt").exists():
+        registry.create(f"ql@{out / 'agent.ckpt'}")
+
+
+@pytest.mark.parametrize("key", shipped(), ids="-".join)
+def test_every_shipped_checkpoint_loads_and_has_its_metadata(key):
+    world, name, variant = key
+    path = shipped_checkpoint(world, name, variant)
+    assert path is not None and path.is_file(), f"{SHIPPED[key]} is missing"
+    metadata = shipped_metadata(world, name, variant)
+    assert metadata is not None and metadata["arena_version"]
+    for field in ("training", "episodes", "steps", "train_s"):
+        assert field in metadata, field
+    assert metadata.get("regenerate") or metadata.get("command")
+    agent = registry.create(name, world=world)  # the bare name plays it
+    assert agent.pretrained
+    fresh = registry.create(f"{name}@fresh", world=world)
+    assert not fresh.pretrained
