@@ -11,8 +11,12 @@ is ever replaced: a device node, a FIFO or a directory at the target is refused,
 ``--json /dev/full --overwrite`` run as root cannot replace the device. A symlink is followed: the file it
 points to is replaced and the link kept.
 
-Only ``SIGKILL`` (or a crash) can leave a temporary file behind; :func:`remove_partials` clears those of a
-folder when a run takes it up again.
+Only ``SIGKILL`` (or a crash) can leave a temporary file behind. Its name says whose it is, and the next
+write of the same target removes it; :func:`remove_partials` clears a whole folder when a run takes it up
+again. Neither ever removes a temporary file that a live writer is still writing: a writer holds an
+advisory lock (``flock``) on its temporary file until it is renamed or removed, the kernel drops the locks
+of a killed process, and only a file nobody holds locked is stale. (Where there are no such locks,
+Windows, a write leaves other temporary files alone and only :func:`remove_partials` clears them.)
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import re
 import stat
 import sys
 import tempfile
@@ -30,6 +35,11 @@ from typing import IO, Any
 
 from arena import __version__
 from arena.core.errors import UserError
+
+try:
+    import fcntl
+except ImportError:  # Windows: no advisory locks (see the module docstring)
+    fcntl = None
 
 PARTIAL = ".partial"  # in the name of every temporary file of atomic_writer, and of nothing else
 _FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
@@ -81,24 +91,76 @@ def _fsync_folder(folder: Path) -> None:
         os.close(descriptor)
 
 
+def _partials_of(target: Path) -> list[Path]:
+    """The temporary files of writes to ``target`` in its folder: ``.NAME.RANDOM.partial`` + suffix."""
+    pattern = re.compile(rf"\.{re.escape(target.name)}\.[a-z0-9_]+{re.escape(PARTIAL + target.suffix)}")
+    try:
+        with os.scandir(target.parent) as entries:
+            return [Path(entry.path) for entry in entries if pattern.fullmatch(entry.name)]
+    except OSError:  # no folder there (the write itself then says so) or one that cannot be listed
+        return []
+
+
+def _remove_if_stale(path: Path) -> bool:
+    """Remove a temporary file that no live writer holds (see the module docstring); whether it did.
+    Without advisory locks every file passed is removed: callers pass only files known to be stale there."""
+    if fcntl is None:
+        path.unlink(missing_ok=True)
+        return True
+    try:
+        descriptor = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+    except OSError:  # gone already, a symlink, or not ours to open
+        return False
+    try:
+        if not stat.S_ISREG(os.fstat(descriptor).st_mode):
+            return False
+        fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)  # fails while its writer lives
+        path.unlink(missing_ok=True)
+        return True
+    except OSError:  # held by a live writer, or a filesystem without locks: left alone
+        return False
+    finally:
+        os.close(descriptor)
+
+
+def _new_temporary(target: Path, path: str | Path) -> tuple[int, Path]:
+    """A new empty temporary file beside ``target``, open and locked as a live writer's."""
+    while True:
+        try:
+            descriptor, name = tempfile.mkstemp(
+                dir=target.parent, prefix=f".{target.name}.", suffix=PARTIAL + target.suffix
+            )
+        except OSError as error:
+            raise _failure(Path(path), error) from None
+        if fcntl is None:
+            return descriptor, Path(name)
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX)
+            if os.path.samestat(os.fstat(descriptor), os.stat(name)):
+                return descriptor, Path(name)
+        except FileNotFoundError:  # another write's clean-up removed it before it was locked: a new one
+            pass
+        except OSError:  # a filesystem without locks: nobody can lock it to remove it either
+            return descriptor, Path(name)
+        os.close(descriptor)
+
+
 @contextmanager
 def temporary_beside(path: str | Path) -> Iterator[Path]:
     """A new empty temporary file beside ``path``'s target, for writers that need a path of their own
-    (OpenCV); it is removed unless the block renamed it (:func:`commit`)."""
+    (OpenCV); it is removed unless the block renamed it (:func:`commit`). The stale temporary files of
+    earlier writes to the same target are removed first."""
     target = target_of(path)
     check_replaceable(target)
-    try:
-        descriptor, name = tempfile.mkstemp(
-            dir=target.parent, prefix=f".{target.name}.", suffix=PARTIAL + target.suffix
-        )
-    except OSError as error:
-        raise _failure(Path(path), error) from None
-    os.close(descriptor)
-    temporary = Path(name)
+    if fcntl is not None:
+        for stale in _partials_of(target):
+            _remove_if_stale(stale)
+    descriptor, temporary = _new_temporary(target, path)
     try:
         yield temporary
     finally:
         temporary.unlink(missing_ok=True)
+        os.close(descriptor)  # the lock goes with it, after the file is renamed or removed
 
 
 def commit(temporary: Path, path: str | Path) -> None:
@@ -154,11 +216,10 @@ def write_json(path: str | Path, payload: dict[str, Any]) -> None:
 
 def remove_partials(folder: str | Path) -> list[Path]:
     """Remove the temporary files that killed writers left in ``folder`` and below (nothing else carries
-    :data:`PARTIAL` in its name); returns them. Only for a folder one run owns (a batch's output), since a
-    concurrent writer's temporary file would go too."""
+    :data:`PARTIAL` in its name, and a live writer's are left alone; without advisory locks every one is
+    removed, so there this is only for a folder one run owns); returns them."""
     removed = []
     for path in Path(folder).rglob(f".*{PARTIAL}*"):
-        if path.is_file() and not path.is_symlink():
-            path.unlink(missing_ok=True)
+        if path.is_file() and not path.is_symlink() and _remove_if_stale(path):
             removed.append(path)
     return removed

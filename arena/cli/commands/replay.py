@@ -8,8 +8,16 @@ from typing import Annotated
 
 import typer
 from rich.table import Table
+from rich.text import Text
 
-from arena.cli.commands.common import DEFAULT_RESULTS, FAILED_EXIT_CODE, check_output, console, user_errors
+from arena.cli.commands.common import (
+    DEFAULT_RESULTS,
+    FAILED_EXIT_CODE,
+    check_distinct,
+    check_output,
+    console,
+    user_errors,
+)
 from tournaments.competitions.replay import find_game, replay
 from tournaments.reports.video import VideoRecorder
 from tournaments.results.store import ResultStore
@@ -29,6 +37,7 @@ def replay_command(
     Example: arena replay league.db 3/1 --video game.mp4
     """
     check_output(video, overwrite)
+    check_distinct({"the results file": db, "--video": video})
     with user_errors():
         with ResultStore(db, readonly=True) as store:
             stored_tournament = store.tournament(tournament)
@@ -40,8 +49,8 @@ def replay_command(
             for number, match in enumerate(matches, start=1):
                 for index, played in enumerate(match.games, start=1):
                     points = f"{played.points['right']}-{played.points['left']}"
-                    table.add_row(f"{number}/{index}", match.right, match.left, points, str(played.steps),
-                                  str(played.opening or "-"))  # fmt: skip
+                    table.add_row(f"{number}/{index}", Text(match.right), Text(match.left), points, str(played.steps),
+                                  Text(str(played.opening or "-")))  # fmt: skip
             console.print(table)
             return
         stored = find_game(stored_tournament, matches, game)
@@ -62,6 +71,6 @@ def replay_command(
         markup=False,
     )
     if video is not None:
-        console.print(f"video written to {video}", soft_wrap=True)
+        console.print(f"video written to {video}", soft_wrap=True, highlight=False, markup=False)
     if not same:
         raise typer.Exit(FAILED_EXIT_CODE)

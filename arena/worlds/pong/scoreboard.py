@@ -31,8 +31,10 @@ class Scoreboard:
     def reset(self) -> None:
         self.points: dict[Side, int] = {"right": 0, "left": 0}
         self.steps = 0
-        self._timeline = hashlib.sha256()
-        self.fingerprint = self._timeline.hexdigest()[:16]
+        # What the fingerprint digests, kept as bytes rather than as a running hash object so that a
+        # scoreboard can be copied and pickled with its env (some 140 bytes a point).
+        self._timeline = bytearray()
+        self.fingerprint = hashlib.sha256(self._timeline).hexdigest()[:16]
 
     def record(self, emulator_reward: float, ram: Callable[[], np.ndarray] | None = None) -> float:
         """Count one step; returns the right player's reward: +1, −1 or 0. ``ram`` reads the emulator's RAM,
@@ -50,10 +52,10 @@ class Scoreboard:
         elif reward < 0:
             self.points["left"] += 1
         if reward:  # the fingerprint: a digest of who scored at which step, in which emulator state
-            self._timeline.update(f"{self.steps}{'+' if reward > 0 else '-'}".encode())
+            self._timeline += f"{self.steps}{'+' if reward > 0 else '-'}".encode()
             if ram is not None:
-                self._timeline.update(ram().tobytes())
-            self.fingerprint = self._timeline.hexdigest()[:16]
+                self._timeline += ram().tobytes()
+            self.fingerprint = hashlib.sha256(self._timeline).hexdigest()[:16]
         return reward
 
     @property

@@ -16,17 +16,23 @@ from pettingzoo import ParallelEnv
 from pettingzoo.atari import pong_v3
 
 from arena.core.sides import SIDES, Side
-from arena.worlds.pong.actions import ACTION_NAMES, STAY, emulator_action
+from arena.worlds.pong.actions import ACTION_NAMES, PLAIN_ACTIONS, STAY, emulator_action
+from arena.worlds.pong.copies import PRIMING_FRAMES, EmulatorCopies
 from arena.worlds.pong.observation import FRAME_SHAPE, LazyPixels, observation_space
 from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
 
 ROMS_DIR = os.path.join(os.path.dirname(ale_py.__file__), "roms")
+NOOPS = (PLAIN_ACTIONS[STAY], PLAIN_ACTIONS[STAY])  # both paddles still, in Pong's minimal action set
 
 
-class PongArena(ParallelEnv):
-    """Two-player Pong on ``pettingzoo.atari.pong_v3``; agents ``"right"`` (green) and ``"left"`` (orange)."""
+class PongArena(EmulatorCopies, ParallelEnv):
+    """Two-player Pong on ``pettingzoo.atari.pong_v3``; agents ``"right"`` (green) and ``"left"`` (orange).
+
+    Deep copies and pickles are independent arenas at the same state (:mod:`arena.worlds.pong.copies`)."""
+
+    _EMULATOR = ("_pong", "ale")
 
     metadata: ClassVar[dict[str, Any]] = {"name": "arena_pong_v0", "render_modes": ["rgb_array"], "render_fps": 15}
 
@@ -46,20 +52,42 @@ class PongArena(ParallelEnv):
         self.serve = serve
         self.possible_agents: list[Side] = list(SIDES)
         self.agents: list[Side] = []
-        # pong_v3's two-player emulator core (ROM, two-player mode, action set). step() acts on its ALE
-        # directly and grabs one frame per agent step, not one per emulator frame; pong_v3's public
-        # parallel_env adds AEC round-trip wrappers that cost more than the whole perception
-        # (benchmarks/throughput.py).
-        self._pong = pong_v3.raw_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62).unwrapped
-        self.ale = self._pong.ale
+        self.repeat_action_probability = repeat_action_probability
+        self._rom_sticky = 0.0  # the sticky actions the loaded ROM was started with (see _start_emulator)
+        self._start_emulator()
         minimal = range(len(self._pong.action_mapping))  # every pair of moves, mapped once, not every step
         self._ale_actions = {(a, b): self._pong.action_mapping[[a, b]] for a in minimal for b in minimal}
-        self.ale.setFloat("repeat_action_probability", repeat_action_probability)  # read when a seed loads the ROM
+        self._last_moves = self._ale_actions[NOOPS]  # what the emulator was last told (a copy primes with it)
         self._space = observation_space()
         self._actions = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()
         self.scoreboard = Scoreboard(points_to_win, max_steps)
         self._frame = np.zeros(FRAME_SHAPE, np.uint8)
+        self.state_space = spaces.Box(0, 255, FRAME_SHAPE, dtype=np.uint8)
+
+    def _start_emulator(self, saved: Any | None = None) -> None:
+        """pong_v3's two-player emulator core (ROM, two-player mode, action set); at ``saved`` if given
+        (:class:`~arena.worlds.pong.copies.EmulatorCopies`).
+
+        step() acts on its ALE directly and grabs one frame per agent step, not one per emulator frame;
+        pong_v3's public parallel_env adds AEC round-trip wrappers that cost more than the whole perception
+        (benchmarks/throughput.py). The ALE reads ``repeat_action_probability`` when a seed loads the ROM,
+        so the arena's sticky actions start with the next seeded reset, and a copy of an arena that had one
+        loads the ROM with them before it restores the state."""
+        self._pong = pong_v3.raw_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62).unwrapped
+        self.ale = self._pong.ale
+        if self._rom_sticky:
+            self.ale.setFloat("repeat_action_probability", self._rom_sticky)
+            self._pong.reset(seed=0)  # loads the ROM with them; the restored state replaces everything else
+            if saved is not None:  # the moves a frame that sticks repeats (arena.worlds.pong.copies)
+                for _ in range(PRIMING_FRAMES):
+                    self.ale.act(self._last_moves)
+        self.ale.setFloat("repeat_action_probability", self.repeat_action_probability)
+        if saved is not None:
+            self._pong.restore_full_state(saved)
+
+    def _save_emulator(self) -> Any:
+        return self._pong.clone_full_state()
 
     def observation_space(self, agent: Side) -> spaces.Space:
         return self._space
@@ -70,13 +98,16 @@ class PongArena(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         """A new game; ``options={"opening": ...}`` plays an opening first (:mod:`arena.worlds.pong.opening`)."""
         frames, _ = self._pong.reset(seed=seed)
+        if seed is not None:  # the seed loaded the ROM
+            self._rom_sticky = self.repeat_action_probability
         self.perception.reset(seed)
         self.scoreboard.reset()
         self.agents = list(SIDES)
         self._frame = frames["first_0"]
         opening = opening_frames((options or {}).get("opening"), self.frame_skip)
         for moves in opening:  # both paddles, in pong_v3's player order
-            self.ale.act(self._pong.action_mapping[list(moves)])
+            self.ale.act(self._ale_actions[moves])
+        self._last_moves = self._ale_actions[opening[-1] if opening else NOOPS]  # a reset leaves NOOPs
         if opening:
             self._frame = self.ale.getScreenRGB()
         self.perception.update(self._frame)
@@ -88,6 +119,7 @@ class PongArena(ParallelEnv):
             emulator_action(actions.get("right", STAY), self.serve, in_play),
             emulator_action(actions.get("left", STAY), self.serve, in_play),
         ]
+        self._last_moves = ale_actions
         right_reward = 0.0
         game_over = False
         for _ in range(self.frame_skip):  # what pong_v3's step does per frame, without its frame grab
@@ -118,6 +150,11 @@ class PongArena(ParallelEnv):
             "right": {"pixels": self._frame, "features": self.perception.features_array("right")},
             "left": LazyPixels(self.perception.features_array("left"), self._frame, "left"),
         }
+
+    def state(self) -> np.ndarray:
+        """PettingZoo's global state (:attr:`state_space`): the latest frame as the emulator drew it, not
+        mirrored for either player (a copy)."""
+        return self._frame.copy()
 
     def render(self) -> np.ndarray | None:
         return self._frame.copy() if self.render_mode == "rgb_array" else None

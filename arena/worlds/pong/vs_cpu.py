@@ -9,17 +9,21 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from arena.worlds.pong.actions import ACTION_NAMES, emulator_action
+from arena.worlds.pong.actions import ACTION_NAMES, PLAIN_ACTIONS, STAY, emulator_action
+from arena.worlds.pong.copies import PRIMING_FRAMES, EmulatorCopies
 from arena.worlds.pong.observation import FRAME_SHAPE, observation_space
 from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
 
 
-class PongVsCPU(gym.Env):
+class PongVsCPU(EmulatorCopies, gym.Env):
     """Pong against the Atari's built-in CPU: ``ALE/Pong-v5`` with frameskip 4 and no sticky actions,
     i.e. the old PongDeterministic-v4. The player is the right (green) paddle; its interface is
-    exactly that of one side of :class:`PongArena`."""
+    exactly that of one side of :class:`PongArena`. Deep copies and pickles are independent envs at the
+    same state (:mod:`arena.worlds.pong.copies`)."""
+
+    _EMULATOR = ("_ale_env", "ale")
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 15}
 
@@ -33,19 +37,38 @@ class PongVsCPU(gym.Env):
         repeat_action_probability: float = 0.0,
     ) -> None:
         """``repeat_action_probability``: sticky actions (Machado et al. 2018; 0 is PongDeterministic)."""
-        gym.register_envs(ale_py)
         self.serve = serve
         self.frame_skip = frame_skip
-        self._ale_env = gym.make(
-            "ALE/Pong-v5", frameskip=frame_skip, repeat_action_probability=repeat_action_probability, render_mode=None
-        ).unwrapped
-        self.ale = self._ale_env.ale
+        self.repeat_action_probability = repeat_action_probability
+        self._last_move = PLAIN_ACTIONS[STAY]  # what the emulator was last told (a copy primes with it)
+        self._start_emulator()
         self.render_mode = render_mode
         self.observation_space = observation_space()
         self.action_space = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()
         self.scoreboard = Scoreboard(points_to_win, max_steps)
         self._frame = np.zeros(FRAME_SHAPE, np.uint8)
+
+    def _start_emulator(self, saved: ale_py.ALEState | None = None) -> None:
+        """``ALE/Pong-v5`` with this env's frame skip and sticky actions; at ``saved`` if given
+        (:class:`~arena.worlds.pong.copies.EmulatorCopies`)."""
+        gym.register_envs(ale_py)
+        self._ale_env = gym.make(
+            "ALE/Pong-v5",
+            frameskip=self.frame_skip,
+            repeat_action_probability=self.repeat_action_probability,
+            render_mode=None,
+        ).unwrapped
+        self.ale = self._ale_env.ale
+        if saved is None:
+            return
+        if self.repeat_action_probability:  # the move a frame that sticks repeats (arena.worlds.pong.copies)
+            for _ in range(PRIMING_FRAMES):
+                self.ale.act(self._ale_env._action_set[self._last_move])
+        self._ale_env.restore_state(saved)
+
+    def _save_emulator(self) -> ale_py.ALEState:
+        return self._ale_env.clone_state(include_rng=True)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new game; ``options={"opening": ...}`` plays an opening first (:mod:`arena.worlds.pong.opening`)."""
@@ -54,6 +77,7 @@ class PongVsCPU(gym.Env):
         opening = opening_frames((options or {}).get("opening"), self.frame_skip)
         for right, _cpu in opening:  # the CPU plays its own paddle
             self.ale.act(self._ale_env._action_set[right])
+        self._last_move = opening[-1][0] if opening else PLAIN_ACTIONS[STAY]  # a reset leaves a NOOP
         if opening:
             self._frame = self.ale.getScreenRGB()
         self.perception.reset(seed)
@@ -62,9 +86,8 @@ class PongVsCPU(gym.Env):
         return self._observation(), self.scoreboard.info("right")
 
     def step(self, action: int):
-        self._frame, reward, game_over, _, _ = self._ale_env.step(
-            emulator_action(int(action), self.serve, self.perception.ball_visible)
-        )
+        self._last_move = emulator_action(int(action), self.serve, self.perception.ball_visible)
+        self._frame, reward, game_over, _, _ = self._ale_env.step(self._last_move)
         self.perception.update(self._frame)
         reward = self.scoreboard.record(float(reward), self.ale.getRAM)
         terminated = bool(game_over) or self.scoreboard.decided
