@@ -94,3 +94,19 @@ def test_a_stored_game_replays_from_its_opening_exactly(tmp_path):
         assert "the same game" in again.stdout
     refused = runner.invoke(app, ["replay", str(db), "9/1"])
     assert refused.exit_code == 2 and "no game 9/1" in refused.output
+
+
+def test_training_keeps_the_papers_protocol_by_default_and_takes_openings_as_an_option():
+    from tournaments.competitions.experiments import TrainingJob
+    from tournaments.competitions.training import train, training_config
+
+    paper = training_config("ql", "tracker", episodes=2, steps=None, seed=0, points_to_win=1, max_steps=400)
+    assert (paper.openings, paper.sticky) == (None, None)  # digests of runs stored before openings hold
+    opened = training_config("ql", "tracker", episodes=2, steps=None, seed=0, points_to_win=1, max_steps=400,
+                             openings="random:4", sticky=0.25)  # fmt: skip
+    assert (opened.openings, opened.sticky) == ("random:4", 0.25) and opened.digest() != paper.digest()
+    curve = [(point.game_reward, point.steps) for point in train(opened).curve]
+    assert curve == [(point.game_reward, point.steps) for point in train(opened).curve]  # reproducible
+    assert curve != [(point.game_reward, point.steps) for point in train(paper).curve]
+    job = TrainingJob("ql", 0, 2, 1, 400, "tracker", "random:4", 0.25)
+    assert [(row["game_reward"], row["steps"]) for row in job.run().rows] == curve  # arena experiment --openings

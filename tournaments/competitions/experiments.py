@@ -27,6 +27,8 @@ import numpy as np
 from arena.core.files import write_text
 from tournaments.competitions.executors import Executor
 from tournaments.competitions.training import train
+from tournaments.play.match import NO_OPENINGS
+from tournaments.play.openings import PAPER, OpeningBook
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.statistics import mean_ci95
 
@@ -140,12 +142,15 @@ class TrainingJob:
     points_to_win: int
     max_steps: int
     opponent: str = OPPONENT
+    openings: str | None = None  # None: the paper's protocol (TrainingConfig.openings)
+    sticky: float | None = None
 
     def run(self) -> TrainingOutcome:
         """Learn from scratch and return one row per episode."""
         config = TrainingConfig(
             learner=self.spec, opponent=self.opponent, episodes=self.episodes, steps=None, seed=self.seed,
             points_to_win=self.points_to_win, max_steps=self.max_steps, eval_every=0, eval_games=0,
+            openings=self.openings, sticky=self.sticky,
         )  # fmt: skip
         curve = train(config).curve  # a player that does not learn (pure MPC) just plays
         rows: list[dict[str, object]] = [
@@ -191,14 +196,25 @@ def run_experiment(
     on_failure: Callable[[TrainingOutcome], None] | None = None,
     only: tuple[str, ...] = (),
     opponent: str = OPPONENT,
+    openings: OpeningBook = NO_OPENINGS,
 ) -> ExperimentResult:
     """Every variant of experiment ``name`` (or those whose spec is in ``only``) for seeds 0..seeds−1
-    against ``opponent``, on ``executor``. Variants with the same spec (a figure's shared default point)
-    share one run per seed: runs are deterministic in (spec, seed). A run that raises is reported to ``on_failure`` and
-    in the result's ``failed``; the others go on."""
+    against ``opponent``, from ``openings`` (the paper's protocol by default), on ``executor``. Variants
+    with the same spec (a figure's shared default point) share one run per seed: runs are deterministic in
+    (spec, seed). A run that raises is reported to ``on_failure`` and in the result's ``failed``; the others
+    go on."""
     variants = [v for v in EXPERIMENTS[name]() if not only or v.spec in only]
     jobs = [
-        TrainingJob(spec, seed, episodes, points_to_win, max_steps, opponent)
+        TrainingJob(
+            spec,
+            seed,
+            episodes,
+            points_to_win,
+            max_steps,
+            opponent,
+            None if openings.kind == PAPER else str(openings),
+            openings.sticky or None,
+        )
         for spec in dict.fromkeys(v.spec for v in variants)
         for seed in range(seeds)
     ]

@@ -15,7 +15,7 @@ from rich.table import Table
 
 from agents import registry
 from agents.spec import split_specs
-from arena.cli.commands.common import console, error_console, fail, require_positive, user_errors
+from arena.cli.commands.common import STICKY_HELP, console, error_console, fail, require_positive, user_errors
 from arena.core.files import write_bytes, write_json
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.executors import make_executor
@@ -35,6 +35,7 @@ from tournaments.competitions.experiments import (
     write_results,
 )
 from tournaments.play.envs import is_cpu
+from tournaments.play.openings import PAPER, OpeningBook
 from tournaments.reports.figures.curves import learning_curves_figure
 
 DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
@@ -57,10 +58,16 @@ def experiment(
     out: Annotated[Path, typer.Option(help="Directory for NAME.csv, NAME.png... (must be new).")] = Path("runs/exp"),
     only: Annotated[str, typer.Option(help="Comma-separated specs: run only these variants (e.g. mprl).")] = "",
     vs: Annotated[str, typer.Option(help="The opponent every variant learns against: cpu or a spec.")] = OPPONENT,
+    openings: Annotated[
+        str, typer.Option(help="Where games start: none (the paper's protocol), noop[:K], random[:K].")
+    ] = PAPER,
+    sticky: Annotated[float, typer.Option(help=STICKY_HELP)] = 0.0,
 ) -> None:
     """Reproduce the paper's Figure 3 or 4, or run the ablation of MPRL: every variant learns against --vs
     (the paper's Atari CPU by default) for --episodes over --seeds, seed s of every variant playing the
-    same games. An opponent that learns learns too, as in `arena train`.
+    same games. An opponent that learns learns too, as in `arena train`. Games start from the power-on
+    position without sticky actions (the paper's protocol, PongDeterministic) unless --openings/--sticky say
+    otherwise, as in `arena train`.
 
     The ablation compares each variant with `mprl` seed by seed: the mean game reward over the second half
     of each run (episodes 26-50 of 50) and its difference to mprl's, each with a 95 % Student-t interval
@@ -83,6 +90,7 @@ def experiment(
         for opponent in split_specs(vs):
             if not is_cpu(opponent):
                 registry.canonical(opponent)
+        book = OpeningBook.parse(openings, sticky)
     unknown = [given for given, spelt in wanted.items() if spelt not in variants.values()]
     if unknown:
         fail(f"--only {', '.join(unknown)}: not a variant of {name} ({', '.join(specs)})")
@@ -108,7 +116,7 @@ def experiment(
 
     with user_errors():
         experiment = run_experiment(
-            name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected, vs
+            name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected, vs, book
         )
     if experiment.runs:
         csv_path, png_path = out / f"{name}.csv", out / f"{name}.png"
@@ -122,8 +130,9 @@ def experiment(
             baseline = BASELINES[name]
             contrasts = paired_contrasts(experiment.runs, baseline)
             contrasts_path, json_path = out / f"{name}-contrasts.csv", out / f"{name}.json"
-            run = {"experiment": name, "opponent": vs, "seeds": list(range(seeds)), "episodes": episodes,
-                   "points": points, "max_steps": max_steps}  # fmt: skip
+            run = {"experiment": name, "opponent": vs, "openings": str(book), "sticky": book.sticky,
+                   "seeds": list(range(seeds)), "episodes": episodes, "points": points,
+                   "max_steps": max_steps}  # fmt: skip
             with user_errors():
                 write_contrasts(contrasts, contrasts_path)
                 write_json(json_path, run | contrasts_summary(contrasts, baseline, episodes))
