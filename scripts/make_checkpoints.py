@@ -5,8 +5,11 @@ checkpoint is copied into ``agents/checkpoints/`` beside a metadata JSON of the 
 commands, the training config (seeds, opponents, budget), the wall time, the evaluation scores and the
 arena version (:mod:`agents.shipped`).
 
+The pendulum's learners (``pendulum``) come from one ``arena pendulum`` league, each shipped with its
+checkpoint after its last episode.
+
 Usage: ``python scripts/make_checkpoints.py [NAME ...] [--runs DIR]``, NAME a file stem of
-:data:`RECIPES` (all by default). Times on the 2-core machine the numbers were measured on are in the
+:data:`RECIPES` or ``pendulum`` (all by default). Times on the 2-core machine the numbers were measured on are in the
 README.
 """
 
@@ -146,6 +149,54 @@ def _command(recipe: Recipe) -> str:
                      "--out", f"runs/checkpoints/{recipe.stem}"])  # fmt: skip
 
 
+PENDULUM = "pendulum"  # the pendulum's learners ship from one league (arena pendulum), run 1 of it
+PENDULUM_LEAGUE = ("pendulum", "--agents", "mprl,ql,dqn", "--episodes", "50", "--seeds", "1", "--seed", "0")
+PENDULUM_FILES = {"mprl": "pendulum_mprl.ckpt", "ql": "pendulum_ql.ckpt", "dqn": "pendulum_dqn_features.pt"}
+LAST = 10  # the league's last episodes each shipped pendulum player is scored over
+
+
+def make_pendulum(runs: Path) -> None:
+    """The pendulum league (resumed if killed), then each learner's checkpoint after its last episode."""
+    from tournaments.results.store import ResultStore, league_key, league_owner
+
+    out = runs / PENDULUM
+    out.mkdir(parents=True, exist_ok=True)
+    db = out / "league.sqlite"
+    started = time.perf_counter()
+    arena(*PENDULUM_LEAGUE, "--db", str(db))
+    wall_s = time.perf_counter() - started
+    with ResultStore(db, readonly=True) as store:
+        league = store.leagues()[-1]
+        result = store.league(league.id)
+        for player in result.players:
+            data = store.checkpoint(league_owner(league.id), league_key(player.spec, 0))
+            target = CHECKPOINTS / PENDULUM_FILES[player.spec]
+            last = player.runs[0][-LAST:]
+            metadata = {
+                "arena_version": league.arena_version,
+                "regenerate": f"python scripts/make_checkpoints.py {PENDULUM}",
+                "commands": [
+                    " ".join(["arena", *PENDULUM_LEAGUE, "--db", f"runs/checkpoints/{PENDULUM}/league.sqlite"])
+                ],
+                "league": league.config.to_dict(),
+                "episodes": len(player.runs[0]),
+                "steps": sum(episode.steps for episode in player.runs[0]),
+                "train_s": round(player.wall_s, 1),
+                "wall_s": round(wall_s, 1),
+                "evaluation": {
+                    "what": f"the league's last {LAST} episodes (learning on), run 1",
+                    "mean_reward": sum(e.reward for e in last) / len(last),
+                    "mean_violations": sum(e.violations for e in last) / len(last),
+                    "mean_band_steps": sum(e.band_steps for e in last) / len(last),
+                },
+            }
+            partial = target.with_name(target.name + ".partial")
+            partial.write_bytes(data)
+            partial.replace(target)
+            target.with_suffix(".json").write_text(json.dumps(metadata, indent=2, sort_keys=True) + "\n")
+            print(f"shipped {target.relative_to(ROOT)}: {json.dumps(metadata['evaluation'])}", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("names", nargs="*", help="recipes to run (file stems); all by default")
@@ -162,12 +213,14 @@ def main() -> None:
             parser.error(f"--start-from needs STEM=FILE with an existing FILE, got {item!r}")
         given[stem] = Path(file).resolve()
     chosen = [recipe for recipe in RECIPES if not args.names or recipe.stem in args.names]
-    unknown = set(args.names) - {recipe.stem for recipe in RECIPES}
+    unknown = set(args.names) - {recipe.stem for recipe in RECIPES} - {PENDULUM}
     if unknown:
         parser.error(f"unknown recipe(s) {', '.join(sorted(unknown))}; known: {', '.join(r.stem for r in RECIPES)}")
     for recipe in chosen:
         if recipe.stem not in given:
             make(recipe, args.runs, given)
+    if not args.names or PENDULUM in args.names:
+        make_pendulum(args.runs)
 
 
 if __name__ == "__main__":

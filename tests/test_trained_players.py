@@ -134,3 +134,22 @@ def test_every_shipped_checkpoint_loads_and_has_its_metadata(key):
     assert agent.pretrained
     fresh = registry.create(f"{name}@fresh", world=world)
     assert not fresh.pretrained
+
+
+def test_train_writes_a_curve_tensorboard_reads(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    board = tmp_path / "tb"
+    args = ["train", "ql", "--vs", "tracker", "--episodes", "3", "--points", "1", "--eval-every", "1"]
+    result = CliRunner().invoke(app, [*args, "--tensorboard", str(board), "--out", str(tmp_path / "run")])
+    assert result.exit_code == 0, result.output
+    events = EventAccumulator(str(board))
+    events.Reload()
+    tags = events.Tags()["scalars"]
+    assert {"train/game_reward", "eval/tracker", "train/q_states"} <= set(tags)
+    with ResultStore(tmp_path / "run" / "results.sqlite", readonly=True) as store:
+        curve = store.curve(store.trainings()[-1])
+    trained = [point for point in curve if point.kind == "train"]
+    assert [(e.step, e.value) for e in events.Scalars("train/game_reward")] == [
+        (p.step, p.game_reward) for p in trained
+    ]

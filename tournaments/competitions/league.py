@@ -3,9 +3,11 @@ or plays the same seeded episodes of :class:`arena.worlds.pendulum.env.CartPendu
 reward, time upright and safety (:mod:`tournaments.results.league`).
 
 Seeds: a league has a ``seed`` and ``seeds`` independent runs. Run ``s`` builds a fresh player from its
-spec and plays ``episodes`` episodes in order, learning as it goes (learning players keep their table
-from one episode to the next, as in the paper); episode ``e`` of run ``s`` is seeded with
-``derive_seed(seed, "pendulum", s, e)`` for every player alike, so all players face the same initial
+spec (untrained, ``NAME@fresh``, unless the spec names a checkpoint: a league measures learning, so a
+bare name does not start from the shipped checkpoint) and plays ``episodes`` episodes in order, learning
+as it goes (learning players keep their table from one episode to the next, as in the paper); episode
+``e`` of run ``s`` is seeded with ``derive_seed(seed, "pendulum", s, e)`` for every player alike, so all
+players face the same initial
 perturbations (the resets after falls draw from the same seeded stream), and the player is reset with
 ``derive_seed(episode_seed, "agent")``; a player built on torch gets torch seeded with
 ``derive_seed(seed, "pendulum", s)`` before it is built.
@@ -29,6 +31,7 @@ from arena.core.errors import UserError
 from arena.core.seeds import derive_seed, seed_torch
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
 from tournaments.competitions.schedule import respelt
+from tournaments.competitions.training import learner_spec
 from tournaments.play.envs import make_pendulum_env
 from tournaments.play.game import PlayedGame, play_game
 from tournaments.results.configs import LeagueConfig
@@ -126,7 +129,7 @@ def _play_run(
 ) -> None:
     """Episodes ``first`` .. of one run of one player, from its checkpoint after episode ``first - 1``."""
     seed_torch(derive_seed(config.seed, "pendulum", run))  # the players are built: torch is imported if used
-    agent = registry.create(spec, world="pendulum")
+    agent = registry.create(learner_spec(spec), world="pendulum")  # learns from scratch, as in arena train
     agent.training = agent.learns
     if first and agent.learns:
         data = store.checkpoint(league_owner(league_id), league_key(spec, run))

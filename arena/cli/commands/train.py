@@ -7,10 +7,12 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from agents import registry
@@ -22,6 +24,7 @@ from tournaments.competitions.training import TrainingRun, train, training_confi
 from tournaments.play.openings import PAPER
 from tournaments.reports.curve_csv import curve_csv
 from tournaments.reports.figures.curves import training_curve_figure
+from tournaments.reports.tensorboard import TensorBoardCurve
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.records import CurvePoint
 from tournaments.results.store import ResultStore
@@ -71,6 +74,9 @@ def train_command(
         int,
         typer.Option(help="Also write the checkpoint and the curve to OUT every this many episodes; 0: at the end."),
     ] = 0,
+    tensorboard: Annotated[
+        Path | None, typer.Option(help="Also write the learning curve as TensorBoard event files into this folder.")
+    ] = None,
     resume: Annotated[
         bool,
         typer.Option("--resume", help="Go on with the run stored in OUT (its AGENT and options), from its last game."),
@@ -108,9 +114,10 @@ def train_command(
             )
         _set_torch_threads(threads)
         store_path = _training_folder(out, config)
-        with ResultStore(store_path) as store:
+        with ResultStore(store_path) as store, ExitStack() as logs:
+            board = logs.enter_context(TensorBoardCurve(tensorboard)) if tensorboard is not None else None
             run = _train_with_progress(
-                config, store, lambda so_far: _write_outputs(out, so_far, quiet=True), save_every
+                config, store, lambda so_far: _write_outputs(out, so_far, quiet=True), save_every, board
             )
     _write_outputs(out, run)
 
@@ -157,7 +164,11 @@ def _training_folder(out: Path, config: TrainingConfig) -> Path:
 
 
 def _train_with_progress(
-    config: TrainingConfig, store: ResultStore, on_checkpoint: Callable[[TrainingRun], None], save_every: int
+    config: TrainingConfig,
+    store: ResultStore,
+    on_checkpoint: Callable[[TrainingRun], None],
+    save_every: int,
+    board: TensorBoardCurve | None,
 ) -> TrainingRun:
     by_steps = config.steps is not None
     total = config.steps if by_steps else config.episodes
@@ -165,7 +176,7 @@ def _train_with_progress(
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TimeRemainingColumn()
     )  # fmt: skip
     with Progress(*columns, console=console, transient=not console.is_terminal) as progress:
-        task = progress.add_task(f"{config.learner} vs {config.opponent}", total=total)
+        task = progress.add_task(escape(f"{config.learner} vs {config.opponent}"), total=total)
         rewards: list[float] = []
 
         def on_start(curve: list[CurvePoint]) -> None:
@@ -176,6 +187,8 @@ def _train_with_progress(
             progress.update(task, completed=(trained[-1].step if by_steps else len(trained)) if trained else 0)
 
         def on_point(point: CurvePoint) -> None:
+            if board is not None:
+                board.add(point)
             if point.kind == "eval":
                 against = f" vs {point.opponent}" if len(config.pool) > 1 else ""
                 console.print(
@@ -186,7 +199,9 @@ def _train_with_progress(
                 return
             rewards.append(point.game_reward)
             mean = sum(rewards) / len(rewards)
-            description = f"{config.learner} vs {config.opponent}: last {point.game_reward:+.0f}, mean {mean:+.2f}"
+            description = escape(
+                f"{config.learner} vs {config.opponent}: last {point.game_reward:+.0f}, mean {mean:+.2f}"
+            )
             progress.update(task, completed=point.step if by_steps else point.episode, description=description)
 
         return train(
