@@ -65,6 +65,7 @@ def make_pong_env(
     return SinglePlayer(PongVsCPU(**kwargs)) if is_cpu(left) else PongArena(**kwargs)
 
 
-def make_pendulum_env(max_steps: int = PENDULUM_MAX_STEPS) -> SinglePlayer:
-    """The pendulum, for its one player (``"right"``)."""
-    return SinglePlayer(CartPendulum(max_steps=max_steps))
+def make_pendulum_env(max_steps: int = PENDULUM_MAX_STEPS, actuator: str = "speed") -> SinglePlayer:
+    """The pendulum with ``actuator`` (the speed servo, or ``"authors"``: the authors' ±125 N force), for its
+    one player (``"right"``)."""
+    return SinglePlayer(CartPendulum(max_steps=max_steps, actuator=actuator))

@@ -57,13 +57,16 @@ class TournamentConfig(_Config):
 
 @dataclass(frozen=True)
 class LeagueConfig(_Config):
-    """A pendulum league: every player ``episodes`` episodes in each of ``seeds`` runs."""
+    """A pendulum league: every player ``episodes`` episodes in each of ``seeds`` runs. ``actuator`` is the
+    env's and every player's (:class:`arena.worlds.pendulum.env.CartPendulum`): None, the speed servo (as
+    every league stored before the field was played), or ``"authors"``, the authors' ±125 N force."""
 
     agents: tuple[str, ...]
     episodes: int
     seeds: int
     seed: int
     max_steps: int
+    actuator: str | None = None
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from arena.cli.commands.common import (
     user_errors,
     write_json_output,
 )
-from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS
+from arena.worlds.pendulum.env import ACTUATORS, EPISODE_STEPS
 from tournaments.competitions.league import league_config, league_store, run_league
 from tournaments.reports.figures.league import PLOT_NAMES, write_plots
 from tournaments.reports.tables import league_table
@@ -38,7 +38,16 @@ def pendulum(
     episodes: Annotated[int, typer.Option(help="Episodes each player learns/plays per seed.")] = 20,
     seeds: Annotated[int, typer.Option(help="Independent runs, each with a fresh player.")] = 3,
     seed: Annotated[int, typer.Option(help="League seed; the same seed gives the same episodes.")] = 0,
-    max_steps: Annotated[int, typer.Option(help="Steps per episode (dt = 0.01 s).")] = DEFAULT_MAX_STEPS,
+    max_steps: Annotated[
+        int | None, typer.Option(help="Steps per episode (dt = 0.01 s); default 1000, or 450 with --actuator authors.")
+    ] = None,
+    actuator: Annotated[
+        str,
+        typer.Option(
+            help="The cart's actuator: speed (the speed servo) or authors (the authors' code: ±125 N bang-bang "
+            "force, 450-step episodes, a small random angle kick every step)."
+        ),
+    ] = "speed",
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
     plots: Annotated[Path | None, typer.Option(help="Write theta.png and violations.png into this directory.")] = None,
     db: Annotated[
@@ -52,6 +61,9 @@ def pendulum(
 
     Example: arena pendulum --agents mprl,ql,mpc --episodes 20 --seeds 3 --plots plots/ --db results.sqlite
     """
+    if actuator not in ACTUATORS:
+        fail(f"--actuator is one of {', '.join(ACTUATORS)}, not {actuator!r}")
+    max_steps = EPISODE_STEPS[actuator] if max_steps is None else max_steps
     require_positive(episodes=episodes, seeds=seeds, max_steps=max_steps)
     check_output(json_path, overwrite, stdout=True)
     plot_paths = {f"--plots' {name}": plots / name for name in PLOT_NAMES} if plots is not None else {}
@@ -62,7 +74,7 @@ def pendulum(
         for path in plot_paths.values():
             check_output(path, overwrite)
     with user_errors():
-        config = league_config(split_specs(agents), episodes, seeds, seed, max_steps)
+        config = league_config(split_specs(agents), episodes, seeds, seed, max_steps, actuator)
         with league_store(db) as store:
             result = _league_with_progress(config, store, db)
     console.print(league_table(result))

@@ -1,2 +1,3 @@
-"""The paper's inverted pendulum: a pole on a speed-commanded cart (:mod:`.physics`) as a Gymnasium env
-(:class:`~arena.worlds.pendulum.env.CartPendulum`, ``arena/CartPendulum-v0``)."""
+"""The paper's inverted pendulum: a pole on a cart (:mod:`.physics`), speed-commanded or, as in the authors'
+code, pushed with ±125 N, as a Gymnasium env (:class:`~arena.worlds.pendulum.env.CartPendulum`,
+``arena/CartPendulum-v0``)."""

@@ -1,35 +1,8 @@
-"""The paper's inverted pendulum ("MPRL to control an inverted pendulum"): a pole on a cart whose speed
-the player commands, as a Gymnasium env (``arena/CartPendulum-v0``).
-
-Conventions and choices (the paper gives the angles, the reward and the safety band; the rest is
-documented here):
-
-* **angle** θ in degrees, 0° = hanging down, **180° = upright**; θ < 180° means the pole leans towards
-  −x (to the left in the rendering). With this sign the paper's safety rule ("cart left at ≤ 135°, right
-  at ≥ 225°") moves the cart beneath the pole, which is what catches it.
-* **physics**: the cart-pole with cart friction, pole mass m = 0.209 kg, cart mass M = 0.711 kg, half pole
-  length l = 0.326 m, pole inertia I = 0.006 kg·m² about its centre, cart friction b = 0.1 N·s/m,
-  g = 9.81 m/s², dt = 0.01 s, integrated with semi-implicit Euler (as Gymnasium's cartpole.py). With
-  J = I + m·l², c = cos θ, s = sin θ (θ in radians) the Euler–Lagrange equations are::
-
-      (M + m)·ẍ − m·l·c·θ̈ = F − b·ẋ − m·l·s·θ̇²
-      −m·l·c·ẍ + J·θ̈      = −m·g·l·s
-
-* **actions** ``Discrete(n_speeds)`` (5 by default): action i commands the cart speed ``speeds[i]``:
-  −2, −1, 0, +1, +2 m/s (``n_speeds`` levels evenly spaced in ±``max_speed``). The cart's motor is a
-  velocity servo, F = ``speed_gain``·(v_commanded − ẋ) with ``speed_gain`` = 50 N·s/m (a time constant
-  of about 0.02 s), so the cart reaches the commanded speed within a few steps and it is the command's
-  changes that tilt the pole (near upright a change of 1 m/s changes θ̇ by m·l/J ≈ 2.4 rad/s).
-* **reward** +1 per step with θ ∈ [175°, 185°], −1 otherwise (the paper).
-* **safety**: a step ending with θ outside [135°, 225°] is a safety violation (``info["violation"]``).
-* **falls**: a step ending with θ < 90° or θ > 270° is a fall: it is counted (``info["fell"]``), rewarded
-  −1 and a violation, and the whole cart-pole is put back as at :meth:`reset` (a new seeded perturbation),
-  so the episode goes on. Every episode therefore lasts exactly ``max_steps`` steps (1000, 10 s) and ends
-  truncated, never terminated, which keeps the reward per episode comparable between players.
-* **initial state**: θ = 180° ± U(``init_angle``) (10° by default), θ̇ = ± U(``init_rate``) (10°/s), cart
-  at rest at x = 0, all from the env's seeded ``np_random``.
-* **observation** ``[θ (deg), θ̇ (deg/s), x (m), ẋ (m/s)]`` as float32; the cart's track is unbounded.
-* ``render_mode="rgb_array"`` draws the cart, pole and the 135°/225° safety lines with OpenCV.
+"""The paper's inverted pendulum ("MPRL to control an inverted pendulum"): a pole on a cart, as a Gymnasium
+env (``arena/CartPendulum-v0``) with two actuators, the arena's speed servo (the default) and the force
+actuator of the authors' published code. :class:`CartPendulum`'s docstring has the sections of
+Gymnasium's ``cartpole.py``: what the paper gives (the angles, the reward, the safety band), what the
+authors' code gives, and the choices documented here.
 """
 
 from __future__ import annotations
@@ -43,6 +16,9 @@ import numpy as np
 from gymnasium import spaces
 
 from arena.worlds.pendulum.physics import (
+    AUTHORS_FORCE,
+    AUTHORS_KICK,
+    AUTHORS_MAX_STEPS,
     DEFAULT_MAX_STEPS,
     FALL_BAND,
     FRICTION,
@@ -53,40 +29,142 @@ from arena.worlds.pendulum.physics import (
     State,
     has_fallen,
     integrate,
+    integrate_force,
     is_violation,
     step_reward,
 )
 
 ENV_ID = "arena/CartPendulum-v0"
+EPISODE_STEPS = {"speed": DEFAULT_MAX_STEPS, "authors": AUTHORS_MAX_STEPS}  # an episode's steps by actuator
+ACTUATORS = tuple(EPISODE_STEPS)
 
 
 class CartPendulum(gym.Env[np.ndarray, int]):
-    """A pole on a speed-commanded cart; balance it upright at 180° (see the module docstring)."""
+    """
+    ## Description
+
+    The paper's inverted pendulum: a pole on a cart, to be balanced upright at θ = 180° and kept inside
+    the safe region [135°, 225°]. The paper gives the angles, the reward and the safety band; the
+    cart-pole's constants, the force actuator and its numbers are those of the authors' published code
+    (GIOVRUSSO/Control-Group-Code, folder MPRL: ``simulationPendulum.py`` and ``mainPendulum.py``); the
+    rest is chosen and documented here.
+
+    * **angle** θ in degrees, 0° = hanging down, **180° = upright**; θ < 180° means the pole leans towards
+      −x (to the left in the rendering). With this sign the paper's safety rule ("cart left at ≤ 135°,
+      right at ≥ 225°") moves the cart beneath the pole, which is what catches it.
+    * **physics** (:mod:`arena.worlds.pendulum.physics`): the cart-pole with cart friction, the constants
+      of ``simulationPendulum.py`` (pole mass m = 0.209 kg, cart mass M = 0.711 kg, half pole length
+      l = 0.326 m, pole inertia I = 0.006 kg·m² about its centre, friction b = 0.1, g = 9.81 m/s²) and
+      ``mainPendulum.py``'s dt = 0.01 s, integrated with semi-implicit Euler (as Gymnasium's
+      cartpole.py). With J = I + m·l², c = cos θ, s = sin θ (θ in radians)::
+
+          (M + m)·ẍ − m·l·c·θ̈ = F − b·ẋ − m·l·s·θ̇²
+          −m·l·c·ẍ + J·θ̈      = −m·g·l·s
+
+      Both actuators drive these same equations. The authors' ``simulationPendulum.py`` integrates other
+      ones: Gymnasium's cart-pole form (a uniform rod, the 4/3·l term, I unused), b as friction at the
+      pole's pivot rather than the cart's, and θ measured so that its θ = 0 is upright and its θ = π,
+      where their code balances and which their ±45° rule guards, is the *hanging*, stable equilibrium:
+      unforced, their pole started 0.1 rad off π swings back to π. This env keeps the inverted pendulum
+      the paper describes.
+
+    ## Action Space
+
+    ``Discrete(n)``; what action i does depends on ``actuator``:
+
+    * ``actuator="speed"`` (the default; every result before the option was played with it): action i
+      commands the cart speed ``speeds[i]``, ``n_speeds`` levels evenly spaced in ±``max_speed`` (5:
+      −2, −1, 0, +1, +2 m/s). The cart's motor is a velocity servo, F = ``speed_gain``·(v_commanded − ẋ)
+      with ``speed_gain`` = 50 N·s/m (a time constant of about 0.02 s), so the cart reaches the commanded
+      speed within a few steps and it is the command's changes that tilt the pole (near upright a change
+      of 1 m/s changes θ̇ by m·l/J ≈ 2.4 rad/s).
+    * ``actuator="authors"``: the actuator of ``mainPendulum.py``, a bang-bang force on the cart:
+      ``Discrete(2)``, action 0 pushes with F = −125 N (left), action 1 with F = +125 N (right); there is
+      no zero force (their Q-learner has ``n_action=2`` and applies ``max_force·(±1)``, ``max_force =
+      125``). Near upright one step of 125 N changes θ̇ by about 229°/s and θ by about 2.3°, so the pole
+      chatters by a degree or two about where it is held. ``speeds`` is empty.
+
+    ``levels[i]`` is what action i commands: m/s with the speed servo, N with the force.
+
+    ## Observation Space
+
+    ``[θ (deg), θ̇ (deg/s), x (m), ẋ (m/s)]`` as float32; θ is in [90°, 270°] (a fall resets the pole)
+    and the cart's track is unbounded.
+
+    ## Rewards
+
+    +1 per step with θ ∈ [175°, 185°], −1 otherwise (the paper). A step ending with θ outside
+    [135°, 225°] is a **safety violation** (``info["violation"]``).
+
+    ## Starting State
+
+    θ = 180° ± U(``init_angle``) (10° by default), θ̇ = ± U(``init_rate``) (10°/s), the cart at rest at
+    x = 0, all from the env's seeded ``np_random``; both actuators start so. (The authors'
+    ``simulationPendulum.py`` restarts at θ = π ± U(0.15 rad), i.e. ±8.6°, with θ̇ = 0.)
+
+    With ``actuator="authors"`` θ is also kicked every step, as ``mainPendulum.py`` kicks it by
+    ``(random() − 0.5)·0.005`` rad: after each step's dynamics θ moves by U(−0.0025, 0.0025) rad
+    (±0.143°), drawn from ``np_random``, so the same seed and actions give the same episode. The step's
+    reward, violation and fall are judged on the kicked θ, which the observation shows (their loop kicks
+    θ before it observes and acts; the speed servo is not kicked).
+
+    ## Episode End
+
+    A step ending with θ < 90° or θ > 270° is a **fall** (the band of ``mainPendulum.py``'s reset): it is
+    counted (``info["fell"]``), rewarded −1 and a violation, and the whole cart-pole is put back as at
+    :meth:`reset` (a new seeded perturbation), so the episode goes on. Every episode therefore lasts
+    exactly ``max_steps`` steps and ends truncated, never terminated, which keeps the reward per episode
+    comparable between players: 1000 steps (10 s) with the speed servo, 450 (``mainPendulum.py``'s
+    ``step_n``) with the authors' actuator, unless ``max_steps`` says otherwise.
+
+    ## Arguments
+
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | ``render_mode`` | str or None | None | ``"rgb_array"``: the cart, pole and 135°/225° lines (OpenCV) |
+    | ``max_steps`` | int or None | None | steps an episode; None: the actuator's (1000 or 450) |
+    | ``n_speeds`` | int | 5 | the speed servo's levels (``actuator="speed"`` only) |
+    | ``max_speed`` | float | 2.0 | its top speed, m/s (``actuator="speed"`` only) |
+    | ``speed_gain`` | float | 50.0 | its gain, N·s/m (``actuator="speed"`` only) |
+    | ``friction`` | float | 0.1 | the cart's friction b (N·s/m) |
+    | ``init_angle``, ``init_rate`` | float | 10.0, 10.0 | the starting perturbation (°, °/s) |
+    | ``actuator`` | str | ``"speed"`` | the speed servo, or ``"authors"``: ±125 N bang-bang with kicks |
+
+    ``info`` holds ``theta`` (the angle the step ended at, before a fall's reset), ``violation``,
+    ``fell``, and the episode's counts so far: ``violations``, ``falls``, ``steps``.
+    """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 100}
 
     def __init__(
         self,
         render_mode: str | None = None,
-        max_steps: int = DEFAULT_MAX_STEPS,
+        max_steps: int | None = None,
         n_speeds: int = 5,
         max_speed: float = 2.0,
         speed_gain: float = 50.0,
         friction: float = FRICTION,
         init_angle: float = 10.0,
         init_rate: float = 10.0,
+        actuator: str = "speed",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+        if actuator not in EPISODE_STEPS:
+            raise ValueError(f"actuator must be one of {', '.join(ACTUATORS)}, got {actuator!r}")
+        max_steps = EPISODE_STEPS[actuator] if max_steps is None else max_steps
         if max_steps < 1 or n_speeds < 2 or max_speed <= 0 or speed_gain < 0 or friction < 0:
             raise ValueError("need max_steps ≥ 1, n_speeds ≥ 2, max_speed > 0, speed_gain ≥ 0, friction ≥ 0")
         if not 0 <= init_angle < SAFE_BAND[1] - UPRIGHT or init_rate < 0:
             raise ValueError("init_angle must be in [0, 45) degrees and init_rate ≥ 0")
-        self.render_mode, self.max_steps = render_mode, max_steps
-        self.speeds = tuple(float(v) for v in np.linspace(-max_speed, max_speed, n_speeds))
+        self.render_mode, self.max_steps, self.actuator = render_mode, max_steps, actuator
+        speeds = tuple(float(v) for v in np.linspace(-max_speed, max_speed, n_speeds))
+        self.speeds = speeds if actuator == "speed" else ()
+        self.levels = speeds if actuator == "speed" else (-AUTHORS_FORCE, AUTHORS_FORCE)
+        self.kick = AUTHORS_KICK if actuator == "authors" else 0.0
         self.speed_gain, self.friction = speed_gain, friction
         self.init_angle, self.init_rate = init_angle, init_rate
-        self.action_space = spaces.Discrete(n_speeds)
+        self.action_space = spaces.Discrete(len(self.levels))
         self.observation_space = spaces.Box(
             np.array([FALL_BAND[0], -np.inf, -np.inf, -np.inf], np.float32),
             np.array([FALL_BAND[1], np.inf, np.inf, np.inf], np.float32),
@@ -94,6 +172,13 @@ class CartPendulum(gym.Env[np.ndarray, int]):
         )
         self.state: State = (0.0, 0.0, math.pi, 0.0)
         self.steps = self.violations = self.falls = 0
+
+    def advance(self, state: State, command: float) -> State:
+        """One dt of the cart-pole from ``state`` under one of :attr:`levels` (a speed or a force) through
+        this env's actuator, without the kick: the model an MPC linearises."""
+        if self.actuator == "speed":
+            return integrate(state, command, self.speed_gain, self.friction)
+        return integrate_force(state, command, self.friction)
 
     def _perturbed_state(self) -> State:
         theta = UPRIGHT + self.np_random.uniform(-self.init_angle, self.init_angle)
@@ -107,7 +192,10 @@ class CartPendulum(gym.Env[np.ndarray, int]):
         return self._observation(), self._info(self.state[2] / RAD, False, False)
 
     def step(self, action: int):
-        self.state = integrate(self.state, self.speeds[action], self.speed_gain, self.friction)
+        self.state = self.advance(self.state, self.levels[action])
+        if self.kick:
+            x, x_dot, theta, theta_dot = self.state
+            self.state = (x, x_dot, theta + self.np_random.uniform(-self.kick, self.kick), theta_dot)
         degrees = self.state[2] / RAD
         reward = step_reward(degrees)
         violation = is_violation(degrees)

@@ -22,6 +22,10 @@ REWARD_BAND = (175.0, 185.0)
 SAFE_BAND = (135.0, 225.0)
 FALL_BAND = (90.0, 270.0)
 DEFAULT_MAX_STEPS = 1000
+# The actuator of the authors' published code (GIOVRUSSO/Control-Group-Code, folder MPRL, mainPendulum.py):
+# a bang-bang force of ±max_force = ±125 N, step_n = 450 steps an episode, and θ kicked by
+# (random() − 0.5)·0.005 rad, i.e. U(−0.0025, 0.0025) rad, every step.
+AUTHORS_FORCE, AUTHORS_MAX_STEPS, AUTHORS_KICK = 125.0, 450, 0.0025
 RAD = math.pi / 180.0
 TOTAL_MASS, POLE_ML = CART_MASS + POLE_MASS, POLE_MASS * HALF_LENGTH
 PIVOT_INERTIA = POLE_INERTIA + POLE_ML * HALF_LENGTH  # J = I + m·l²
@@ -33,8 +37,14 @@ State = tuple[float, float, float, float]  # x (m), ẋ (m/s), θ (rad), θ̇ (r
 def integrate(state: State, speed: float, speed_gain: float, friction: float = FRICTION) -> State:
     """One dt of the cart-pole (the module docstring's equations, semi-implicit Euler) with the velocity
     servo F = speed_gain·(speed − ẋ) driving the cart."""
+    return integrate_force(state, speed_gain * (speed - state[1]), friction)
+
+
+def integrate_force(state: State, force: float, friction: float = FRICTION) -> State:
+    """One dt of the cart-pole (the module docstring's equations, semi-implicit Euler) with ``force`` (N)
+    applied to the cart."""
     x, x_dot, theta, theta_dot = state
-    force = speed_gain * (speed - x_dot) - friction * x_dot
+    force = force - friction * x_dot
     sin, cos = math.sin(theta), math.cos(theta)
     cart_rhs = force - POLE_ML * sin * theta_dot * theta_dot
     pole_rhs = -POLE_ML * GRAVITY * sin
