@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench container-smoke clean
+.PHONY: demo test lint bench checkpoints container-smoke clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -30,6 +30,9 @@ bench: $(STAMP)
 	$(PY) benchmarks/pendulum_speed.py
 	$(PY) benchmarks/tournament_scaling.py
 	$(PY) benchmarks/dqn_throughput.py
+
+checkpoints: $(STAMP)
+	$(PY) scripts/make_checkpoints.py
 
 container-smoke:
 	PYTHON=$(PYTHON) scripts/container-smoke.sh

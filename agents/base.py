@@ -1,10 +1,10 @@
 """The agent interface every player implements, whatever the world, and the task a player plays through.
 
 An agent sees one observation per step and answers one action (for Pong an int of
-:data:`arena.worlds.pong.actions.ACTION_NAMES`, for the pendulum an index of the env's speeds). Learning
-agents also get every transition through :meth:`Agent.learn`; frozen agents (``training = False``) are
-never shown one. ``save``/``load`` persist whatever the agent has learned; an agent without learned
-state saves its spec so that a file always says what it holds.
+:data:`arena.worlds.pong.actions.ACTION_NAMES`, for the pendulum an index of the env's ``levels``, speeds
+or forces). Learning agents also get every transition through :meth:`Agent.learn`; frozen agents
+(``training = False``) are never shown one. ``save``/``load`` persist whatever the agent has learned; an
+agent without learned state saves its spec so that a file always says what it holds.
 
 An algorithm that plays several worlds is one :class:`TaskPlayer`: the algorithm lives in the player,
 everything world-specific (Q-L's state, MPRL's handover, the MPC's model, DQN's input) in a
@@ -124,6 +124,12 @@ class Task:
         """Per-game statistics of the task's own machinery (e.g. the MPC's solves)."""
         return {}
 
+    @property
+    def checkpoint_variant(self) -> str:
+        """What a shipped checkpoint must fit beyond the player's name and the world (:mod:`agents.shipped`):
+        nothing here; a pendulum task on the authors' actuator says so."""
+        return ""
+
 
 class TaskPlayer(Agent):
     """One algorithm in every world it has a :class:`Task` for; its worlds are the keys of :attr:`tasks`.
@@ -150,3 +156,7 @@ class TaskPlayer(Agent):
 
     def stats(self) -> dict[str, float]:
         return self.task.stats()
+
+    @property
+    def checkpoint_variant(self) -> str:
+        return self.task.checkpoint_variant

@@ -21,6 +21,10 @@ FOLDER = "checkpoints"
 SHIPPED: dict[tuple[str, str, str], str] = {
     ("pong", "dqn", "features"): "dqn_features.pt",
     ("pong", "mprl", ""): "pong_mprl.ckpt",
+    ("pong", "ql", ""): "pong_ql.ckpt",
+    ("pendulum", "dqn", "features"): "pendulum_dqn_features.pt",
+    ("pendulum", "mprl", ""): "pendulum_mprl.ckpt",
+    ("pendulum", "ql", ""): "pendulum_ql.ckpt",
 }
 
 

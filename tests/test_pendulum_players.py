@@ -22,7 +22,7 @@ def observation(theta: float, rate: float = 0.0, x: float = 0.0, speed: float = 
 
 def test_registry_knows_the_pendulum_players_and_their_parameters():
     assert registry.names("pendulum") == ["dqn", "mpc", "mprl", "ql"]
-    agent = registry.create("mprl(r_agree=0.3, r_disagree=-0.1, controller=mpc)", world="pendulum")
+    agent = registry.create("mprl(r_agree=0.3, r_disagree=-0.1, controller=mpc)@fresh", world="pendulum")
     assert (agent.r_agree, agent.r_disagree) == (0.3, -0.1) and agent.task.control is not None
     with pytest.raises(UserError, match="controller"):
         registry.create("mprl(controller=pid)", world="pendulum")
@@ -57,7 +57,7 @@ def test_lookahead_hands_over_when_the_pole_is_about_to_leave_the_band():
 
 
 def test_mprl_controller_acts_outside_q_learning_inside_and_shapes_q():
-    agent = registry.create("mprl(r_agree=0.5, r_disagree=-0.5)", world="pendulum")
+    agent = registry.create("mprl(r_agree=0.5, r_disagree=-0.5)@fresh", world="pendulum")
     agent.reset(0)
     unsafe, next_unsafe = observation(130.0), observation(131.0, 50.0)
     assert agent.act(unsafe) == 0  # the rule, whatever Q-L would do
@@ -73,7 +73,7 @@ def test_mprl_controller_acts_outside_q_learning_inside_and_shapes_q():
 
 
 def test_mprl_learns_the_env_reward_on_q_learning_steps():
-    agent = registry.create("mprl", world="pendulum")
+    agent = registry.create("mprl@fresh", world="pendulum")
     agent.reset(0)
     inside = observation(180.0)
     action = agent.act(inside)
@@ -120,7 +120,7 @@ def test_mpc_player_balances_without_a_single_violation():
 
 
 def test_learned_q_table_round_trips_through_a_spec_checkpoint(tmp_path):
-    env, agent = CartPendulum(max_steps=200), registry.create("ql", world="pendulum")
+    env, agent = CartPendulum(max_steps=200), registry.create("ql@fresh", world="pendulum")
     obs, _ = env.reset(seed=3)
     agent.reset(3)
     for _ in range(200):
@@ -168,7 +168,8 @@ def run_pendulum(agent, steps: int, seed: int = 0) -> None:
 def pendulum_dqn():
     """A pendulum DQN that has learned from a few hundred real transitions, and its weights before."""
     torch.manual_seed(0)
-    agent = registry.create("dqn(learning_starts=64, batch_size=16, train_every=1, eps_steps=300)", world="pendulum")
+    spec = "dqn(learning_starts=64, batch_size=16, train_every=1, eps_steps=300)@fresh"
+    agent = registry.create(spec, world="pendulum")
     before = {key: value.clone() for key, value in agent.actor.state_dict().items()}
     run_pendulum(agent, 300)
     return agent, before
@@ -199,10 +200,13 @@ def test_pendulum_dqn_checkpoints_fit_only_the_pendulum(pendulum_dqn, tmp_path):
         registry.create(f"dqn@{path}", world="pong")
 
 
-def test_pong_checkpoints_are_refused_in_the_pendulum():
-    shipped = shipped_checkpoint("pong", "dqn", "features")
-    assert shipped is not None and shipped_checkpoint("pendulum", "dqn", "features") is None
+def test_pong_checkpoints_are_refused_in_the_pendulum_and_the_other_way_round():
+    pong, pendulum = shipped_checkpoint("pong", "dqn", "features"), shipped_checkpoint("pendulum", "dqn", "features")
+    assert pong is not None and pendulum is not None and pong != pendulum
     with pytest.raises(CheckpointError, match="trained for pong, not for pendulum"):
-        registry.create(f"dqn@{shipped}", world="pendulum")
-    with pytest.raises(CheckpointError, match="no shipped dqn checkpoint for features in pendulum"):
-        registry.create("dqn(pretrained=true)", world="pendulum").reset()
+        registry.create(f"dqn@{pong}", world="pendulum")
+    with pytest.raises(CheckpointError, match="trained for pendulum, not for pong"):
+        registry.create(f"dqn@{pendulum}", world="pong")
+    assert registry.create("dqn", world="pendulum")._weights_from == str(pendulum)  # the bare name plays it
+    with pytest.raises(CheckpointError, match="no shipped dqn checkpoint for pixels in pong"):
+        registry.create("dqn(mode=pixels)")

@@ -43,7 +43,7 @@ def test_bad_ties_value_is_a_parameter_error():
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
-    agent = registry.create("mprl")
+    agent = registry.create("mprl@fresh")
     game = play_match("mprl", "cpu", games=1, seed=3, points_to_win=3, agents={"right": agent}).games[0]
     path = tmp_path_factory.mktemp("mprl") / "mprl.npz"
     agent.save(path)

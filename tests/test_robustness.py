@@ -535,7 +535,7 @@ def test_a_json_checkpoint_of_the_wrong_shape_is_one_line(tmp_path: Path, conten
 
 
 def test_an_empty_qtable_saves_and_loads(tmp_path: Path) -> None:
-    registry.create("ql").save(tmp_path / "empty.npz")
+    registry.create("ql@fresh").save(tmp_path / "empty.npz")
     assert len(QTable.load(tmp_path / "empty.npz")[0]) == 0
 
 
@@ -601,7 +601,8 @@ def test_a_wal_results_file_in_a_read_only_folder_is_read(tmp_path: Path, result
 def test_two_spellings_of_one_player_are_one_player() -> None:
     for spellings in (("tracker(deadzone=2)", "tracker( deadzone=2.0 )", "tracker"),
                       ("mprl(h_y=6)", "mprl(h_y=6.0)", "mprl( h_y = 6 , alpha=0.7)"),
-                      ("dqn@fresh", "dqn(pretrained=false)"), ("ql@fresh", "ql", "ql(epsilon=0)")):  # fmt: skip
+                      ("dqn@fresh", "dqn(pretrained=false)"), ("ql@fresh", "ql(pretrained=false)"),
+                      ("ql", "ql(epsilon=0)", "ql(pretrained=true)")):  # fmt: skip
         assert len({registry.canonical(spec) for spec in spellings}) == 1, spellings
     assert registry.canonical("dqn(lr=1e-5)") == "dqn(lr=1e-05)"
     assert registry.canonical("mprl(alpha=0.50)", "pendulum") == "mprl(alpha=0.5)"

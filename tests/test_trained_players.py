@@ -153,3 +153,9 @@ def test_train_writes_a_curve_tensorboard_reads(tmp_path):
     assert [(e.step, e.value) for e in events.Scalars("train/game_reward")] == [
         (p.step, p.game_reward) for p in trained
     ]
+
+
+def test_two_spellings_of_one_training_run_are_one_run():
+    one = training_config("mprl(h_y=5.0)", "tracker( deadzone=3.0 ),cpu", episodes=2, steps=None, seed=0)
+    other = training_config("mprl", "tracker(deadzone=3),cpu", episodes=2, steps=None, seed=0)
+    assert one == other and one.digest() == other.digest() and one.pool == ("tracker(deadzone=3)", "cpu")

@@ -73,10 +73,10 @@ class DQNPlayer(TaskPlayer):
     name: ClassVar[str] = "dqn"
     learns: ClassVar[bool] = True
     tasks: ClassVar[dict[str, type[Task]]] = {"pong": PongInput, "pendulum": PendulumInput}
-    # The pendulum has no shipped checkpoint, a Markov observation, and 1000-step episodes: DQN starts
-    # untrained and warms up and anneals within a few episodes of the league.
+    # The pendulum has a Markov observation and 1000-step episodes: DQN warms up and anneals within a few
+    # episodes of a league (a league's players learn from scratch; the bare name plays the shipped one).
     world_defaults: ClassVar[dict[str, dict[str, Any]]] = {
-        "pendulum": {"pretrained": False, "history": 1, "learning_starts": 1_000, "eps_steps": 20_000}
+        "pendulum": {"history": 1, "learning_starts": 1_000, "eps_steps": 20_000}
     }
     training_defaults: ClassVar[dict[str, int]] = {"steps": 500_000, "eval_every": 25_000}
 
@@ -210,8 +210,9 @@ class DQNPlayer(TaskPlayer):
 
     @property
     def checkpoint_variant(self) -> str:
-        """What a shipped checkpoint must fit beyond the name (:mod:`agents.shipped`): the input mode."""
-        return self.task.mode
+        """What a shipped checkpoint must fit beyond the name (:mod:`agents.shipped`): the input mode (and
+        the task's variant, if any)."""
+        return "-".join(part for part in (self.task.mode, super().checkpoint_variant) if part)
 
     @property
     def config(self) -> dict[str, Any]:

@@ -45,7 +45,8 @@ class MPRLPlayer(QLearningPlayer):
     name: ClassVar[str] = "mprl"
     tasks: ClassVar[dict[str, type[Task]]] = {"pong": PongHandover, "pendulum": PendulumHandover}
     world_defaults: ClassVar[dict[str, dict[str, Any]]] = {
-        "pong": {"epsilon": 0.01, "ties": "stay", "pretrained": True}
+        "pong": {"epsilon": 0.01, "ties": "stay", "pretrained": True},
+        "pendulum": {"pretrained": True},
     }
 
     def __init__(

@@ -56,7 +56,10 @@ class QLearningPlayer(TaskPlayer):
     name: ClassVar[str] = "ql"
     learns: ClassVar[bool] = True
     tasks: ClassVar[dict[str, type[Task]]] = {"pong": PongState, "pendulum": PendulumState}
-    world_defaults: ClassVar[dict[str, dict[str, Any]]] = {"pong": {"ties": "stay"}}
+    world_defaults: ClassVar[dict[str, dict[str, Any]]] = {
+        "pong": {"ties": "stay", "pretrained": True},
+        "pendulum": {"pretrained": True},
+    }
 
     def __init__(
         self,

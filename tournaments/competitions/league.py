@@ -12,6 +12,12 @@ perturbations (the resets after falls draw from the same seeded stream), and the
 ``derive_seed(episode_seed, "agent")``; a player built on torch gets torch seeded with
 ``derive_seed(seed, "pendulum", s)`` before it is built.
 
+The actuator: a league plays one env, the speed servo (the default) or with ``actuator="authors"`` the
+force actuator of the authors' published code (:class:`arena.worlds.pendulum.env.CartPendulum`), and
+every player is built for it: the league adds ``actuator=`` to each spec as it builds the player
+(:func:`on_actuator`), so ``mprl`` stays the player's name in the results, and the actuator is a field
+of the config (None for the speed servo, so the leagues stored before it keep their digests).
+
 Episodes are played by the one game loop (:func:`tournaments.play.game.play_game`) and stored one at a
 time (:meth:`tournaments.results.store.ResultStore.record_episode`), each with the learner's checkpoint
 after it: a killed league rerun with the same config and store goes on from its last stored episode and
@@ -27,8 +33,10 @@ from dataclasses import replace
 from pathlib import Path
 
 from agents import registry
+from agents.spec import AgentSpec, parse_spec
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed, seed_torch
+from arena.worlds.pendulum.env import ACTUATORS
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
 from tournaments.competitions.schedule import respelt
 from tournaments.competitions.training import learner_spec
@@ -56,18 +64,37 @@ def pendulum_episode(game: PlayedGame) -> Episode:
     return Episode(reward, band_steps, game.steps, info["violations"], info["falls"], game.stats["right"], game.wall_s)
 
 
-def league_config(agents: list[str], episodes: int, seeds: int, seed: int, max_steps: int) -> LeagueConfig:
+def league_config(
+    agents: list[str], episodes: int, seeds: int, seed: int, max_steps: int, actuator: str = "speed"
+) -> LeagueConfig:
     """A checked league config, its players in canonical spelling (:func:`agents.registry.canonical`, so
-    that two spellings of one player are refused as one given twice): every player is built once, so a bad
-    spec fails before anything runs."""
+    that two spellings of one player are refused as one given twice): every player is built once, for
+    ``actuator``, so a bad spec fails before anything runs. The actuator is the league's, not a spec's: a
+    spec that names one is refused."""
     if episodes < 1 or seeds < 1 or max_steps < 1:
         raise LeagueError("episodes, seeds and max_steps must be at least 1")
+    if actuator not in ACTUATORS:
+        raise LeagueError(f"the actuator is one of {', '.join(ACTUATORS)}, not {actuator!r}")
     players = [registry.canonical(spec, world="pendulum") for spec in agents]
     if not players or len(set(players)) != len(players):
         raise LeagueError(f"a league needs one or more distinct players, got {', '.join(agents) or 'none'}")
+    stored = None if actuator == "speed" else actuator
     for spec in players:
-        registry.create(spec, world="pendulum")
-    return LeagueConfig(tuple(players), episodes, seeds, seed, max_steps)
+        parsed = parse_spec(spec)
+        if "actuator" in parsed.params:
+            raise LeagueError(f"{spec}: the actuator is the league's (--actuator), for every player, not a spec's")
+        registry.create(on_actuator(learner_spec(spec), stored), world="pendulum")
+    return LeagueConfig(tuple(players), episodes, seeds, seed, max_steps, stored)
+
+
+def on_actuator(spec: AgentSpec, actuator: str | None) -> AgentSpec:
+    """The player of ``spec`` built for a league's ``actuator``: ``actuator=`` added to its parameters
+    (None, the speed servo, leaves the spec as it is: the default of every pendulum task)."""
+    if actuator is None:
+        return spec
+    if "actuator" not in {parameter.name for parameter in registry.entry(spec.name, "pendulum").parameters}:
+        raise LeagueError(f"{spec.name} takes no actuator, so it cannot play the {actuator!r} actuator")
+    return AgentSpec(spec.name, {**spec.params, "actuator": actuator}, spec.checkpoint)
 
 
 def _as_stored(store: ResultStore, config: LeagueConfig) -> LeagueConfig:
@@ -106,7 +133,7 @@ def run_league(
     if on_start is not None:
         stored = sum(len(run) for player in done.players for run in player.runs)
         on_start(stored, len(config.agents) * config.seeds * config.episodes)
-    env = make_pendulum_env(config.max_steps)
+    env = make_pendulum_env(config.max_steps, config.actuator or "speed")
     try:
         for spec, player in zip(config.agents, done.players, strict=True):
             for run, played in enumerate(player.runs):
@@ -129,7 +156,8 @@ def _play_run(
 ) -> None:
     """Episodes ``first`` .. of one run of one player, from its checkpoint after episode ``first - 1``."""
     seed_torch(derive_seed(config.seed, "pendulum", run))  # the players are built: torch is imported if used
-    agent = registry.create(learner_spec(spec), world="pendulum")  # learns from scratch, as in arena train
+    learner = on_actuator(learner_spec(spec), config.actuator)  # learns from scratch, as in arena train
+    agent = registry.create(learner, world="pendulum")
     agent.training = agent.learns
     if first and agent.learns:
         data = store.checkpoint(league_owner(league_id), league_key(spec, run))

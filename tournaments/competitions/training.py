@@ -110,8 +110,9 @@ def training_config(
     openings: str = PAPER,
     sticky: float = 0.0,
 ) -> TrainingConfig:
-    """A checked config: the learner learns, every player builds, one budget is given and every count is
-    positive, and with ``envs`` > 1 the learner acts on a batch against one opponent that does not learn
+    """A checked config, its players in canonical spelling (:func:`agents.registry.canonical`: two
+    spellings of one run are one run): the learner learns, every player builds, one budget is given and
+    every count is positive, and with ``envs`` > 1 the learner acts on a batch against one opponent that does not learn
     (one per game), from the power-on position; nothing has run yet."""
     if is_cpu(learner):
         raise TrainingError("the Atari CPU does not learn; give a learning player as AGENT")
@@ -141,7 +142,7 @@ def training_config(
                 f"{rival.name!r} learns; --envs above 1 needs an opponent that does not (cpu, tracker...)"
             )
     return TrainingConfig(
-        str(parse_spec(learner)), ",".join(spec if spec == SELF else str(parse_spec(spec)) for spec in pool),
+        registry.canonical(learner), ",".join(spec if spec == SELF else registry.canonical(spec) for spec in pool),
         episodes, steps, seed, points_to_win, max_steps, eval_every, eval_games, envs,
         None if sides == "right" else sides,
         None if book.kind == PAPER else str(book),
@@ -220,7 +221,7 @@ class _Players:
                 agent.training = self.single and agent.learns  # the paper's runs: both learn if they can
                 self.opponents[opponent] = agent
 
-    def learning(self) -> dict[Side, Agent]:
+    def learning(self) -> dict[str, Agent]:
         """The players that learn, by checkpoint key."""
         agents = {LEARNER: self.learner}
         if self.single and self.opponents:
@@ -229,18 +230,17 @@ class _Players:
                 agents[OPPONENT] = opponent
         return agents
 
+    def kept(self) -> dict[str, Agent]:
+        """The players whose checkpoints follow every stored point, by key: the learning ones and the
+        snapshot."""
+        snapshot = {SELF: self.opponents[SELF]} if SELF in self.opponents else {}
+        return {**self.learning(), **snapshot}
+
     def checkpoints(self) -> dict[str, bytes]:
-        """The checkpoints a stored point is followed by: every learning player's, and the snapshot's."""
-        data = {key: checkpoint_bytes(agent) for key, agent in self.learning().items()}
-        if SELF in self.opponents:
-            data[SELF] = checkpoint_bytes(self.opponents[SELF])
-        return data
+        return {key: checkpoint_bytes(agent) for key, agent in self.kept().items()}
 
     def restore(self, store: ResultStore, training: StoredTraining) -> None:
-        for key, agent in [
-            *self.learning().items(),
-            *([(SELF, self.opponents[SELF])] if SELF in self.opponents else []),
-        ]:
+        for key, agent in self.kept().items():
             data = store.checkpoint(training.owner, key)
             if data is not None:
                 restore_checkpoint(agent, data)

@@ -1,4 +1,6 @@
-"""The one game loop: every game of every world, every competition, trainer and benchmark runs here.
+"""The game loop: every game of every world, every competition, trainer and benchmark runs here, one game at
+a time (a learner that acts on a batch plays several at once through :mod:`tournaments.play.batch`, which
+shows each game what this loop would).
 
 A *game* is one episode of a parallel env (PettingZoo's ``ParallelEnv`` API: dicts keyed by side): Pong
 to ``points_to_win`` between two players (:class:`~arena.worlds.pong.two_player.PongArena`), Pong against
