@@ -19,7 +19,7 @@ FOLDER = "checkpoints"
 # (world, player, variant) -> file in agents/checkpoints/; a variant is what a checkpoint must fit beyond
 # the player's name (DQN: its input mode), "" for a tabular player
 SHIPPED: dict[tuple[str, str, str], str] = {
-    ("pong", "dqn", "features"): "dqn_features.pt",
+    ("pong", "dqn", "features"): "pong_dqn_features.pt",
     ("pong", "mprl", ""): "pong_mprl.ckpt",
     ("pong", "ql", ""): "pong_ql.ckpt",
     ("pendulum", "dqn", "features"): "pendulum_dqn_features.pt",

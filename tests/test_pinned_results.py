@@ -17,7 +17,8 @@ from tournaments.results.store import ResultStore
         # the untrained greedy MPRL (a frozen MPRL keeps its ε = 0.01 since, and bare mprl is the shipped one):
         ("mprl(epsilon=0)@fresh", "cpu", 0, 5, ((5, 1), 4126)),  # arena play mprl vs cpu --points 5 --seed 0
         ("mpc", "tracker", 3, 5, ((5, 0), 293)),  # arena play mpc vs tracker --points 5 --seed 3
-        ("dqn", "tracker", 1, 3, ((3, 1), 333)),  # arena play dqn vs tracker --points 3 --seed 1
+        # the shipped DQN, league-trained since (the CPU-trained one played ((3, 1), 333)):
+        ("dqn", "tracker", 1, 3, ((3, 1), 452)),  # arena play dqn vs tracker --points 3 --seed 1
         ("ql@fresh", "mpc", 2, 2, ((0, 2), 99)),  # arena play ql vs mpc --points 2 --seed 2
     ],
 )
