@@ -127,7 +127,8 @@ def test_every_shipped_checkpoint_loads_and_has_its_metadata(key):
     assert path is not None and path.is_file(), f"{SHIPPED[key]} is missing"
     metadata = shipped_metadata(world, name, variant)
     assert metadata is not None and metadata["arena_version"]
-    for field in ("training", "episodes", "steps", "train_s"):
+    assert "training" in metadata or "league" in metadata  # the run's config: seeds, opponents, budget
+    for field in ("episodes", "steps", "train_s", "evaluation"):
         assert field in metadata, field
     assert metadata.get("regenerate") or metadata.get("command")
     agent = registry.create(name, world=world)  # the bare name plays it
