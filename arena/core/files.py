@@ -136,11 +136,12 @@ def _new_temporary(target: Path, path: str | Path) -> tuple[int, Path]:
             return descriptor, Path(name)
         try:
             fcntl.flock(descriptor, fcntl.LOCK_EX)
-            if os.path.samestat(os.fstat(descriptor), os.stat(name)):
-                return descriptor, Path(name)
+            ours = os.path.samestat(os.fstat(descriptor), os.stat(name))
         except FileNotFoundError:  # another write's clean-up removed it before it was locked: a new one
-            pass
+            ours = False
         except OSError:  # a filesystem without locks: nobody can lock it to remove it either
+            return descriptor, Path(name)
+        if ours:
             return descriptor, Path(name)
         os.close(descriptor)
 
