@@ -51,6 +51,10 @@ class Agent(ABC):
     # what `arena train` learns over when no budget is given (episodes or steps, and eval_every in env steps)
     training_defaults: ClassVar[dict[str, int]] = {"episodes": 50}
     pretrained: bool = False  # starts from its shipped checkpoint (agents.shipped); a `pretrained` parameter sets it
+    # Whether it reads an observation's pixels: the game loop makes a Pong env whose players all read only the
+    # features without them (it then never grabs the RGB frame, the largest cost of its step). True unless
+    # a player says otherwise, so that a plugin that reads them always gets them.
+    reads_pixels: bool = True
 
     def __init__(self) -> None:
         self.training = self.learns

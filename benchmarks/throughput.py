@@ -1,11 +1,19 @@
 """Arena throughput against the raw emulator it wraps, measured side by side in one run.
 
 * **arena**: `PongArena` with the paper's perception, egocentric observations for both
-  sides and the scripted ``tracker`` on both sides, through the same game loop every command uses;
+  sides and the scripted ``tracker`` on both sides, made as every command makes its env
+  (:func:`~tournaments.play.envs.make_pong_env` given :func:`~tournaments.play.envs.reads_pixels` of the
+  players) and played through the same game loop. The tracker reads only the features, so that env has
+  no pixels: the perception reads the emulator's palette-index screen (``getScreen`` into a buffer it
+  reuses) and the RGB frame is never grabbed;
+* **arena, pixels on**: the same game in the env a player reading pixels gets (the RGB frame grabbed
+  every step as well, the left player's mirror still built only if read);
 * **raw ALE**: the two-player ALE of pettingzoo.atari.pong_v3's emulator core (the object the arena
   steps) replaying exactly the emulator actions of the arena run: ``ale.act`` for each of the 4 frames
-  of an agent step and one screen grab per agent step, with no perception and no players. That is the
-  arena's own emulator work, so the ratio is the arena's overhead.
+  of an agent step and one RGB screen grab per agent step, with no perception and no players. That is
+  the emulator work of a pong_v3 step (and of the arena with pixels on), so the ratio is the arena's
+  overhead; the arena without pixels grabs the cheaper palette screen instead, which the ratio credits it
+  with.
 
 For context it also replays them through pong_v3's core ``step()`` (which grabs a frame on every emulator
 frame: the arena stepped it this way before) and through pong_v3's public ``parallel_env`` (the core
@@ -28,7 +36,8 @@ from pettingzoo.atari import pong_v3
 
 from agents.scripted.tracker import TrackerPlayer
 from arena.worlds.pong.actions import emulator_action
-from arena.worlds.pong.two_player import ROMS_DIR, PongArena
+from arena.worlds.pong.two_player import ROMS_DIR
+from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import play_game
 
 FRAME_SKIP = 4
@@ -59,11 +68,13 @@ class RecordingTracker(TrackerPlayer):
         return action
 
 
-def arena(steps: int) -> tuple[Rates, Actions]:
-    """One game (one reset) capped at ``steps``; no points limit can end it early."""
-    env = PongArena(points_to_win=10**9, max_steps=steps)
+def arena(steps: int, pixels: bool | None = None) -> tuple[Rates, Actions]:
+    """One game (one reset) capped at ``steps``; no points limit can end it early. ``pixels``: the env's,
+    by default what the game loop gives these players."""
     right, left = [], []
     agents = {"right": RecordingTracker(right), "left": RecordingTracker(left)}
+    pixels = reads_pixels(agents.values()) if pixels is None else pixels
+    env = make_pong_env("tracker", "tracker", points_to_win=10**9, max_steps=steps, pixels=pixels)
     clock = Clock()
     done = play_game(env, agents, seed=0).steps
     rates = clock.rates(done)
@@ -115,18 +126,23 @@ def main() -> None:
         "pong_v3 core step()": core_step,
         "pong_v3.parallel_env": public_parallel_env,
     }
-    best: dict[str, Rates] = dict.fromkeys(["arena", *replays], (0.0, 0.0))
+    best: dict[str, Rates] = dict.fromkeys(["arena", "arena, pixels on", *replays], (0.0, 0.0))
     for _ in range(args.repeats):  # interleaved, so load changes hit every variant alike
         rates, actions = arena(args.steps)
-        measured = {"arena": rates} | {name: replay(actions) for name, replay in replays.items()}
+        with_pixels, same_actions = arena(args.steps, pixels=True)
+        assert same_actions == actions, "the arena's features differ with pixels on"
+        measured = {"arena": rates, "arena, pixels on": with_pixels}
+        measured |= {name: replay(actions) for name, replay in replays.items()}
         for name, (wall, cpu) in measured.items():
             best[name] = (max(best[name][0], wall), max(best[name][1], cpu))
     for name, (wall, cpu) in best.items():
-        print(f"{name:>22}: {wall:7.0f} agent steps/s wall, {cpu:7.0f} per CPU second ({FRAME_SKIP} frames each)")
-    wall_ratio, cpu_ratio = (best["arena"][i] / best["raw ALE"][i] for i in range(2))
-    print(f"{'arena / raw ALE':>22}: {wall_ratio:.3f} wall, {cpu_ratio:.3f} CPU time  (target >= 0.90)")
-    wall_us, cpu_us = (1e6 / best["arena"][i] - 1e6 / best["raw ALE"][i] for i in range(2))
-    print(f"{'arena overhead':>22}: {wall_us:7.1f} µs wall, {cpu_us:7.1f} µs CPU time per agent step")
+        print(f"{name:>26}: {wall:7.0f} agent steps/s wall, {cpu:7.0f} per CPU second ({FRAME_SKIP} frames each)")
+    for name in ("arena", "arena, pixels on"):
+        wall_ratio, cpu_ratio = (best[name][i] / best["raw ALE"][i] for i in range(2))
+        target = "  (target >= 0.90)" if name == "arena" else ""
+        print(f"{name + ' / raw ALE':>26}: {wall_ratio:.3f} wall, {cpu_ratio:.3f} CPU time{target}")
+        wall_us, cpu_us = (1e6 / best[name][i] - 1e6 / best["raw ALE"][i] for i in range(2))
+        print(f"{name + ' overhead':>26}: {wall_us:7.1f} µs wall, {cpu_us:7.1f} µs CPU time per agent step")
 
 
 if __name__ == "__main__":

@@ -8,6 +8,12 @@ and episode ends must be equal step by step. Pixels are read at different times 
 later, or never — because a lazily built frame must be the frame of its own step whenever it is read.
 ``tests/data/observation_digests.json`` holds digests of the same replay recorded with the original
 code, so the reference itself is pinned too.
+
+The arena's perception reads the emulator's palette-index screen, not the RGB frame the reference reads,
+and an arena made with ``pixels=False`` never grabs that frame: the same replay on it gives the same
+features and outcomes (and the same digests of them), every pixel read there is refused with
+:class:`PixelsOffError`, and ``state()`` is still the true frame. On longer games of other players the
+palette court marks exactly the pixels the red-channel court marks, for the ball and both paddles.
 """
 
 from __future__ import annotations
@@ -24,8 +30,12 @@ import pytest
 from arena.core.sides import SIDES, Side, other_side
 from arena.worlds.pong import observation as observation_module
 from arena.worlds.pong.actions import DOWN, STAY, UP
-from arena.worlds.pong.observation import FRAME_SHAPE, PADDLE_RGB, LazyPixels, observation_space
+from arena.worlds.pong.observation import FRAME_SHAPE, PADDLE_RGB, LazyPixels, PixelsOffError, observation_space
+from arena.worlds.pong.perception import BALL_INDICES, BALL_VALUE, PADDLE_INDICES, PADDLE_VALUE, PongPerception
 from arena.worlds.pong.two_player import PongArena
+from tournaments.play.envs import make_pong_env, reads_pixels
+from tournaments.play.game import agent_seeds
+from tournaments.play.match import create_agents
 
 DIGESTS = Path(__file__).parent / "data" / "observation_digests.json"
 SEED, STEPS = 11, 2500
@@ -138,12 +148,13 @@ def pinned(infos: dict[Side, dict]) -> dict[Side, dict]:
     return {side: {key: info[key] for key in PINNED_INFO} for side, info in infos.items()}
 
 
-def replay() -> dict[str, str]:
-    """Replay the game, asserting each observation read equals the reference; the digests of what was read."""
+def replay(pixels: bool = True) -> dict[str, str]:
+    """Replay the game, asserting each observation read equals the reference; the digests of what was read.
+    Without ``pixels``, asserting that every pixel read is refused instead (the same reads are tried)."""
     rng = np.random.default_rng(SEED)
-    env = PongArena()
+    env = PongArena(pixels=pixels)
     digests = Digests()
-    checked = dict.fromkeys(["late", "now", "features"], 0)
+    checked = dict.fromkeys(["late", "now", "features", "state"] if pixels else ["refused", "features", "state"], 0)
     pending: list[tuple[dict, dict[Side, np.ndarray]]] = []  # observations whose pixels are read a step late
     seed = SEED
     observations, infos = env.reset(seed=seed)
@@ -165,13 +176,21 @@ def replay() -> dict[str, str]:
         pending.clear()
         when = rng.integers(3)  # 0: read the pixels now, 1: next step, 2: never
         expected_frames = {side: reference_pixels(frame, side) for side in SIDES}
-        if when == 0:
+        if not pixels and when < 2:
+            for side in SIDES:
+                with pytest.raises(PixelsOffError, match="pixels=False"):
+                    observations[side]["pixels"]
+                checked["refused"] += 1
+        elif when == 0:
             for side in SIDES:
                 assert np.array_equal(observations[side]["pixels"], expected_frames[side])
                 digests.pixels.update(expected_frames[side].tobytes())
                 checked["now"] += 1
         elif when == 1:
             pending.append((observations, expected_frames))
+        if when == 2:  # PettingZoo's global state is the true frame, grabbed or not
+            assert np.array_equal(env.state(), frame)
+            checked["state"] += 1
         actions = {
             "right": tracker_action(reference.features("right"), 2.0) if rng.random() < 0.9 else int(rng.integers(3)),
             "left": tracker_action(reference.features("left"), 3.0) if rng.random() < 0.5 else int(rng.integers(3)),
@@ -188,12 +207,59 @@ def replay() -> dict[str, str]:
             reference.update(frame)
             digests.outcomes.update(repr(pinned(infos)).encode())
     env.close()
-    assert min(checked.values()) > 1000, checked
+    state = checked.pop("state")  # one per step where no pixels are read, a third of them
+    assert min(checked.values()) > 1000 and state > 700, (checked, state)
     return digests.hexdigests()
 
 
 def test_observations_equal_the_original_path_and_the_recorded_replay():
     assert replay() == json.loads(DIGESTS.read_text())
+
+
+def test_an_arena_without_pixels_has_the_same_features_and_outcomes_and_refuses_every_pixel_read():
+    recorded = json.loads(DIGESTS.read_text())
+    digests = replay(pixels=False)
+    assert digests["features"] == recorded["features"] and digests["outcomes"] == recorded["outcomes"]
+    assert digests["pixels"] == hashlib.sha256().hexdigest()  # nothing read
+
+
+@pytest.mark.parametrize(("right", "left"), [("tracker", "random"), ("mpc", "cpu")])
+def test_palette_detection_marks_the_red_channels_pixels_and_gives_its_features_on_long_games(right, left):
+    """The env the game loop makes for these players (no pixels: its perception reads only the palette
+    screen) against the perception on the RGB frame, fed the same frames with the same seed: every pixel
+    of the ball's and each paddle's palette indices is one of the red channel's value and back, on the
+    whole screen, and the features (velocity noise included) and the full scans are the same."""
+    agents = create_agents(right, left, learn=False)
+    env = make_pong_env(right, left, pixels=reads_pixels(agents.values()))
+    inner = getattr(env, "env", env)  # the CPU's env is behind the game loop's single-player adapter
+    assert not inner.pixels
+    marks = [(BALL_INDICES, BALL_VALUE)] + [(PADDLE_INDICES[side], PADDLE_VALUE[side]) for side in SIDES]
+    seed, steps, seen = 5, 0, dict.fromkeys(range(len(marks)), 0)
+    while steps < 4000:
+        observations, _ = env.reset(seed=seed)
+        for side, agent_seed in agent_seeds(seed, agents).items():
+            agents[side].reset(agent_seed)
+        reference = PongPerception(seed)
+        while True:
+            screen, frame = inner.ale.getScreen(), inner.ale.getScreenRGB()
+            for index, (indices, value) in enumerate(marks):
+                assert np.array_equal(np.isin(screen.reshape(FRAME_SHAPE[:2]), indices), frame[..., 0] == value)
+                seen[index] += np.any(frame[..., 0] == value)
+            reference.update(frame)
+            for side in observations:
+                assert np.array_equal(observations[side]["features"], reference.features_array(side)), steps
+            if steps == 4000:
+                break
+            observations, _, terminations, truncations, _ = env.step(
+                {side: agent.act(observations[side]) for side, agent in agents.items()}
+            )
+            steps += 1
+            if any(terminations.values()) or any(truncations.values()):
+                break
+        assert reference.full_scans == inner.perception.full_scans
+        seed += 1
+    env.close()
+    assert min(seen.values()) > 1000, seen  # the ball and both paddles were on screen
 
 
 def test_lazy_pixels_are_built_once_on_first_read_and_read_like_a_plain_dict(monkeypatch):

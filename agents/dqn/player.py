@@ -109,6 +109,11 @@ class DQNPlayer(TaskPlayer):
 
     # -- observations --------------------------------------------------------------------------------
 
+    @property
+    def reads_pixels(self) -> bool:
+        """Only the Nature CNN of Pong's pixels mode reads them."""
+        return self.task.mode == "pixels"
+
     def _encode(self, observation: Any) -> torch.Tensor:
         """The network's input for a new observation: the stack with the observation pushed on it (at the
         start of a game, the first observation repeated)."""

@@ -26,6 +26,7 @@ class MPCPlayer(TaskPlayer):
 
     name: ClassVar[str] = "mpc"
     tasks: ClassVar[dict[str, type[Task]]] = {"pong": PongControl, "pendulum": PendulumControl}
+    reads_pixels = False  # the perception's features, in every world
 
     def __init__(self, task: ControlTask) -> None:
         super().__init__(task)

@@ -56,6 +56,7 @@ class QLearningPlayer(TaskPlayer):
     name: ClassVar[str] = "ql"
     learns: ClassVar[bool] = True
     tasks: ClassVar[dict[str, type[Task]]] = {"pong": PongState, "pendulum": PendulumState}
+    reads_pixels = False  # its state is made of the features (MPRL's too), in every world
     world_defaults: ClassVar[dict[str, dict[str, Any]]] = {
         "pong": {"ties": "stay", "pretrained": True},
         "pendulum": {"pretrained": True},

@@ -13,6 +13,7 @@ class CPUPlayer(Agent):
     name: ClassVar[str] = "cpu"
     worlds: ClassVar[tuple[str, ...]] = ("pong",)
     takes_checkpoint: ClassVar[bool] = False  # the emulator plays it: there is nothing to load
+    reads_pixels = False  # nor anything to observe
 
     def act(self, observation: Any) -> int:
         raise RuntimeError("the Atari CPU is played by the emulator; matches against it use PongVsCPU")

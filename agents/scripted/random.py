@@ -15,6 +15,7 @@ class RandomPlayer(Agent):
 
     name: ClassVar[str] = "random"
     worlds: ClassVar[tuple[str, ...]] = ("pong",)
+    reads_pixels = False
 
     def __init__(self, actions: Annotated[int, Range(1, 3)] = 3) -> None:
         """``actions``: draw from the first this many actions (1 stays, 2 stay or go up)."""

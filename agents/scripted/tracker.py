@@ -15,6 +15,7 @@ class TrackerPlayer(Agent):
 
     name: ClassVar[str] = "tracker"
     worlds: ClassVar[tuple[str, ...]] = ("pong",)
+    reads_pixels = False
 
     def __init__(self, deadzone: Annotated[float, Range(0, GRID)] = 2.0) -> None:
         """``deadzone``: how far (grid units) the ball may be above or below the paddle before it moves."""

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed
 from tournaments.competitions.schedule import opening_seed
-from tournaments.play.envs import make_pong_env
+from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import FrameCallback, play_game
 from tournaments.play.match import GameResult, create_agents, play_match
 from tournaments.play.openings import OpeningBook
@@ -54,8 +54,9 @@ def replay(stored: StoredGame, on_frame: FrameCallback | None = None) -> GameRes
         play_match(match.right, match.left, stored.index, match.seed, config.points_to_win, config.max_steps,
                    agents=agents, openings=book, opening_seed=seeds)  # fmt: skip
     env = make_pong_env(
-        match.right, match.left, config.points_to_win, config.max_steps, render=on_frame is not None, sticky=book.sticky
-    )
+        match.right, match.left, config.points_to_win, config.max_steps, render=on_frame is not None,
+        sticky=book.sticky, pixels=reads_pixels(agents.values()),
+    )  # fmt: skip
     opening = stored.game.opening
     try:
         played = play_game(

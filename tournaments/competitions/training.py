@@ -57,7 +57,7 @@ from arena.core.seeds import derive_seed, seed_torch
 from arena.core.sides import Side, other_side
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
 from tournaments.play.batch import BatchActing, EndedGame, pairing_batch, play_batch_match, play_games
-from tournaments.play.envs import is_cpu, make_pong_env
+from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
 from tournaments.play.game import StepCallback, play_game
 from tournaments.play.match import NO_OPENINGS, GameResult, play_match
 from tournaments.play.openings import PAPER, OpeningBook
@@ -407,12 +407,13 @@ def train(
     book = openings_of(config)
     openings_from = derive_seed(config.seed, "openings")
     envs: dict[bool | int, Any] = {}  # by whether the opponent is the CPU; a batch by slot
+    pixels = reads_pixels([players.learner, *players.opponents.values()])  # every opponent shares an env
 
     def env_for(opponent: str) -> Any:
         cpu = is_cpu(opponent)
         if cpu not in envs:
             envs[cpu] = make_pong_env(config.learner, opponent, config.points_to_win, config.max_steps,
-                                      sticky=book.sticky)  # fmt: skip
+                                      sticky=book.sticky, pixels=pixels)  # fmt: skip
         return envs[cpu]
 
     try:
@@ -427,8 +428,8 @@ def train(
                 game = GameResult.of(played, opening)
                 finish(game, step + game.steps, not _budget_left(config, episode + 1, step + game.steps), fixture)
         else:
-            batch = [make_pong_env(config.learner, config.opponent, config.points_to_win, config.max_steps)
-                     for _ in range(config.envs)]  # fmt: skip
+            batch = [make_pong_env(config.learner, config.opponent, config.points_to_win, config.max_steps,
+                                   pixels=pixels) for _ in range(config.envs)]  # fmt: skip
             envs.update(enumerate(batch))
             _train_batched(config, players.learner, batch, episode, step, finish, on_step)
     finally:

@@ -24,7 +24,7 @@ from agents import registry
 from agents.base import Agent, Transition
 from arena.core.seeds import derive_seed
 from arena.core.sides import Side
-from tournaments.play.envs import is_cpu, make_pong_env
+from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
 from tournaments.play.game import PlayedGame, StepCallback, agent_seeds
 from tournaments.play.match import GameResult, MatchResult
 
@@ -210,8 +210,10 @@ def play_batch_match(
     """:func:`~tournaments.play.match.play_match`'s ``games`` games of ``agent`` (playing ``right``) against
     ``left``, seeded the same (game ``i``: ``derive_seed(seed, i)``), played ``envs`` at a time; the games
     come back in the order of their index."""
-    pongs = [make_pong_env(right, left, points_to_win, max_steps) for _ in range(min(envs, games))]
-    players = pairing_batch(agent, left, len(pongs))
+    players = pairing_batch(agent, left, min(envs, games))
+    opponents = players["left"].agents if isinstance(players.get("left"), OnePerGame) else []
+    pixels = reads_pixels([agent, *opponents])
+    pongs = [make_pong_env(right, left, points_to_win, max_steps, pixels=pixels) for _ in range(min(envs, games))]
     results: dict[int, GameResult] = {}
 
     def on_game(ended: EndedGame) -> None:

@@ -4,11 +4,13 @@ and the pendulum are single-player Gymnasium envs behind the same adapter, :clas
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from agents.base import Agent
 from agents.spec import parse_spec
 from arena.core.sides import Side
 from arena.worlds.pendulum.env import CartPendulum
@@ -44,6 +46,12 @@ def is_cpu(spec: str) -> bool:
     return parse_spec(spec).name == "cpu"
 
 
+def reads_pixels(agents: Iterable[Agent]) -> bool:
+    """Whether any of these players reads its observations' pixels (:attr:`~agents.base.Agent.reads_pixels`):
+    the ``pixels`` of the env they play in."""
+    return any(agent.reads_pixels for agent in agents)
+
+
 def make_pong_env(
     right: str,
     left: str,
@@ -51,9 +59,12 @@ def make_pong_env(
     max_steps: int = DEFAULT_MAX_STEPS,
     render: bool = False,
     sticky: float = 0.0,
+    pixels: bool = True,
 ) -> Any:
     """The env for a Pong pairing: Pong against the Atari CPU when the left side is ``cpu``, else the
-    two-player arena. The CPU only ever plays the left paddle. ``sticky``: ALE's repeat-action probability."""
+    two-player arena. The CPU only ever plays the left paddle. ``sticky``: ALE's repeat-action probability;
+    ``pixels``: whether observations hold the frames, :func:`reads_pixels` of the players that will play in
+    it (without them the env never grabs the RGB frame unless it renders, and its step costs a fraction)."""
     if is_cpu(right):
         raise ValueError("the Atari CPU always plays the left paddle")
     kwargs: dict[str, Any] = dict(
@@ -61,6 +72,7 @@ def make_pong_env(
         max_steps=max_steps,
         render_mode="rgb_array" if render else None,
         repeat_action_probability=sticky,
+        pixels=pixels,
     )
     return SinglePlayer(PongVsCPU(**kwargs)) if is_cpu(left) else PongArena(**kwargs)
 

@@ -16,7 +16,7 @@ from agents.base import Agent
 from arena.core.seeds import derive_seed
 from arena.core.sides import SIDES, Side, other_side
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.play.envs import is_cpu, make_pong_env
+from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
 from tournaments.play.game import FrameCallback, PlayedGame, StepCallback, play_game
 from tournaments.play.openings import Opening, OpeningBook
 
@@ -110,7 +110,8 @@ def play_match(
     if games < 1:
         raise ValueError("games must be at least 1")
     agents = agents if agents is not None else create_agents(right, left, learn)
-    env = make_pong_env(right, left, points_to_win, max_steps, render=on_frame is not None, sticky=openings.sticky)
+    env = make_pong_env(right, left, points_to_win, max_steps, render=on_frame is not None, sticky=openings.sticky,
+                        pixels=reads_pixels(agents.values()))  # fmt: skip
     openings_from = derive_seed(seed if opening_seed is None else opening_seed, "openings")
     results: list[GameResult] = []
     try:

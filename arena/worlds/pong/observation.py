@@ -3,7 +3,10 @@ right-hand player sees it (the left player's is mirrored with the paddle colours
 perception features (:mod:`arena.worlds.pong.perception`) in the same egocentric frame.
 
 The left player's mirrored frame costs about as much as the whole perception, and most players read only
-the features, so it is built when first read (:class:`LazyPixels`)."""
+the features, so it is built when first read (:class:`LazyPixels`). Grabbing the RGB frame at all costs
+more than the rest of the arena's step, so an env made with ``pixels=False`` (what the game loop makes when
+no player reads pixels: :attr:`agents.base.Agent.reads_pixels`) never grabs it, and its observations hold
+the features only (:class:`FeaturesOnly`, whose pixels raise :class:`PixelsOffError`)."""
 
 from __future__ import annotations
 
@@ -14,6 +17,7 @@ import cv2
 import numpy as np
 from gymnasium import spaces
 
+from arena.core.errors import UserError
 from arena.core.sides import Side
 from arena.worlds.pong.perception import CROP_TOP, FEATURES_HIGH, FEATURES_LOW
 
@@ -26,14 +30,40 @@ PADDLE_RGB: dict[Side, np.ndarray] = {
 _COLOUR_REGIONS = (np.s_[:CROP_TOP], np.s_[CROP_TOP:, 16:20], np.s_[CROP_TOP:, 140:144])
 
 
-def observation_space() -> spaces.Dict:
-    """The observation space shared by every player of every Pong env here."""
-    return spaces.Dict(
-        {
-            "pixels": spaces.Box(0, 255, FRAME_SHAPE, dtype=np.uint8),
-            "features": spaces.Box(FEATURES_LOW, FEATURES_HIGH, dtype=np.float32),
-        }
-    )
+def observation_space(pixels: bool = True) -> spaces.Dict:
+    """The observation space shared by every player of every Pong env here (without ``pixels``: the
+    features alone, what an env made with ``pixels=False`` observes)."""
+    features = {"features": spaces.Box(FEATURES_LOW, FEATURES_HIGH, dtype=np.float32)}
+    return spaces.Dict({"pixels": spaces.Box(0, 255, FRAME_SHAPE, dtype=np.uint8), **features} if pixels else features)
+
+
+PIXELS_OFF = (
+    "this Pong env was made with pixels=False, so its observations hold the features only: make it with "
+    "pixels=True (a player that reads pixels declares reads_pixels = True, and the game loop then makes its "
+    "env with them)"
+)
+
+
+class PixelsOffError(UserError, KeyError):
+    """The pixels of an observation of a Pong env made with ``pixels=False`` were read."""
+
+    def __str__(self) -> str:
+        return str(self.args[0])  # KeyError's would quote the message
+
+
+class FeaturesOnly(dict[str, np.ndarray]):
+    """An observation without pixels, ``{"features": ...}``: reading its ``"pixels"`` (indexing or ``get``)
+    raises :class:`PixelsOffError`, never gives a frame that is not this step's."""
+
+    __slots__ = ()
+
+    def __missing__(self, key: str) -> np.ndarray:
+        if key == "pixels":
+            raise PixelsOffError(PIXELS_OFF)
+        raise KeyError(key)
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return self[key] if key == "pixels" else dict.get(self, key, default)
 
 
 def _swap_lut() -> np.ndarray:

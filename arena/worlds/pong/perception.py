@@ -5,7 +5,8 @@ Implements "The environment and data gathering" and the velocity estimate of "Im
 
 * crop the score and the walls (rows 35-195 of the 210x160 frame) and downsample by 2 to 80x80;
 * the ball is the pixels of value 236, the right (green) paddle 92, the left (orange) paddle 213,
-  all read in the red channel;
+  all read in the red channel (the envs read the same pixels off the emulator's palette-index screen,
+  which is cheaper to grab than the RGB frame: :data:`PALETTE_CODES`);
 * the whole frame is scanned until the ball is found, then only an 80x12 window around its last column;
 * velocity = mean of the last two position differences plus zero-mean noise whose variance is the
   variance of those two differences, or the latest difference alone after an impact (the two
@@ -30,6 +31,14 @@ CROP_TOP, CROP_BOTTOM = 35, 195  # rows kept: below the score and top wall, abov
 GRID = 80  # the cropped 160x160 court downsampled by 2
 BALL_VALUE = 236
 PADDLE_VALUE: dict[Side, int] = {"right": 92, "left": 213}
+# The same pixels on the emulator's own screen, whose bytes are indices into the ALE's NTSC palette (RGB is
+# the palette applied to them, ``getScreenRGB``): every palette entry whose red channel is the paper's value.
+# Pong draws the ball 14 (0xececec) and the paddles 200 (0x5cba5c) and 56 (0xd5824a); 46 (0xecc860) and
+# 94 (0xec8ce0) share the ball's red, and 15 is the grey twin of 14 that the ALE keeps in the odd entries
+# (the console never draws an odd index), so a court of indices marks exactly the pixels the red channel
+# marks (tests/test_observation_equivalence.py checks it pixel by pixel on replayed games).
+BALL_INDICES = (14, 15, 46, 94)
+PADDLE_INDICES: dict[Side, tuple[int, ...]] = {"right": (200,), "left": (56,)}
 WINDOW_COLUMNS = 12  # the paper's 80x12 search window around the ball's last position
 OWN_PADDLE_X = GRID - 1 - 70.5  # right paddle columns 140-143 -> grid columns 70-71, mirrored
 # Paddles only move vertically: the right one always covers grid column 70, the left one column 8.
@@ -39,6 +48,18 @@ FEATURE_NAMES = ("ball_x", "ball_y", "ball_vx", "ball_vy", "ball_visible", "padd
 MAX_SPEED = float(GRID)  # no real ball moves a whole court per step; bounds the observation space
 FEATURES_LOW = np.array([0, 0, -MAX_SPEED, -MAX_SPEED, 0, 0, 0], dtype=np.float32)
 FEATURES_HIGH = np.array([GRID - 1, GRID - 1, MAX_SPEED, MAX_SPEED, 1, GRID - 1, GRID - 1], dtype=np.float32)
+
+
+class CourtCodes(NamedTuple):
+    """The byte values that mark the ball and each paddle in a court (:func:`court_bytes`: red values, or
+    :func:`screen_court_bytes`: palette indices)."""
+
+    ball: tuple[int, ...]
+    paddles: dict[Side, tuple[int, ...]]
+
+
+RED_CODES = CourtCodes((BALL_VALUE,), {side: (value,) for side, value in PADDLE_VALUE.items()})
+PALETTE_CODES = CourtCodes(BALL_INDICES, PADDLE_INDICES)
 
 
 class PongFeatures(NamedTuple):
@@ -70,12 +91,20 @@ def court_bytes(frame: np.ndarray) -> bytes:
     return frame[CROP_TOP:CROP_BOTTOM:2, ::2, 0].tobytes()
 
 
-def _offsets(data: bytes, value: int) -> list[int]:
-    """Every offset of ``value`` in ``data`` (a court holds a handful of ball pixels)."""
-    offsets, at = [], data.find(value)
-    while at >= 0:
-        offsets.append(at)
-        at = data.find(value, at + 1)
+def screen_court_bytes(screen: np.ndarray) -> bytes:
+    """The 80x80 court of a 210x160 screen of palette indices (``ale.getScreen``), as :func:`court_bytes`."""
+    return screen[CROP_TOP:CROP_BOTTOM:2, ::2].tobytes()
+
+
+def _offsets(data: bytes, values: tuple[int, ...]) -> list[int]:
+    """Every offset of any of ``values`` in ``data`` (a court holds a handful of ball pixels), grouped by
+    value: their order does not matter, the centre sums integers."""
+    offsets = []
+    for value in values:
+        at = data.find(value)
+        while at >= 0:
+            offsets.append(at)
+            at = data.find(value, at + 1)
     return offsets
 
 
@@ -144,8 +173,15 @@ class PongPerception:
 
     def update(self, frame: np.ndarray) -> None:
         """Detect ball and paddles in one 210x160x3 frame (blank frames and a missing ball are normal)."""
-        red = court_bytes(frame)
-        ball = self._find_ball(red)
+        self._detect(court_bytes(frame), RED_CODES)
+
+    def update_screen(self, screen: np.ndarray) -> None:
+        """:meth:`update` on the emulator's 210x160 screen of palette indices instead of its RGB frame: the
+        same detection, the same features."""
+        self._detect(screen_court_bytes(screen), PALETTE_CODES)
+
+    def _detect(self, court: bytes, codes: CourtCodes) -> None:
+        ball = self._find_ball(court, codes.ball)
         if ball is None:
             self._history.clear()
             self._velocity = (0.0, 0.0)
@@ -154,16 +190,21 @@ class PongPerception:
             self._last_column = ball[0]
             d_column, d_row = estimate_velocity(self._history, self._rng)
             self._velocity = _clamp_speed(d_column), _clamp_speed(d_row)  # within the observation space
-        for side, value in PADDLE_VALUE.items():
-            column = red[PADDLE_COLUMN[side] :: GRID]
-            top = column.find(value)
+        for side, values in codes.paddles.items():
+            column = court[PADDLE_COLUMN[side] :: GRID]
+            top = bottom = -1
+            for value in values:
+                at = column.find(value)
+                if at >= 0:
+                    top = at if top < 0 else min(top, at)
+                    bottom = max(bottom, column.rindex(value))
             if top >= 0:  # a paddle hidden off the court keeps its last known position
-                self._paddle_row[side] = (top + column.rindex(value)) / 2  # a paddle is one vertical run
+                self._paddle_row[side] = (top + bottom) / 2  # a paddle is one vertical run
 
-    def _find_ball(self, red: bytes) -> tuple[float, float] | None:
+    def _find_ball(self, court: bytes, values: tuple[int, ...]) -> tuple[float, float] | None:
         """The mean (column, row) of the ball pixels in the window around the last column, or, when the
         window holds none, of all ball pixels of the court."""
-        pixels = _offsets(red, BALL_VALUE)
+        pixels = _offsets(court, values)
         if self._last_column is not None:
             left = max(0, int(self._last_column) - WINDOW_COLUMNS // 2)
             window = [offset for offset in pixels if 0 <= offset % GRID - left < WINDOW_COLUMNS]

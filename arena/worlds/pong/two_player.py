@@ -18,7 +18,7 @@ from pettingzoo.atari import pong_v3
 from arena.core.sides import SIDES, Side
 from arena.worlds.pong.actions import ACTION_NAMES, PLAIN_ACTIONS, STAY, emulator_action
 from arena.worlds.pong.copies import PRIMING_FRAMES, EmulatorCopies
-from arena.worlds.pong.observation import FRAME_SHAPE, LazyPixels, observation_space
+from arena.worlds.pong.observation import FRAME_SHAPE, FeaturesOnly, LazyPixels, observation_space
 from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
@@ -30,7 +30,9 @@ NOOPS = (PLAIN_ACTIONS[STAY], PLAIN_ACTIONS[STAY])  # both paddles still, in Pon
 class PongArena(EmulatorCopies, ParallelEnv):
     """Two-player Pong on ``pettingzoo.atari.pong_v3``; agents ``"right"`` (green) and ``"left"`` (orange).
 
-    Deep copies and pickles are independent arenas at the same state (:mod:`arena.worlds.pong.copies`)."""
+    Deep copies and pickles are independent arenas at the same state (:mod:`arena.worlds.pong.copies`).
+    The perception reads the emulator's palette-index screen; the RGB frame is grabbed every step only
+    when pixels may be read (``pixels``, or ``render_mode="rgb_array"``), and on demand by :meth:`state`."""
 
     _EMULATOR = ("_pong", "ale")
 
@@ -44,11 +46,16 @@ class PongArena(EmulatorCopies, ParallelEnv):
         render_mode: str | None = None,
         serve: bool = True,
         repeat_action_probability: float = 0.0,
+        pixels: bool = True,
     ) -> None:
-        """``repeat_action_probability``: sticky actions (Machado et al. 2018), from the next seeded reset."""
+        """``repeat_action_probability``: sticky actions (Machado et al. 2018), from the next seeded reset.
+        ``pixels``: whether observations hold the egocentric frames; without them they hold the features
+        only (:class:`~arena.worlds.pong.observation.FeaturesOnly`), and the arena never grabs the RGB frame,
+        which costs more than the rest of its step. The features are the same either way."""
         if frame_skip < 1:
             raise ValueError("frame_skip must be positive")
         self.frame_skip, self.render_mode = frame_skip, render_mode
+        self.pixels = pixels
         self.serve = serve
         self.possible_agents: list[Side] = list(SIDES)
         self.agents: list[Side] = []
@@ -58,18 +65,19 @@ class PongArena(EmulatorCopies, ParallelEnv):
         minimal = range(len(self._pong.action_mapping))  # every pair of moves, mapped once, not every step
         self._ale_actions = {(a, b): self._pong.action_mapping[[a, b]] for a in minimal for b in minimal}
         self._last_moves = self._ale_actions[NOOPS]  # what the emulator was last told (a copy primes with it)
-        self._space = observation_space()
+        self._space = observation_space(pixels)
         self._actions = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()
         self.scoreboard = Scoreboard(points_to_win, max_steps)
-        self._frame = np.zeros(FRAME_SHAPE, np.uint8)
+        self._screen = np.zeros(FRAME_SHAPE[:2], np.uint8)  # palette indices: the perception's input, reused
+        self._frame: np.ndarray | None = np.zeros(FRAME_SHAPE, np.uint8)  # RGB; None: this step's is not grabbed
         self.state_space = spaces.Box(0, 255, FRAME_SHAPE, dtype=np.uint8)
 
     def _start_emulator(self, saved: Any | None = None) -> None:
         """pong_v3's two-player emulator core (ROM, two-player mode, action set); at ``saved`` if given
         (:class:`~arena.worlds.pong.copies.EmulatorCopies`).
 
-        step() acts on its ALE directly and grabs one frame per agent step, not one per emulator frame;
+        step() acts on its ALE directly and grabs one screen per agent step, not one per emulator frame;
         pong_v3's public parallel_env adds AEC round-trip wrappers that cost more than the whole perception
         (benchmarks/throughput.py). The ALE reads ``repeat_action_probability`` when a seed loads the ROM,
         so the arena's sticky actions start with the next seeded reset, and a copy of an arena that had one
@@ -97,20 +105,17 @@ class PongArena(EmulatorCopies, ParallelEnv):
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         """A new game; ``options={"opening": ...}`` plays an opening first (:mod:`arena.worlds.pong.opening`)."""
-        frames, _ = self._pong.reset(seed=seed)
+        self._pong.reset(seed=seed)
         if seed is not None:  # the seed loaded the ROM
             self._rom_sticky = self.repeat_action_probability
         self.perception.reset(seed)
         self.scoreboard.reset()
         self.agents = list(SIDES)
-        self._frame = frames["first_0"]
         opening = opening_frames((options or {}).get("opening"), self.frame_skip)
         for moves in opening:  # both paddles, in pong_v3's player order
             self.ale.act(self._ale_actions[moves])
         self._last_moves = self._ale_actions[opening[-1] if opening else NOOPS]  # a reset leaves NOOPs
-        if opening:
-            self._frame = self.ale.getScreenRGB()
-        self.perception.update(self._frame)
+        self._look()
         return self._observations(), {side: self.scoreboard.info(side) for side in SIDES}
 
     def step(self, actions: dict[Side, int]):
@@ -123,12 +128,13 @@ class PongArena(EmulatorCopies, ParallelEnv):
         right_reward = 0.0
         game_over = False
         for _ in range(self.frame_skip):  # what pong_v3's step does per frame, without its frame grab
-            right_reward += self.ale.act(ale_actions).item(0)  # the right player's, as a plain int
-            if self.ale.game_over():
-                game_over = True
-                break
-        self._frame = self.ale.getScreenRGB()  # the one frame the players see (a new array every step)
-        self.perception.update(self._frame)
+            reward = self.ale.act(ale_actions).item(0)  # the right player's, as a plain int
+            if reward:  # Pong ends on the frame whose point makes 21: no other frame can end the game
+                right_reward += reward
+                if self.ale.game_over():
+                    game_over = True
+                    break
+        self._look()
         right_reward = self.scoreboard.record(right_reward, self.ale.getRAM)
         terminated = game_over or self.scoreboard.decided
         truncated = self.scoreboard.capped
@@ -141,30 +147,56 @@ class PongArena(EmulatorCopies, ParallelEnv):
             self.agents = []
         return observations, rewards_out, terms, truncs, infos
 
+    def _look(self) -> None:
+        """What the players see of the emulator's screen now: the perception reads the palette indices (into
+        one buffer, every step), and the RGB frame is grabbed only when pixels may be read."""
+        self.ale.getScreen(self._screen)
+        self.perception.update_screen(self._screen)
+        self._frame = self.ale.getScreenRGB() if self.pixels or self.render_mode == "rgb_array" else None
+
+    def _latest_frame(self) -> np.ndarray:
+        """This step's RGB frame, grabbed now if :meth:`_look` did not: nothing has acted on the emulator
+        since, so its screen is still this step's."""
+        if self._frame is None:
+            self._frame = self.ale.getScreenRGB()
+        return self._frame
+
     def _observations(self) -> dict[Side, dict[str, np.ndarray]]:
         """The right player's pixels are the frame itself; the left player's mirrored frame is only built if
         read (:class:`LazyPixels`), from this step's frame: a new array every step, made read-only here so
-        that nothing (the right player included) can change what the mirror will be built from."""
-        self._frame.setflags(write=False)
+        that nothing (the right player included) can change what the mirror will be built from. Without
+        ``pixels``, the features alone."""
+        if not self.pixels:
+            return {side: FeaturesOnly(features=self.perception.features_array(side)) for side in SIDES}
+        frame = self._latest_frame()
+        frame.setflags(write=False)
         return {
-            "right": {"pixels": self._frame, "features": self.perception.features_array("right")},
-            "left": LazyPixels(self.perception.features_array("left"), self._frame, "left"),
+            "right": {"pixels": frame, "features": self.perception.features_array("right")},
+            "left": LazyPixels(self.perception.features_array("left"), frame, "left"),
         }
 
     def state(self) -> np.ndarray:
         """PettingZoo's global state (:attr:`state_space`): the latest frame as the emulator drew it, not
         mirrored for either player (a copy)."""
-        return self._frame.copy()
+        return self._latest_frame().copy()
 
     def render(self) -> np.ndarray | None:
-        return self._frame.copy() if self.render_mode == "rgb_array" else None
+        return self._latest_frame().copy() if self.render_mode == "rgb_array" else None
 
     def clone_state(self) -> Any:
         """The emulator's state (ball, paddles, score), for :meth:`restore_state` in this or another arena."""
         return self._pong.clone_state()
 
     def restore_state(self, state: Any) -> None:
+        """The emulator at ``state``; the observations and :meth:`state` stay those of the last step until
+        the next."""
+        self._latest_frame()
         self._pong.restore_state(state)
+
+    def __getstate__(self) -> dict[str, Any]:
+        """A copy's new emulator has not drawn this step's screen, so the frame goes with the copy."""
+        self._latest_frame()
+        return super().__getstate__()
 
     def close(self) -> None:
         self._pong.close()

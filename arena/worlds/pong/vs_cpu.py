@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from arena.worlds.pong.actions import ACTION_NAMES, PLAIN_ACTIONS, STAY, emulator_action
 from arena.worlds.pong.copies import PRIMING_FRAMES, EmulatorCopies
-from arena.worlds.pong.observation import FRAME_SHAPE, observation_space
+from arena.worlds.pong.observation import FRAME_SHAPE, FeaturesOnly, observation_space
 from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
@@ -20,8 +20,8 @@ from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
 class PongVsCPU(EmulatorCopies, gym.Env):
     """Pong against the Atari's built-in CPU: ``ALE/Pong-v5`` with frameskip 4 and no sticky actions,
     i.e. the old PongDeterministic-v4. The player is the right (green) paddle; its interface is
-    exactly that of one side of :class:`PongArena`. Deep copies and pickles are independent envs at the
-    same state (:mod:`arena.worlds.pong.copies`)."""
+    exactly that of one side of :class:`PongArena`, ``pixels`` included. Deep copies and pickles are
+    independent envs at the same state (:mod:`arena.worlds.pong.copies`)."""
 
     _EMULATOR = ("_ale_env", "ale")
 
@@ -35,19 +35,22 @@ class PongVsCPU(EmulatorCopies, gym.Env):
         render_mode: str | None = None,
         serve: bool = True,
         repeat_action_probability: float = 0.0,
+        pixels: bool = True,
     ) -> None:
-        """``repeat_action_probability``: sticky actions (Machado et al. 2018; 0 is PongDeterministic)."""
-        self.serve = serve
+        """``repeat_action_probability``: sticky actions (Machado et al. 2018; 0 is PongDeterministic).
+        ``pixels``: whether observations hold the frame (:class:`~arena.worlds.pong.two_player.PongArena`)."""
+        self.serve, self.pixels = serve, pixels
         self.frame_skip = frame_skip
         self.repeat_action_probability = repeat_action_probability
         self._last_move = PLAIN_ACTIONS[STAY]  # what the emulator was last told (a copy primes with it)
         self._start_emulator()
         self.render_mode = render_mode
-        self.observation_space = observation_space()
+        self.observation_space = observation_space(pixels)
         self.action_space = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()
         self.scoreboard = Scoreboard(points_to_win, max_steps)
-        self._frame = np.zeros(FRAME_SHAPE, np.uint8)
+        self._screen = np.zeros(FRAME_SHAPE[:2], np.uint8)  # palette indices: the perception's input, reused
+        self._frame: np.ndarray | None = np.zeros(FRAME_SHAPE, np.uint8)  # RGB; None: this step's is not grabbed
 
     def _start_emulator(self, saved: ale_py.ALEState | None = None) -> None:
         """``ALE/Pong-v5`` with this env's frame skip and sticky actions; at ``saved`` if given
@@ -73,24 +76,25 @@ class PongVsCPU(EmulatorCopies, gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new game; ``options={"opening": ...}`` plays an opening first (:mod:`arena.worlds.pong.opening`)."""
         super().reset(seed=seed)
-        self._frame, _ = self._ale_env.reset(seed=seed)
+        self._ale_env.reset(seed=seed)
         opening = opening_frames((options or {}).get("opening"), self.frame_skip)
         for right, _cpu in opening:  # the CPU plays its own paddle
             self.ale.act(self._ale_env._action_set[right])
         self._last_move = opening[-1][0] if opening else PLAIN_ACTIONS[STAY]  # a reset leaves a NOOP
-        if opening:
-            self._frame = self.ale.getScreenRGB()
         self.perception.reset(seed)
         self.scoreboard.reset()
-        self.perception.update(self._frame)
+        self._look()
         return self._observation(), self.scoreboard.info("right")
 
     def step(self, action: int):
         self._last_move = emulator_action(int(action), self.serve, self.perception.ball_visible)
-        self._frame, reward, game_over, _, _ = self._ale_env.step(self._last_move)
-        self.perception.update(self._frame)
-        reward = self.scoreboard.record(float(reward), self.ale.getRAM)
-        terminated = bool(game_over) or self.scoreboard.decided
+        move, reward = self._ale_env._action_set[self._last_move], 0.0
+        for _ in range(self.frame_skip):  # what the ALE env's step does, without its frame grab
+            reward += self.ale.act(move, 1.0)
+        game_over = self.ale.game_over(with_truncation=False)
+        self._look()
+        reward = self.scoreboard.record(reward, self.ale.getRAM)
+        terminated = game_over or self.scoreboard.decided
         return (
             self._observation(),
             float(reward),
@@ -99,11 +103,32 @@ class PongVsCPU(EmulatorCopies, gym.Env):
             self.scoreboard.info("right"),
         )
 
+    def _look(self) -> None:
+        """The perception reads the palette-index screen; the RGB frame is grabbed only when pixels may be
+        read (:meth:`PongArena._look <arena.worlds.pong.two_player.PongArena._look>`)."""
+        self.ale.getScreen(self._screen)
+        self.perception.update_screen(self._screen)
+        self._frame = self.ale.getScreenRGB() if self.pixels or self.render_mode == "rgb_array" else None
+
+    def _latest_frame(self) -> np.ndarray:
+        """This step's RGB frame, grabbed now if :meth:`_look` did not (the emulator's screen is this step's)."""
+        if self._frame is None:
+            self._frame = self.ale.getScreenRGB()
+        return self._frame
+
     def _observation(self) -> dict[str, np.ndarray]:
-        return {"pixels": self._frame, "features": self.perception.features_array("right")}
+        features = self.perception.features_array("right")
+        if not self.pixels:
+            return FeaturesOnly(features=features)
+        return {"pixels": self._latest_frame(), "features": features}
 
     def render(self) -> np.ndarray | None:
-        return self._frame.copy() if self.render_mode == "rgb_array" else None
+        return self._latest_frame().copy() if self.render_mode == "rgb_array" else None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """A copy's new emulator has not drawn this step's screen, so the frame goes with the copy."""
+        self._latest_frame()
+        return super().__getstate__()
 
     def close(self) -> None:
         self._ale_env.close()
