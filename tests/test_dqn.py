@@ -91,6 +91,29 @@ def test_checkpoint_round_trip_gives_identical_greedy_actions(trained: TrainingR
     assert torch.equal(values, trained.learner.actor(batch.clone())["action_value"])
 
 
+def _loss_and_gradients(agent: DQNPlayer, loss: torch.Tensor) -> list[torch.Tensor]:
+    agent.optimizer.zero_grad()
+    loss.backward()
+    return [loss.detach(), *(parameter.grad.clone() for parameter in agent.actor.parameters())]
+
+
+@pytest.mark.parametrize("loaded", [False, True])
+def test_the_update_computes_torchrl_dqn_loss_bit_for_bit(trained: TrainingRun, tmp_path, loaded: bool) -> None:
+    """The update's loss (:mod:`agents.dqn.loss`) is DQNLoss's forward without its TensorDict plumbing: the same
+    loss and gradients to the last bit, with the loss's own target network, soft-updated away from the online one
+    by training, and the online one again once a checkpoint is loaded."""
+    agent = trained.learner
+    if loaded:
+        agent.save(tmp_path / "dqn.pt")
+        agent = registry.create(f"{SMALL_SPEC}@{tmp_path / 'dqn.pt'}")
+    batch = trained.learner.buffer.sample()
+    torchrl = _loss_and_gradients(agent, agent.loss(batch.clone())["loss"])
+    ours = _loss_and_gradients(agent, agent.tensor_loss(batch))
+    assert all(torch.equal(a, b) for a, b in zip(torchrl, ours, strict=True))
+    online, target = agent.actor.state_dict().values(), agent.tensor_loss.target.state_dict().values()
+    assert all(torch.equal(a, b) for a, b in zip(online, target, strict=True)) == loaded
+
+
 @pytest.mark.parametrize(
     ("spec", "message"),
     [

@@ -6,8 +6,10 @@
 * exploration is TorchRL's :class:`~torchrl.modules.EGreedyModule`, annealed linearly per env step;
 * transitions go to a :class:`~torchrl.data.TensorDictReplayBuffer` on a
   :class:`~torchrl.data.LazyTensorStorage`; minibatches train TorchRL's
-  :class:`~torchrl.objectives.DQNLoss` (a delayed target network, optionally double DQN) and the target
-  follows the online network through :class:`~torchrl.objectives.SoftUpdate`.
+  :class:`~torchrl.objectives.DQNLoss` (a delayed target network, optionally double DQN; with double DQN
+  its forward runs on plain tensors, :mod:`agents.dqn.loss`: the same numbers, without the TensorDict
+  plumbing that was nearly half of an update) and the target follows the online network through
+  :class:`~torchrl.objectives.SoftUpdate`.
 
 What the network sees is the world's :class:`DQNInput` (Pong: :class:`~agents.tasks.pong.PongInput`,
 features or pixels; the pendulum: :class:`~agents.tasks.pendulum.PendulumInput`, its 4-dim observation
@@ -44,6 +46,7 @@ from agents.base import CheckpointError, Task, TaskPlayer, Transition
 from agents.dqn.batch import DQNGames
 from agents.dqn.checkpoint import describe, read_checkpoint, save_checkpoint
 from agents.dqn.config import DQNConfig
+from agents.dqn.loss import TensorDQNLoss
 from agents.dqn.network import default_device, q_network
 from agents.tasks.pendulum import PendulumInput
 from agents.tasks.pong import PongInput
@@ -96,12 +99,17 @@ class DQNPlayer(TaskPlayer):
         self.loss = DQNLoss(self.actor, loss_function="smooth_l1", delay_value=True, double_dqn=config.double_dqn)
         self.loss.make_value_estimator(ValueEstimators.TD0, gamma=config.gamma)
         self.target_updater = SoftUpdate(self.loss, tau=config.target_tau)
-        self.optimizer = torch.optim.Adam(self.actor.parameters(), lr=config.lr)  # shared with the loss's online params
+        # the loss's forward without its TensorDict plumbing, the same numbers (agents.dqn.loss); without
+        # double DQN the loss's own forward
+        self.tensor_loss = TensorDQNLoss(self.loss, network) if config.double_dqn else None
+        self._parameters = list(self.actor.parameters())  # shared with the loss's online params
+        # foreach: one call per update for all the tensors, the same numbers as the per-tensor loop
+        self.optimizer = torch.optim.Adam(self._parameters, lr=config.lr, foreach=True)
         self.buffer = TensorDictReplayBuffer(
             storage=LazyTensorStorage(config.buffer_size, device=self.device), batch_size=config.batch_size
         )
         self.steps = self.updates = 0
-        self.last_loss = float("nan")
+        self._last_loss: torch.Tensor | None = None
         self._weights_from: str | None = None
         self._stack: torch.Tensor | None = None  # the last `history` encoded observations
         self._last: tuple[Any, torch.Tensor] | None = None  # (observation, its state) of the last act()
@@ -194,14 +202,20 @@ class DQNPlayer(TaskPlayer):
 
     def _update(self) -> None:
         batch = self.buffer.sample()
-        loss = self.loss(batch)["loss"]
+        loss = self.loss(batch)["loss"] if self.tensor_loss is None else self.tensor_loss(batch)
         self.optimizer.zero_grad()
         loss.backward()
-        nn.utils.clip_grad_norm_(self.actor.parameters(), 10.0)
+        nn.utils.clip_grad_norm_(self._parameters, 10.0, foreach=True)
         self.optimizer.step()
         self.target_updater.step()
         self.updates += 1
-        self.last_loss = float(loss.detach())
+        self._last_loss = loss.detach()
+
+    @property
+    def last_loss(self) -> float:
+        """The loss of the last minibatch update (NaN before the first): read when stats are, not after
+        every update (on a GPU that would wait for the update to finish)."""
+        return float("nan") if self._last_loss is None else float(self._last_loss)
 
     def stats(self) -> dict[str, float]:
         return {"epsilon": self.epsilon, "loss": self.last_loss, "steps": float(self.steps)}
