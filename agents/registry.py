@@ -56,6 +56,7 @@ BUILTIN_AGENTS: dict[str, dict[str, str]] = {
         "mpc": "agents.mpc.player:MPCPlayer",
         "ql": "agents.qlearning.player:QLearningPlayer",
         "mprl": "agents.mprl.player:MPRLPlayer",
+        "mprl-plus": "agents.mprl.plus:MPRLPlusPlayer",
     },
     "pendulum": {
         "dqn": "agents.dqn.player:DQNPlayer",

@@ -1,5 +1,5 @@
-"""How a point's reward reaches Q-learning in Pong MPRL: the paper's eq. 2 on the scoring step, or the
-crediting of the authors' published script.
+"""How a point's reward reaches Q-learning in Pong MPRL: the paper's eq. 2 on the scoring step, the
+crediting of the authors' published script, or (beyond the paper) each hit credited with what it led to.
 
 ``crediting="paper"`` (the default, :meth:`agents.qlearning.player.QLearningPlayer.learn`): "the
 state-action pair was updated whenever a point was scored", i.e. eq. 2 on the one transition that
@@ -25,15 +25,34 @@ What the option does not take from the script: its Q-L is also updated on every 
 "disagree" flag that is set once and never reset; here Algorithm 1's r̄/r̲ shaping
 (:func:`agents.mprl.step.mprl_step`) is kept as the paper states it, so the option changes the crediting
 of points and nothing else.
+
+``crediting="hits"`` (:class:`HitCrediting`, ``mprl-plus``'s default) credits each of your hits with what
+it led to: the Q-L decisions taken while the ball came at you (the approach that ended in your hit, or in
+your miss) get the outcome of that hit: +1 if the opponent then missed, 0 if the opponent returned it (the
+ball comes at you again), −1 if you missed. Each decision is updated with eq. 2 as a terminal transition,
+Q(s, a) ← (1 − α) Q(s, a) + α r, so a hit's value is what it earns at once, whatever the rally does
+after the opponent's return. This is what eq. 2 on the scoring step cannot do in Pong: with γ = 0.7 per
+step a point's reward fades to 3 % within 10 steps, and the ball needs 30 and more to cross the court,
+so the reward never reaches the hit that earned it.
+
+One exception: a decision the opponent has already returned once in this rally earns :data:`RETURNED`
+(−0.1) when it is returned again. Between deterministic players a rally can repeat itself exactly until
+the step cap (a rally loop: the emulator, the CPU and a greedy policy are all deterministic), and a loop
+leaves a 0-credited table unchanged forever; with the cost, the looping decision sinks below the moves
+not yet tried (0) and Q-L tries another hit. A first return costs nothing, so a new state is not
+abandoned for untried moves the first time its hit comes back (a cost on every return did that, and lost
+most of the first game's points to the moves it then tried).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any, Protocol
 
 from agents.qlearning.table import QTable, State
 
-CREDITING = ("paper", "authors")
+CREDITING = ("paper", "authors", "hits")
+RETURNED = -0.1  # crediting="hits": a decision the opponent returns again in one rally
 LOST_CREDITED = 3  # a lost point reaches only the last three decisions that have a successor
 
 
@@ -48,3 +67,60 @@ def credit_point(q: QTable, decisions: Sequence[tuple[State, int]], reward: floa
     for i in credited:
         state, action = decisions[i]
         q.update(state, action, 1.0 if reward > 0 else -1.0, decisions[i + 1][0])
+
+
+class BallDirection(Protocol):
+    """What ``crediting="hits"`` needs of a task: where the ball goes (Pong's tasks have it)."""
+
+    def incoming(self, observation: Any) -> bool:
+        """The ball is in play and coming at you."""
+        ...
+
+    def going_away(self, observation: Any) -> bool:
+        """The ball is in play and going away from you."""
+        ...
+
+
+class HitCrediting:
+    """``crediting="hits"`` (module docstring): Q-L's decisions of the current approach and of the last
+    hit, each credited once its outcome is known."""
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        """A new rally (and game): nothing of the last one is credited."""
+        self._approach: list[tuple[State, int]] = []  # the ball is coming: decisions since it turned to you
+        self._hit: list[tuple[State, int]] = []  # the ball goes away: the approach that ended in your hit
+        self._returned: set[tuple[State, int]] = set()  # decisions the opponent returned in this rally
+        self._incoming = False
+
+    def step(self, q: QTable, task: BallDirection, observation: Any, state: State, ql_action: int | None) -> None:
+        """One step: the ball's direction in ``observation``, and Q-L's decision there (None when MPC acted).
+        A ball that turns to you again was returned: your last hit is credited 0, or :data:`RETURNED` where
+        a decision of it was returned before in this rally."""
+        incoming = task.incoming(observation)
+        if incoming and not self._incoming:
+            for decision in self._hit:
+                q.update(*decision, RETURNED if decision in self._returned else 0.0, None)
+                self._returned.add(decision)
+            self._hit = []
+        elif self._incoming and task.going_away(observation):  # you hit it
+            self._hit, self._approach = self._approach, []
+        if incoming and ql_action is not None:
+            self._approach.append((state, ql_action))
+        self._incoming = incoming if incoming or task.going_away(observation) else self._incoming
+
+    def point(self, q: QTable, reward: float) -> None:
+        """A point: won, your last hit earned +1; lost, the approach you missed −1."""
+        if reward > 0:
+            credit(q, self._hit, 1.0)
+        elif reward < 0:
+            credit(q, self._approach, -1.0)
+        self.reset()
+
+
+def credit(q: QTable, decisions: Sequence[tuple[State, int]], reward: float) -> None:
+    """Eq. 2 on each decision as a terminal transition with ``reward`` (α = 0 writes nothing)."""
+    for state, action in decisions:
+        q.update(state, action, reward, None)

@@ -11,9 +11,10 @@ breaks those loops (docs/results.md). A frozen MPRL (playing, not learning) keep
 reason: greedy, the trained MPRL of 50 episodes looped to the step cap in 3 of 4 games against the CPU
 (+9 a game on average). ``mprl(epsilon=0)`` is the paper's greedy MPRL, and the pendulum's default.
 
-``crediting`` says how a Pong point reaches Q-L: ``"paper"`` (eq. 2 on the scoring step, as pure Q-L) or
+``crediting`` says how a Pong point reaches Q-L: ``"paper"`` (eq. 2 on the scoring step, as pure Q-L),
 ``"authors"``, the crediting of the authors' published script (every Q-L decision of a won rally +1, the
-last three of a lost one −1; :mod:`agents.mprl.crediting`).
+last three of a lost one −1), or ``"hits"`` (beyond the paper, ``mprl-plus``'s): the decisions of each
+approach of the ball get the outcome of the hit it ended in (:mod:`agents.mprl.crediting`).
 
 ``mprl(alpha=0)`` learns nothing (eq. 2 with α = 0 writes nothing, whatever the crediting), so in Pong it
 is a fixed controller: MPC where the handover gives it the ball, else Q-L's all-zero table, whose ties go
@@ -26,7 +27,7 @@ from __future__ import annotations
 from typing import Annotated, Any, ClassVar
 
 from agents.base import Task, Transition
-from agents.mprl.crediting import CREDITING, credit_point
+from agents.mprl.crediting import CREDITING, HitCrediting, credit_point
 from agents.mprl.step import MPRLTask, Step, mprl_step
 from agents.parameters import OneOf, ParameterError, Range
 from agents.qlearning.player import QLearningPlayer
@@ -63,8 +64,10 @@ class MPRLPlayer(QLearningPlayer):
     ) -> None:
         """``r_agree``, ``r_disagree``: r̄ and r̲, the shaping rewards of a controller step on which Q-L
         agreed or not; ``crediting``: how a Pong point reaches Q-L (module docstring); the rest as for Q-L."""
-        if crediting == "authors" and isinstance(task, PendulumHandover):
-            raise ParameterError("mprl: crediting='authors' credits Pong's points; the pendulum rewards every step")
+        if crediting != "paper" and isinstance(task, PendulumHandover):
+            raise ParameterError(
+                f"{self.name}: crediting={crediting!r} credits Pong's points; the pendulum rewards every step"
+            )
         super().__init__(task, alpha, gamma, epsilon, ties, pretrained)
         self.task: MPRLTask = task
         self.r_agree, self.r_disagree = r_agree, r_disagree
@@ -73,11 +76,13 @@ class MPRLPlayer(QLearningPlayer):
         self._shaped: set[State] = set()
         self.crediting = crediting
         self._rally: list[tuple[State, int]] = []  # crediting="authors": Q-L's decisions since the last point
+        self._hits = HitCrediting()  # crediting="hits"
 
     def reset(self, seed: int | None = None) -> None:
         super().reset(seed)
         self._previous = None
         self._rally = []
+        self._hits.reset()
         self._steps = {"mpc": 0, "ql": 0, "ql_in_shaped": 0}
 
     def act(self, observation: Any) -> int:
@@ -98,16 +103,22 @@ class MPRLPlayer(QLearningPlayer):
         self.remember(step.state, step.applied)
         if self.training and self.crediting == "authors" and step.mpc_action is None:
             self._rally.append((step.state, step.ql_action))
+        if self.training and self.crediting == "hits":
+            decided = step.ql_action if step.mpc_action is None else None
+            self._hits.step(self.q, self.task, observation, step.state, decided)  # type: ignore[arg-type]
         return step.applied
 
     def learn(self, transition: Transition) -> None:
-        """A point's reward: eq. 2 on the scoring step (``crediting="paper"``), or the authors' crediting of
-        the rally's Q-L decisions (``"authors"``, :func:`~agents.mprl.crediting.credit_point`)."""
+        """A point's reward: eq. 2 on the scoring step (``crediting="paper"``), the authors' crediting of the
+        rally's Q-L decisions (``"authors"``, :func:`~agents.mprl.crediting.credit_point`) or the hit's
+        (``"hits"``, :class:`~agents.mprl.crediting.HitCrediting`)."""
         if self.crediting == "paper":
             super().learn(transition)
-        elif transition.reward != 0:
+        elif transition.reward != 0 and self.crediting == "authors":
             credit_point(self.q, self._rally, transition.reward)
             self._rally = []
+        elif transition.reward != 0:
+            self._hits.point(self.q, transition.reward)
 
     def flagged_states(self) -> set[State]:
         """The states r̄/r̲ have updated: a checkpoint keeps them, so a resumed run reports the same shares."""

@@ -12,12 +12,16 @@ between MPRL components"); every task reads the egocentric observation of :mod:`
 * :class:`PongHandover`, MPRL's task: a model is available, and MPC acts, when the ball comes at you
   (v_x < 0) and its predicted intercept is far from the paddle, ‖y_ball(t+T) − y_paddle(t)‖ > H_y;
   otherwise Q-L acts.
+* :class:`PongHitZone`, ``mprl-plus``'s task (beyond the paper): MPC brings the paddle to the ball and
+  back to mid-court, and Q-L acts only in the hit zone, where its state says where on the paddle the
+  ball will meet it: what Q-L decides there is what the hit does.
 * :class:`PongInput`, what DQN's network sees: the perception features scaled to about [-1, 1] (an MLP)
   or the Nature-DQN grey frames (a CNN).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, ClassVar
 
 import cv2
@@ -53,6 +57,16 @@ class PongState(Task):
         f = PongFeatures.from_array(observation["features"])
         return tuple(round(v) for v in (f.ball_x, f.ball_y, f.ball_vx, f.ball_vy, f.paddle_y))
 
+    def incoming(self, observation: dict) -> bool:
+        """Whether the ball is in play and coming at you (``crediting="hits"``, :mod:`agents.mprl.crediting`)."""
+        f = PongFeatures.from_array(observation["features"])
+        return f.ball_visible and f.ball_vx < 0
+
+    def going_away(self, observation: dict) -> bool:
+        """Whether the ball is in play and going away from you (after your hit)."""
+        f = PongFeatures.from_array(observation["features"])
+        return f.ball_visible and f.ball_vx > 0
+
 
 class PongControl(Task):
     """Pong: defends towards the predicted intercept whenever the ball comes at you, back to mid-court
@@ -70,6 +84,7 @@ class PongControl(Task):
         first control's magnitude below which the paddle stays."""
         self.qp = PaddleQP(horizon=horizon, effort=effort, deadzone=deadzone)
         self.paddle = CoastingPaddle()
+        self.coasted = REST_Y  # the coasted paddle height of the latest step
 
     def reset(self) -> None:
         self.qp.reset_stats()
@@ -79,7 +94,7 @@ class PongControl(Task):
         """The measured paddle height, the coasted one (updated on every call) and the ball's intercept
         (None while the ball goes away or is out of play)."""
         f = PongFeatures.from_array(observation["features"])
-        coasted = self.paddle.update(f.paddle_y)
+        coasted = self.coasted = self.paddle.update(f.paddle_y)
         hit = predict_intercept(f.ball_x, f.ball_y, f.ball_vx, f.ball_vy) if f.ball_visible else None
         return f.paddle_y, coasted, hit
 
@@ -97,6 +112,17 @@ class PongControl(Task):
         if hit is None or abs(hit.y - measured) <= h_y:
             return None
         return self.qp.action(paddle_y, hit.y, hit.steps)
+
+    def outside_hit_zone(self, observation: dict, h_y: float, last_steps: int) -> int | None:
+        """Pure MPC's action (:meth:`action`) unless the ball comes and its intercept is within h_y of the
+        paddle, |y_ball(t+T) − y_paddle(t)| ≤ H_y: there "stay" until the last ``last_steps`` steps before
+        the hit, and None in them (call it every step, like :meth:`handover`)."""
+        measured, paddle_y, hit = self._look(observation)
+        if hit is None:
+            return self.qp.action(paddle_y, REST_Y, self.qp.horizon)
+        if abs(hit.y - measured) > h_y:
+            return self.qp.action(paddle_y, hit.y, hit.steps)
+        return None if hit.steps <= last_steps else STAY
 
     def stats(self) -> dict[str, float]:
         return self.qp.stats()
@@ -116,6 +142,76 @@ class PongHandover(PongState):
 
     def model_action(self, observation: dict) -> int | None:
         return self.control.handover(observation, self.h_y)
+
+    def stats(self) -> dict[str, float]:
+        return self.control.stats()
+
+
+class PongHitZone(PongState):
+    """Pong, beyond the paper: MPC brings the paddle to the ball and back to mid-court, Q-L picks where on the
+    paddle the ball meets it.
+
+    **Handover.** A model is available whenever the ball is not in the hit zone: MPC defends towards the
+    intercept while it is more than ``h_y`` away, and waits at mid-court while the ball goes away or is out
+    of play (pure MPC's plan, :class:`PongControl`). In the hit zone, |y_ball(t+T) − y_paddle(t)| ≤ H_y
+    with the ball coming, the paddle waits ("stay", the plan of ``mprl``'s fixed controller) until the last
+    ``last_steps`` steps before the hit, and Q-L decides those, and nowhere else: each of its decisions
+    moves the point of contact by about half a paddle (a held move goes ≈ 4 grid units, then ≈ 10), and
+    the offsets that win are near the paddle's edge.
+
+    **State** (3 integers), for what Q-L decides there:
+
+    * ``offset``: round(y_ball(t+T) − ŷ_paddle(t)), where on the paddle the ball will meet it if the paddle
+      stays: ŷ is the coasted height, where the paddle's inertia takes it
+      (:class:`~arena.worlds.pong.paddle.CoastingPaddle`, read from this step's :meth:`model_action`,
+      which Algorithm 1 calls first);
+    * ``steps``: T, the steps until the ball reaches the paddle line, capped at ``last_steps`` + 1 (the
+      waiting steps, where MPC's plan is "stay");
+    * ``rising``: the sign of the ball's vertical velocity (−1, 0, +1).
+
+    Few states (11 offsets × 2 deciding steps × 3 directions with H_y = 5), so that each is met often
+    within the paper's 50 games.
+
+    While the ball goes away or is out of play the state is :attr:`NO_BALL`, and outside the zone it is
+    (±1, 0, 0) by the side of the intercept: states where MPC acts and Q-L never does, apart from every
+    state Q-L decides in, so MPC's r̄/r̲ (which update the states of MPC's steps) never reach those.
+
+    Why not the paper's state: in Pong MPRL (:class:`PongHandover`) Q-L acts in states of absolute ball
+    and paddle positions, mostly while the ball goes away, where nothing it does changes the next hit,
+    and a point's reward reaches only the step it was scored on (docs/results.md: learning not shown).
+    Here every Q-L decision changes the offset of the coming hit, and the offset decides the return: in
+    Atari Pong the ball leaves the paddle steeper and faster the farther from its centre it hits."""
+
+    state_dim = 3
+    NO_BALL: ClassVar[State] = (0, 0, 2)
+
+    def __init__(
+        self,
+        h_y: Annotated[float, Range(0, GRID)] = 5.0,
+        last_steps: Annotated[int, Range(1, 20)] = 2,
+        horizon: Horizon = 16,
+    ) -> None:
+        """``h_y``: H_y, the half-height of the hit zone in grid units (MPRL's handover threshold);
+        ``last_steps``: how many steps before the hit Q-L decides (before them the paddle waits);
+        ``horizon``: the MPC's N steps."""
+        self.h_y, self.last_steps = h_y, last_steps
+        self.control = PongControl(horizon=horizon)
+
+    def reset(self) -> None:
+        self.control.reset()
+
+    def model_action(self, observation: dict) -> int | None:
+        return self.control.outside_hit_zone(observation, self.h_y, self.last_steps)
+
+    def state(self, observation: dict) -> State:
+        f = PongFeatures.from_array(observation["features"])
+        hit = predict_intercept(f.ball_x, f.ball_y, f.ball_vx, f.ball_vy) if f.ball_visible else None
+        if hit is None:
+            return self.NO_BALL
+        if abs(hit.y - f.paddle_y) > self.h_y:  # outside the zone (as model_action decides): MPC's states
+            return (int(math.copysign(1, hit.y - f.paddle_y)), 0, 0)
+        rising = (f.ball_vy > 0.5) - (f.ball_vy < -0.5)
+        return round(hit.y - self.control.coasted), min(hit.steps, self.last_steps + 1), rising
 
     def stats(self) -> dict[str, float]:
         return self.control.stats()

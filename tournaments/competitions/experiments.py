@@ -6,7 +6,9 @@ CPU) over several seeds:
 * **fig4** (Figure 4): MPRL with H_y ∈ {4, 5, 6}; r̄ ∈ {0.1, 0.3, 0.5, 0.7, 0.9} (r̲ = 0); and
   r̲ ∈ {−0.1, −0.3, −0.5, −0.7, −0.9} (r̄ = 0.1); H_y = 5 wherever it is not the swept parameter;
 * **ablation** (beyond the paper): what each part of MPRL contributes (:func:`_ablation`), each variant
-  compared with the paper's ``mprl`` seed by seed (:func:`paired_contrasts`).
+  compared with the paper's ``mprl`` seed by seed (:func:`paired_contrasts`);
+* **plus** (beyond the paper): ``mprl-plus`` against itself with learning off and with the paper's
+  crediting, and the paper's ``mprl`` (:func:`_plus`), compared with ``mprl-plus`` seed by seed.
 
 Runs are independent (agent variant × seed): each is a :class:`TrainingJob` for an executor
 (:mod:`tournaments.competitions.executors`: a local process pool or a Ray cluster, as tournaments). Seed
@@ -75,7 +77,7 @@ def _fig4() -> list[Variant]:
     return variants
 
 
-BASELINES: dict[str, str] = {"ablation": "mprl"}  # the spec an experiment's variants are compared with
+BASELINES: dict[str, str] = {"ablation": "mprl", "plus": "mprl-plus"}  # what variants are compared with
 
 
 def _ablation() -> list[Variant]:
@@ -106,7 +108,26 @@ def _ablation() -> list[Variant]:
     ]
 
 
-EXPERIMENTS: dict[str, Callable[[], list[Variant]]] = {"fig3": _fig3, "fig4": _fig4, "ablation": _ablation}
+def _plus() -> list[Variant]:
+    """``mprl-plus`` (beyond the paper, :mod:`agents.mprl.plus`) with its learning or its crediting taken out,
+    and the paper's ``mprl``:
+
+    * α = 0: the fixed controller it amounts to, "MPC outside the hit zone, stay inside" (with ε = 0.01
+      random moves where Q-L decides): the control of the claim that it learns;
+    * the paper's crediting, eq. 2 on the scoring step, on the same hit-zone task: whether the crediting
+      of hits is what lets it learn."""
+    panel = "mprl-plus"
+    return [
+        Variant(panel, "MPRL-plus", BASELINES["plus"]),
+        Variant(panel, "α=0 (no learning)", "mprl-plus(alpha=0)"),
+        Variant(panel, "paper's crediting", "mprl-plus(crediting=paper)"),
+        Variant(panel, "MPRL (paper)", "mprl"),
+    ]
+
+
+EXPERIMENTS: dict[str, Callable[[], list[Variant]]] = {
+    "fig3": _fig3, "fig4": _fig4, "ablation": _ablation, "plus": _plus,
+}  # fmt: skip
 
 
 @dataclass(frozen=True)

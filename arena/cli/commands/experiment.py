@@ -1,7 +1,8 @@
-"""``arena experiment fig3|fig4|ablation``: the paper's Pong learning experiments, and the ablation of MPRL,
-against the Atari CPU or any ``--vs`` opponent (:mod:`tournaments.competitions.experiments`), as a CSV of
-every episode, a PNG with mean and 95 % band, and a table. The ablation also writes each variant's
-paired difference to ``mprl`` with its 95 % interval over seeds, as a CSV and a JSON summary. The runs go
+"""``arena experiment fig3|fig4|ablation|plus``: the paper's Pong learning experiments, and the ablations of
+MPRL and of ``mprl-plus``, against the Atari CPU or any ``--vs`` opponent
+(:mod:`tournaments.competitions.experiments`), as a CSV of every episode, a PNG with mean and 95 % band,
+and a table. The ablations also write each variant's paired difference to ``mprl`` (``mprl-plus``) with
+its 95 % interval over seeds, as a CSV and a JSON summary. The runs go
 to the same executors as tournaments (``--backend local|ray``)."""
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ FAILED_EXIT_CODE = 1
 
 def experiment(
     name: Annotated[
-        str, typer.Argument(help="Which experiment: fig3 (MPC, Q-L, MPRL), fig4 (MPRL sweeps) or ablation.")
+        str, typer.Argument(help="Which experiment: fig3 (MPC, Q-L, MPRL), fig4 (MPRL sweeps), ablation, plus.")
     ],
     episodes: Annotated[int, typer.Option(help="Episodes (games) per run.")] = 50,
     seeds: Annotated[int, typer.Option(help="Seeds (runs) per agent variant.")] = 3,
@@ -69,9 +70,9 @@ def experiment(
     position without sticky actions (the paper's protocol, PongDeterministic) unless --openings/--sticky say
     otherwise, as in `arena train`.
 
-    The ablation compares each variant with `mprl` seed by seed: the mean game reward over the second half
-    of each run (episodes 26-50 of 50) and its difference to mprl's, each with a 95 % Student-t interval
-    over the seeds (NAME-contrasts.csv and NAME.json).
+    The ablation compares each variant with `mprl` (plus: with `mprl-plus`) seed by seed: the mean game
+    reward over the second half of each run (episodes 26-50 of 50) and its difference to the baseline's,
+    each with a 95 % Student-t interval over the seeds (NAME-contrasts.csv and NAME.json).
 
     A run that fails is reported with its traceback; the runs that finished are still written, and the
     command exits with 1.
