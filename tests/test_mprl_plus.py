@@ -141,3 +141,14 @@ def test_the_plus_experiment_pairs_mprl_plus_with_itself_unlearning_and_with_the
         "paper's crediting": ("MPRLPlusPlayer", 0.3, "paper"),
         "MPRL (paper)": ("MPRLPlayer", 0.7, "paper"),
     }
+
+
+@pytest.mark.parametrize("spec", ["mprl(alpha=0)", "mprl-plus(alpha=0)"])
+def test_a_player_that_learns_nothing_saves_and_loads_its_empty_table(tmp_path, spec):
+    """With α = 0 r̄/r̲ write nothing, so no state is flagged as shaped: its checkpoint (which keeps the
+    flagged states beside the table) saves and loads."""
+    run = train(training_config(f"{spec}@fresh", "cpu", episodes=1, steps=None, seed=0, points_to_win=2))
+    assert len(run.learner.q) == 0 and run.learner.flagged_states() == set()
+    run.learner.save(tmp_path / "frozen.ckpt")
+    loaded = registry.create(f"{spec}@{tmp_path / 'frozen.ckpt'}")
+    assert len(loaded.q) == 0

@@ -96,7 +96,7 @@ class MPRLPlayer(QLearningPlayer):
             )
         self._previous = step
         self._steps["mpc" if step.mpc_action is not None else "ql"] += 1
-        if step.shaped is not None:
+        if step.shaped is not None and self.q.alpha > 0:  # with α = 0 eq. 2 writes nothing: nothing was shaped
             self._shaped.add(step.shaped)
         elif step.mpc_action is None and step.state in self._shaped:
             self._steps["ql_in_shaped"] += 1
