@@ -3,7 +3,7 @@
 opponents, budget, wall time, evaluation scores and the arena version). ``make checkpoints`` regenerates
 them all (``scripts/make_checkpoints.py``).
 
-A player with a ``pretrained`` parameter (``dqn``, ``ql``, ``mprl``) starts from its world's shipped
+A player with a ``pretrained`` parameter (``dqn``, ``ql``, ``mprl``, ``mprl-plus``) starts from its world's shipped
 checkpoint when the spec names none; ``NAME@fresh`` (``pretrained=false``) is the untrained player and
 ``NAME@FILE`` another checkpoint (:mod:`agents.registry`).
 """
@@ -21,6 +21,7 @@ FOLDER = "checkpoints"
 SHIPPED: dict[tuple[str, str, str], str] = {
     ("pong", "dqn", "features"): "pong_dqn_features.pt",
     ("pong", "mprl", ""): "pong_mprl.ckpt",
+    ("pong", "mprl-plus", ""): "pong_mprl_plus.ckpt",
     ("pong", "ql", ""): "pong_ql.ckpt",
     ("pendulum", "dqn", "features"): "pendulum_dqn_features.pt",
     ("pendulum", "mprl", ""): "pendulum_mprl.ckpt",

@@ -63,6 +63,11 @@ RECIPES = (
         "agent.ckpt", ("cpu",),
     ),
     Recipe(
+        "pong_mprl_plus", ".ckpt", "mprl-plus",
+        ("mprl-plus", "--vs", "cpu,mpc", "--episodes", "50", "--seed", "0", "--eval-every", "0"),
+        "agent.ckpt", ("cpu", "mpc"),
+    ),
+    Recipe(
         "pong_ql", ".ckpt", "ql",
         ("ql", "--vs", "cpu", "--episodes", "300", "--seed", "0", "--eval-every", "0"),
         "agent.ckpt", ("cpu",),

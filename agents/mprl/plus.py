@@ -38,5 +38,5 @@ class MPRLPlusPlayer(MPRLPlayer):
     name: ClassVar[str] = "mprl-plus"
     tasks: ClassVar[dict[str, type[Task]]] = {"pong": PongHitZone}
     world_defaults: ClassVar[dict[str, dict[str, Any]]] = {
-        "pong": {"alpha": 0.3, "epsilon": 0.01, "ties": "stay", "crediting": "hits"},
+        "pong": {"alpha": 0.3, "epsilon": 0.01, "ties": "stay", "crediting": "hits", "pretrained": True},
     }
