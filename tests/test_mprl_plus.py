@@ -5,8 +5,6 @@ where staying lost a point the greedy action is no longer "stay"."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import pytest
 
@@ -38,11 +36,8 @@ def test_mprl_plus_is_registered_with_its_task_and_crediting_and_mprl_keeps_the_
         registry.create("mprl(crediting=hits)", world="pendulum")
 
 
-@dataclass
 class Ball:
     """A scripted ball direction: observations are dicts {"in": coming, "away": going away}."""
-
-    seen: list = field(default_factory=list)
 
     def incoming(self, observation):
         return observation["in"]

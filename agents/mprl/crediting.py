@@ -99,17 +99,18 @@ class HitCrediting:
         """One step: the ball's direction in ``observation``, and Q-L's decision there (None when MPC acted).
         A ball that turns to you again was returned: your last hit is credited 0, or :data:`RETURNED` where
         a decision of it was returned before in this rally."""
-        incoming = task.incoming(observation)
+        incoming, away = task.incoming(observation), task.going_away(observation)
         if incoming and not self._incoming:
             for decision in self._hit:
                 q.update(*decision, RETURNED if decision in self._returned else 0.0, None)
                 self._returned.add(decision)
             self._hit = []
-        elif self._incoming and task.going_away(observation):  # you hit it
+        elif self._incoming and away:  # you hit it
             self._hit, self._approach = self._approach, []
         if incoming and ql_action is not None:
             self._approach.append((state, ql_action))
-        self._incoming = incoming if incoming or task.going_away(observation) else self._incoming
+        if incoming or away:  # a ball out of play (a point, a serve) leaves the direction as it was
+            self._incoming = incoming
 
     def point(self, q: QTable, reward: float) -> None:
         """A point: won, your last hit earned +1; lost, the approach you missed −1."""
