@@ -22,12 +22,13 @@ from arena.worlds.pong.observation import FRAME_SHAPE, FeaturesOnly, LazyPixels,
 from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
+from arena.worlds.pong.screen import EmulatorScreen
 
 ROMS_DIR = os.path.join(os.path.dirname(ale_py.__file__), "roms")
 NOOPS = (PLAIN_ACTIONS[STAY], PLAIN_ACTIONS[STAY])  # both paddles still, in Pong's minimal action set
 
 
-class PongArena(EmulatorCopies, ParallelEnv):
+class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
     """Two-player Pong on ``pettingzoo.atari.pong_v3``; agents ``"right"`` (green) and ``"left"`` (orange).
 
     Deep copies and pickles are independent arenas at the same state (:mod:`arena.worlds.pong.copies`).
@@ -69,8 +70,7 @@ class PongArena(EmulatorCopies, ParallelEnv):
         self._actions = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()
         self.scoreboard = Scoreboard(points_to_win, max_steps)
-        self._screen = np.zeros(FRAME_SHAPE[:2], np.uint8)  # palette indices: the perception's input, reused
-        self._frame: np.ndarray | None = np.zeros(FRAME_SHAPE, np.uint8)  # RGB; None: this step's is not grabbed
+        self._start_screen()
         self.state_space = spaces.Box(0, 255, FRAME_SHAPE, dtype=np.uint8)
 
     def _start_emulator(self, saved: Any | None = None) -> None:
@@ -147,20 +147,6 @@ class PongArena(EmulatorCopies, ParallelEnv):
             self.agents = []
         return observations, rewards_out, terms, truncs, infos
 
-    def _look(self) -> None:
-        """What the players see of the emulator's screen now: the perception reads the palette indices (into
-        one buffer, every step), and the RGB frame is grabbed only when pixels may be read."""
-        self.ale.getScreen(self._screen)
-        self.perception.update_screen(self._screen)
-        self._frame = self.ale.getScreenRGB() if self.pixels or self.render_mode == "rgb_array" else None
-
-    def _latest_frame(self) -> np.ndarray:
-        """This step's RGB frame, grabbed now if :meth:`_look` did not: nothing has acted on the emulator
-        since, so its screen is still this step's."""
-        if self._frame is None:
-            self._frame = self.ale.getScreenRGB()
-        return self._frame
-
     def _observations(self) -> dict[Side, dict[str, np.ndarray]]:
         """The right player's pixels are the frame itself; the left player's mirrored frame is only built if
         read (:class:`LazyPixels`), from this step's frame: a new array every step, made read-only here so
@@ -192,11 +178,6 @@ class PongArena(EmulatorCopies, ParallelEnv):
         the next."""
         self._latest_frame()
         self._pong.restore_state(state)
-
-    def __getstate__(self) -> dict[str, Any]:
-        """A copy's new emulator has not drawn this step's screen, so the frame goes with the copy."""
-        self._latest_frame()
-        return super().__getstate__()
 
     def close(self) -> None:
         self._pong.close()

@@ -11,13 +11,14 @@ from gymnasium import spaces
 
 from arena.worlds.pong.actions import ACTION_NAMES, PLAIN_ACTIONS, STAY, emulator_action
 from arena.worlds.pong.copies import PRIMING_FRAMES, EmulatorCopies
-from arena.worlds.pong.observation import FRAME_SHAPE, FeaturesOnly, observation_space
+from arena.worlds.pong.observation import FeaturesOnly, observation_space
 from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
+from arena.worlds.pong.screen import EmulatorScreen
 
 
-class PongVsCPU(EmulatorCopies, gym.Env):
+class PongVsCPU(EmulatorScreen, EmulatorCopies, gym.Env):
     """Pong against the Atari's built-in CPU: ``ALE/Pong-v5`` with frameskip 4 and no sticky actions,
     i.e. the old PongDeterministic-v4. The player is the right (green) paddle; its interface is
     exactly that of one side of :class:`PongArena`, ``pixels`` included. Deep copies and pickles are
@@ -49,8 +50,7 @@ class PongVsCPU(EmulatorCopies, gym.Env):
         self.action_space = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()
         self.scoreboard = Scoreboard(points_to_win, max_steps)
-        self._screen = np.zeros(FRAME_SHAPE[:2], np.uint8)  # palette indices: the perception's input, reused
-        self._frame: np.ndarray | None = np.zeros(FRAME_SHAPE, np.uint8)  # RGB; None: this step's is not grabbed
+        self._start_screen()
 
     def _start_emulator(self, saved: ale_py.ALEState | None = None) -> None:
         """``ALE/Pong-v5`` with this env's frame skip and sticky actions; at ``saved`` if given
@@ -103,19 +103,6 @@ class PongVsCPU(EmulatorCopies, gym.Env):
             self.scoreboard.info("right"),
         )
 
-    def _look(self) -> None:
-        """The perception reads the palette-index screen; the RGB frame is grabbed only when pixels may be
-        read (:meth:`PongArena._look <arena.worlds.pong.two_player.PongArena._look>`)."""
-        self.ale.getScreen(self._screen)
-        self.perception.update_screen(self._screen)
-        self._frame = self.ale.getScreenRGB() if self.pixels or self.render_mode == "rgb_array" else None
-
-    def _latest_frame(self) -> np.ndarray:
-        """This step's RGB frame, grabbed now if :meth:`_look` did not (the emulator's screen is this step's)."""
-        if self._frame is None:
-            self._frame = self.ale.getScreenRGB()
-        return self._frame
-
     def _observation(self) -> dict[str, np.ndarray]:
         features = self.perception.features_array("right")
         if not self.pixels:
@@ -124,11 +111,6 @@ class PongVsCPU(EmulatorCopies, gym.Env):
 
     def render(self) -> np.ndarray | None:
         return self._latest_frame().copy() if self.render_mode == "rgb_array" else None
-
-    def __getstate__(self) -> dict[str, Any]:
-        """A copy's new emulator has not drawn this step's screen, so the frame goes with the copy."""
-        self._latest_frame()
-        return super().__getstate__()
 
     def close(self) -> None:
         self._ale_env.close()
