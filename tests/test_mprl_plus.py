@@ -37,16 +37,13 @@ def test_mprl_plus_is_registered_with_its_task_and_crediting_and_mprl_keeps_the_
 
 
 class Ball:
-    """A scripted ball direction: observations are dicts {"in": coming, "away": going away}."""
+    """A scripted ball: observations are dicts {"heading": +1 coming, −1 going away, 0 out of play}."""
 
-    def incoming(self, observation):
-        return observation["in"]
-
-    def going_away(self, observation):
-        return observation["away"]
+    def ball_heading(self, observation):
+        return observation["heading"]
 
 
-COMING, AWAY, GONE = {"in": True, "away": False}, {"in": False, "away": True}, {"in": False, "away": False}
+COMING, AWAY, GONE = {"heading": 1}, {"heading": -1}, {"heading": 0}
 
 
 def test_hit_crediting_gives_each_approach_the_outcome_of_its_hit():

@@ -72,12 +72,8 @@ def credit_point(q: QTable, decisions: Sequence[tuple[State, int]], reward: floa
 class BallDirection(Protocol):
     """What ``crediting="hits"`` needs of a task: where the ball goes (Pong's tasks have it)."""
 
-    def incoming(self, observation: Any) -> bool:
-        """The ball is in play and coming at you."""
-        ...
-
-    def going_away(self, observation: Any) -> bool:
-        """The ball is in play and going away from you."""
+    def ball_heading(self, observation: Any) -> int:
+        """+1 while the ball comes at you, −1 while it goes away, 0 while it is out of play."""
         ...
 
 
@@ -99,7 +95,8 @@ class HitCrediting:
         """One step: the ball's direction in ``observation``, and Q-L's decision there (None when MPC acted).
         A ball that turns to you again was returned: your last hit is credited 0, or :data:`RETURNED` where
         a decision of it was returned before in this rally."""
-        incoming, away = task.incoming(observation), task.going_away(observation)
+        heading = task.ball_heading(observation)
+        incoming, away = heading > 0, heading < 0
         if incoming and not self._incoming:
             for decision in self._hit:
                 q.update(*decision, RETURNED if decision in self._returned else 0.0, None)

@@ -57,15 +57,11 @@ class PongState(Task):
         f = PongFeatures.from_array(observation["features"])
         return tuple(round(v) for v in (f.ball_x, f.ball_y, f.ball_vx, f.ball_vy, f.paddle_y))
 
-    def incoming(self, observation: dict) -> bool:
-        """Whether the ball is in play and coming at you (``crediting="hits"``, :mod:`agents.mprl.crediting`)."""
+    def ball_heading(self, observation: dict) -> int:
+        """+1 while the ball comes at you, −1 while it goes away, 0 out of play (``crediting="hits"``,
+        :mod:`agents.mprl.crediting`)."""
         f = PongFeatures.from_array(observation["features"])
-        return f.ball_visible and f.ball_vx < 0
-
-    def going_away(self, observation: dict) -> bool:
-        """Whether the ball is in play and going away from you (after your hit)."""
-        f = PongFeatures.from_array(observation["features"])
-        return f.ball_visible and f.ball_vx > 0
+        return (f.ball_vx < 0) - (f.ball_vx > 0) if f.ball_visible else 0
 
 
 class PongControl(Task):
