@@ -14,6 +14,13 @@ Runs are independent (agent variant × seed): each is a :class:`TrainingJob` for
 (:mod:`tournaments.competitions.executors`: a local process pool or a Ray cluster, as tournaments). Seed
 ``s`` of every variant plays the same game seeds (``derive_seed(s, episode)``), so variants are compared
 on the same games, and a run's rows depend only on (spec, seed), not on where it ran.
+
+With a results store (:class:`~tournaments.results.store.ResultStore`) every run's learning curve is
+stored by the driver as the run finishes, under the run's :class:`~tournaments.results.configs.TrainingConfig`
+(as ``arena train`` stores its runs), so a killed experiment rerun with the same store plays only the runs
+it had not finished: a stored run is read back, and gives the same rows as the run (runs are deterministic
+in their config). Runs are stored whole, not game by game, so that a worker need not reach the file (a Ray
+worker on another machine cannot): a run killed midway is played again from its first game.
 """
 
 from __future__ import annotations
@@ -32,7 +39,9 @@ from tournaments.competitions.training import train
 from tournaments.play.match import NO_OPENINGS
 from tournaments.play.openings import PAPER, OpeningBook
 from tournaments.results.configs import TrainingConfig
+from tournaments.results.records import CurvePoint
 from tournaments.results.statistics import mean_ci95
+from tournaments.results.store import ResultStore, StoredTraining
 
 OPPONENT = "cpu"  # the paper's opponent, the default of every experiment
 ROW_FIELDS = (
@@ -141,15 +150,41 @@ class RunResult:
         return [int(row["game_reward"]) for row in self.rows]
 
 
+def episode_rows(spec: str, seed: int, curve: list[CurvePoint]) -> list[dict[str, object]]:
+    """A run's CSV rows (without panel and label), one per training game of its curve."""
+    return [
+        {
+            "spec": spec,
+            "seed": seed,
+            "episode": e.episode,
+            "game_reward": e.game_reward,
+            "steps": e.steps,
+            "truncated": int(e.truncated),
+            "wall_s": round(e.wall_s, 3),
+            "mpc_share": round(e.stats.get("mpc_share", float("nan")), 4),
+            "ql_in_shaped_share": round(e.stats.get("ql_in_shaped_share", float("nan")), 4),
+            "q_states": int(e.stats.get("q_states", 0)),
+            "q_table_mb": round(e.stats.get("q_table_mb", 0.0), 3),
+        }
+        for e in curve
+        if e.kind == "train"
+    ]
+
+
 @dataclass(frozen=True)
 class TrainingOutcome:
-    """A learning run as it finished: its CSV rows (without panel and label), or the error that stopped it."""
+    """A learning run as it finished: its learning curve, or the error that stopped it."""
 
     spec: str
     seed: int
-    rows: list[dict[str, object]]
+    curve: list[CurvePoint]
     wall_s: float
     error: str | None = None
+
+    @property
+    def rows(self) -> list[dict[str, object]]:
+        """The run's CSV rows (without panel and label)."""
+        return episode_rows(self.spec, self.seed, self.curve)
 
 
 @dataclass(frozen=True)
@@ -166,44 +201,56 @@ class TrainingJob:
     openings: str | None = None  # None: the paper's protocol (TrainingConfig.openings)
     sticky: float | None = None
 
-    def run(self) -> TrainingOutcome:
-        """Learn from scratch and return one row per episode."""
-        config = TrainingConfig(
+    @property
+    def config(self) -> TrainingConfig:
+        """The training run this job is: what its curve is stored under."""
+        return TrainingConfig(
             learner=self.spec, opponent=self.opponent, episodes=self.episodes, steps=None, seed=self.seed,
             points_to_win=self.points_to_win, max_steps=self.max_steps, eval_every=0, eval_games=0,
             openings=self.openings, sticky=self.sticky,
         )  # fmt: skip
-        curve = train(config).curve  # a player that does not learn (pure MPC) just plays
-        rows: list[dict[str, object]] = [
-            {
-                "spec": self.spec,
-                "seed": self.seed,
-                "episode": e.episode,
-                "game_reward": e.game_reward,
-                "steps": e.steps,
-                "truncated": int(e.truncated),
-                "wall_s": round(e.wall_s, 3),
-                "mpc_share": round(e.stats.get("mpc_share", float("nan")), 4),
-                "ql_in_shaped_share": round(e.stats.get("ql_in_shaped_share", float("nan")), 4),
-                "q_states": int(e.stats.get("q_states", 0)),
-                "q_table_mb": round(e.stats.get("q_table_mb", 0.0), 3),
-            }
-            for e in curve
-        ]
-        return TrainingOutcome(self.spec, self.seed, rows, sum(e.wall_s for e in curve))
+
+    def run(self) -> TrainingOutcome:
+        """Learn from scratch: the run's curve, one point per episode."""
+        curve = train(self.config).curve  # a player that does not learn (pure MPC) just plays
+        return TrainingOutcome(self.spec, self.seed, curve, sum(e.wall_s for e in curve))
 
     def failed(self, error: str, wall_s: float) -> TrainingOutcome:
-        """A run that raised: no rows, the traceback as its error."""
+        """A run that raised: no curve, the traceback as its error."""
         return TrainingOutcome(self.spec, self.seed, [], wall_s, error)
 
 
 @dataclass
 class ExperimentResult:
-    """The finished runs of an experiment, one per variant and seed in the order of the figure, and the
-    runs that failed (a failed run's variants have no curve for that seed)."""
+    """The finished runs of an experiment, one per variant and seed in the order of the figure, the runs
+    that failed (a failed run's variants have no curve for that seed), and how many runs were read back
+    from the store instead of played."""
 
     runs: list[RunResult] = field(default_factory=list)
     failed: list[TrainingOutcome] = field(default_factory=list)
+    stored: int = 0
+
+
+def experiment_jobs(
+    name: str,
+    seeds: int,
+    episodes: int,
+    points_to_win: int,
+    max_steps: int,
+    only: tuple[str, ...] = (),
+    opponent: str = OPPONENT,
+    openings: OpeningBook = NO_OPENINGS,
+) -> list[TrainingJob]:
+    """The runs of experiment ``name`` (or of its variants whose spec is in ``only``) for seeds
+    0..seeds−1: one per spec and seed (variants with the same spec, a figure's shared default point, share
+    one run per seed: runs are deterministic in (spec, seed))."""
+    specs = dict.fromkeys(v.spec for v in EXPERIMENTS[name]() if not only or v.spec in only)
+    book = None if openings.kind == PAPER else str(openings)
+    return [
+        TrainingJob(spec, seed, episodes, points_to_win, max_steps, opponent, book, openings.sticky or None)
+        for spec in specs
+        for seed in range(seeds)
+    ]
 
 
 def run_experiment(
@@ -218,40 +265,50 @@ def run_experiment(
     only: tuple[str, ...] = (),
     opponent: str = OPPONENT,
     openings: OpeningBook = NO_OPENINGS,
+    store: ResultStore | None = None,
 ) -> ExperimentResult:
     """Every variant of experiment ``name`` (or those whose spec is in ``only``) for seeds 0..seeds−1
-    against ``opponent``, from ``openings`` (the paper's protocol by default), on ``executor``. Variants
-    with the same spec (a figure's shared default point) share one run per seed: runs are deterministic in
-    (spec, seed). A run that raises is reported to ``on_failure`` and in the result's ``failed``; the others
-    go on."""
+    against ``opponent``, from ``openings`` (the paper's protocol by default), on ``executor``; with a
+    ``store``, the runs it holds are read back and every run that finishes is stored (see the module
+    docstring). A run that raises is reported to ``on_failure`` and in the result's ``failed`` (and is not
+    stored: a rerun plays it again); the others go on. ``on_run`` gets each run played, not those read back."""
     variants = [v for v in EXPERIMENTS[name]() if not only or v.spec in only]
-    jobs = [
-        TrainingJob(
-            spec,
-            seed,
-            episodes,
-            points_to_win,
-            max_steps,
-            opponent,
-            None if openings.kind == PAPER else str(openings),
-            openings.sticky or None,
-        )
-        for spec in dict.fromkeys(v.spec for v in variants)
-        for seed in range(seeds)
-    ]
     result = ExperimentResult()
+
+    def finished(run: TrainingOutcome) -> list[RunResult]:
+        runs = [
+            RunResult(variant, run.seed, [{"panel": variant.panel, "label": variant.label} | row for row in run.rows])
+            for variant in variants
+            if variant.spec == run.spec
+        ]
+        result.runs.extend(runs)
+        return runs
+
+    jobs = experiment_jobs(name, seeds, episodes, points_to_win, max_steps, only, opponent, openings)
+    trainings: dict[TrainingJob, tuple[StoredTraining, int]] = {}  # the store's run and its points stored
+    for job in list(jobs) if store is not None else []:
+        assert store is not None
+        training = store.start_training(job.config)
+        curve = store.curve(training)
+        if sum(point.kind == "train" for point in curve) >= job.episodes:
+            finished(TrainingOutcome(job.spec, job.seed, curve, sum(point.wall_s for point in curve)))
+            result.stored += 1
+            jobs.remove(job)
+        else:
+            trainings[job] = training, len(curve)
+    by_run = {(job.spec, job.seed): job for job in jobs}
     for run in executor.run(jobs):
         if run.error is not None:
             result.failed.append(run)
             if on_failure is not None:
                 on_failure(run)
             continue
-        for variant in (v for v in variants if v.spec == run.spec):
-            rows = [{"panel": variant.panel, "label": variant.label} | row for row in run.rows]
-            finished = RunResult(variant, run.seed, rows)
-            result.runs.append(finished)
+        if store is not None:  # a run the store held in part continues it (runs are deterministic)
+            training, stored = trainings[by_run[run.spec, run.seed]]
+            store.record_points(training, stored, run.curve[stored:], {})
+        for played in finished(run):
             if on_run is not None:
-                on_run(finished)
+                on_run(played)
     result.runs.sort(key=lambda r: (variants.index(r.variant), r.seed))
     result.failed.sort(key=lambda r: (r.spec, r.seed))
     return result

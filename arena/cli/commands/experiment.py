@@ -7,6 +7,7 @@ to the same executors as tournaments (``--backend local|ray``)."""
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 from typing import Annotated
@@ -16,7 +17,15 @@ from rich.table import Table
 
 from agents import registry
 from agents.spec import split_specs
-from arena.cli.commands.common import STICKY_HELP, console, error_console, fail, require_positive, user_errors
+from arena.cli.commands.common import (
+    INTERRUPTED_EXIT_CODE,
+    STICKY_HELP,
+    console,
+    error_console,
+    fail,
+    require_positive,
+    user_errors,
+)
 from arena.core.files import write_bytes, write_json
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.executors import make_executor
@@ -38,9 +47,32 @@ from tournaments.competitions.experiments import (
 from tournaments.play.envs import is_cpu
 from tournaments.play.openings import PAPER, OpeningBook
 from tournaments.reports.figures.curves import learning_curves_figure
+from tournaments.results.store import ResultStore
 
 DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
 FAILED_EXIT_CODE = 1
+STORE, SETTINGS = "experiment.sqlite", "experiment.json"  # in --out: the runs, and what they are runs of
+
+
+def _open_out(out: Path, settings: dict[str, object]) -> bool:
+    """Make ``out`` for an experiment with ``settings`` (its name, episodes, points, step cap, opponent
+    and openings: what its runs are), or take it back to resume one with the same settings; whether it
+    is resumed. A folder that holds anything else is refused, so no result is overwritten."""
+    if not out.exists():
+        try:
+            out.mkdir(parents=True)
+        except OSError as error:
+            fail(f"cannot create --out {out}: {error.strerror}")
+        write_json(out / SETTINGS, {"settings": settings})
+        return False
+    try:
+        stored = json.loads((out / SETTINGS).read_text())["settings"]
+    except (OSError, ValueError, KeyError, TypeError):
+        fail(f"{out} already exists and holds no experiment to resume; choose a new --out directory")
+    if stored != settings:
+        given = ", ".join(f"{key}={value}" for key, value in stored.items())
+        fail(f"{out} holds another experiment ({given}); rerun its own command to resume it, or choose a new --out")
+    return True
 
 
 def experiment(
@@ -56,7 +88,9 @@ def experiment(
     workers: Annotated[int, typer.Option(help="Runs in parallel (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
     backend: Annotated[str, typer.Option(help="Where runs run: 'local' (process pool) or 'ray'.")] = "local",
     address: Annotated[str | None, typer.Option(help="Ray cluster address (default: start a local Ray).")] = None,
-    out: Annotated[Path, typer.Option(help="Directory for NAME.csv, NAME.png... (must be new).")] = Path("runs/exp"),
+    out: Annotated[
+        Path, typer.Option(help="Directory for NAME.csv, NAME.png...: created, or resumed if it holds this experiment.")
+    ] = Path("runs/exp"),
     only: Annotated[str, typer.Option(help="Comma-separated specs: run only these variants (e.g. mprl).")] = "",
     vs: Annotated[str, typer.Option(help="The opponent every variant learns against: cpu or a spec.")] = OPPONENT,
     openings: Annotated[
@@ -73,6 +107,10 @@ def experiment(
     The ablation compares each variant with `mprl` (plus: with `mprl-plus`) seed by seed: the mean game
     reward over the second half of each run (episodes 26-50 of 50) and its difference to the baseline's,
     each with a 95 % Student-t interval over the seeds (NAME-contrasts.csv and NAME.json).
+
+    Every run is stored in OUT/experiment.sqlite as it finishes: rerunning the same command (any --seeds,
+    --only, --workers) plays only the runs not stored yet, and writes the files from all of them. A run
+    killed midway is played again from its start.
 
     A run that fails is reported with its traceback; the runs that finished are still written, and the
     command exits with 1.
@@ -98,12 +136,9 @@ def experiment(
     selected = tuple(dict.fromkeys(spec for spec, spelt in variants.items() if spelt in wanted.values()))
     with user_errors():
         executor = make_executor(backend, workers, address)
-    if out.exists():
-        fail(f"{out} already exists; choose a new --out directory")
-    try:
-        out.mkdir(parents=True)
-    except OSError as error:
-        fail(f"cannot create --out {out}: {error.strerror}")
+    settings: dict[str, object] = {"experiment": name, "opponent": vs, "openings": str(book), "sticky": book.sticky,
+                                   "episodes": episodes, "points": points, "max_steps": max_steps}  # fmt: skip
+    resumed = _open_out(out, settings)
     runs = len(set(selected or specs)) * seeds  # variants with the same spec share a run
     where = f"{workers} processes" if backend == "local" else f"Ray at {address or 'a local cluster'}"
     console.print(f"{name}: {runs} runs of {episodes} episodes against {vs} on {where}", markup=False)
@@ -115,10 +150,20 @@ def experiment(
     def on_failure(run: TrainingOutcome) -> None:
         console.print(f"  [red]failed[/] {run.spec} seed {run.seed} after {run.wall_s:.1f} s", highlight=False)
 
-    with user_errors():
-        experiment = run_experiment(
-            name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected, vs, book
-        )
+    with user_errors(), ResultStore(out / STORE) as store:
+        try:
+            experiment = run_experiment(
+                name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected, vs, book, store
+            )
+        except KeyboardInterrupt:
+            console.print(
+                f"interrupted: finished runs are in {out / STORE}; rerun the same command to resume",
+                soft_wrap=True,
+                markup=False,
+            )
+            raise typer.Exit(INTERRUPTED_EXIT_CODE) from None
+    if resumed or experiment.stored:
+        console.print(f"{experiment.stored} of {runs} runs were read back from {out / STORE}", markup=False)
     if experiment.runs:
         csv_path, png_path = out / f"{name}.csv", out / f"{name}.png"
         title = f"{name}: game reward vs episode against {'the Atari CPU' if is_cpu(vs) else vs}"
@@ -131,9 +176,7 @@ def experiment(
             baseline = BASELINES[name]
             contrasts = paired_contrasts(experiment.runs, baseline)
             contrasts_path, json_path = out / f"{name}-contrasts.csv", out / f"{name}.json"
-            run = {"experiment": name, "opponent": vs, "openings": str(book), "sticky": book.sticky,
-                   "seeds": list(range(seeds)), "episodes": episodes, "points": points,
-                   "max_steps": max_steps}  # fmt: skip
+            run = settings | {"seeds": list(range(seeds))}
             with user_errors():
                 write_contrasts(contrasts, contrasts_path)
                 write_json(json_path, run | contrasts_summary(contrasts, baseline, episodes))
