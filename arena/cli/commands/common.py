@@ -35,6 +35,22 @@ def fail(message: str) -> NoReturn:
 
 
 @contextmanager
+def resumable(finished: str, where: Path) -> Iterator[None]:
+    """Ctrl-C inside the block: one line saying that the ``finished`` work (``"matches"``, ``"runs"``) is
+    kept in ``where`` and that the same command resumes it, then exit with 130."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        console.print(
+            f"interrupted: finished {finished} are in {where}; rerun the same command to resume",
+            soft_wrap=True,
+            highlight=False,
+            markup=False,
+        )
+        raise typer.Exit(INTERRUPTED_EXIT_CODE) from None
+
+
+@contextmanager
 def user_errors() -> Iterator[None]:
     """Turn a :class:`~arena.core.errors.UserError` raised inside the block into :func:`fail`."""
     try:

@@ -18,12 +18,13 @@ from rich.table import Table
 from agents import registry
 from agents.spec import split_specs
 from arena.cli.commands.common import (
-    INTERRUPTED_EXIT_CODE,
+    FAILED_EXIT_CODE,
     STICKY_HELP,
     console,
     error_console,
     fail,
     require_positive,
+    resumable,
     user_errors,
 )
 from arena.core.files import write_bytes, write_json
@@ -50,7 +51,6 @@ from tournaments.reports.figures.curves import learning_curves_figure
 from tournaments.results.store import ResultStore
 
 DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
-FAILED_EXIT_CODE = 1
 STORE, SETTINGS = "experiment.sqlite", "experiment.json"  # in --out: the runs, and what they are runs of
 
 
@@ -150,18 +150,10 @@ def experiment(
     def on_failure(run: TrainingOutcome) -> None:
         console.print(f"  [red]failed[/] {run.spec} seed {run.seed} after {run.wall_s:.1f} s", highlight=False)
 
-    with user_errors(), ResultStore(out / STORE) as store:
-        try:
-            experiment = run_experiment(
-                name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected, vs, book, store
-            )
-        except KeyboardInterrupt:
-            console.print(
-                f"interrupted: finished runs are in {out / STORE}; rerun the same command to resume",
-                soft_wrap=True,
-                markup=False,
-            )
-            raise typer.Exit(INTERRUPTED_EXIT_CODE) from None
+    with user_errors(), ResultStore(out / STORE) as store, resumable("runs", out / STORE):
+        experiment = run_experiment(
+            name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected, vs, book, store
+        )
     if resumed or experiment.stored:
         console.print(f"{experiment.stored} of {runs} runs were read back from {out / STORE}", markup=False)
     if experiment.runs:

@@ -19,7 +19,6 @@ from agents.spec import split_specs
 from arena.cli.commands.common import (
     DEFAULT_RESULTS,
     FAILED_EXIT_CODE,
-    INTERRUPTED_EXIT_CODE,
     OPENINGS_HELP,
     STICKY_HELP,
     check_distinct,
@@ -28,6 +27,7 @@ from arena.cli.commands.common import (
     fail,
     require_positive,
     reserve_stdout,
+    resumable,
     user_errors,
 )
 from arena.cli.commands.results import STATS_HELP, print_report, write_outputs
@@ -208,14 +208,8 @@ def tournament(
         )
         view = LiveView(db, rating_interval)
         try:
-            stored = run_tournament(db, config, executor, new, on_start=view.started, on_match=view.finished)
-        except KeyboardInterrupt:
-            console.print(
-                f"interrupted: finished matches are in {db}; rerun the same command to resume",
-                soft_wrap=True,
-                markup=False,
-            )
-            raise typer.Exit(INTERRUPTED_EXIT_CODE) from None
+            with resumable("matches", db):
+                stored = run_tournament(db, config, executor, new, on_start=view.started, on_match=view.finished)
         finally:
             view.live.stop()
         report = load_report(db, stored.id)
