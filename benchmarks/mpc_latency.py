@@ -1,8 +1,8 @@
 """MPC decision latency over a real game's consecutive decisions (agents/mpc, agents/tasks/pong.py).
 
 Each decision is the whole of MPCPlayer.act in Pong: features, the ball model's intercept, the coasted paddle,
-the QP vector update, the warm-started OSQP solve and the mapping to stay/up/down. Targets: p50 ≤ 100 µs,
-p99 ≤ 500 µs (goal 50 / 200 µs). Wall-clock time is printed, and the thread's CPU time beside it: on a
+the QP vector update, the warm-started OSQP solve and the mapping to stay/up/down. Targets: p50 ≤ 52 µs,
+p99 ≤ 180 µs (goal 40 / 150 µs). Wall-clock time is printed, and the thread's CPU time beside it: on a
 shared machine the wall-clock tail is the scheduler's (preemption by other processes), not the solver's.
 
 Usage: PYTHONPATH=$PWD python benchmarks/mpc_latency.py --points 5 --seed 0

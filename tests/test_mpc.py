@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import osqp
 import pytest
 
+from agents.mpc import paddle_qp
 from agents.mpc.paddle_qp import PaddleQP
 from arena.worlds.pong.actions import DOWN, STAY, UP
 from arena.worlds.pong.ball import BALL_Y_MAX, BALL_Y_MIN, predict_intercept, reflect
@@ -75,6 +77,31 @@ def test_a_failed_solve_is_counted_and_falls_back_to_a_safe_action():
     assert mpc.action(20.0, 60.0, steps=10) == UP  # bang-bang towards the target
     assert mpc.action(40.0, 40.5, steps=10) == STAY
     assert mpc.failures == 3 and mpc.stats()["mpc_failures"] == 3
+
+
+def test_the_compiled_solver_plans_bit_for_bit_as_osqps_python_interface(monkeypatch):
+    """PaddleQP drives OSQP's compiled solver itself (paddle_qp._setup); osqp.OSQP, set up with the same problem
+    and settings and sent the same vectors, is the reference: the same plans to the last bit, solve after
+    warm-started solve (targets far apart and T changing every step, so many iterations and rho updates)."""
+    problem: dict = {}
+    setup = paddle_qp._setup
+
+    def recording_setup(*arrays, **settings):
+        problem.update(arrays=[array.copy() for array in arrays], settings=settings)
+        return setup(*arrays, **settings)
+
+    monkeypatch.setattr(paddle_qp, "_setup", recording_setup)
+    mpc = PaddleQP(horizon=16)
+    reference = osqp.OSQP(algebra="builtin")
+    reference.setup(*problem["arrays"], **problem["settings"])
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        plan = mpc.plan(rng.uniform(0, 80), rng.uniform(0, 80), int(rng.integers(0, 20)))
+        reference.update(q=mpc._q, l=mpc._lower, u=mpc._upper)  # the vectors plan() sent
+        result = reference.solve(raise_error=False)
+        assert result.info.status_val in paddle_qp.SOLVED and plan is not None
+        assert plan.tobytes() == result.x[16:].tobytes()
+    assert mpc.solves == 300 and mpc.failures == 0
 
 
 def test_paddle_gain_identified_from_the_real_emulator_is_close_to_the_documented_one():

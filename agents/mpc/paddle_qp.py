@@ -27,12 +27,40 @@ import time
 
 import numpy as np
 import osqp
+from osqp import ext_builtin
 from scipy import sparse
 
 from arena.worlds.pong.actions import DOWN, STAY, UP
 from arena.worlds.pong.paddle import PADDLE_GAIN, PADDLE_Y_MAX, PADDLE_Y_MIN
 
 SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+
+
+def _setup(
+    cost: sparse.csc_matrix,
+    q: np.ndarray,
+    constraints: sparse.csc_matrix,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    **settings: float,
+) -> ext_builtin.OSQPSolver:
+    """OSQP's compiled solver, set up as ``osqp.OSQP().setup`` sets it up: the default settings, then
+    ``settings`` (OSQP's own names); ``cost`` upper-triangular, both matrices CSC with sorted indices, the
+    vectors float64 and finite.
+
+    Why not keep ``osqp.OSQP``: per step its ``update`` clamps l and u to ±OSQP_INFTY (two new arrays and two
+    module look-ups) and its ``solve`` copies every info field into a namespace and x, y and both
+    infeasibility certificates into new arrays, about 20 µs of Python around a warm-started solve of 10-30
+    µs. The compiled solver's ``update_data_vec`` and ``solve`` are the C calls that wrapper makes, so the
+    iterates, and every plan, are the same (tests/test_mpc.py compares them bit for bit). The builtin
+    algebra is the one the pinned games were played with (``osqp.OSQP`` would pick MKL or CUDA if
+    installed)."""
+    config = ext_builtin.OSQPSettings()
+    ext_builtin.osqp_set_default_settings(config)
+    for name, value in settings.items():
+        setattr(config, name, value)
+    m, n = constraints.shape
+    return ext_builtin.OSQPSolver(ext_builtin.CSC(cost), q, ext_builtin.CSC(constraints), lower, upper, m, n, config)
 
 
 class PaddleQP:
@@ -55,9 +83,7 @@ class PaddleQP:
         self._q = np.zeros(2 * n)
         self._lower = np.r_[np.zeros(n), np.full(n, PADDLE_Y_MIN), -np.ones(n)]
         self._upper = np.r_[np.zeros(n), np.full(n, PADDLE_Y_MAX), np.ones(n)]
-        self._inputs = slice(2 * n, 3 * n)  # rows of the input bounds in l/u
-        self._solver = osqp.OSQP()
-        self._solver.setup(
+        self._solver = _setup(
             cost,
             self._q,
             constraints,
@@ -76,23 +102,22 @@ class PaddleQP:
 
     def plan(self, paddle_y: float, target_y: float, steps: int) -> np.ndarray | None:
         """Solve for the controls u_0..u_{N−1} (None if OSQP did not solve); ``steps`` = T."""
-        n, frozen_from = self.horizon, min(max(steps, 1), self.horizon)
+        n, frozen_from = self.horizon, 2 * self.horizon + min(max(steps, 1), self.horizon)
+        lower, upper, solver = self._lower, self._upper, self._solver
         self._q[:n] = -2.0 * target_y
-        y0 = min(max(paddle_y, PADDLE_Y_MIN), PADDLE_Y_MAX)
-        self._lower[0] = self._upper[0] = y0
-        self._lower[self._inputs] = -1.0
-        self._upper[self._inputs] = 1.0
-        self._lower[2 * n + frozen_from : 3 * n] = 0.0
-        self._upper[2 * n + frozen_from : 3 * n] = 0.0
+        lower[0] = upper[0] = min(max(paddle_y, PADDLE_Y_MIN), PADDLE_Y_MAX)
+        lower[2 * n : frozen_from] = -1.0
+        upper[2 * n : frozen_from] = 1.0
+        lower[frozen_from:] = upper[frozen_from:] = 0.0
         started = time.perf_counter()
-        self._solver.update(q=self._q, l=self._lower, u=self._upper)
-        result = self._solver.solve(raise_error=False)
+        solver.update_data_vec(self._q, lower, upper)
+        solver.solve()
         self.solve_seconds += time.perf_counter() - started
         self.solves += 1
-        if result.info.status_val not in SOLVED:
+        if solver.info.status_val not in SOLVED:
             self.failures += 1
             return None
-        return result.x[n:]
+        return solver.solution.x[n:]
 
     def action(self, paddle_y: float, target_y: float, steps: int) -> int:
         """The discrete action (stay/up/down) of the plan's first control, or the safe fallback."""
