@@ -114,6 +114,66 @@ def test_the_update_computes_torchrl_dqn_loss_bit_for_bit(trained: TrainingRun, 
     assert all(torch.equal(a, b) for a, b in zip(online, target, strict=True)) == loaded
 
 
+@pytest.mark.parametrize("training", [True, False])
+def test_choosing_actions_on_tensors_is_torchrl_exploration_bit_for_bit(trained: TrainingRun, training: bool) -> None:
+    """The batched games' actions (:meth:`DQNPlayer.choose`) are those of the ``explore`` (ε-greedy) or
+    ``actor`` (greedy) modules: the same actions from the same random draws, leaving the same generator
+    state, at every ε."""
+    agent = trained.learner
+    states = agent.buffer[:64]["observation"]
+    was, eps = agent.training, agent.explore[1].eps.clone()
+    agent.training = training
+    try:
+        for epsilon in (1.0, 0.5, 0.05):
+            agent.explore[1].eps.data.fill_(epsilon)
+            torch.manual_seed(7)
+            module = agent.explore if training else agent.actor
+            torchrl = module(TensorDict({"observation": states}, batch_size=[len(states)]))["action"]
+            after_torchrl = torch.random.get_rng_state()
+            torch.manual_seed(7)
+            assert torch.equal(agent.choose(states), torchrl)
+            assert torch.equal(torch.random.get_rng_state(), after_torchrl)
+    finally:
+        agent.training = was
+        agent.explore[1].eps.data.copy_(eps)
+
+
+@pytest.mark.parametrize("frames", [1, 7])
+def test_annealing_epsilon_is_torchrl_egreedy_step_bit_for_bit(frames: int) -> None:
+    """ε after every call, through the anneal and past its end, is what ``EGreedyModule.step`` makes it."""
+    ours = registry.create("dqn(pretrained=false,eps_steps=50)")
+    theirs = registry.create("dqn(pretrained=false,eps_steps=50)").explore[1]
+    for _ in range(70 // frames + 2):
+        ours.anneal(frames)
+        theirs.step(frames)
+        assert torch.equal(ours.explore[1].eps, theirs.eps)
+    assert ours.epsilon == pytest.approx(0.02)
+
+
+def test_the_soft_update_is_torchrl_soft_update_bit_for_bit() -> None:
+    """The update's target step (:class:`~agents.dqn.loss.TensorSoftUpdate`) is SoftUpdate's step: the same
+    target parameters to the last bit, step after step, with the online network moving between steps; and
+    they are the parameters the update's loss computes its targets with."""
+    torch.manual_seed(0)
+    agent = registry.create(SMALL_SPEC.replace("dqn(", "dqn(pretrained=false,"))
+    targets = list(agent.loss.target_value_network_params.values(True, True))
+    for _ in range(5):
+        with torch.no_grad():
+            for parameter in agent.actor.parameters():
+                parameter.add_(torch.randn_like(parameter) * 0.1)
+        before = [target.clone() for target in targets]
+        agent.target_updater.step()
+        torchrl = [target.clone() for target in targets]
+        with torch.no_grad():
+            for target, value in zip(targets, before, strict=True):
+                target.copy_(value)
+        agent.soft_update.step()
+        assert all(torch.equal(a, b) for a, b in zip(torchrl, targets, strict=True))
+        assert not any(torch.equal(a, b) for a, b in zip(before, targets, strict=True))
+    used = agent.tensor_loss.target.state_dict().values()
+    assert all(torch.equal(a, b) for a, b in zip(targets, used, strict=True))
+
+
 @pytest.mark.parametrize(
     ("spec", "message"),
     [

@@ -55,10 +55,7 @@ class DQNGames:
         if new:
             self._push([envs[i] for i in new], [observations[i] for i in new])
         assert self._stacks is not None
-        states = self._stacks[torch.as_tensor(envs)]
-        with torch.no_grad():
-            batch = TensorDict({"observation": states}, batch_size=[len(envs)], device=player.device)
-            return (player.explore if player.training else player.actor)(batch)["action"].tolist()
+        return player.choose(self._stacks[torch.as_tensor(envs)]).tolist()
 
     def learn(self, envs: Sequence[int], transitions: Sequence[Transition]) -> None:
         """Store the transitions of games ``envs`` (each from the observation the game last acted on) in
@@ -89,7 +86,7 @@ class DQNGames:
         )
         first = player.steps + 1
         player.steps += len(envs)
-        player.explore[1].step(len(envs))
+        player.anneal(len(envs))
         if len(player.buffer) >= settings.batch_size:
             for step in range(max(first, settings.learning_starts), player.steps + 1):
                 if step % settings.train_every == 0:

@@ -14,6 +14,11 @@ are the Q-network's (which the optimiser steps), the target ones are the loss's,
 :class:`~torchrl.objectives.SoftUpdate` moves in place. So the loss module, its target parameters and
 the target updater stay TorchRL's; only the forward's plumbing is skipped. ``tests/test_dqn.py`` checks
 that loss and gradients equal :class:`~torchrl.objectives.DQNLoss`'s.
+
+:class:`TensorSoftUpdate` does the same for the target's soft update: :class:`~torchrl.objectives.SoftUpdate`'s
+``step`` is one ``lerp_`` of the target parameters toward the online ones, but reached through TensorDict
+views of both (built anew each step) that cost about 0.3 ms, as much as the rest of an update's optimiser
+step; the very ``torch._foreach_lerp_`` on the same tensors costs a twentieth of it.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ import copy
 import torch
 from tensordict import TensorDictBase
 from torch import nn
-from torchrl.objectives import DQNLoss
+from torchrl.objectives import DQNLoss, SoftUpdate
 from torchrl.objectives.utils import distance_loss
 from torchrl.objectives.value import TD0Estimator
 from torchrl.objectives.value.functional import td0_return_estimate
@@ -75,3 +80,20 @@ class TensorDQNLoss:
                 terminated=batch["next", "terminated"],
             ).squeeze(-1)
         return distance_loss(chosen, target, self.loss.loss_function).mean()
+
+
+class TensorSoftUpdate:
+    """``updater.step()`` of a :class:`~torchrl.objectives.SoftUpdate` on ``loss``: the loss's target
+    parameters moved in place toward its online ones by ``1 - updater.eps`` (its ``tau``), in one
+    ``torch._foreach_lerp_`` on the tensors themselves, the same numbers bit for bit
+    (``tests/test_dqn.py``). The updater stays the one to initialise the target (``init_``, in place too)."""
+
+    def __init__(self, loss: DQNLoss, updater: SoftUpdate) -> None:
+        online, target = loss.value_network_params, loss.target_value_network_params
+        keys = list(online.keys(True, True))
+        self.online = [online.get(key).data for key in keys]
+        self.target = [target.get(key).data for key in keys]
+        self.weight = 1 - updater.eps  # what SoftUpdate lerps by, computed as it does
+
+    def step(self) -> None:
+        torch._foreach_lerp_(self.target, self.online, self.weight)

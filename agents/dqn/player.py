@@ -9,7 +9,7 @@
   :class:`~torchrl.objectives.DQNLoss` (a delayed target network, optionally double DQN; with double DQN
   its forward runs on plain tensors, :mod:`agents.dqn.loss`: the same numbers, without the TensorDict
   plumbing that was nearly half of an update) and the target follows the online network through
-  :class:`~torchrl.objectives.SoftUpdate`.
+  :class:`~torchrl.objectives.SoftUpdate` (its step, too, on plain tensors: ``TensorSoftUpdate``).
 
 What the network sees is the world's :class:`DQNInput` (Pong: :class:`~agents.tasks.pong.PongInput`,
 features or pixels; the pendulum: :class:`~agents.tasks.pendulum.PendulumInput`, its 4-dim observation
@@ -46,7 +46,7 @@ from agents.base import CheckpointError, Task, TaskPlayer, Transition
 from agents.dqn.batch import DQNGames
 from agents.dqn.checkpoint import describe, read_checkpoint, save_checkpoint
 from agents.dqn.config import DQNConfig
-from agents.dqn.loss import TensorDQNLoss
+from agents.dqn.loss import TensorDQNLoss, TensorSoftUpdate
 from agents.dqn.network import default_device, q_network
 from agents.tasks.pendulum import PendulumInput
 from agents.tasks.pong import PongInput
@@ -91,14 +91,17 @@ class DQNPlayer(TaskPlayer):
         self.settings, self.pretrained = config, pretrained
         self.history = task.stack or config.history
         self.device = default_device()
-        spec = Categorical(task.n_actions, device=self.device)
-        network = q_network(task.mode, task.shape, task.n_actions, config.hidden, self.history)
+        self.action_spec = spec = Categorical(task.n_actions, device=self.device)
+        self.network = network = q_network(task.mode, task.shape, task.n_actions, config.hidden, self.history)
         self.actor = QValueActor(network.to(self.device), in_keys=["observation"], spec=spec)
         exploration = EGreedyModule(spec, config.eps_start, config.eps_end, config.eps_steps, device=self.device)
         self.explore = TensorDictSequential(self.actor, exploration)
+        # what EGreedyModule.step takes off ε each env step, computed as it computes it
+        self._eps_decrement = (exploration.eps_init - exploration.eps_end) / exploration.annealing_num_steps
         self.loss = DQNLoss(self.actor, loss_function="smooth_l1", delay_value=True, double_dqn=config.double_dqn)
         self.loss.make_value_estimator(ValueEstimators.TD0, gamma=config.gamma)
         self.target_updater = SoftUpdate(self.loss, tau=config.target_tau)
+        self.soft_update = TensorSoftUpdate(self.loss, self.target_updater)  # its step, the same numbers
         # the loss's forward without its TensorDict plumbing, the same numbers (agents.dqn.loss); without
         # double DQN the loss's own forward
         self.tensor_loss = TensorDQNLoss(self.loss, network) if config.double_dqn else None
@@ -159,6 +162,19 @@ class DQNPlayer(TaskPlayer):
         :mod:`agents.dqn.batch`)."""
         return DQNGames(self, envs)
 
+    def choose(self, states: torch.Tensor) -> torch.Tensor:
+        """The actions for a batch of network inputs, ε-greedy while training, greedy otherwise: the very
+        numbers and random draws of ``explore`` (the actor, then TorchRL's
+        :class:`~torchrl.modules.EGreedyModule`) or ``actor``, on plain tensors. On a few rows the
+        modules' TensorDict plumbing costs several times the network's forward; the batched games act
+        through this (``tests/test_dqn.py`` checks it against the modules)."""
+        with torch.no_grad():
+            action = torch.argmax(self.network(states), dim=-1)  # QValueModule's categorical action
+            if not self.training:
+                return action
+            explore = torch.rand(action.shape, device=self.device) < self.explore[1].eps
+            return torch.where(explore, self.action_spec.rand(action.shape), action)
+
     def greedy_actions(self, states: torch.Tensor) -> torch.Tensor:
         """Argmax-Q actions for a batch of network inputs."""
         with torch.no_grad():
@@ -195,10 +211,22 @@ class DQNPlayer(TaskPlayer):
             )
         )
         self.steps += 1
-        self.explore[1].step()
+        self.anneal(1)
         warm = self.steps >= self.settings.learning_starts and len(self.buffer) >= self.settings.batch_size
         if warm and self.steps % self.settings.train_every == 0:
             self._update()
+
+    def anneal(self, frames: int) -> None:
+        """ε's linear annealing over ``frames`` env steps: ``EGreedyModule.step(frames)``'s numbers bit for
+        bit (each frame one float32 step down, floored at ``eps_end``), in two in-place tensor ops a frame
+        instead of its five, and none once ε is at the floor, where a step changes nothing."""
+        module = self.explore[1]
+        eps = module.eps.data
+        if eps <= module.eps_end:
+            return
+        for _ in range(frames):
+            eps.sub_(self._eps_decrement)
+            torch.maximum(eps, module.eps_end, out=eps)
 
     def _update(self) -> None:
         batch = self.buffer.sample()
@@ -207,7 +235,7 @@ class DQNPlayer(TaskPlayer):
         loss.backward()
         nn.utils.clip_grad_norm_(self._parameters, 10.0, foreach=True)
         self.optimizer.step()
-        self.target_updater.step()
+        self.soft_update.step()
         self.updates += 1
         self._last_loss = loss.detach()
 
