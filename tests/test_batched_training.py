@@ -1,10 +1,11 @@
 """Batched acting (``arena train --envs N``): a DQN acting in several games at once plays exactly the games it
 would play one at a time, learns at the same update-to-data ratio, and the trainer's curve, store, resume and
-command line work as with one game at a time."""
+command line work as with one game at a time, with the envs in this process or in a worker process."""
 
 from __future__ import annotations
 
 import itertools
+import multiprocessing
 from collections.abc import Iterator
 
 import pytest
@@ -70,8 +71,12 @@ def test_a_batched_greedy_match_plays_the_games_of_the_match(opponent):
     assert [(g.points, g.steps) for g in batched.games] == [(g.points, g.steps) for g in single.games]
 
 
-def test_batched_training_curve_is_one_point_per_game_in_order_with_the_same_update_ratio(tmp_path):
-    config = training_config(SMALL, "cpu", None, 500, seed=2, points_to_win=1, eval_every=200, eval_games=2, envs=4)
+@pytest.mark.parametrize("env_process", [False, True])
+def test_batched_training_curve_is_one_point_per_game_in_order_with_the_same_update_ratio(tmp_path, env_process):
+    """In this process or with the envs in a worker (two halves taking turns): the same bookkeeping."""
+    config = training_config(
+        SMALL, "cpu", None, 500, seed=2, points_to_win=1, eval_every=200, eval_games=2, envs=4, env_process=env_process
+    )
     with ResultStore(tmp_path / "run.db") as store:
         run = train(config, store)
         stored = store.curve(store.trainings()[0])
@@ -89,10 +94,14 @@ def test_batched_training_curve_is_one_point_per_game_in_order_with_the_same_upd
     # one update of batch_size every train_every (4) env steps from learning_starts on, as one game at a time
     assert run.learner.updates == len(range(100, run.steps + 1, 4))
     assert run.best is not None and run.train_s > 0
+    assert multiprocessing.active_children() == []  # the env worker ended with the run
 
 
-def test_a_killed_batched_run_resumes_from_its_last_stored_game(tmp_path):
-    config = training_config(SMALL, "cpu", episodes=6, steps=None, seed=1, points_to_win=1, envs=2)
+@pytest.mark.parametrize("env_process", [False, True])
+def test_a_killed_batched_run_resumes_from_its_last_stored_game(tmp_path, env_process):
+    config = training_config(
+        SMALL, "cpu", episodes=6, steps=None, seed=1, points_to_win=1, envs=2, env_process=env_process
+    )
 
     def kill_after_three(point):
         if point.episode == 3:
@@ -102,6 +111,7 @@ def test_a_killed_batched_run_resumes_from_its_last_stored_game(tmp_path):
         with pytest.raises(KeyboardInterrupt):
             train(config, store, on_point=kill_after_three)
         assert len(store.curve(store.trainings()[0])) == 3
+        assert multiprocessing.active_children() == []  # the env worker ended with the killed run
         run = train(config, store)
     assert [p.episode for p in run.curve] == [1, 2, 3, 4, 5, 6]
     assert run.learner.steps == run.steps  # the stored checkpoint's steps, then the games after the resume
@@ -114,6 +124,17 @@ def test_a_config_without_envs_is_read_back_with_one_and_keeps_its_digest():
     assert "envs" not in config.canonical()
     batched = training_config("dqn", "cpu", episodes=2, steps=None, seed=0, envs=4)
     assert batched.canonical()["envs"] == 4 and TrainingConfig.from_dict(batched.to_dict()) == batched
+
+
+def test_a_config_without_env_process_is_read_back_in_this_process_and_keeps_its_digest():
+    config = training_config("dqn", "cpu", episodes=2, steps=None, seed=0, envs=4)
+    old = {key: value for key, value in config.to_dict().items() if key != "env_process"}  # stored before it
+    assert TrainingConfig.from_dict(old) == config and config.env_process is None
+    assert "env_process" not in config.canonical()
+    worker = training_config("dqn", "cpu", episodes=2, steps=None, seed=0, envs=4, env_process=True)
+    assert worker.canonical()["env_process"] is True and worker.digest() != config.digest()
+    with pytest.raises(TrainingError, match="give --envs above 1"):
+        training_config("dqn", "cpu", episodes=2, steps=None, seed=0, env_process=True)
 
 
 @pytest.mark.parametrize(
@@ -134,8 +155,12 @@ def test_arena_train_dqn_with_envs_runs_end_to_end(tmp_path):
         assert (out / name).is_file(), name
     with ResultStore(out / "results.sqlite", readonly=True) as store:
         (training,) = store.trainings()
-        assert training.config.envs == 4 and len(store.curve(training)) >= 4
+        assert training.config.envs == 4 and training.config.env_process is None and len(store.curve(training)) >= 4
     again = runner.invoke(app, args)
     assert again.exit_code == 0 and "already stored" in again.output
     refused = runner.invoke(app, ["train", "mprl", "--vs", "cpu", "--envs", "2", "--out", str(tmp_path / "mprl")])
     assert refused.exit_code == 2 and "one game at a time" in refused.output
+    worker = runner.invoke(app, [*args[:-1], str(tmp_path / "worker"), "--env-process"])
+    assert worker.exit_code == 0, worker.output
+    with ResultStore(tmp_path / "worker" / "results.sqlite", readonly=True) as store:
+        assert store.trainings()[0].config.env_process is True

@@ -38,15 +38,25 @@ learn): the ``i``-th game started is seeded ``derive_seed(seed, i)``, a game sta
 games started, the env steps played in all games) is not spent, and the games in progress are finished.
 The curve is still one point per game, in the order the games end, at the learner's env steps summed over
 all games; an evaluation is due at the end of the game that crosses the mark or that ends the run, and
-plays its games ``envs`` at a time. A killed batched run resumes from its last stored game as a fresh batch:
-the games that were in progress are lost, and the ``i``-th game started after the resume is seeded
-``derive_seed(seed, stored games + i)``.
+plays its games ``envs`` at a time, in this process. A killed batched run resumes from its last stored
+game as a fresh batch: the games that were in progress are lost, and the ``i``-th game started after the
+resume is seeded ``derive_seed(seed, stored games + i)``.
+
+With ``env_process`` (``arena train --envs N --env-process``) the training games' envs step in a worker
+process, on another core, and the games are split into two halves (consecutive slots) that take turns:
+while one half's envs step, the learner learns from the other half's last step (its replay ``extend`` and
+the updates due) and acts for it. Each half's games are still played one step after the other, each act
+on everything learned from the steps before, at the same update-to-data ratio; but the two halves' acts
+and updates interleave otherwise than in one batch of all games, so the run's numbers are not the
+in-process run's (they are, bit for bit, those of the two halves taking turns in this process).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import closing
 from dataclasses import dataclass, replace
+from functools import partial
 from typing import Any
 
 from agents import registry
@@ -57,6 +67,7 @@ from arena.core.seeds import derive_seed, seed_torch
 from arena.core.sides import Side, other_side
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
 from tournaments.play.batch import BatchActing, EndedGame, pairing_batch, play_batch_match, play_games
+from tournaments.play.env_batch import EnvBatch, LocalEnvs, WorkerEnvs
 from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
 from tournaments.play.game import StepCallback, play_game
 from tournaments.play.match import NO_OPENINGS, GameResult, play_match
@@ -70,6 +81,7 @@ SELF = "self"  # in a pool, a frozen snapshot of the learner; also its checkpoin
 SNAPSHOT_GAMES = 20  # the learner's snapshot (``self``) is retaken before every this many-th game
 LEARNER, OPPONENT = "right", "left"  # the checkpoint keys of the learner and of a single learning opponent
 SIDES_CHOICES = ("right", "both")  # where the learner plays: the right paddle, or both in turn
+ENV_PROCESS_GROUPS = 2  # with the envs in a worker process, the games' groups taking turns: one steps, one learns
 PointCallback = Callable[[CurvePoint], None]
 
 
@@ -109,11 +121,13 @@ def training_config(
     sides: str = "right",
     openings: str = PAPER,
     sticky: float = 0.0,
+    env_process: bool = False,
 ) -> TrainingConfig:
     """A checked config, its players in canonical spelling (:func:`agents.registry.canonical`: two
     spellings of one run are one run): the learner learns, every player builds, one budget is given and
     every count is positive, and with ``envs`` > 1 the learner acts on a batch against one opponent that does not learn
-    (one per game), from the power-on position; nothing has run yet."""
+    (one per game), from the power-on position; ``env_process`` (envs in a worker) needs ``envs`` > 1;
+    nothing has run yet."""
     if is_cpu(learner):
         raise TrainingError("the Atari CPU does not learn; give a learning player as AGENT")
     entry = registry.entry(parse_spec(learner).name)
@@ -124,6 +138,8 @@ def training_config(
     for name, value in (("episodes", episodes), ("steps", steps), ("eval-games", eval_games), ("envs", envs)):
         if value is not None and value < 1:
             raise TrainingError(f"--{name} must be at least 1, got {value}")
+    if env_process and envs == 1:
+        raise TrainingError("--env-process steps the envs of several games at once; give --envs above 1")
     if eval_every < 0:
         raise TrainingError(f"--eval-every must be 0 (no evaluation) or more, got {eval_every}")
     if sides not in SIDES_CHOICES:
@@ -147,6 +163,7 @@ def training_config(
         None if sides == "right" else sides,
         None if book.kind == PAPER else str(book),
         book.sticky or None,
+        env_process or None,
     )  # fmt: skip
 
 
@@ -406,7 +423,7 @@ def train(
 
     book = openings_of(config)
     openings_from = derive_seed(config.seed, "openings")
-    envs: dict[bool | int, Any] = {}  # by whether the opponent is the CPU; a batch by slot
+    envs: dict[bool, Any] = {}  # by whether the opponent is the CPU
     pixels = reads_pixels([players.learner, *players.opponents.values()])  # every opponent shares an env
 
     def env_for(opponent: str) -> Any:
@@ -428,10 +445,7 @@ def train(
                 game = GameResult.of(played, opening)
                 finish(game, step + game.steps, not _budget_left(config, episode + 1, step + game.steps), fixture)
         else:
-            batch = [make_pong_env(config.learner, config.opponent, config.points_to_win, config.max_steps,
-                                   pixels=pixels) for _ in range(config.envs)]  # fmt: skip
-            envs.update(enumerate(batch))
-            _train_batched(config, players.learner, batch, episode, step, finish, on_step)
+            _train_batched(config, players.learner, pixels, episode, step, finish, on_step)
     finally:
         for env in envs.values():
             env.close()
@@ -455,15 +469,16 @@ def _best_reward(evaluations: list[CurvePoint]) -> float | None:
 def _train_batched(
     config: TrainingConfig,
     learner: Agent,
-    envs: list[Any],
+    pixels: bool,
     episode: int,
     step: int,
     finish: Callable[[GameResult, int, bool, Fixture], None],
     on_step: StepCallback | None,
 ) -> None:
-    """The games from ``episode`` finished games and ``step`` env steps on, ``config.envs`` at a time: a
-    game starts while the budget, counted over the games started and the steps played, is not spent, and
-    the ``i``-th game started is seeded with ``derive_seed(seed, episode + i)``."""
+    """The games from ``episode`` finished games and ``step`` env steps on, ``config.envs`` at a time, in
+    their own envs (in a worker process with ``env_process``, :data:`ENV_PROCESS_GROUPS` groups taking
+    turns): a game starts while the budget, counted over the games started and the steps played, is not
+    spent, and the ``i``-th game started is seeded with ``derive_seed(seed, episode + i)``."""
 
     def next_seed(started: int, steps: int) -> int | None:
         begun = episode + started
@@ -473,4 +488,12 @@ def _train_batched(
         fixture = Fixture(episode + ended.index, config.opponent, "right")
         finish(GameResult.of(ended.game), step + ended.steps, ended.last, fixture)
 
-    play_games(envs, pairing_batch(learner, config.opponent, config.envs), next_seed, on_game, on_step)
+    make_env = partial(
+        make_pong_env, config.learner, config.opponent, config.points_to_win, config.max_steps, pixels=pixels
+    )
+    envs: EnvBatch = (
+        WorkerEnvs(make_env, config.envs) if config.env_process else LocalEnvs([make_env() for _ in range(config.envs)])
+    )
+    players = pairing_batch(learner, config.opponent, config.envs)
+    with closing(envs):
+        play_games(envs, players, next_seed, on_game, on_step, ENV_PROCESS_GROUPS if config.env_process else 1)

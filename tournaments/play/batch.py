@@ -8,15 +8,19 @@ would show it: game slot ``k`` has its own env, and a game starts there with ``e
 each side reset with the seed :func:`~tournaments.play.game.agent_seeds` gives; it ends at its own
 termination or truncation, and the slot then starts the next game, if any. A player without a batch of its
 own plays through :class:`OnePerGame`, one instance per slot (a scripted opponent keeps per-game state).
+The envs are an :class:`~tournaments.play.env_batch.EnvBatch`: in this process, or in a worker process
+that steps one group of the games while the players learn from and act for another (:func:`play_games`).
 
-A game's ``wall_s`` is its share of the loop's time (each batch step's time split evenly among the games in
-it), so the shares of all games add up to the loop's time.
+A game's ``wall_s`` is its share of the loop's time (each batch step's time, from acting to learning from
+its results, split evenly among the games in it), so the shares of all games add up to the loop's time.
 """
 
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable, Mapping, Sequence
+from contextlib import closing
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -24,6 +28,7 @@ from agents import registry
 from agents.base import Agent, Transition
 from arena.core.seeds import derive_seed
 from arena.core.sides import Side
+from tournaments.play.env_batch import EnvBatch, LocalEnvs, Step
 from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
 from tournaments.play.game import PlayedGame, StepCallback, agent_seeds
 from tournaments.play.match import GameResult, MatchResult
@@ -124,7 +129,17 @@ class _Game:
     stats: dict[Side, dict[str, float]] = field(default_factory=dict)
 
 
-def _transition(side: Side, game: _Game, action: int, step: tuple) -> Transition:
+@dataclass(frozen=True)
+class _Sent:
+    """A group's env step in flight: its games' slots, each side's actions in them, and the time acting took."""
+
+    group: int
+    slots: list[int]
+    actions: dict[Side, list[int]]
+    act_s: float
+
+
+def _transition(side: Side, game: _Game, action: int, step: Step) -> Transition:
     """``side``'s transition in ``game`` from the parallel env's return of its step."""
     observations, rewards, terminations, truncations, _ = step
     return Transition(
@@ -133,18 +148,31 @@ def _transition(side: Side, game: _Game, action: int, step: tuple) -> Transition
 
 
 def play_games(
-    envs: Sequence[Any],
+    envs: EnvBatch,
     players: Mapping[Side, GameBatch],
     next_seed: NextSeed,
     on_game: GameCallback,
     on_step: StepCallback | None = None,
+    groups: int = 1,
 ) -> int:
-    """Play games in all ``envs`` at once until ``next_seed`` starts no more and every game has ended; the
-    env steps played. Each slot starts a game, and the next as soon as that one ends, before ``on_game`` has
-    it (games ending in the same step come in slot order), so that ``on_game`` knows which is the last;
-    ``next_seed`` is asked for each start. ``on_step`` gets every step's info of the right-hand side."""
+    """Play games in all slots of ``envs`` at once until ``next_seed`` starts no more and every game has
+    ended; the env steps played. Each slot starts a game, and the next as soon as that one ends, before
+    ``on_game`` has it (games ending in the same step come in slot order), so that ``on_game`` knows which
+    is the last; ``next_seed`` is asked for each start. ``on_step`` gets every step's info of the
+    right-hand side.
+
+    The slots are split into ``groups`` groups, consecutive slots each, that take turns; each turn, the
+    players learn from a group's step, its ended games are replaced, and the players act for its games,
+    whose step is sent. With one group every step is one batch of all games; with two and envs in a worker
+    (:class:`~tournaments.play.env_batch.WorkerEnvs`), one group's envs step while the players learn from
+    and act for the other's, and each group's games are still played one step after the other, acting on
+    what the players learned from every step taken before."""
+    if groups < 1:
+        raise ValueError(f"groups must be at least 1, got {groups}")
     games: dict[int, _Game] = {}
     total = begun = 0
+    members = [range(group * len(envs) // groups, (group + 1) * len(envs) // groups) for group in range(groups)]
+    in_flight: deque[_Sent] = deque()
 
     def start(slot: int) -> None:
         nonlocal begun
@@ -152,28 +180,40 @@ def play_games(
         seed = next_seed(begun, total)
         if seed is None:
             return
-        observations, infos = envs[slot].reset(seed=seed)
+        observations, infos = envs.reset(slot, seed)
         for side, agent_seed in agent_seeds(seed, players).items():
             players[side].reset(slot, agent_seed)
         games[slot] = _Game(begun, observations, infos, dict.fromkeys(players, 0.0), time.perf_counter() - started)
         begun += 1
 
-    for slot in range(len(envs)):
-        start(slot)
-    while games:
+    def send(group: int) -> None:
+        """The players act for the group's games in progress, and their env step is sent (none: nothing)."""
         started = time.perf_counter()
-        slots = list(games)
+        slots = [slot for slot in members[group] if slot in games]
+        if not slots:
+            return
         actions = {
             side: player.act(slots, [games[slot].observations[side] for slot in slots])
             for side, player in players.items()
         }
-        stepped = [envs[slot].step({side: actions[side][k] for side in players}) for k, slot in enumerate(slots)]
+        envs.step_async(slots, [{side: actions[side][k] for side in players} for k in range(len(slots))])
+        in_flight.append(_Sent(group, slots, actions, time.perf_counter() - started))
+
+    for slot in range(len(envs)):
+        start(slot)
+    for group in range(groups):
+        send(group)
+    while in_flight:
+        sent = in_flight.popleft()
+        started = time.perf_counter()
+        stepped = envs.step_wait()
+        slots = sent.slots
         total += len(slots)
         for side, player in players.items():
             if player.training:
-                moves = zip(slots, actions[side], stepped, strict=True)
+                moves = zip(slots, sent.actions[side], stepped, strict=True)
                 player.learn(slots, [_transition(side, games[slot], action, step) for slot, action, step in moves])
-        share = (time.perf_counter() - started) / len(slots)
+        share = (sent.act_s + time.perf_counter() - started) / len(slots)
         ended = []
         for slot, (observations, rewards, terminations, truncations, infos) in zip(slots, stepped, strict=True):
             game = games[slot]
@@ -194,6 +234,7 @@ def play_games(
                 game.steps, game.returns, {side: game.infos[side] for side in players}, game.stats, game.wall_s
             )
             on_game(EndedGame(game.index, played, total, last=not games))
+        send(sent.group)
     return total
 
 
@@ -213,15 +254,14 @@ def play_batch_match(
     players = pairing_batch(agent, left, min(envs, games))
     opponents = players["left"].agents if isinstance(players.get("left"), OnePerGame) else []
     pixels = reads_pixels([agent, *opponents])
-    pongs = [make_pong_env(right, left, points_to_win, max_steps, pixels=pixels) for _ in range(min(envs, games))]
+    pongs = LocalEnvs(
+        [make_pong_env(right, left, points_to_win, max_steps, pixels=pixels) for _ in range(min(envs, games))]
+    )
     results: dict[int, GameResult] = {}
 
     def on_game(ended: EndedGame) -> None:
         results[ended.index] = GameResult.of(ended.game)
 
-    try:
+    with closing(pongs):
         play_games(pongs, players, lambda index, _: derive_seed(seed, index) if index < games else None, on_game)
-    finally:
-        for env in pongs:
-            env.close()
     return MatchResult(right, left, seed, [results[index] for index in sorted(results)])

@@ -81,7 +81,11 @@ class TrainingConfig(_Config):
     learner plays: None, the right paddle; ``"both"``, the right and the left paddle in turn against every
     opponent but the Atari CPU. ``openings`` and ``sticky`` say where games start
     (:mod:`tournaments.play.openings`); None is the paper's protocol (the power-on position, no sticky
-    actions), as every run stored before they existed was played."""
+    actions), as every run stored before they existed was played. ``env_process`` (with ``envs`` > 1):
+    True, the envs step in a worker process while the learner learns, the games in two halves taking
+    turns, which orders its updates and acts otherwise than one batch of all games does (other numbers
+    for the same seed); None, all in this process in one batch, as every run stored before it was
+    played."""
 
     learner: str
     opponent: str
@@ -96,6 +100,7 @@ class TrainingConfig(_Config):
     sides: str | None = None
     openings: str | None = None
     sticky: float | None = None
+    env_process: bool | None = None
 
     @property
     def pool(self) -> tuple[str, ...]:

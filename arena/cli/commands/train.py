@@ -70,6 +70,15 @@ def train_command(
     envs: Annotated[
         int, typer.Option(help="Games played at once, the learner acting in all in one call (dqn); 1: one by one.")
     ] = 1,
+    env_process: Annotated[
+        bool,
+        typer.Option(
+            "--env-process/--no-env-process",
+            help="With --envs above 1: step the envs in a worker process on a second core (a free one: on a busy "
+            "machine it is slower) while the learner learns, the games in two halves taking turns; its numbers "
+            "differ from one batch's for the same seed, and the config says which it was.",
+        ),
+    ] = False,
     save_every: Annotated[
         int,
         typer.Option(help="Also write the checkpoint and the curve to OUT every this many episodes; 0: at the end."),
@@ -110,8 +119,9 @@ def train_command(
                 episodes, steps = defaults.get("episodes"), defaults.get("steps")
             every = defaults.get("eval_every", 0) if eval_every is None else eval_every
             config = training_config(
-                agent, vs, episodes, steps, seed, points, max_steps, every, eval_games, envs, sides, openings, sticky
-            )
+                agent, vs, episodes, steps, seed, points, max_steps, every, eval_games, envs, sides, openings, sticky,
+                env_process,
+            )  # fmt: skip
         _set_torch_threads(threads)
         store_path = _training_folder(out, config)
         with ResultStore(store_path) as store, ExitStack() as logs:

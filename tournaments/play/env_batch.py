@@ -1,0 +1,210 @@
+"""The envs of a batch of games (:func:`~tournaments.play.batch.play_games`), slot by slot: in this process
+(:class:`LocalEnvs`), or in a worker process (:class:`WorkerEnvs`), where they step on another core while
+this process acts and learns.
+
+A step is sent (:meth:`EnvBatch.step_async`) apart from taking its results (:meth:`EnvBatch.step_wait`), the
+oldest first, so that the games can be split into groups that take turns: while one group's envs step in
+the worker, the learner learns from another group's last step and acts for it. A reset answers at once
+(the game's first observation is needed to act on). What every game sees does not depend on where its
+env runs: the worker builds each env with the same factory, an env is deterministic in its seed and its
+actions, and the observations, rewards and infos come back as they left the env (pickled and unpickled).
+"""
+
+from __future__ import annotations
+
+import signal
+import traceback
+from collections import deque
+from collections.abc import Callable, Sequence
+from contextlib import suppress
+from multiprocessing import get_context
+from multiprocessing.connection import Connection, wait
+from typing import Any, Protocol
+
+from arena.core.sides import Side
+
+Actions = dict[Side, int]  # one env step's actions, by side
+Reset = tuple[dict[Side, Any], dict[Side, dict[str, Any]]]  # a parallel env's reset: observations, infos
+# a parallel env's step: observations, rewards, terminations, truncations, infos
+Step = tuple[dict[Side, Any], dict[Side, float], dict[Side, bool], dict[Side, bool], dict[Side, dict[str, Any]]]
+REPLY_TIMEOUT_S = 60.0  # an env step takes milliseconds; a worker silent this long is stuck, not busy
+START_TIMEOUT_S = 300.0  # a fresh interpreter importing the main module and the envs' code, on a busy machine
+CLOSE_TIMEOUT_S = 5.0  # how long a worker told to close may take to finish its step and exit
+
+
+class EnvBatch(Protocol):
+    """The envs of game slots ``0..len-1``."""
+
+    def __len__(self) -> int: ...
+
+    def reset(self, slot: int, seed: int) -> Reset:
+        """Start a new game in ``slot``: the env's ``reset(seed=seed)``."""
+        ...
+
+    def step_async(self, slots: Sequence[int], actions: Sequence[Actions]) -> None:
+        """Send one step to each env of ``slots``, with its actions."""
+        ...
+
+    def step_wait(self) -> list[Step]:
+        """The results of the oldest step sent and not yet taken, in the order of its slots."""
+        ...
+
+    def close(self) -> None: ...
+
+
+class LocalEnvs:
+    """Envs in this process: a step sent is stepped when its results are asked for."""
+
+    def __init__(self, envs: Sequence[Any]) -> None:
+        self.envs = list(envs)
+        self._sent: deque[tuple[Sequence[int], Sequence[Actions]]] = deque()
+
+    def __len__(self) -> int:
+        return len(self.envs)
+
+    def reset(self, slot: int, seed: int) -> Reset:
+        return self.envs[slot].reset(seed=seed)
+
+    def step_async(self, slots: Sequence[int], actions: Sequence[Actions]) -> None:
+        self._sent.append((slots, actions))
+
+    def step_wait(self) -> list[Step]:
+        slots, actions = self._sent.popleft()
+        return [self.envs[slot].step(action) for slot, action in zip(slots, actions, strict=True)]
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+class EnvWorkerError(RuntimeError):
+    """The env worker process failed: an env raised (its traceback is in the message), it died, or it
+    stopped answering."""
+
+
+class WorkerEnvs:
+    """``count`` envs built by ``make_env`` (picklable: a module-level function or a ``partial`` of one) in
+    a worker process of their own, answering requests in the order sent; the constructor returns once
+    they are built. A worker that raises, dies, or is silent for ``timeout_s`` (:data:`START_TIMEOUT_S`
+    while it starts) raises :class:`EnvWorkerError` here instead of hanging the game loop; the
+    worker ends when :meth:`close` tells it to (or kills it, if it failed or does not end), and on its own
+    when this process is gone. The worker is spawned (a fresh interpreter: no torch threads or state of
+    this process reach it) and ignores Ctrl-C, which is this process's to handle; as any spawned process, it
+    imports the main module first, so a script that starts one must keep its own work under
+    ``if __name__ == "__main__":``."""
+
+    def __init__(self, make_env: Callable[[], Any], count: int, timeout_s: float = REPLY_TIMEOUT_S) -> None:
+        context = get_context("spawn")
+        self._connection, worker_end = context.Pipe()
+        self._process = context.Process(target=_serve, args=(worker_end, make_env, count), name="env-worker")
+        self._process.start()
+        worker_end.close()  # the worker holds the only other end: its death reads as the pipe's end here
+        self._count, self.timeout_s = count, timeout_s
+        self._unanswered = 0  # steps sent whose results have not been read off the pipe
+        self._answered: deque[list[Step]] = deque()  # results read off it (before a reset's), not yet taken
+        self._failed = False
+        try:
+            self._receive(START_TIMEOUT_S)  # the envs are built
+        except BaseException:
+            self.close()
+            raise
+
+    @property
+    def pid(self) -> int | None:
+        """The worker's process id."""
+        return self._process.pid
+
+    def __len__(self) -> int:
+        return self._count
+
+    def reset(self, slot: int, seed: int) -> Reset:
+        self._send(("reset", slot, seed))
+        while self._unanswered:  # the steps sent before it are answered first
+            self._answered.append(self._receive(self.timeout_s))
+            self._unanswered -= 1
+        return self._receive(self.timeout_s)
+
+    def step_async(self, slots: Sequence[int], actions: Sequence[Actions]) -> None:
+        self._send(("step", list(slots), list(actions)))
+        self._unanswered += 1
+
+    def step_wait(self) -> list[Step]:
+        if self._answered:
+            return self._answered.popleft()
+        self._unanswered -= 1
+        return self._receive(self.timeout_s)
+
+    def close(self) -> None:
+        """End the worker: ask it to (it finishes a step in flight first), or kill it if it failed or does
+        not end in :data:`CLOSE_TIMEOUT_S`."""
+        if not self._failed and self._process.is_alive():
+            try:
+                self._connection.send(("close",))
+                self._process.join(CLOSE_TIMEOUT_S)
+            except OSError:  # it is ending already
+                pass
+        if self._process.is_alive():
+            self._process.kill()
+        self._process.join()
+        self._connection.close()
+
+    def _send(self, request: tuple[Any, ...]) -> None:
+        try:
+            self._connection.send(request)
+        except OSError as error:
+            self._fail()
+            raise EnvWorkerError(f"the env worker is gone (exit code {self._process.exitcode})") from error
+
+    def _receive(self, timeout_s: float) -> Any:
+        """The next reply: its payload, or :class:`EnvWorkerError` for an env's exception (with the
+        worker's traceback), a dead worker and one silent for ``timeout_s``."""
+        ready = wait([self._connection, self._process.sentinel], timeout_s)
+        if self._connection not in ready:  # a reply left before a death is still read
+            self._fail()
+            if not ready:
+                raise EnvWorkerError(f"the env worker sent nothing for {timeout_s:g} s")
+            raise EnvWorkerError(f"the env worker died (exit code {self._process.exitcode})")
+        try:
+            status, payload = self._connection.recv()
+        except (EOFError, OSError):  # the pipe's end, or reset by the worker's death
+            self._fail()
+            raise EnvWorkerError(f"the env worker died (exit code {self._process.exitcode})") from None
+        if status == "error":
+            self._fail()
+            raise EnvWorkerError(f"an env raised in the env worker:\n{payload}")
+        return payload
+
+    def _fail(self) -> None:
+        """The worker is no use any more: :meth:`close` kills it rather than asking."""
+        self._failed = True
+        self._process.join(0.1)  # a dying worker's exit code, when it has one by then
+
+
+def _serve(connection: Connection, make_env: Callable[[], Any], count: int) -> None:
+    """The worker: build the envs, then answer each request in turn until told to close, or until the
+    other process is gone (its end of the pipe closed). An exception (building or stepping an env) goes
+    back as its traceback, and ends the worker."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    envs: list[Any] = []
+    try:
+        envs = [make_env() for _ in range(count)]
+        connection.send(("ok", None))
+        while (request := connection.recv())[0] != "close":
+            connection.send(("ok", _answer(envs, request)))
+    except (EOFError, BrokenPipeError, ConnectionResetError):  # the other process is gone
+        pass
+    except Exception:
+        with suppress(OSError):
+            connection.send(("error", traceback.format_exc()))
+    finally:
+        for env in envs:
+            env.close()
+
+
+def _answer(envs: list[Any], request: tuple[Any, ...]) -> Reset | list[Step]:
+    kind, *args = request
+    if kind == "reset":
+        slot, seed = args
+        return envs[slot].reset(seed=seed)
+    slots, actions = args
+    return [envs[slot].step(action) for slot, action in zip(slots, actions, strict=True)]
