@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import itertools
 import multiprocessing
-from collections.abc import Iterator
 
 import pytest
 import torch
@@ -26,12 +25,7 @@ FROZEN = "dqn(eps_start=0,eps_end=0,learning_starts=1000000,batch_size=32,buffer
 SMALL = "dqn(learning_starts=100,batch_size=32,buffer_size=4000,eps_steps=1000)"
 
 
-@pytest.fixture(scope="module", autouse=True)
-def one_torch_thread() -> Iterator[None]:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _transitions(run: TrainingRun) -> tuple[torch.Tensor, torch.Tensor]:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import re
-from collections.abc import Iterator
 
 import pytest
 import torch
@@ -28,13 +27,7 @@ SMALL = dict(learning_starts=100, batch_size=32, buffer_size=2_000, train_every=
 SMALL_SPEC = "dqn(" + ",".join(f"{key}={value}" for key, value in SMALL.items()) + ")"
 
 
-@pytest.fixture(scope="module", autouse=True)
-def one_torch_thread() -> Iterator[None]:
-    """One intra-op thread, as the training command uses: small networks on a shared CPU run fastest."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 @pytest.fixture(scope="module")
