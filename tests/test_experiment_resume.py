@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 
 from arena.cli.app import app
 from tournaments.competitions import experiments
+from tournaments.competitions.experiments import load_results
 from tournaments.results.store import ResultStore
 
 runner = CliRunner()
@@ -79,3 +80,11 @@ def test_an_out_folder_of_another_experiment_or_of_anything_else_is_refused(tmp_
     refused = runner.invoke(app, fig3(tmp_path / "notes", "--seeds", "1"))
     assert refused.exit_code == 2 and "holds no experiment to resume" in refused.output
     assert sorted(path.name for path in (tmp_path / "notes").iterdir()) == ["mine.txt"]
+
+
+def test_an_experiment_csv_reads_back_as_its_runs(tmp_path):
+    out = tmp_path / "exp"
+    assert runner.invoke(app, fig3(out, "--seeds", "2")).exit_code == 0
+    runs = load_results(out / "fig3.csv")  # what benchmarks/experiment_summary.py pairs across CSVs
+    assert sorted((run.variant.spec, run.seed) for run in runs) == [("mprl", 0), ("mprl", 1), ("ql", 0), ("ql", 1)]
+    assert all(len(run.rewards) == 2 and set(run.rewards) <= {-1, 0, 1} for run in runs)  # games to 1 point

@@ -147,7 +147,7 @@ class RunResult:
 
     @property
     def rewards(self) -> list[int]:
-        return [int(row["game_reward"]) for row in self.rows]
+        return [int(float(row["game_reward"])) for row in self.rows]  # a CSV holds them as 19.0
 
 
 def episode_rows(spec: str, seed: int, curve: list[CurvePoint]) -> list[dict[str, object]]:
