@@ -138,11 +138,9 @@ class WorkerEnvs:
         """End the worker: ask it to (it finishes a step in flight first), or kill it if it failed or does
         not end in :data:`CLOSE_TIMEOUT_S`."""
         if not self._failed and self._process.is_alive():
-            try:
+            with suppress(OSError):  # a pipe that is gone: the worker is ending already
                 self._connection.send(("close",))
                 self._process.join(CLOSE_TIMEOUT_S)
-            except OSError:  # it is ending already
-                pass
         if self._process.is_alive():
             self._process.kill()
         self._process.join()
@@ -191,8 +189,8 @@ def _serve(connection: Connection, make_env: Callable[[], Any], count: int) -> N
         connection.send(("ok", None))
         while (request := connection.recv())[0] != "close":
             connection.send(("ok", _answer(envs, request)))
-    except (EOFError, BrokenPipeError, ConnectionResetError):  # the other process is gone
-        pass
+    except (EOFError, BrokenPipeError, ConnectionResetError):  # the other process is gone: nobody to answer
+        return
     except Exception:
         with suppress(OSError):
             connection.send(("error", traceback.format_exc()))
