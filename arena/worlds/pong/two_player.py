@@ -23,6 +23,7 @@ from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
 from arena.worlds.pong.screen import EmulatorScreen
+from arena.worlds.pong.start_state import StartState
 
 ROMS_DIR = os.path.join(os.path.dirname(ale_py.__file__), "roms")
 NOOPS = (PLAIN_ACTIONS[STAY], PLAIN_ACTIONS[STAY])  # both paddles still, in Pong's minimal action set
@@ -70,6 +71,7 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
         self._actions = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()
         self.scoreboard = Scoreboard(points_to_win, max_steps)
+        self._start_state = StartState()
         self._start_screen()
         self.state_space = spaces.Box(0, 255, FRAME_SHAPE, dtype=np.uint8)
 
@@ -105,8 +107,11 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         """A new game; ``options={"opening": ...}`` plays an opening first (:mod:`arena.worlds.pong.opening`)."""
-        self._pong.reset(seed=seed)
-        if seed is not None:  # the seed loaded the ROM
+        sticky = bool(self._rom_sticky or self.repeat_action_probability)
+        self._start_state.reset(
+            seed, sticky, lambda seed: self._pong.reset(seed=seed), self._save_emulator, self._pong.restore_full_state
+        )
+        if seed is not None:  # the ROM the game runs on has the sticky actions of the settings
             self._rom_sticky = self.repeat_action_probability
         self.perception.reset(seed)
         self.scoreboard.reset()

@@ -16,6 +16,7 @@ from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
 from arena.worlds.pong.screen import EmulatorScreen
+from arena.worlds.pong.start_state import StartState
 
 
 class PongVsCPU(EmulatorScreen, EmulatorCopies, gym.Env):
@@ -50,6 +51,7 @@ class PongVsCPU(EmulatorScreen, EmulatorCopies, gym.Env):
         self.action_space = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()
         self.scoreboard = Scoreboard(points_to_win, max_steps)
+        self._start_state = StartState()
         self._start_screen()
 
     def _start_emulator(self, saved: ale_py.ALEState | None = None) -> None:
@@ -76,7 +78,10 @@ class PongVsCPU(EmulatorScreen, EmulatorCopies, gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new game; ``options={"opening": ...}`` plays an opening first (:mod:`arena.worlds.pong.opening`)."""
         super().reset(seed=seed)
-        self._ale_env.reset(seed=seed)
+        sticky = bool(self.repeat_action_probability)
+        self._start_state.reset(
+            seed, sticky, lambda seed: self._ale_env.reset(seed=seed), self._save_emulator, self._ale_env.restore_state
+        )
         opening = opening_frames((options or {}).get("opening"), self.frame_skip)
         for right, _cpu in opening:  # the CPU plays its own paddle
             self.ale.act(self._ale_env._action_set[right])
