@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 
 from agents import registry
 from agents.base import CheckpointError
+from agents.dqn.network import plain_forward
 from agents.dqn.player import DQNPlayer
 from agents.shipped import shipped_checkpoint
 from agents.tasks.pong import FRAME_SIZE, FRAME_STACK
@@ -165,6 +166,39 @@ def test_the_soft_update_is_torchrl_soft_update_bit_for_bit() -> None:
         assert not any(torch.equal(a, b) for a, b in zip(before, targets, strict=True))
     used = agent.tensor_loss.target.state_dict().values()
     assert all(torch.equal(a, b) for a, b in zip(targets, used, strict=True))
+
+
+def test_a_minibatch_is_the_replay_buffers_sample_bit_for_bit(trained: TrainingRun) -> None:
+    """The update's minibatch (the sampler's indices into the storage) is ``buffer.sample()``: the same rows
+    from the same random draws, leaving the same generator state."""
+    agent = trained.learner
+    torch.manual_seed(11)
+    torchrl = agent.buffer.sample()
+    after_torchrl = torch.random.get_rng_state()
+    torch.manual_seed(11)
+    ours = agent._sample()
+    assert torch.equal(torch.random.get_rng_state(), after_torchrl)
+    assert set(ours.keys(True, True)) == set(torchrl.keys(True, True))
+    assert all(torch.equal(ours[key], torchrl[key]) for key in torchrl.keys(True, True))
+    assert len(torch.unique(torchrl["observation"], dim=0)) > 1  # rows of a real buffer, not one row repeated
+
+
+def test_the_plain_forward_is_the_networks_bit_for_bit(trained: TrainingRun) -> None:
+    """The features MLP's plain forward gives the network's outputs and gradients to the last bit; the pixels
+    CNN is called as the module it is."""
+    network = trained.learner.network
+    states = trained.learner.buffer[:64]["observation"]
+    outputs = []
+    for forward in (network, plain_forward(network)):
+        network.zero_grad()
+        values = forward(states)
+        values.square().sum().backward()
+        outputs.append([values.detach(), *(parameter.grad.clone() for parameter in network.parameters())])
+    network.zero_grad()
+    assert plain_forward(network) is not network
+    assert all(torch.equal(a, b) for a, b in zip(*outputs, strict=True))
+    cnn = registry.create("dqn(mode=pixels,pretrained=false)").network
+    assert plain_forward(cnn) is cnn
 
 
 @pytest.mark.parametrize(

@@ -33,6 +33,8 @@ from torchrl.objectives.utils import distance_loss
 from torchrl.objectives.value import TD0Estimator
 from torchrl.objectives.value.functional import td0_return_estimate
 
+from agents.dqn.network import plain_forward
+
 NETWORK = ("module", "0", "module")  # where a QValueActor's network sits in the loss's parameters
 
 
@@ -61,18 +63,19 @@ class TensorDQNLoss:
         pairs = zip(targets.values(True, True), self.target.parameters(), strict=True)
         if any(a.data_ptr() != b.data_ptr() for a, b in pairs):
             raise ValueError("the target network does not share the loss's target parameters")
+        self._online, self._target = plain_forward(network), plain_forward(self.target)
 
     def __call__(self, batch: TensorDictBase) -> torch.Tensor:
         """The loss of a minibatch from the replay buffer, with its graph to the online parameters."""
-        q_values = self.online(batch["observation"])
+        q_values = self._online(batch["observation"])
         action = batch["action"]
         if action.ndim != q_values.ndim:
             action = action.unsqueeze(-1)
         chosen = torch.gather(q_values, -1, index=action).squeeze(-1)
         next_observation = batch["next", "observation"]
         with torch.no_grad():
-            next_action = torch.argmax(self.online(next_observation), dim=-1).unsqueeze(-1)
-            next_value = torch.gather(self.target(next_observation), -1, index=next_action)
+            next_action = torch.argmax(self._online(next_observation), dim=-1).unsqueeze(-1)
+            next_value = torch.gather(self._target(next_observation), -1, index=next_action)
             target = td0_return_estimate(
                 gamma=self.loss.value_estimator.gamma,
                 next_state_value=next_value,

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import torch
 from torch import nn
+from torch.nn import functional
 from torchrl.modules import MLP, ConvNet
 
 
@@ -35,3 +38,30 @@ class _Scale(nn.Module):
 
     def forward(self, frames: torch.Tensor) -> torch.Tensor:
         return frames.float() * self.factor
+
+
+def plain_forward(network: nn.Module) -> Callable[[torch.Tensor], torch.Tensor]:
+    """``network``'s forward as the very tensor ops its modules run, without ``nn.Module``'s call machinery:
+    for the features MLP (flatten, then linear layers with ReLUs between them) that machinery costs more
+    than the numbers at DQN's sizes, and an update runs the network three times (``tests/test_dqn.py``
+    checks outputs and gradients bit for bit). Any other network (the pixels CNN) is called as it is. The
+    ops read the network's parameter tensors, which optimiser steps, soft updates and checkpoint loads
+    change in place."""
+    flatten, mlp = network if isinstance(network, nn.Sequential) and len(network) == 2 else (None, None)
+    kinds = [type(layer) for layer in mlp] if isinstance(mlp, MLP) else []
+    plain = (
+        isinstance(flatten, nn.Flatten) and (flatten.start_dim, flatten.end_dim) == (-2, -1)
+        and kinds == [nn.Linear, nn.ReLU] * (len(kinds) // 2) + [nn.Linear]
+    )  # fmt: skip
+    if not plain:
+        return network
+    layers = [(layer.weight, layer.bias) for layer in mlp if isinstance(layer, nn.Linear)]
+    *hidden, (last_weight, last_bias) = layers
+
+    def forward(inputs: torch.Tensor) -> torch.Tensor:
+        values = inputs.flatten(-2)
+        for weight, bias in hidden:
+            values = torch.relu(functional.linear(values, weight, bias))
+        return functional.linear(values, last_weight, last_bias)
+
+    return forward

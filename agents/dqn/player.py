@@ -35,7 +35,7 @@ from typing import Any, ClassVar, Protocol
 
 import numpy as np
 import torch
-from tensordict import TensorDict
+from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictSequential
 from torch import nn
 from torchrl.data import Categorical, LazyTensorStorage, TensorDictReplayBuffer
@@ -47,7 +47,7 @@ from agents.dqn.batch import DQNGames
 from agents.dqn.checkpoint import describe, read_checkpoint, save_checkpoint
 from agents.dqn.config import DQNConfig
 from agents.dqn.loss import TensorDQNLoss, TensorSoftUpdate
-from agents.dqn.network import default_device, q_network
+from agents.dqn.network import default_device, plain_forward, q_network
 from agents.tasks.pendulum import PendulumInput
 from agents.tasks.pong import PongInput
 
@@ -94,6 +94,7 @@ class DQNPlayer(TaskPlayer):
         self.action_spec = spec = Categorical(task.n_actions, device=self.device)
         self.network = network = q_network(task.mode, task.shape, task.n_actions, config.hidden, self.history)
         self.actor = QValueActor(network.to(self.device), in_keys=["observation"], spec=spec)
+        self._forward = plain_forward(network)  # the network's numbers without its modules' call machinery
         exploration = EGreedyModule(spec, config.eps_start, config.eps_end, config.eps_steps, device=self.device)
         self.explore = TensorDictSequential(self.actor, exploration)
         # what EGreedyModule.step takes off ε each env step, computed as it computes it
@@ -169,7 +170,7 @@ class DQNPlayer(TaskPlayer):
         modules' TensorDict plumbing costs several times the network's forward; the batched games act
         through this (``tests/test_dqn.py`` checks it against the modules)."""
         with torch.no_grad():
-            action = torch.argmax(self.network(states), dim=-1)  # QValueModule's categorical action
+            action = torch.argmax(self._forward(states), dim=-1)  # QValueModule's categorical action
             if not self.training:
                 return action
             explore = torch.rand(action.shape, device=self.device) < self.explore[1].eps
@@ -228,8 +229,15 @@ class DQNPlayer(TaskPlayer):
             eps.sub_(self._eps_decrement)
             torch.maximum(eps, module.eps_end, out=eps)
 
+    def _sample(self) -> TensorDictBase:
+        """A minibatch: the rows of the buffer's storage at its sampler's indices, which is what
+        ``buffer.sample()`` returns without its locks and bookkeeping (the same random draws and rows,
+        ``tests/test_dqn.py``; half of its time)."""
+        index, _ = self.buffer.sampler.sample(self.buffer.storage, self.settings.batch_size)
+        return self.buffer.storage.get(index)
+
     def _update(self) -> None:
-        batch = self.buffer.sample()
+        batch = self._sample()
         loss = self.loss(batch)["loss"] if self.tensor_loss is None else self.tensor_loss(batch)
         self.optimizer.zero_grad()
         loss.backward()
