@@ -25,6 +25,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/throughput.py
+	$(PY) benchmarks/reset_time.py
 	$(PY) benchmarks/perception_accuracy.py
 	$(PY) benchmarks/mpc_latency.py
 	$(PY) benchmarks/pendulum_speed.py

@@ -21,7 +21,7 @@ core to itself: where another process keeps it busy, every hand-over between the
 time slice and the variant runs slower than the batch in this process (its CPU rate still tells what the
 steps cost).
 
-    .venv/bin/python benchmarks/dqn_throughput.py [--steps 12000] [--envs 4 8] [--repeats 2]
+    .venv/bin/python benchmarks/dqn_throughput.py [--steps 12000] [--envs 8 16] [--repeats 2]
 """
 
 from __future__ import annotations
@@ -91,7 +91,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=12_000, help="env steps per run (games finish past it)")
     parser.add_argument("--warmup", type=int, default=1_000, help="env steps before the first update")
-    parser.add_argument("--envs", type=int, nargs="+", default=[4, 8], help="batched variants: games at once")
+    parser.add_argument("--envs", type=int, nargs="+", default=[8, 16], help="batched variants: games at once")
     parser.add_argument("--repeats", type=int, default=2, help="interleaved rounds")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
