@@ -54,7 +54,7 @@ class TensorDQNLoss:
         online = loss.value_network_params[NETWORK]
         if any(a is not b for a, b in zip(online.values(True, True), network.parameters(), strict=True)):
             raise ValueError("network's parameters are not the loss's online parameters")
-        self.loss, self.online = loss, network
+        self.loss = loss
         # The target network: the network's structure on the memory of the loss's target tensors (no copy),
         # so every SoftUpdate step and target init_ (both in place) is what it computes with.
         self.target = copy.deepcopy(network).requires_grad_(False)
@@ -63,6 +63,7 @@ class TensorDQNLoss:
         pairs = zip(targets.values(True, True), self.target.parameters(), strict=True)
         if any(a.data_ptr() != b.data_ptr() for a, b in pairs):
             raise ValueError("the target network does not share the loss's target parameters")
+        # both networks' forwards as plain tensor ops on those parameters (agents.dqn.network)
         self._online, self._target = plain_forward(network), plain_forward(self.target)
 
     def __call__(self, batch: TensorDictBase) -> torch.Tensor:
