@@ -27,7 +27,7 @@ from pettingzoo.utils.wrappers import BaseParallelWrapper
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
 from arena.worlds.pong.observation import egocentric_frame
-from arena.worlds.pong.two_player import PongArena
+from arena.worlds.pong.two_player import TIMINGS, PongArena
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -232,21 +232,33 @@ def test_supersuit_vector_env_pipeline_runs_independent_arenas() -> None:
 # -- PettingZoo state() -----------------------------------------------------------------------------------------
 
 
-def test_the_arena_state_is_the_true_unmirrored_frame() -> None:
-    env = PongArena()
+@pytest.mark.parametrize("timing", TIMINGS)
+def test_the_arena_state_is_the_true_unmirrored_frame(timing: str) -> None:
+    """After a step, the frame the step ended on (the right player's); under the fair timing the left player
+    saw the court a frame on, which a step in turns shows: after the first turn the state is that frame."""
+    env = PongArena(timing=timing)
     assert env.state_space == gymnasium.spaces.Box(0, 255, (210, 160, 3), np.uint8)
     env.reset(seed=0)
     for step in range(60):
         observations, *_ = env.step(arena_actions(step))
     state = env.state()
     assert state.shape == (210, 160, 3) and state.dtype == np.uint8 and env.state_space.contains(state)
-    assert np.array_equal(state, env.ale.getScreenRGB())  # the emulator's own frame
     assert np.array_equal(state, observations["right"]["pixels"])
-    assert np.array_equal(egocentric_frame(state, "left"), observations["left"]["pixels"])
     assert not np.array_equal(state, observations["left"]["pixels"])
+    if timing == "simultaneous":
+        assert np.array_equal(state, env.ale.getScreenRGB())  # the emulator's own frame
+        assert np.array_equal(egocentric_frame(state, "left"), observations["left"]["pixels"])
+    else:
+        left = env.first_turn(arena_actions(60)["right"])
+        assert np.array_equal(env.state(), env.ale.getScreenRGB())  # the emulator's own frame, mid-step
+        assert np.array_equal(egocentric_frame(env.state(), "left"), left["pixels"])
+        observations, *_ = env.second_turn(arena_actions(60)["left"])
+        assert np.array_equal(env.state(), env.ale.getScreenRGB())
+        assert np.array_equal(env.state(), observations["right"]["pixels"])
+        state = env.state()
     state[:] = 0  # a copy: the caller's to change
     assert env.state().any()
-    state_test(parallel_to_aec(PongArena()), PongArena(), num_cycles=50)
+    state_test(parallel_to_aec(PongArena(timing=timing)), PongArena(timing=timing), num_cycles=50)
 
 
 class WithoutTextInfos(BaseParallelWrapper):

@@ -152,7 +152,7 @@ def replay(pixels: bool = True) -> dict[str, str]:
     """Replay the game, asserting each observation read equals the reference; the digests of what was read.
     Without ``pixels``, asserting that every pixel read is refused instead (the same reads are tried)."""
     rng = np.random.default_rng(SEED)
-    env = PongArena(pixels=pixels)
+    env = PongArena(pixels=pixels, timing="simultaneous")  # the recorded game's timing
     digests = Digests()
     checked = dict.fromkeys(["late", "now", "features", "state"] if pixels else ["refused", "features", "state"], 0)
     pending: list[tuple[dict, dict[Side, np.ndarray]]] = []  # observations whose pixels are read a step late
@@ -230,7 +230,8 @@ def test_palette_detection_marks_the_red_channels_pixels_and_gives_its_features_
     of the ball's and each paddle's palette indices is one of the red channel's value and back, on the
     whole screen, and the features (velocity noise included) and the full scans are the same."""
     agents = create_agents(right, left, learn=False)
-    env = make_pong_env(right, left, pixels=reads_pixels(agents.values()))
+    # both sides see one frame (the fair timing's left player sees another: tests/test_fair_seats.py)
+    env = make_pong_env(right, left, pixels=reads_pixels(agents.values()), timing="simultaneous")
     inner = getattr(env, "env", env)  # the CPU's env is behind the game loop's single-player adapter
     assert not inner.pixels
     marks = [(BALL_INDICES, BALL_VALUE)] + [(PADDLE_INDICES[side], PADDLE_VALUE[side]) for side in SIDES]

@@ -150,7 +150,7 @@ def marked_up(tmp_path_factory: pytest.TempPathFactory) -> Path:
     os.chdir(folder)
     try:
         result = arena("tournament", "--agents", f"{CLOSING},{RED}", "--games", "1", "--points", "1",
-                       "--workers", "1", "--db", "t.db")  # fmt: skip
+                       "--max-steps", "2000", "--workers", "1", "--db", "t.db")  # fmt: skip
     finally:
         os.chdir(previous)
     assert result.exit_code == 0, result.output

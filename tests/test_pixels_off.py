@@ -25,7 +25,7 @@ from arena.core.errors import UserError
 from arena.core.sides import SIDES
 from arena.worlds.pong.actions import DOWN, STAY, UP
 from arena.worlds.pong.observation import FeaturesOnly, PixelsOffError, observation_space
-from arena.worlds.pong.two_player import PongArena
+from arena.worlds.pong.two_player import TIMINGS, PongArena
 from arena.worlds.pong.vs_cpu import PongVsCPU
 from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.match import play_match
@@ -100,21 +100,27 @@ def test_the_envs_without_pixels_pass_their_api_checkers():
     cpu.close()
 
 
+@pytest.mark.parametrize("timing", TIMINGS)
 @pytest.mark.parametrize("render", [False, True])
-def test_state_render_and_copies_of_an_arena_without_pixels_are_exact(render):
-    env = PongArena(pixels=False, render_mode="rgb_array" if render else None)
+def test_state_render_and_copies_of_an_arena_without_pixels_are_exact(render, timing):
+    """Against an arena with pixels playing the same moves, whose right player's pixels are the true frame
+    (under the fair timing the emulator has drawn the left player's peek since)."""
+    env = PongArena(pixels=False, render_mode="rgb_array" if render else None, timing=timing)
+    seen = PongArena(timing=timing)
     env.reset(seed=2)
+    seen.reset(seed=2)
     for step in range(120):
-        observations, *_ = env.step({"right": UP if step % 9 < 5 else DOWN, "left": DOWN})
+        actions = {"right": UP if step % 9 < 5 else DOWN, "left": DOWN}
+        observations, *_ = env.step(actions)
+        true_frame = seen.step(actions)[0]["right"]["pixels"]
         assert type(observations["left"]) is FeaturesOnly
         if step % 20 == 0:
-            true_frame = env.ale.getScreenRGB()
             assert np.array_equal(env.state(), true_frame)
             if render:
                 assert np.array_equal(env.render(), true_frame)
             else:
                 assert env.render() is None
-    frame = env.ale.getScreenRGB()
+    frame = true_frame
     twin = copy.deepcopy(env)  # a new emulator, which has not drawn this step's screen
     assert np.array_equal(twin.state(), frame) and np.array_equal(env.state(), frame)
     for _ in range(60):
@@ -124,11 +130,12 @@ def test_state_render_and_copies_of_an_arena_without_pixels_are_exact(render):
         assert np.array_equal(twin.state(), env.state())
     saved = env.clone_state()
     env.step({"right": DOWN, "left": UP})
-    frame = env.ale.getScreenRGB()
+    frame = env.state()
     env.restore_state(saved)  # the emulator goes back; state() stays the last step's until the next step
     assert np.array_equal(env.state(), frame)
     env.close()
     twin.close()
+    seen.close()
 
 
 def test_a_game_can_only_end_on_a_frame_that_scores():

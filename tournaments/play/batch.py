@@ -11,6 +11,11 @@ own plays through :class:`OnePerGame`, one instance per slot (a scripted opponen
 The envs are an :class:`~tournaments.play.env_batch.EnvBatch`: in this process, or in a worker process
 that steps one group of the games while the players learn from and act for another (:func:`play_games`).
 
+Envs whose players decide in turn (:func:`~tournaments.play.game.in_turns`) are played in that order, as the
+one game loop plays them: the first side acts for the group's games, their first turns are played at once,
+the second side acts on what they show it, and the step is sent; the second side learns from a step when the
+next step's first turn shows it on (or when the game ends).
+
 A game's ``wall_s`` is its share of the loop's time (each batch step's time, from acting to learning from
 its results, split evenly among the games in it), so the shares of all games add up to the loop's time.
 """
@@ -118,7 +123,8 @@ def pairing_batch(learner: Agent, opponent: str, envs: int) -> dict[Side, GameBa
 
 @dataclass
 class _Game:
-    """A game in progress in one slot."""
+    """A game in progress in one slot; ``waiting``: the second side's last step, in turns, until it sees on
+    (observation, action, reward, terminated, truncated)."""
 
     index: int
     observations: dict[Side, Any]
@@ -127,6 +133,7 @@ class _Game:
     wall_s: float
     steps: int = 0
     stats: dict[Side, dict[str, float]] = field(default_factory=dict)
+    waiting: tuple[Any, int, float, bool, bool] | None = None
 
 
 @dataclass(frozen=True)
@@ -145,6 +152,14 @@ def _transition(side: Side, game: _Game, action: int, step: Step) -> Transition:
     return Transition(
         game.observations[side], action, float(rewards[side]), observations[side], terminations[side], truncations[side]
     )
+
+
+def _seen_on(game: _Game, observation: Any) -> Transition:
+    """The second side's waiting step, now that it sees ``observation``."""
+    assert game.waiting is not None
+    seen, action, reward, terminated, truncated = game.waiting
+    game.waiting = None
+    return Transition(seen, action, reward, observation, terminated, truncated)
 
 
 def play_games(
@@ -170,6 +185,7 @@ def play_games(
     if groups < 1:
         raise ValueError(f"groups must be at least 1, got {groups}")
     games: dict[int, _Game] = {}
+    turns = envs.turn_order
     total = begun = 0
     members = [range(group * len(envs) // groups, (group + 1) * len(envs) // groups) for group in range(groups)]
     in_flight: deque[_Sent] = deque()
@@ -186,16 +202,28 @@ def play_games(
         games[slot] = _Game(begun, observations, infos, dict.fromkeys(players, 0.0), time.perf_counter() - started)
         begun += 1
 
+    def act(side: Side, slots: list[int]) -> list[int]:
+        return players[side].act(slots, [games[slot].observations[side] for slot in slots])
+
     def send(group: int) -> None:
-        """The players act for the group's games in progress, and their env step is sent (none: nothing)."""
+        """The players act for the group's games in progress (in turns: the first side, whose turns are
+        played, then the second), and their env step is sent (none: nothing)."""
         started = time.perf_counter()
         slots = [slot for slot in members[group] if slot in games]
         if not slots:
             return
-        actions = {
-            side: player.act(slots, [games[slot].observations[side] for slot in slots])
-            for side, player in players.items()
-        }
+        if turns is None:
+            actions = {side: act(side, slots) for side in players}
+        else:
+            first, second = turns
+            actions = {first: act(first, slots)}
+            for slot, observation in zip(slots, envs.first_turn(slots, actions[first]), strict=True):
+                games[slot].observations[second] = observation
+            seen = [slot for slot in slots if games[slot].waiting is not None]
+            if seen:
+                transitions = [_seen_on(games[slot], games[slot].observations[second]) for slot in seen]
+                players[second].learn(seen, transitions)
+            actions[second] = act(second, slots)
         envs.step_async(slots, [{side: actions[side][k] for side in players} for k in range(len(slots))])
         in_flight.append(_Sent(group, slots, actions, time.perf_counter() - started))
 
@@ -210,9 +238,22 @@ def play_games(
         slots = sent.slots
         total += len(slots)
         for side, player in players.items():
-            if player.training:
-                moves = zip(slots, sent.actions[side], stepped, strict=True)
-                player.learn(slots, [_transition(side, games[slot], action, step) for slot, action, step in moves])
+            if not player.training:
+                continue
+            moves = zip(slots, sent.actions[side], stepped, strict=True)
+            if turns is not None and side == turns[1]:  # learns once the next first turn shows it on
+                learned = []
+                for slot, action, step in moves:
+                    game, (_, rewards, terminations, truncations, _) = games[slot], step
+                    game.waiting = (
+                        game.observations[side], action, float(rewards[side]), terminations[side], truncations[side]
+                    )
+                    if any(terminations.values()) or any(truncations.values()):
+                        learned.append((slot, _seen_on(game, step[0][side])))
+                if learned:
+                    player.learn([slot for slot, _ in learned], [transition for _, transition in learned])
+                continue
+            player.learn(slots, [_transition(side, games[slot], action, step) for slot, action, step in moves])
         share = (sent.act_s + time.perf_counter() - started) / len(slots)
         ended = []
         for slot, (observations, rewards, terminations, truncations, infos) in zip(slots, stepped, strict=True):
@@ -247,6 +288,7 @@ def play_batch_match(
     envs: int,
     points_to_win: int,
     max_steps: int,
+    timing: str = "fair",
 ) -> MatchResult:
     """:func:`~tournaments.play.match.play_match`'s ``games`` games of ``agent`` (playing ``right``) against
     ``left``, seeded the same (game ``i``: ``derive_seed(seed, i)``), played ``envs`` at a time; the games
@@ -255,7 +297,10 @@ def play_batch_match(
     opponents = players["left"].agents if isinstance(players.get("left"), OnePerGame) else []
     pixels = reads_pixels([agent, *opponents])
     pongs = LocalEnvs(
-        [make_pong_env(right, left, points_to_win, max_steps, pixels=pixels) for _ in range(min(envs, games))]
+        [
+            make_pong_env(right, left, points_to_win, max_steps, pixels=pixels, timing=timing)
+            for _ in range(min(envs, games))
+        ]
     )
     results: dict[int, GameResult] = {}
 

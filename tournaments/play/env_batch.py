@@ -22,6 +22,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any, Protocol
 
 from arena.core.sides import Side
+from tournaments.play.game import in_turns
 
 Actions = dict[Side, int]  # one env step's actions, by side
 Reset = tuple[dict[Side, Any], dict[Side, dict[str, Any]]]  # a parallel env's reset: observations, infos
@@ -33,16 +34,28 @@ CLOSE_TIMEOUT_S = 5.0  # how long a worker told to close may take to finish its 
 
 
 class EnvBatch(Protocol):
-    """The envs of game slots ``0..len-1``."""
+    """The envs of game slots ``0..len-1``, all of one kind. Envs whose players decide in turn
+    (:func:`~tournaments.play.game.in_turns`) are played in their turn order: :meth:`reset` starts a game
+    with the first side's observation, :meth:`first_turn` plays the first side's actions, and a step sent
+    plays the second side's."""
+
+    @property
+    def turn_order(self) -> tuple[Side, Side] | None:
+        """Who decides first and second in each step (None: every side on the same observation)."""
+        ...
 
     def __len__(self) -> int: ...
 
     def reset(self, slot: int, seed: int) -> Reset:
-        """Start a new game in ``slot``: the env's ``reset(seed=seed)``."""
+        """Start a new game in ``slot``: the env's ``reset(seed=seed)`` (``start``, in turns)."""
+        ...
+
+    def first_turn(self, slots: Sequence[int], actions: Sequence[int]) -> list[Any]:
+        """In turns: the first side's action in each env of ``slots``; the second side's observations."""
         ...
 
     def step_async(self, slots: Sequence[int], actions: Sequence[Actions]) -> None:
-        """Send one step to each env of ``slots``, with its actions."""
+        """Send one step to each env of ``slots``, with its actions (in turns, the second side's is played)."""
         ...
 
     def step_wait(self) -> list[Step]:
@@ -57,20 +70,24 @@ class LocalEnvs:
 
     def __init__(self, envs: Sequence[Any]) -> None:
         self.envs = list(envs)
+        self.turn_order = _turn_order(self.envs)
         self._sent: deque[tuple[Sequence[int], Sequence[Actions]]] = deque()
 
     def __len__(self) -> int:
         return len(self.envs)
 
     def reset(self, slot: int, seed: int) -> Reset:
-        return self.envs[slot].reset(seed=seed)
+        return _begin(self.envs[slot], seed)
+
+    def first_turn(self, slots: Sequence[int], actions: Sequence[int]) -> list[Any]:
+        return [self.envs[slot].first_turn(action) for slot, action in zip(slots, actions, strict=True)]
 
     def step_async(self, slots: Sequence[int], actions: Sequence[Actions]) -> None:
         self._sent.append((slots, actions))
 
     def step_wait(self) -> list[Step]:
         slots, actions = self._sent.popleft()
-        return [self.envs[slot].step(action) for slot, action in zip(slots, actions, strict=True)]
+        return [_step(self.envs[slot], action) for slot, action in zip(slots, actions, strict=True)]
 
     def close(self) -> None:
         for env in self.envs:
@@ -104,7 +121,7 @@ class WorkerEnvs:
         self._answered: deque[list[Step]] = deque()  # results read off it (before a reset's), not yet taken
         self._failed = False
         try:
-            self._receive(START_TIMEOUT_S)  # the envs are built
+            self.turn_order: tuple[Side, Side] | None = self._receive(START_TIMEOUT_S)  # the envs are built
         except BaseException:
             self.close()
             raise
@@ -118,8 +135,15 @@ class WorkerEnvs:
         return self._count
 
     def reset(self, slot: int, seed: int) -> Reset:
-        self._send(("reset", slot, seed))
-        while self._unanswered:  # the steps sent before it are answered first
+        return self._ask(("reset", slot, seed))
+
+    def first_turn(self, slots: Sequence[int], actions: Sequence[int]) -> list[Any]:
+        return self._ask(("first_turn", list(slots), list(actions)))
+
+    def _ask(self, request: tuple[Any, ...]) -> Any:
+        """A request answered at once (the steps sent before it are answered first)."""
+        self._send(request)
+        while self._unanswered:
             self._answered.append(self._receive(self.timeout_s))
             self._unanswered -= 1
         return self._receive(self.timeout_s)
@@ -186,7 +210,7 @@ def _serve(connection: Connection, make_env: Callable[[], Any], count: int) -> N
     envs: list[Any] = []
     try:
         envs = [make_env() for _ in range(count)]
-        connection.send(("ok", None))
+        connection.send(("ok", _turn_order(envs)))
         while (request := connection.recv())[0] != "close":
             connection.send(("ok", _answer(envs, request)))
     except (EOFError, BrokenPipeError, ConnectionResetError):  # the other process is gone: nobody to answer
@@ -199,10 +223,26 @@ def _serve(connection: Connection, make_env: Callable[[], Any], count: int) -> N
             env.close()
 
 
-def _answer(envs: list[Any], request: tuple[Any, ...]) -> Reset | list[Step]:
+def _answer(envs: list[Any], request: tuple[Any, ...]) -> Reset | list[Any] | list[Step]:
     kind, *args = request
     if kind == "reset":
         slot, seed = args
-        return envs[slot].reset(seed=seed)
+        return _begin(envs[slot], seed)
     slots, actions = args
-    return [envs[slot].step(action) for slot, action in zip(slots, actions, strict=True)]
+    if kind == "first_turn":
+        return [envs[slot].first_turn(action) for slot, action in zip(slots, actions, strict=True)]
+    return [_step(envs[slot], action) for slot, action in zip(slots, actions, strict=True)]
+
+
+def _turn_order(envs: Sequence[Any]) -> tuple[Side, Side] | None:
+    return envs[0].turn_order if envs and in_turns(envs[0]) else None
+
+
+def _begin(env: Any, seed: int) -> Reset:
+    """A new game's first observations: the first side's, in turns."""
+    return env.start(seed=seed) if in_turns(env) else env.reset(seed=seed)
+
+
+def _step(env: Any, actions: Actions) -> Step:
+    """The step: in turns, the second side's turn."""
+    return env.second_turn(actions[env.turn_order[1]]) if in_turns(env) else env.step(actions)

@@ -12,11 +12,12 @@ import numpy as np
 
 from agents.base import Agent
 from agents.spec import parse_spec
+from arena.core.errors import UserError
 from arena.core.sides import Side
 from arena.worlds.pendulum.env import CartPendulum
 from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEPS
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from arena.worlds.pong.two_player import PongArena
+from arena.worlds.pong.two_player import TIMINGS, PongArena
 from arena.worlds.pong.vs_cpu import PongVsCPU
 
 
@@ -41,6 +42,17 @@ class SinglePlayer:
         self.env.close()
 
 
+class TimingError(UserError, ValueError):
+    """A two-player timing that is none of :data:`~arena.worlds.pong.two_player.TIMINGS`."""
+
+
+def check_timing(timing: str) -> str:
+    """``timing``, if it names one of the two-player arena's timings."""
+    if timing not in TIMINGS:
+        raise TimingError(f"--timing must be one of {', '.join(TIMINGS)}, got {timing!r}")
+    return timing
+
+
 def is_cpu(spec: str) -> bool:
     """Whether a spec names the Atari's built-in opponent."""
     return parse_spec(spec).name == "cpu"
@@ -60,11 +72,13 @@ def make_pong_env(
     render: bool = False,
     sticky: float = 0.0,
     pixels: bool = True,
+    timing: str = "fair",
 ) -> Any:
     """The env for a Pong pairing: Pong against the Atari CPU when the left side is ``cpu``, else the
-    two-player arena. The CPU only ever plays the left paddle. ``sticky``: ALE's repeat-action probability;
-    ``pixels``: whether observations hold the frames, :func:`reads_pixels` of the players that will play in
-    it (without them the env never grabs the RGB frame unless it renders, and its step costs a fraction)."""
+    two-player arena with ``timing`` (:data:`~arena.worlds.pong.two_player.TIMINGS`). The CPU only ever
+    plays the left paddle. ``sticky``: ALE's repeat-action probability; ``pixels``: whether observations
+    hold the frames, :func:`reads_pixels` of the players that will play in it (without them the env never
+    grabs the RGB frame unless it renders, and its step costs a fraction)."""
     if is_cpu(right):
         raise ValueError("the Atari CPU always plays the left paddle")
     kwargs: dict[str, Any] = dict(
@@ -74,7 +88,7 @@ def make_pong_env(
         repeat_action_probability=sticky,
         pixels=pixels,
     )
-    return SinglePlayer(PongVsCPU(**kwargs)) if is_cpu(left) else PongArena(**kwargs)
+    return SinglePlayer(PongVsCPU(**kwargs)) if is_cpu(left) else PongArena(**kwargs, timing=timing)
 
 
 def make_pendulum_env(max_steps: int = PENDULUM_MAX_STEPS, actuator: str = "speed") -> SinglePlayer:

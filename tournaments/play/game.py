@@ -6,7 +6,9 @@ A *game* is one episode of a parallel env (PettingZoo's ``ParallelEnv`` API: dic
 to ``points_to_win`` between two players (:class:`~arena.worlds.pong.two_player.PongArena`), Pong against
 the Atari CPU and the pendulum, both single-player Gymnasium envs seen through
 :class:`~tournaments.play.envs.SinglePlayer`. Each step every agent acts on its own observation, the env
-steps once, and every agent that is training learns from its own transition (``Agent.learn``).
+steps once, and every agent that is training learns from its own transition (``Agent.learn``). The
+two-player arena's players decide in turn under its fair timing, and the loop plays that turn order
+(:func:`play_game`).
 """
 
 from __future__ import annotations
@@ -56,39 +58,51 @@ def play_game(
     """One game. ``agents`` maps the sides the env lets players control to agents; each is reset with
     ``seeds[side]`` (by default :func:`agent_seeds`). ``options`` go to the env's reset (an opening,
     :mod:`tournaments.play.openings`). ``on_frame`` gets every rendered frame (the env must render),
-    ``on_step`` every step's info of the right-hand side."""
+    ``on_step`` every step's info of the right-hand side.
+
+    An env whose players decide in turn (:func:`in_turns`) is played in its turn order: the first side acts,
+    the env shows the second side the court after its first frame, the second side acts, and the step
+    ends. A side learns from each step once its next observation is known: at the end of the step, or for
+    the second side of a step in turns, when the next step's first turn shows it."""
     started = time.perf_counter()
-    observations, infos = env.reset(seed=seed, options=options)
+    turns = in_turns(env)
+    observations, infos = (env.start if turns else env.reset)(seed=seed, options=options)
     for side, agent_seed in (seeds if seeds is not None else agent_seeds(seed, agents)).items():
         agents[side].reset(agent_seed)
     if on_frame is not None:
         on_frame(env.render())
     returns = dict.fromkeys(agents, 0.0)
+    learning = [side for side, agent in agents.items() if agent.training]
+    waiting: dict[Side, tuple[Any, int, float, bool, bool]] = {}  # a step a side learns from once it sees on
     steps = 0
     while True:
-        actions = {side: agent.act(observations[side]) for side, agent in agents.items()}
-        next_observations, rewards, terminations, truncations, infos = env.step(actions)
+        if turns:
+            first, second = env.turn_order
+            actions = {first: agents[first].act(observations[first])}
+            observations[second] = env.first_turn(actions[first])
+            if second in waiting:
+                _learn(agents[second], waiting.pop(second), observations[second])
+            actions[second] = agents[second].act(observations[second])
+            next_observations, rewards, terminations, truncations, infos = env.second_turn(actions[second])
+        else:
+            actions = {side: agent.act(observations[side]) for side, agent in agents.items()}
+            next_observations, rewards, terminations, truncations, infos = env.step(actions)
         steps += 1
-        for side, agent in agents.items():
-            reward = float(rewards[side])
-            returns[side] += reward
-            if agent.training:
-                agent.learn(
-                    Transition(
-                        observations[side],
-                        actions[side],
-                        reward,
-                        next_observations[side],
-                        terminations[side],
-                        truncations[side],
-                    )
-                )
+        ended = any(terminations.values()) or any(truncations.values())
+        for side in agents:
+            returns[side] += float(rewards[side])
+        for side in learning:
+            step = (observations[side], actions[side], float(rewards[side]), terminations[side], truncations[side])
+            if turns and side == second and not ended:
+                waiting[side] = step
+            else:
+                _learn(agents[side], step, next_observations[side])
         observations = next_observations
         if on_frame is not None:
             on_frame(env.render())
         if on_step is not None:
             on_step(infos["right"])
-        if any(terminations.values()) or any(truncations.values()):
+        if ended:
             break
     return PlayedGame(
         steps,
@@ -97,3 +111,15 @@ def play_game(
         {side: agent.stats() for side, agent in agents.items()},
         time.perf_counter() - started,
     )
+
+
+def in_turns(env: Any) -> bool:
+    """Whether ``env``'s players decide in turn within a step (the two-player arena's fair timing:
+    :mod:`arena.worlds.pong.two_player`): it then offers ``start``, ``first_turn``, ``second_turn`` and
+    ``turn_order`` beside the parallel API."""
+    return bool(getattr(env, "staggered", False))
+
+
+def _learn(agent: Agent, step: tuple[Any, int, float, bool, bool], next_observation: Any) -> None:
+    observation, action, reward, terminated, truncated = step
+    agent.learn(Transition(observation, action, reward, next_observation, terminated, truncated))

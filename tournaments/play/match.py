@@ -100,18 +100,20 @@ def play_match(
     stop: Callable[[list[GameResult]], bool] | None = None,
     openings: OpeningBook = NO_OPENINGS,
     opening_seed: int | None = None,
+    timing: str = "fair",
 ) -> MatchResult:
     """``games`` games of ``right`` against ``left``; game ``i`` is seeded with ``derive_seed(seed, i)`` and
     starts from ``openings``' opening ``i`` of ``opening_seed`` (by default ``seed``; a tournament gives
     both sides of a pairing the same one, so that each opening is a game pair), so the
     same arguments always give the same result. Pass ``agents`` to reuse built agents, ``first_game`` to
     go on with a match from its game of that index, and ``stop`` to end the match early once it returns
-    true for the games so far (a sequential test)."""
+    true for the games so far (a sequential test). ``timing``: the two-player arena's
+    (:data:`~arena.worlds.pong.two_player.TIMINGS`)."""
     if games < 1:
         raise ValueError("games must be at least 1")
     agents = agents if agents is not None else create_agents(right, left, learn)
     env = make_pong_env(right, left, points_to_win, max_steps, render=on_frame is not None, sticky=openings.sticky,
-                        pixels=reads_pixels(agents.values()))  # fmt: skip
+                        pixels=reads_pixels(agents.values()), timing=timing)  # fmt: skip
     openings_from = derive_seed(seed if opening_seed is None else opening_seed, "openings")
     results: list[GameResult] = []
     try:

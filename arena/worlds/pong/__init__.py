@@ -1,5 +1,6 @@
-"""Atari Pong on the real ALE: two players on PettingZoo (:class:`~arena.worlds.pong.two_player.PongArena`)
-or one against the Atari's CPU on Gymnasium (:class:`~arena.worlds.pong.vs_cpu.PongVsCPU`).
+"""Atari Pong on the real ALE: two players on PettingZoo (:class:`~arena.worlds.pong.two_player.PongArena`,
+parallel, and :class:`~arena.worlds.pong.turns.PongArenaAEC`, in turns; both seat-fair by default) or one
+against the Atari's CPU on Gymnasium (:class:`~arena.worlds.pong.vs_cpu.PongVsCPU`).
 
 Both give every player the interface of the right-hand (green) paddle:
 

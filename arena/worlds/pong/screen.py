@@ -36,9 +36,13 @@ class EmulatorScreen:
     def _look(self) -> None:
         """What the players see of the emulator's screen now: the perception reads the palette indices, and
         the RGB frame is grabbed only when pixels may be read."""
-        self.ale.getScreen(self._screen)
+        self._read_screen(self._screen)
         self.perception.update_screen(self._screen)
         self._frame = self.ale.getScreenRGB() if self.pixels or self.render_mode == "rgb_array" else None
+
+    def _read_screen(self, buffer: np.ndarray) -> None:
+        """The emulator's palette-index screen into ``buffer``."""
+        self.ale.getScreen(buffer)
 
     def _latest_frame(self) -> np.ndarray:
         """This step's RGB frame, grabbed now if :meth:`_look` did not: nothing has acted on the emulator
