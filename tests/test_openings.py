@@ -20,7 +20,10 @@ runner = CliRunner()
 
 
 def fingerprints(book: OpeningBook, right: str = "mpc", left: str = "tracker", games: int = 5) -> list[str | None]:
-    return [g.fingerprint for g in play_match(right, left, games, 0, points_to_win=2, openings=book).games]
+    """The games' fingerprints, simultaneously timed: there these two players score within a few hundred steps
+    (on the fair timing they rally for thousands), and openings do the same under either timing."""
+    match = play_match(right, left, games, 0, points_to_win=2, openings=book, timing="simultaneous")
+    return [game.fingerprint for game in match.games]
 
 
 def test_books_parse_and_refuse_what_is_not_an_opening():
@@ -108,5 +111,5 @@ def test_training_keeps_the_papers_protocol_by_default_and_takes_openings_as_an_
     curve = [(point.game_reward, point.steps) for point in train(opened).curve]
     assert curve == [(point.game_reward, point.steps) for point in train(opened).curve]  # reproducible
     assert curve != [(point.game_reward, point.steps) for point in train(paper).curve]
-    job = TrainingJob("ql", 0, 2, 1, 400, "tracker", "random:4", 0.25)
+    job = TrainingJob("ql", 0, 2, 1, 400, "tracker", "random:4", 0.25, "fair")
     assert [(row["game_reward"], row["steps"]) for row in job.run().rows] == curve  # arena experiment --openings

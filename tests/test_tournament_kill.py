@@ -19,7 +19,8 @@ from tournaments.results.configs import TournamentConfig
 PLAYERS = ("random", "tracker", "cpu")
 # what the command below plays: its default openings, no sticky actions
 CONFIG = TournamentConfig(
-    PLAYERS, games=1, seed=7, points_to_win=2, max_steps=20_000, learn=False, openings=TOURNAMENT, sticky=0.0
+    PLAYERS, games=1, seed=7, points_to_win=2, max_steps=20_000, learn=False, openings=TOURNAMENT, sticky=0.0,
+    timing="fair",
 )
 COMMAND = [sys.executable, "-m", "arena.cli.app", "tournament", "--agents", ",".join(PLAYERS), "--games", "1",
            "--seed", "7", "--points", "2", "--workers", "2"]  # fmt: skip

@@ -42,6 +42,7 @@ from agents import registry
 from arena.core.errors import UserError
 from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEPS
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
+from arena.worlds.pong.two_player import TIMINGS
 from tournaments.competitions.schedule import canonical_players
 from tournaments.play.envs import is_cpu
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
@@ -92,6 +93,7 @@ class _Job(_Named):
     learn: bool = False
     openings: Annotated[str, AfterValidator(check_openings)] = TOURNAMENT_OPENINGS
     sticky: Annotated[float, Field(ge=0, lt=1)] = 0.0
+    timing: Literal[TIMINGS] = "fair"  # the two-player arena's (arena.worlds.pong.two_player)
 
 
 class PlayJob(_Job):

@@ -133,7 +133,7 @@ def run_tournament_job(job: TournamentJob, out: Path, executor: Executor, say: S
     db = out / STORE
     config = TournamentConfig(
         canonical_players(job.players), job.games, job.seed, job.points, job.max_steps, job.learn, None, job.openings,
-        job.sticky,
+        job.sticky, job.timing,
     )  # fmt: skip
 
     def started(tournament: StoredTournament, done: int, total: int) -> None:
@@ -177,8 +177,9 @@ def run_play_job(job: PlayJob, out: Path, executor: Executor, say: Say) -> tuple
         say(f"{job.name}: resumed: already played ({path})")
     else:
         task = MatchTask(
-            right, left, job.games, job.seed, job.points, job.max_steps, job.learn, job.openings, job.sticky
-        )
+            right, left, job.games, job.seed, job.points, job.max_steps, job.learn, job.openings, job.sticky,
+            timing=job.timing,
+        )  # fmt: skip
         (record,) = executor.run([task])
         say(f"{job.name}: {_match_line(record)}")
         if record.error is not None:

@@ -36,6 +36,7 @@ import numpy as np
 from arena.core.files import write_text
 from tournaments.competitions.executors import Executor
 from tournaments.competitions.training import train
+from tournaments.play.envs import is_cpu
 from tournaments.play.match import NO_OPENINGS
 from tournaments.play.openings import PAPER, OpeningBook
 from tournaments.results.configs import TrainingConfig
@@ -200,6 +201,7 @@ class TrainingJob:
     opponent: str = OPPONENT
     openings: str | None = None  # None: the paper's protocol (TrainingConfig.openings)
     sticky: float | None = None
+    timing: str | None = None  # the two-player arena's (TrainingConfig.timing); None against the CPU
 
     @property
     def config(self) -> TrainingConfig:
@@ -207,7 +209,7 @@ class TrainingJob:
         return TrainingConfig(
             learner=self.spec, opponent=self.opponent, episodes=self.episodes, steps=None, seed=self.seed,
             points_to_win=self.points_to_win, max_steps=self.max_steps, eval_every=0, eval_games=0,
-            openings=self.openings, sticky=self.sticky,
+            openings=self.openings, sticky=self.sticky, timing=self.timing,
         )  # fmt: skip
 
     def run(self) -> TrainingOutcome:
@@ -240,14 +242,19 @@ def experiment_jobs(
     only: tuple[str, ...] = (),
     opponent: str = OPPONENT,
     openings: OpeningBook = NO_OPENINGS,
+    timing: str = "fair",
 ) -> list[TrainingJob]:
     """The runs of experiment ``name`` (or of its variants whose spec is in ``only``) for seeds
     0..seeds−1: one per spec and seed (variants with the same spec, a figure's shared default point, share
-    one run per seed: runs are deterministic in (spec, seed))."""
+    one run per seed: runs are deterministic in (spec, seed)). ``timing``: the two-player arena's, for an
+    opponent that is not the CPU."""
     specs = dict.fromkeys(v.spec for v in EXPERIMENTS[name]() if not only or v.spec in only)
     book = None if openings.kind == PAPER else str(openings)
+    arena_timing = None if is_cpu(opponent) else timing
     return [
-        TrainingJob(spec, seed, episodes, points_to_win, max_steps, opponent, book, openings.sticky or None)
+        TrainingJob(
+            spec, seed, episodes, points_to_win, max_steps, opponent, book, openings.sticky or None, arena_timing
+        )
         for spec in specs
         for seed in range(seeds)
     ]
@@ -266,6 +273,7 @@ def run_experiment(
     opponent: str = OPPONENT,
     openings: OpeningBook = NO_OPENINGS,
     store: ResultStore | None = None,
+    timing: str = "fair",
 ) -> ExperimentResult:
     """Every variant of experiment ``name`` (or those whose spec is in ``only``) for seeds 0..seeds−1
     against ``opponent``, from ``openings`` (the paper's protocol by default), on ``executor``; with a
@@ -284,7 +292,7 @@ def run_experiment(
         result.runs.extend(runs)
         return runs
 
-    jobs = experiment_jobs(name, seeds, episodes, points_to_win, max_steps, only, opponent, openings)
+    jobs = experiment_jobs(name, seeds, episodes, points_to_win, max_steps, only, opponent, openings, timing)
     trainings: dict[TrainingJob, tuple[StoredTraining, int]] = {}  # the store's run and its points stored
     for job in list(jobs) if store is not None else []:
         assert store is not None

@@ -52,10 +52,10 @@ def replay(stored: StoredGame, on_frame: FrameCallback | None = None) -> GameRes
     if config.learn and stored.index:  # what the players learned in the match's earlier games
         seeds = opening_seed(config, match.right, match.left)
         play_match(match.right, match.left, stored.index, match.seed, config.points_to_win, config.max_steps,
-                   agents=agents, openings=book, opening_seed=seeds)  # fmt: skip
+                   agents=agents, openings=book, opening_seed=seeds, timing=config.arena_timing)  # fmt: skip
     env = make_pong_env(
         match.right, match.left, config.points_to_win, config.max_steps, render=on_frame is not None,
-        sticky=book.sticky, pixels=reads_pixels(agents.values()),
+        sticky=book.sticky, pixels=reads_pixels(agents.values()), timing=config.arena_timing,
     )  # fmt: skip
     opening = stored.game.opening
     try:

@@ -79,6 +79,7 @@ class MatchTask:
     openings: str = "none"  # an OpeningBook's text (tournaments.play.openings)
     sticky: float = 0.0
     opening_seed: int | None = None  # shared by both sides of a pairing: its game pairs
+    timing: str = "fair"  # the two-player arena's (arena.worlds.pong.two_player.TIMINGS)
 
     @property
     def key(self) -> tuple[str, str]:
@@ -98,6 +99,7 @@ class MatchTask:
             learn=self.learn,
             openings=OpeningBook.parse(self.openings, self.sticky),
             opening_seed=self.opening_seed,
+            timing=self.timing,
         )
         return MatchRecord(self.right, self.left, self.seed, match.games, time.perf_counter() - started)
 
@@ -128,7 +130,7 @@ def schedule(config: TournamentConfig) -> list[MatchTask]:
         seed = derive_seed(config.seed, right, left)
         return MatchTask(
             right, left, games, seed, config.points_to_win, config.max_steps, config.learn, openings, sticky,
-            opening_seed(config, right, left),
+            opening_seed(config, right, left), config.arena_timing,
         )  # fmt: skip
 
     tasks: list[MatchTask] = []

@@ -68,7 +68,7 @@ from arena.core.sides import Side, other_side
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
 from tournaments.play.batch import BatchActing, EndedGame, pairing_batch, play_batch_match, play_games
 from tournaments.play.env_batch import EnvBatch, LocalEnvs, WorkerEnvs
-from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
+from tournaments.play.envs import check_timing, is_cpu, make_pong_env, reads_pixels
 from tournaments.play.game import StepCallback, play_game
 from tournaments.play.match import NO_OPENINGS, GameResult, play_match
 from tournaments.play.openings import PAPER, OpeningBook
@@ -122,6 +122,7 @@ def training_config(
     openings: str = PAPER,
     sticky: float = 0.0,
     env_process: bool = False,
+    timing: str = "fair",
 ) -> TrainingConfig:
     """A checked config, its players in canonical spelling (:func:`agents.registry.canonical`: two
     spellings of one run are one run): the learner learns, every player builds, one budget is given and
@@ -144,6 +145,7 @@ def training_config(
         raise TrainingError(f"--eval-every must be 0 (no evaluation) or more, got {eval_every}")
     if sides not in SIDES_CHOICES:
         raise TrainingError(f"--sides must be one of {', '.join(SIDES_CHOICES)}, got {sides!r}")
+    check_timing(timing)
     book = OpeningBook.parse(openings, sticky)
     pool = _pool(opponent)
     built = registry.create(learner_spec(learner))
@@ -164,6 +166,7 @@ def training_config(
         None if book.kind == PAPER else str(book),
         book.sticky or None,
         env_process or None,
+        timing,
     )  # fmt: skip
 
 
@@ -308,7 +311,7 @@ def evaluate(players: _Players, config: TrainingConfig, step: int, episode: int)
             if config.envs > 1:
                 games = play_batch_match(
                     config.learner, opponent, config.eval_games, seed, players.learner, config.envs,
-                    config.points_to_win, config.max_steps,
+                    config.points_to_win, config.max_steps, config.arena_timing,
                 ).games  # fmt: skip
                 stats = games[-1].stats.get("right", {})
                 points.append(_mean_point("eval", episode, step, games, "right", opponent, stats))
@@ -317,7 +320,7 @@ def evaluate(players: _Players, config: TrainingConfig, step: int, episode: int)
             agents = {"right": players.learner, **({} if is_cpu(opponent) else {"left": players.opponents[opponent]})}
             games = [] if both else play_match(
                 config.learner, opponent, config.eval_games, seed, points_to_win=config.points_to_win,
-                max_steps=config.max_steps, agents=agents,
+                max_steps=config.max_steps, agents=agents, timing=config.arena_timing,
             ).games  # fmt: skip
             for j in range(config.eval_games if both else 0):
                 side: Side = "left" if both and j % 2 == 1 else "right"
@@ -327,7 +330,7 @@ def evaluate(players: _Players, config: TrainingConfig, step: int, episode: int)
                 right, left = (config.learner, opponent) if side == "right" else (opponent, config.learner)
                 game = play_match(
                     right, left, 1, seed, points_to_win=config.points_to_win, max_steps=config.max_steps,
-                    agents=agents, first_game=j,
+                    agents=agents, first_game=j, timing=config.arena_timing,
                 ).games[0]  # fmt: skip
                 games.append(_seen_from_right(game, side))
             stats = games[-1].stats.get("right", {})
@@ -430,7 +433,7 @@ def train(
         cpu = is_cpu(opponent)
         if cpu not in envs:
             envs[cpu] = make_pong_env(config.learner, opponent, config.points_to_win, config.max_steps,
-                                      sticky=book.sticky, pixels=pixels)  # fmt: skip
+                                      sticky=book.sticky, pixels=pixels, timing=config.arena_timing)  # fmt: skip
         return envs[cpu]
 
     try:
@@ -489,8 +492,9 @@ def _train_batched(
         finish(GameResult.of(ended.game), step + ended.steps, ended.last, fixture)
 
     make_env = partial(
-        make_pong_env, config.learner, config.opponent, config.points_to_win, config.max_steps, pixels=pixels
-    )
+        make_pong_env, config.learner, config.opponent, config.points_to_win, config.max_steps, pixels=pixels,
+        timing=config.arena_timing,
+    )  # fmt: skip
     envs: EnvBatch = (
         WorkerEnvs(make_env, config.envs) if config.env_process else LocalEnvs([make_env() for _ in range(config.envs)])
     )

@@ -12,6 +12,8 @@ from typing import Any, Self
 
 from agents.spec import split_specs
 
+SIMULTANEOUS = "simultaneous"  # the two-player timing of every run stored before runs said theirs
+
 
 class _Config:
     """A frozen dataclass config: its dict, and the SHA-256 of its canonical JSON."""
@@ -38,7 +40,9 @@ class TournamentConfig(_Config):
     """A round robin, or with ``gauntlet`` (one of ``players``) a gauntlet: that player against each of the
     others. ``learn`` lets learning players learn within each of their matches; ``openings`` and
     ``sticky`` say where games start (:mod:`tournaments.play.openings`; None: the power-on position, no
-    sticky actions, as tournaments stored before openings were)."""
+    sticky actions, as tournaments stored before openings were). ``timing`` is the two-player arena's
+    (:data:`~arena.worlds.pong.two_player.TIMINGS`; None: simultaneous, as every tournament stored before
+    the field was played)."""
 
     players: tuple[str, ...]
     games: int
@@ -49,6 +53,12 @@ class TournamentConfig(_Config):
     gauntlet: str | None = None
     openings: str | None = None
     sticky: float | None = None
+    timing: str | None = None
+
+    @property
+    def arena_timing(self) -> str:
+        """The timing its two-player games are played with."""
+        return self.timing or SIMULTANEOUS
 
     def canonical(self) -> dict[str, Any]:
         """The players' order changes nothing: every match and its seed depend only on the pairing."""
@@ -85,7 +95,7 @@ class TrainingConfig(_Config):
     True, the envs step in a worker process while the learner learns, the games in two halves taking
     turns, which orders its updates and acts otherwise than one batch of all games does (other numbers
     for the same seed); None, all in this process in one batch, as every run stored before it was
-    played."""
+    played. ``timing``: the two-player arena's, as :class:`TournamentConfig`'s."""
 
     learner: str
     opponent: str
@@ -101,6 +111,12 @@ class TrainingConfig(_Config):
     openings: str | None = None
     sticky: float | None = None
     env_process: bool | None = None
+    timing: str | None = None
+
+    @property
+    def arena_timing(self) -> str:
+        """The timing its two-player games are played with."""
+        return self.timing or SIMULTANEOUS
 
     @property
     def pool(self) -> tuple[str, ...]:

@@ -140,4 +140,8 @@ OPENINGS_HELP = (
     "Where games start: none (the power-on position, the paper's protocol), noop[:K] (0..K no-op frames, "
     "the Atari evaluation protocol; K=30) or random[:K] (K random moves of both paddles; K=8)."
 )
+TIMING_HELP = (
+    "Two-player timing: fair (the players decide in turn, the left one a frame after the right one, so both "
+    "seats are the same game) or simultaneous (pong_v3's: both decide on the same frame; the right seat is favoured)."
+)
 STICKY_HELP = "Sticky actions: ALE's repeat_action_probability (0.25 in Machado et al. 2018; 0: deterministic)."

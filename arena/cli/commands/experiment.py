@@ -20,6 +20,7 @@ from agents.spec import split_specs
 from arena.cli.commands.common import (
     FAILED_EXIT_CODE,
     STICKY_HELP,
+    TIMING_HELP,
     console,
     error_console,
     fail,
@@ -45,7 +46,7 @@ from tournaments.competitions.experiments import (
     write_contrasts,
     write_results,
 )
-from tournaments.play.envs import is_cpu
+from tournaments.play.envs import check_timing, is_cpu
 from tournaments.play.openings import PAPER, OpeningBook
 from tournaments.reports.figures.curves import learning_curves_figure
 from tournaments.results.store import ResultStore
@@ -97,6 +98,7 @@ def experiment(
         str, typer.Option(help="Where games start: none (the paper's protocol), noop[:K], random[:K].")
     ] = PAPER,
     sticky: Annotated[float, typer.Option(help=STICKY_HELP)] = 0.0,
+    timing: Annotated[str, typer.Option(help=TIMING_HELP)] = "fair",
 ) -> None:
     """Reproduce the paper's Figure 3 or 4, or run the ablation of MPRL: every variant learns against --vs
     (the paper's Atari CPU by default) for --episodes over --seeds, seed s of every variant playing the
@@ -130,6 +132,7 @@ def experiment(
             if not is_cpu(opponent):
                 registry.canonical(opponent)
         book = OpeningBook.parse(openings, sticky)
+        check_timing(timing)
     unknown = [given for given, spelt in wanted.items() if spelt not in variants.values()]
     if unknown:
         fail(f"--only {', '.join(unknown)}: not a variant of {name} ({', '.join(specs)})")
@@ -138,6 +141,8 @@ def experiment(
         executor = make_executor(backend, workers, address)
     settings: dict[str, object] = {"experiment": name, "opponent": vs, "openings": str(book), "sticky": book.sticky,
                                    "episodes": episodes, "points": points, "max_steps": max_steps}  # fmt: skip
+    if not is_cpu(vs):
+        settings["timing"] = timing
     resumed = _open_out(out, settings)
     runs = len(set(selected or specs)) * seeds  # variants with the same spec share a run
     where = f"{workers} processes" if backend == "local" else f"Ray at {address or 'a local cluster'}"
@@ -152,7 +157,7 @@ def experiment(
 
     with user_errors(), ResultStore(out / STORE) as store, resumable("runs", out / STORE):
         experiment = run_experiment(
-            name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected, vs, book, store
+            name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected, vs, book, store, timing
         )
     if resumed or experiment.stored:
         console.print(f"{experiment.stored} of {runs} runs were read back from {out / STORE}", markup=False)

@@ -16,6 +16,7 @@ from agents import registry
 from arena.cli.commands.common import (
     OPENINGS_HELP,
     STICKY_HELP,
+    TIMING_HELP,
     check_distinct,
     check_output,
     console,
@@ -26,7 +27,7 @@ from arena.cli.commands.common import (
     write_json_output,
 )
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.play.envs import is_cpu
+from tournaments.play.envs import check_timing, is_cpu
 from tournaments.play.match import GameResult, MatchResult, play_match
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
@@ -49,6 +50,7 @@ def play(
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--video files.")] = False,
     openings: Annotated[str, typer.Option(help=OPENINGS_HELP)] = TOURNAMENT_OPENINGS,
     sticky: Annotated[float, typer.Option(help=STICKY_HELP)] = 0.0,
+    timing: Annotated[str, typer.Option(help=TIMING_HELP)] = "fair",
     sprt: Annotated[
         str | None,
         typer.Option(help="Stop once a sequential test decides, e.g. elo0=0,elo1=50,alpha=0.05,beta=0.05."),
@@ -75,6 +77,7 @@ def play(
     with user_errors():
         test = SPRT.parse(sprt) if sprt is not None else None
         book = OpeningBook.parse(openings, sticky)
+        check_timing(timing)
         first, second = registry.canonical(first), registry.canonical(second)
         if is_cpu(first) and is_cpu(second):
             fail("the Atari CPU cannot play itself; give one learning or scripted player")
@@ -82,7 +85,7 @@ def play(
             console.print("[dim]the Atari CPU always plays the left paddle: sides swapped[/]")
             first, second = second, first
         stop = _sequential_stop(test) if test is not None else None
-        match = _play_with_progress(first, second, games, seed, points, max_steps, learn, video, stop, book)
+        match = _play_with_progress(first, second, games, seed, points, max_steps, learn, video, stop, book, timing)
     console.print(results_table(match))
     document: dict[str, Any] = {"match": match.to_dict()}
     if test is not None:
@@ -125,6 +128,7 @@ def _play_with_progress(
     video: Path | None,
     stop: Callable[[list[GameResult]], bool] | None,
     openings: OpeningBook,
+    timing: str,
 ) -> MatchResult:
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     recorder = VideoRecorder(video) if video is not None else None
@@ -154,4 +158,5 @@ def _play_with_progress(
                 on_step=on_step,
                 stop=stop,
                 openings=openings,
+                timing=timing,
             )

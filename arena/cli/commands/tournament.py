@@ -21,6 +21,7 @@ from arena.cli.commands.common import (
     FAILED_EXIT_CODE,
     OPENINGS_HELP,
     STICKY_HELP,
+    TIMING_HELP,
     check_distinct,
     check_output,
     console,
@@ -36,6 +37,7 @@ from tournaments.competitions.entrants import train_entrants
 from tournaments.competitions.executors import make_executor
 from tournaments.competitions.roundrobin import load_report, run_tournament
 from tournaments.competitions.schedule import canonical_players
+from tournaments.play.envs import check_timing
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
 from tournaments.reports.tables import standings_table
@@ -152,6 +154,7 @@ def tournament(
     ] = False,
     openings: Annotated[str, typer.Option(help=OPENINGS_HELP)] = TOURNAMENT_OPENINGS,
     sticky: Annotated[float, typer.Option(help=STICKY_HELP)] = 0.0,
+    timing: Annotated[str, typer.Option(help=TIMING_HELP)] = "fair",
     rating_interval: Annotated[
         int, typer.Option(help="Show the standings so far every N finished matches (0: only at the end).")
     ] = 5,
@@ -204,8 +207,9 @@ def tournament(
         executor = make_executor(backend, workers, address)
         book = OpeningBook.parse(openings, sticky)
         config = TournamentConfig(
-            players, games, seed, points, max_steps, learn, players[0] if gauntlet else None, str(book), book.sticky
-        )
+            players, games, seed, points, max_steps, learn, players[0] if gauntlet else None, str(book), book.sticky,
+            check_timing(timing),
+        )  # fmt: skip
         view = LiveView(db, rating_interval)
         try:
             with resumable("matches", db):

@@ -17,7 +17,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from agents import registry
 from agents.spec import parse_spec
-from arena.cli.commands.common import console, fail, require_positive, user_errors
+from arena.cli.commands.common import TIMING_HELP, console, fail, require_positive, user_errors
 from arena.core.files import write_bytes, write_json, write_text
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.training import TrainingRun, train, training_config
@@ -66,6 +66,7 @@ def train_command(
         str, typer.Option(help="Where games start: none (the paper's protocol), noop[:K] or random[:K].")
     ] = PAPER,
     sticky: Annotated[float, typer.Option(help="Sticky-action probability (0.25 in Machado et al. 2018).")] = 0.0,
+    timing: Annotated[str, typer.Option(help=TIMING_HELP)] = "fair",
     threads: Annotated[int, typer.Option(help="Torch CPU threads for players built on torch (1 is fastest).")] = 1,
     envs: Annotated[
         int, typer.Option(help="Games played at once, the learner acting in all in one call (dqn); 1: one by one.")
@@ -120,7 +121,7 @@ def train_command(
             every = defaults.get("eval_every", 0) if eval_every is None else eval_every
             config = training_config(
                 agent, vs, episodes, steps, seed, points, max_steps, every, eval_games, envs, sides, openings, sticky,
-                env_process,
+                env_process, timing,
             )  # fmt: skip
         _set_torch_threads(threads)
         store_path = _training_folder(out, config)
