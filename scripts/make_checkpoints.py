@@ -8,9 +8,10 @@ arena version (:mod:`agents.shipped`).
 The pendulum's learners (``pendulum``) come from one ``arena pendulum`` league, each shipped with its
 checkpoint after its last episode.
 
-Usage: ``python scripts/make_checkpoints.py [NAME ...] [--runs DIR]``, NAME a file stem of
-:data:`RECIPES` or ``pendulum`` (all by default). Times on the 2-core machine the numbers were measured on are in the
-README.
+Usage: ``python scripts/make_checkpoints.py [NAME ...] [--runs DIR] [--evaluate]``, NAME a file stem of
+:data:`RECIPES` or ``pendulum`` (all by default). ``--evaluate`` only evaluates the shipped Pong checkpoints
+again (the arena's default, fair, timing) and rewrites the evaluation in their metadata. Times on the
+2-core machine the numbers were measured on are in the README.
 """
 
 from __future__ import annotations
@@ -96,6 +97,29 @@ def mean_reward(player: str, opponent: str, side: str) -> float:
     return sum(game["game_reward"][side] for game in games) / len(games)
 
 
+def evaluation_of(recipe: Recipe, spec: str) -> dict[str, object]:
+    """The metadata's evaluation of ``spec``, ``recipe``'s player: against each of its evaluation opponents,
+    from both seats (the CPU always plays the left)."""
+    scores = {}
+    for opponent in recipe.evaluate:
+        sides = ("right",) if opponent == "cpu" else ("right", "left")
+        scores[opponent] = {side: mean_reward(spec, opponent, side) for side in sides}
+    return {
+        "games_per_side": EVAL_GAMES,
+        "timing": "fair",
+        "command": f"arena play {recipe.player} vs OPPONENT --games {EVAL_GAMES} (and OPPONENT vs {recipe.player})",
+        "mean_game_reward": scores,
+    }
+
+
+def evaluate_shipped(recipe: Recipe) -> None:
+    """Evaluate ``recipe``'s shipped checkpoint (its bare name) again and rewrite its metadata's evaluation."""
+    path = (CHECKPOINTS / recipe.stem).with_suffix(".json")
+    metadata = json.loads(path.read_text()) | {"evaluation": evaluation_of(recipe, recipe.player)}
+    path.write_text(json.dumps(metadata, indent=2, sort_keys=True) + "\n")
+    print(f"evaluated {path.relative_to(ROOT)}: {json.dumps(metadata['evaluation']['mean_game_reward'])}", flush=True)
+
+
 def make(recipe: Recipe, runs: Path, given: dict[str, Path]) -> None:
     """Train (or resume, or find done) ``recipe``'s run in ``runs``, then evaluate and ship it; a stage
     in ``given`` (by stem) is that file instead of a run."""
@@ -110,11 +134,7 @@ def make(recipe: Recipe, runs: Path, given: dict[str, Path]) -> None:
     if not recipe.ships:
         return
     kept = out / recipe.keeps
-    spec = f"{recipe.player}@{kept}"
-    evaluation = {}
-    for opponent in recipe.evaluate:
-        sides = ("right",) if opponent == "cpu" else ("right", "left")
-        evaluation[opponent] = {side: mean_reward(spec, opponent, side) for side in sides}
+    evaluation = evaluation_of(recipe, f"{recipe.player}@{kept}")
     stages = [recipe]
     while stages[0].start_from is not None:
         stages.insert(0, stages[0].start_from)
@@ -125,18 +145,14 @@ def make(recipe: Recipe, runs: Path, given: dict[str, Path]) -> None:
         "started_from": {stem: _described(path) for stem, path in given.items()},
         "shipped": recipe.keeps,
         "wall_s": round(wall_s, 1),
-        "evaluation": {
-            "games_per_side": EVAL_GAMES,
-            "command": f"arena play {recipe.player} vs OPPONENT --games {EVAL_GAMES} (and OPPONENT vs {recipe.player})",
-            "mean_game_reward": evaluation,
-        },
+        "evaluation": evaluation,
     }
     target = CHECKPOINTS / f"{recipe.stem}{recipe.suffix}"
     partial = target.with_name(target.name + ".partial")
     shutil.copyfile(kept, partial)
     partial.replace(target)
     target.with_suffix(".json").write_text(json.dumps(metadata, indent=2, sort_keys=True) + "\n")
-    print(f"shipped {target.relative_to(ROOT)}: {json.dumps(evaluation)}", flush=True)
+    print(f"shipped {target.relative_to(ROOT)}: {json.dumps(evaluation['mean_game_reward'])}", flush=True)
 
 
 def _described(path: Path) -> dict[str, object]:
@@ -210,6 +226,7 @@ def main() -> None:
         "--start-from", action="append", default=[], metavar="STEM=FILE",
         help="use FILE as stage STEM's checkpoint instead of running that stage (recorded in the metadata)",
     )  # fmt: skip
+    parser.add_argument("--evaluate", action="store_true", help="only evaluate the shipped Pong checkpoints again")
     args = parser.parse_args()
     given = {}
     for item in args.start_from:
@@ -221,6 +238,11 @@ def main() -> None:
     unknown = set(args.names) - {recipe.stem for recipe in RECIPES} - {PENDULUM}
     if unknown:
         parser.error(f"unknown recipe(s) {', '.join(sorted(unknown))}; known: {', '.join(r.stem for r in RECIPES)}")
+    if args.evaluate:
+        for recipe in chosen:
+            if recipe.ships:
+                evaluate_shipped(recipe)
+        return
     for recipe in chosen:
         if recipe.stem not in given:
             make(recipe, args.runs, given)
