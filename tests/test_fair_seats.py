@@ -7,13 +7,16 @@ from __future__ import annotations
 
 import functools
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
 import torch
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test
+from typer.testing import CliRunner
 
 from agents import registry
+from arena.cli.app import app
 from arena.core.seeds import derive_seed
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.turns import PongArenaAEC
@@ -24,6 +27,8 @@ from tournaments.play.envs import make_pong_env
 from tournaments.play.game import agent_seeds, play_game
 from tournaments.play.match import play_match
 from tournaments.play.openings import TOURNAMENT, OpeningBook
+from tournaments.results.configs import TournamentConfig
+from tournaments.results.store import ResultStore
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 # ε = 0 and no update: a DQN that records every transition it is shown and always acts the same
@@ -157,3 +162,25 @@ def test_the_second_player_learns_in_turns_what_it_saw_next_in_both_loops():
     assert bool(data["next", "done"][-1])
     for key in ("observation", "action", ("next", "observation"), ("next", "reward"), ("next", "done")):
         assert torch.equal(rows["one"][key], rows["batched"][key]), key
+
+
+@pytest.mark.parametrize("timing", TIMINGS)
+def test_a_stored_game_replays_with_the_timing_it_was_played_with(tmp_path, timing):
+    db = tmp_path / "r.db"
+    played = CliRunner().invoke(
+        app, ["tournament", "--agents", "mpc,random", "--games", "1", "--points", "2", "--timing", timing, "--db", db]
+    )
+    assert played.exit_code == 0, played.output
+    with ResultStore(db, readonly=True) as store:
+        assert store.tournament().config.arena_timing == timing
+    for label in ("1/1", "2/1"):
+        again = CliRunner().invoke(app, ["replay", str(db), label])
+        assert again.exit_code == 0 and "the same game" in again.stdout, again.output
+
+
+def test_a_config_stored_without_a_timing_was_played_simultaneously_and_keeps_its_digest():
+    config = TournamentConfig(("mpc", "tracker"), 1, 0, 5, 8000, False, None, "noop:30", 0.0)
+    stored = {key: value for key, value in config.to_dict().items() if key != "timing"}
+    assert TournamentConfig.from_dict(stored).arena_timing == "simultaneous"
+    assert TournamentConfig.from_dict(stored).digest() == config.digest()
+    assert replace(config, timing="fair").digest() != config.digest()
