@@ -1,25 +1,31 @@
 """Arena throughput against the raw emulator it wraps, measured side by side in one run.
 
-* **arena**: `PongArena` with the paper's perception, egocentric observations for both
-  sides and the scripted ``tracker`` on both sides, made as every command makes its env
+* **arena**: `PongArena` with its default (fair) timing, the paper's perception, egocentric observations
+  for both sides and the scripted ``tracker`` on both sides, made as every command makes its env
   (:func:`~tournaments.play.envs.make_pong_env` given :func:`~tournaments.play.envs.reads_pixels` of the
-  players) and played through the same game loop. The tracker reads only the features, so that env has
-  no pixels: the perception reads the emulator's palette-index screen (``getScreen`` into a buffer it
-  reuses) and the RGB frame is never grabbed;
-* **arena, pixels on**: the same game in the env a player reading pixels gets (the RGB frame grabbed
-  every step as well, the left player's mirror still built only if read);
-* **raw ALE**: the two-player ALE of pettingzoo.atari.pong_v3's emulator core (the object the arena
-  steps) replaying exactly the emulator actions of the arena run: ``ale.act`` for each of the 4 frames
-  of an agent step and one RGB screen grab per agent step, with no perception and no players. That is
-  the emulator work of a pong_v3 step (and of the arena with pixels on), so the ratio is the arena's
-  overhead; the arena without pixels grabs the cheaper palette screen instead, which the ratio credits it
-  with.
+  players) and played through the same game loop, in the arena's turn order. The tracker reads only the
+  features, so that env has no pixels: the perception reads the emulator's palette-index screen
+  (``getScreen`` into a buffer it reuses, once for each player's view) and the RGB frame is never grabbed;
+* **arena, pixels on**: the same game in the env a player reading pixels gets (the RGB frame grabbed for
+  each player's view as well, the left player's mirror still built only if read);
+* **arena, parallel step**: the same game through the arena's parallel ``step`` (both moves at once), which
+  under the fair timing shows the left player a peek (one more emulated frame on a saved state, and the
+  RGB frame grabbed before it): what an external parallel-API client pays;
+* **arena, simultaneous**: the arena with ``timing="simultaneous"`` (pong_v3's timing; other games);
+* **raw ALE** (the target's baseline): the two-player ALE of pettingzoo.atari.pong_v3's emulator core
+  replaying exactly the emulator actions of the arena run, frame by frame in the fair timing's schedule,
+  through its Python wrapper: ``ale.act`` for each of the 4 frames of an agent step and one RGB screen grab
+  per agent step, with no perception and no players. That is the emulator work of a pong_v3 step;
+* **emulator floor**: the same frames through the calls the arena makes
+  (:class:`~arena.worlds.pong.emulator.FrameCalls`) and the two palette screens the fair arena reads per
+  step: the least emulator work an arena step can do. arena / floor is the arena's own overhead (the
+  perception, the players, the game loop).
 
 For context it also replays them through pong_v3's core ``step()`` (which grabs a frame on every emulator
-frame: the arena stepped it this way before) and through pong_v3's public ``parallel_env`` (the core
-behind PettingZoo's AEC conversion wrappers). Target: arena / raw ALE ≥ 0.90. Rates are per wall-clock
-second and per second of this process's CPU time (the steadier one on a shared machine). Variants are
-interleaved; the best round of each is kept.
+frame) and through pong_v3's public ``parallel_env`` (the core behind PettingZoo's AEC conversion
+wrappers). Target: arena / raw ALE ≥ 0.90. Rates are per wall-clock second and per second of this
+process's CPU time (the steadier one on a shared machine). Variants are interleaved, each round plays
+every one, and a ratio is taken within each round: its median over the rounds is printed, with its range.
 
     .venv/bin/python benchmarks/throughput.py [--steps 6000] [--repeats 3]
 """
@@ -29,13 +35,15 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Callable
+from statistics import median
 from typing import Any
 
 import numpy as np
 from pettingzoo.atari import pong_v3
 
 from agents.scripted.tracker import TrackerPlayer
-from arena.worlds.pong.actions import emulator_action
+from arena.worlds.pong.actions import PLAIN_ACTIONS, STAY, emulator_action
+from arena.worlds.pong.emulator import FrameCalls
 from arena.worlds.pong.two_player import ROMS_DIR
 from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import play_game
@@ -68,15 +76,33 @@ class RecordingTracker(TrackerPlayer):
         return action
 
 
-def arena(steps: int, pixels: bool | None = None) -> tuple[Rates, Actions]:
+class ParallelStep:
+    """An arena seen through its parallel API only: the game loop then steps it with both moves at once."""
+
+    def __init__(self, env: Any) -> None:
+        self.env = env
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> Any:
+        return self.env.reset(seed=seed, options=options)
+
+    def step(self, actions: dict[str, int]) -> Any:
+        return self.env.step(actions)
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def arena(
+    steps: int, pixels: bool | None = None, timing: str = "fair", parallel: bool = False
+) -> tuple[Rates, Actions]:
     """One game (one reset) capped at ``steps``; no points limit can end it early. ``pixels``: the env's,
-    by default what the game loop gives these players."""
+    by default what the game loop gives these players. The emulator actions of each agent step come back."""
     right, left = [], []
     agents = {"right": RecordingTracker(right), "left": RecordingTracker(left)}
     pixels = reads_pixels(agents.values()) if pixels is None else pixels
-    env = make_pong_env("tracker", "tracker", points_to_win=10**9, max_steps=steps, pixels=pixels)
+    env = make_pong_env("tracker", "tracker", points_to_win=10**9, max_steps=steps, pixels=pixels, timing=timing)
     clock = Clock()
-    done = play_game(env, agents, seed=0).steps
+    done = play_game(ParallelStep(env) if parallel else env, agents, seed=0).steps
     rates = clock.rates(done)
     env.close()
     return rates, [{"first_0": a, "second_0": b} for a, b in zip(right, left, strict=True)]
@@ -86,13 +112,24 @@ def _core():
     return pong_v3.raw_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62).unwrapped
 
 
+def fair_frames(actions: Actions) -> list[list[dict[str, int]]]:
+    """Each agent step's emulator actions frame by frame in the fair timing: the right player's new move with
+    the left's last one for the first frame, then both new moves."""
+    frames, last_left = [], int(PLAIN_ACTIONS[STAY])  # a reset leaves both paddles still
+    for step_actions in actions:
+        first = {"first_0": step_actions["first_0"], "second_0": last_left}
+        frames.append([first] + [step_actions] * (FRAME_SKIP - 1))
+        last_left = step_actions["second_0"]
+    return frames
+
+
 def _replay(env, actions: Actions) -> Rates:
     """Reset ``env`` and step it through ``actions``, FRAME_SKIP frames each."""
     clock = Clock()
     env.reset(seed=0)
-    for step_actions in actions:
-        for _ in range(FRAME_SKIP):
-            env.step(step_actions)
+    for step_frames in fair_frames(actions):
+        for frame_actions in step_frames:
+            env.step(frame_actions)
     return clock.rates(len(actions))
 
 
@@ -104,14 +141,32 @@ def public_parallel_env(actions: Actions) -> Rates:
     return _replay(pong_v3.parallel_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62), actions)
 
 
-def raw_ale(actions: Actions) -> Rates:
+def emulator_floor(actions: Actions) -> Rates:
     core = _core()
-    mapped = [core.action_mapping[np.array([a["first_0"], a["second_0"]])] for a in actions]
+    minimal = range(len(core.action_mapping))
+    calls = FrameCalls(core.ale, {(a, b): core.action_mapping[[a, b]] for a in minimal for b in minimal})
+    pairs = [[(a["first_0"], a["second_0"]) for a in frames] for frames in fair_frames(actions)]
+    screen = np.zeros((210, 160), np.uint8)
     clock = Clock()
     core.reset(seed=0)
-    for step_actions in mapped:
-        for _ in range(FRAME_SKIP):
-            core.ale.act(step_actions)
+    for first, *others in pairs:
+        calls.act(first)
+        calls.screen(screen)  # the left player's view
+        for moves in others:
+            calls.act(moves)
+        calls.screen(screen)  # the right player's
+    return clock.rates(len(actions))
+
+
+def raw_ale(actions: Actions) -> Rates:
+    core = _core()
+    mapping = core.action_mapping
+    mapped = [[mapping[np.array([a["first_0"], a["second_0"]])] for a in frames] for frames in fair_frames(actions)]
+    clock = Clock()
+    core.reset(seed=0)
+    for step_frames in mapped:
+        for frame_actions in step_frames:
+            core.ale.act(frame_actions)
         core.ale.getScreenRGB()
     return clock.rates(len(actions))
 
@@ -119,30 +174,35 @@ def raw_ale(actions: Actions) -> Rates:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=int, default=6000, help="agent steps per measurement")
-    parser.add_argument("--repeats", type=int, default=3, help="rounds of measurements (the best of each is kept)")
+    parser.add_argument("--repeats", type=int, default=3, help="rounds of measurements")
     args = parser.parse_args()
     replays: dict[str, Callable[[Actions], Rates]] = {
         "raw ALE": raw_ale,
+        "emulator floor": emulator_floor,
         "pong_v3 core step()": core_step,
         "pong_v3.parallel_env": public_parallel_env,
     }
-    best: dict[str, Rates] = dict.fromkeys(["arena", "arena, pixels on", *replays], (0.0, 0.0))
+    arenas = ["arena", "arena, pixels on", "arena, parallel step", "arena, simultaneous"]
+    rounds: list[dict[str, Rates]] = []
     for _ in range(args.repeats):  # interleaved, so load changes hit every variant alike
         rates, actions = arena(args.steps)
         with_pixels, same_actions = arena(args.steps, pixels=True)
         assert same_actions == actions, "the arena's features differ with pixels on"
         measured = {"arena": rates, "arena, pixels on": with_pixels}
+        measured["arena, parallel step"] = arena(args.steps, parallel=True)[0]
+        measured["arena, simultaneous"] = arena(args.steps, timing="simultaneous")[0]
         measured |= {name: replay(actions) for name, replay in replays.items()}
-        for name, (wall, cpu) in measured.items():
-            best[name] = (max(best[name][0], wall), max(best[name][1], cpu))
-    for name, (wall, cpu) in best.items():
-        print(f"{name:>26}: {wall:7.0f} agent steps/s wall, {cpu:7.0f} per CPU second ({FRAME_SKIP} frames each)")
-    for name in ("arena", "arena, pixels on"):
-        wall_ratio, cpu_ratio = (best[name][i] / best["raw ALE"][i] for i in range(2))
-        target = "  (target >= 0.90)" if name == "arena" else ""
-        print(f"{name + ' / raw ALE':>26}: {wall_ratio:.3f} wall, {cpu_ratio:.3f} CPU time{target}")
-        wall_us, cpu_us = (1e6 / best[name][i] - 1e6 / best["raw ALE"][i] for i in range(2))
-        print(f"{name + ' overhead':>26}: {wall_us:7.1f} µs wall, {cpu_us:7.1f} µs CPU time per agent step")
+        rounds.append(measured)
+    for name in rounds[0]:
+        walls, cpus = ([measured[name][i] for measured in rounds] for i in range(2))
+        print(f"{name:>26}: {median(walls):7.0f} agent steps/s wall, {median(cpus):7.0f} per CPU second "
+              f"(median of {len(rounds)} rounds, {FRAME_SKIP} frames each)")  # fmt: skip
+    for baseline in ("raw ALE", "emulator floor"):
+        for name in arenas:
+            ratios = {i: [measured[name][i] / measured[baseline][i] for measured in rounds] for i in range(2)}
+            target = "  (target >= 0.90)" if (name, baseline) == ("arena", "raw ALE") else ""
+            print(f"{name + ' / ' + baseline:>36}: {median(ratios[0]):.3f} wall "
+                  f"[{min(ratios[0]):.3f}-{max(ratios[0]):.3f}], {median(ratios[1]):.3f} CPU time{target}")  # fmt: skip
 
 
 if __name__ == "__main__":
