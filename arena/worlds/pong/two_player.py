@@ -270,15 +270,11 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
     def _peek_left(self) -> None:
         """The left player sees the court one frame on, emulated with the current moves held, and the
         emulator goes back to now. A restored state keeps the peeked screen, so this step's frame is grabbed
-        first."""
+        first. With sticky actions the peeked frame draws from the emulator's generator of sticky actions,
+        which no saved state of the two-player ALE brings back: a parallel game then parts from the game in
+        turns (each is reproducible from its seed)."""
         self._latest_frame()
-        if self._rom_sticky:  # with the generator, so that a peek draws no sticky action for good
-            saved = self.ale.cloneSystemState()
-            self._frames.act(self._moves)
-            self._look_left()
-            self.ale.restoreSystemState(saved)
-            return
-        saved = self.ale.cloneState()  # a tenth of the time: without sticky actions no frame draws from it
+        saved = self.ale.cloneState()
         self._frames.act(self._moves)
         self._look_left()
         self.ale.restoreState(saved)
