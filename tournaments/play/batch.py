@@ -154,6 +154,19 @@ def _transition(side: Side, game: _Game, action: int, step: Step) -> Transition:
     )
 
 
+def _wait_to_see_on(player: GameBatch, side: Side, moves: list[tuple[_Game, int, int, Step]]) -> None:
+    """The second side's step in each game (its game, slot, action and the step's results), in turns: it waits
+    for the next first turn to show the side on, but for a game's last step, learned from now."""
+    learned = []
+    for game, slot, action, step in moves:
+        observations, rewards, terminations, truncations, _ = step
+        game.waiting = (game.observations[side], action, float(rewards[side]), terminations[side], truncations[side])
+        if any(terminations.values()) or any(truncations.values()):
+            learned.append((slot, _seen_on(game, observations[side])))
+    if learned:
+        player.learn([slot for slot, _ in learned], [transition for _, transition in learned])
+
+
 def _seen_on(game: _Game, observation: Any) -> Transition:
     """The second side's waiting step, now that it sees ``observation``."""
     assert game.waiting is not None
@@ -241,17 +254,8 @@ def play_games(
             if not player.training:
                 continue
             moves = zip(slots, sent.actions[side], stepped, strict=True)
-            if turns is not None and side == turns[1]:  # learns once the next first turn shows it on
-                learned = []
-                for slot, action, step in moves:
-                    game, (_, rewards, terminations, truncations, _) = games[slot], step
-                    game.waiting = (
-                        game.observations[side], action, float(rewards[side]), terminations[side], truncations[side]
-                    )
-                    if any(terminations.values()) or any(truncations.values()):
-                        learned.append((slot, _seen_on(game, step[0][side])))
-                if learned:
-                    player.learn([slot for slot, _ in learned], [transition for _, transition in learned])
+            if turns is not None and side == turns[1]:
+                _wait_to_see_on(player, side, [(games[slot], slot, action, step) for slot, action, step in moves])
                 continue
             player.learn(slots, [_transition(side, games[slot], action, step) for slot, action, step in moves])
         share = (sent.act_s + time.perf_counter() - started) / len(slots)
