@@ -35,7 +35,7 @@ from arena.core.seeds import derive_seed
 from arena.core.sides import Side
 from tournaments.play.env_batch import EnvBatch, LocalEnvs, Step
 from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
-from tournaments.play.game import PlayedGame, StepCallback, agent_seeds
+from tournaments.play.game import PlayedGame, StepCallback, Waiting, agent_seeds
 from tournaments.play.match import GameResult, MatchResult
 
 # (games started so far, env steps of all games so far) -> the seed of the next game, None: start no more
@@ -133,7 +133,7 @@ class _Game:
     wall_s: float
     steps: int = 0
     stats: dict[Side, dict[str, float]] = field(default_factory=dict)
-    waiting: tuple[Any, int, float, bool, bool] | None = None
+    waiting: Waiting | None = None
 
 
 @dataclass(frozen=True)
@@ -160,7 +160,9 @@ def _wait_to_see_on(player: GameBatch, side: Side, moves: list[tuple[_Game, int,
     learned = []
     for game, slot, action, step in moves:
         observations, rewards, terminations, truncations, _ = step
-        game.waiting = (game.observations[side], action, float(rewards[side]), terminations[side], truncations[side])
+        game.waiting = Waiting(
+            game.observations[side], action, float(rewards[side]), terminations[side], truncations[side]
+        )
         if any(terminations.values()) or any(truncations.values()):
             learned.append((slot, _seen_on(game, observations[side])))
     if learned:
@@ -170,9 +172,8 @@ def _wait_to_see_on(player: GameBatch, side: Side, moves: list[tuple[_Game, int,
 def _seen_on(game: _Game, observation: Any) -> Transition:
     """The second side's waiting step, now that it sees ``observation``."""
     assert game.waiting is not None
-    seen, action, reward, terminated, truncated = game.waiting
-    game.waiting = None
-    return Transition(seen, action, reward, observation, terminated, truncated)
+    transition, game.waiting = game.waiting.seen(observation), None
+    return transition
 
 
 def play_games(

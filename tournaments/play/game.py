@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -38,6 +38,23 @@ class PlayedGame:
     infos: dict[Side, dict[str, Any]]
     stats: dict[Side, dict[str, float]]
     wall_s: float
+
+
+class Waiting(NamedTuple):
+    """A side's step until its next observation is known (in turns, the second side's until the next first
+    turn shows it the court)."""
+
+    observation: Any
+    action: int
+    reward: float
+    terminated: bool
+    truncated: bool
+
+    def seen(self, next_observation: Any) -> Transition:
+        """The step's transition, now that ``next_observation`` is known."""
+        return Transition(
+            self.observation, self.action, self.reward, next_observation, self.terminated, self.truncated
+        )
 
 
 def agent_seeds(seed: int, agents: Mapping[Side, Agent]) -> dict[Side, int]:
@@ -73,15 +90,15 @@ def play_game(
         on_frame(env.render())
     returns = dict.fromkeys(agents, 0.0)
     learning = [side for side, agent in agents.items() if agent.training]
-    waiting: dict[Side, tuple[Any, int, float, bool, bool]] = {}  # a step a side learns from once it sees on
+    waiting: dict[Side, Waiting] = {}
+    first, second = env.turn_order if turns else (None, None)
     steps = 0
     while True:
         if turns:
-            first, second = env.turn_order
             actions = {first: agents[first].act(observations[first])}
             observations[second] = env.first_turn(actions[first])
             if second in waiting:
-                _learn(agents[second], waiting.pop(second), observations[second])
+                agents[second].learn(waiting.pop(second).seen(observations[second]))
             actions[second] = agents[second].act(observations[second])
             next_observations, rewards, terminations, truncations, infos = env.second_turn(actions[second])
         else:
@@ -92,11 +109,12 @@ def play_game(
         for side in agents:
             returns[side] += float(rewards[side])
         for side in learning:
-            step = (observations[side], actions[side], float(rewards[side]), terminations[side], truncations[side])
+            reward = float(rewards[side])
+            step = Waiting(observations[side], actions[side], reward, terminations[side], truncations[side])
             if turns and side == second and not ended:
                 waiting[side] = step
             else:
-                _learn(agents[side], step, next_observations[side])
+                agents[side].learn(step.seen(next_observations[side]))
         observations = next_observations
         if on_frame is not None:
             on_frame(env.render())
@@ -118,8 +136,3 @@ def in_turns(env: Any) -> bool:
     :mod:`arena.worlds.pong.two_player`): it then offers ``start``, ``first_turn``, ``second_turn`` and
     ``turn_order`` beside the parallel API."""
     return bool(getattr(env, "staggered", False))
-
-
-def _learn(agent: Agent, step: tuple[Any, int, float, bool, bool], next_observation: Any) -> None:
-    observation, action, reward, terminated, truncated = step
-    agent.learn(Transition(observation, action, reward, next_observation, terminated, truncated))
