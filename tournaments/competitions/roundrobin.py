@@ -44,7 +44,7 @@ def run_tournament(
     with ResultStore(db) as store:
         tournament = store.start(config if new else _as_stored(store, config), new)
         tasks = schedule(tournament.config)
-        finished = {match.key for match in store.matches(tournament.id)}
+        finished = {match.key for match in store.matches(tournament.id) if not match.infrastructure}
         if on_start is not None:
             on_start(tournament, len(finished), len(tasks))
         todo = sorted((task for task in tasks if task.key not in finished), key=lambda task: -task.games)

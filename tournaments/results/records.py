@@ -11,7 +11,8 @@ from tournaments.play.match import GameResult
 
 @dataclass
 class MatchRecord:
-    """A finished match as played and as stored: its games, or the error that stopped it."""
+    """A finished match as played and as stored: its games, or the error that stopped it. ``infrastructure``:
+    the error is not the match's own (its worker died, a node was lost), so a rerun plays it again."""
 
     right: str
     left: str
@@ -19,6 +20,7 @@ class MatchRecord:
     games: list[GameResult]
     wall_s: float
     error: str | None = None
+    infrastructure: bool = False
 
     @property
     def key(self) -> tuple[str, str]:

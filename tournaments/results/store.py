@@ -24,7 +24,13 @@ Tables (``sqlite3 FILE .schema`` shows them):
 
 Every unit of work is one transaction: a match and its games, an episode, a curve point. A file holds any
 number of runs of each kind, keyed by their configs; a run resumes the latest one with the same config,
-and another starts when the config differs or when asked (``new``): nothing is ever deleted. Files
+and another starts when the config differs or when asked (``new``). Starting is one ``BEGIN IMMEDIATE``
+transaction and each run's (key, generation) is unique, so that processes starting one config at once get
+one run; the store that started or resumed a run then holds it (:mod:`tournaments.results.leases`, the
+lock file ``FILE.lock`` beside it), and a second live writer of that run is refused before it plays anything.
+Readers take no lock. A new file is set up whole in a temporary file and linked into place; no open ever
+deletes a file, and the only row ever replaced is a match stored as an infrastructure failure (its worker
+died: ``match.infrastructure``), by the same match played again. Files
 written before leagues were stored as they go (a league stored whole, without wall times or θ) and
 before training runs were stored still open: the missing columns and tables are added on a writable
 open, and read as absent.
@@ -36,7 +42,8 @@ import functools
 import json
 import os
 import sqlite3
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -46,9 +53,11 @@ import numpy as np
 
 from arena import __version__
 from arena.core.errors import UserError
+from arena.core.files import OutputError, temporary_beside
 from tournaments.play.match import GameResult
 from tournaments.results.configs import LeagueConfig, TournamentConfig, TrainingConfig
 from tournaments.results.league import LeagueResult, PlayerResult
+from tournaments.results.leases import Leases
 from tournaments.results.records import CurvePoint, Episode, MatchRecord
 
 APPLICATION_ID = 0x4D50524C  # "MPRL", in the SQLite header, so a results file says what it is
@@ -141,7 +150,14 @@ ADDED_COLUMNS = (
     ("game", "fingerprint", "TEXT"),
     ("curve_point", "opponent", "TEXT NOT NULL DEFAULT ''"),
     ("curve_point", "side", "TEXT NOT NULL DEFAULT 'right'"),
+    ("match", "infrastructure", "INTEGER NOT NULL DEFAULT 0"),
+    ("tournament", "generation", "INTEGER"),
+    ("training", "generation", "INTEGER"),
+    ("league", "generation", "INTEGER"),
 )
+# The key of each kind of run: (table, the column of its config or digest). The n-th run of one config (``new``
+# plays a config again) has generation n, unique with it, so that two starters of one config make one run.
+RUN_KEYS = (("tournament", "config_hash"), ("training", "config_hash"), ("league", "config"))
 
 
 class StoreError(UserError):
@@ -273,38 +289,102 @@ def _check_writable(path: Path) -> None:
         raise StoreError(f"cannot write {path}: permission denied")
 
 
+def _create(path: Path) -> None:
+    """Make a new results file at ``path``, set up whole before it appears there: its tables are written
+    into a temporary file beside it, which is then linked to ``path`` only if nothing is there yet (a racing
+    opener may have made it meanwhile: that one is kept and used). No open ever removes a results file: a
+    set-up that fails (a full disk) removes only its own temporary file."""
+    try:
+        with temporary_beside(path) as temporary:
+            db = sqlite3.connect(temporary)
+            try:
+                db.executescript(f"BEGIN; PRAGMA application_id = {APPLICATION_ID}; {SCHEMA} COMMIT;")
+            except sqlite3.DatabaseError as error:
+                raise _store_error(path, error) from error
+            finally:
+                db.close()
+            try:
+                os.link(temporary, path)
+            except FileExistsError:
+                pass
+            except OSError as error:
+                raise StoreError(f"cannot create {path}: {error.strerror}") from None
+    except OutputError as error:
+        raise StoreError(str(error)) from None
+
+
 class ResultStore:
-    """An open results file. ``readonly`` opens an existing one without changing it."""
+    """An open results file. ``readonly`` opens an existing one without changing it. A writable store holds
+    the runs it starts or resumes (:mod:`tournaments.results.leases`) until it is closed."""
 
     def __init__(self, path: str | Path, readonly: bool = False) -> None:
         self.path = Path(path)
+        self._leases = Leases(self.path)
         if readonly and not self.path.is_file():
             raise StoreError(f"no results file {self.path}")
         if not readonly:
             _check_writable(self.path)
-        created = not self.path.exists()
+            if not self.path.exists():
+                _create(self.path)
         self._db = self._connect(readonly)
         try:
             self._check_format(readonly)
             if not readonly:
                 self._db.execute("PRAGMA journal_mode = WAL")
-                self._db.executescript(f"BEGIN; PRAGMA application_id = {APPLICATION_ID}; {SCHEMA} COMMIT;")
-                self._add_missing_columns()
+                self._set_up()
         except BaseException as error:
             self._db.close()
-            if created:  # a file this open made and could not set up (a full disk) is not left behind
-                for suffix in ("", "-wal", "-shm"):
-                    self.path.with_name(self.path.name + suffix).unlink(missing_ok=True)
             if isinstance(error, sqlite3.DatabaseError):
                 raise _store_error(self.path, error) from error
             raise
 
     def _connect(self, readonly: bool, immutable: bool = False) -> sqlite3.Connection:
-        mode = "ro&immutable=1" if immutable else "ro" if readonly else "rwc"
+        mode = "ro&immutable=1" if immutable else "ro" if readonly else "rw"
         try:
-            return sqlite3.connect(f"{self.path.resolve().as_uri()}?mode={mode}", uri=True)
+            return sqlite3.connect(f"{self.path.resolve().as_uri()}?mode={mode}", uri=True, timeout=30)
         except sqlite3.Error as error:  # e.g. a folder that holds no files (/proc)
             raise StoreError(f"cannot open {self.path} as a results file: {error}") from error
+
+    @contextmanager
+    def _immediate(self) -> Iterator[None]:
+        """One write transaction that takes the file's write lock at its start (``BEGIN IMMEDIATE``), so that
+        what it reads stays true until it commits: concurrent openers and starters take turns."""
+        self._db.execute("BEGIN IMMEDIATE")
+        try:
+            yield
+        except BaseException:
+            self._db.rollback()
+            raise
+        self._db.commit()
+
+    def _set_up(self) -> None:
+        """The tables, columns and keys this version needs, added in one transaction (two openers of one
+        file never both add a column)."""
+        with self._immediate():
+            self._db.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+            for statement in SCHEMA.split(";"):
+                if statement.strip():
+                    self._db.execute(statement)
+            for table, column, declaration in ADDED_COLUMNS:
+                if column not in self._columns(table):
+                    self._db.execute(f"ALTER TABLE {table} ADD COLUMN {column} {declaration}")
+            for table, key in RUN_KEYS:
+                self._db.execute(
+                    f"UPDATE {table} SET generation = (SELECT count(*) FROM {table} AS earlier"
+                    f" WHERE earlier.{key} = {table}.{key} AND earlier.id < {table}.id) WHERE generation IS NULL"
+                )
+                self._db.execute(f"CREATE UNIQUE INDEX IF NOT EXISTS {table}_run ON {table} ({key}, generation)")
+
+    def _insert_run(self, table: str, key: str, digest: str, columns: dict[str, str]) -> int:
+        """Inside :meth:`_immediate`: a new run of ``table`` whose key column holds ``digest``; its id."""
+        generation = self._db.execute(f"SELECT count(*) FROM {table} WHERE {key} = ?", (digest,)).fetchone()[0]
+        values = columns | {key: digest, "generation": generation}
+        names = ", ".join(values)
+        cursor = self._db.execute(
+            f"INSERT INTO {table} ({names}) VALUES ({', '.join('?' * len(values))})", tuple(values.values())
+        )
+        assert cursor.lastrowid is not None
+        return cursor.lastrowid
 
     def _check_format(self, readonly: bool) -> None:
         try:
@@ -342,17 +422,12 @@ class ResultStore:
     def _columns(self, table: str) -> set[str]:
         return {row[1] for row in self._db.execute(f"PRAGMA table_info({table})")}
 
-    def _add_missing_columns(self) -> None:
-        with self._db:
-            for table, column, declaration in ADDED_COLUMNS:
-                if column not in self._columns(table):
-                    self._db.execute(f"ALTER TABLE {table} ADD COLUMN {column} {declaration}")
-
     def _has_table(self, name: str) -> bool:
         query = "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = ?"
         return self._db.execute(query, (name,)).fetchone()[0] == 1
 
     def close(self) -> None:
+        self._leases.release()
         self._db.close()
 
     def __enter__(self) -> ResultStore:
@@ -387,26 +462,36 @@ class ResultStore:
     def start(self, config: TournamentConfig, new: bool = False) -> StoredTournament:
         """The latest tournament with this config (to resume it) or, if there is none or ``new`` is
         given, a new one beside the others: a file holds any number of tournaments, each keyed by its
-        config, and results of different tournaments never mix."""
-        same = [t for t in self.tournaments() if t.config_hash == config.digest()]
-        if same and not new:
-            return same[-1]
-        with self._db:  # one transaction: committed at the end, rolled back on an exception
-            cursor = self._db.execute(
-                "INSERT INTO tournament (config, config_hash, started_at, arena_version) VALUES (?, ?, ?, ?)",
-                (json.dumps(config.to_dict(), sort_keys=True), config.digest(), _now(), __version__),
-            )
-        return self.tournament(cursor.lastrowid)
+        config, and results of different tournaments never mix. This store then holds the tournament: another
+        live writer of it is refused (:class:`~tournaments.results.leases.RunBusyError`)."""
+        with self._immediate():
+            same = self._db.execute(
+                "SELECT id FROM tournament WHERE config_hash = ? ORDER BY id", (config.digest(),)
+            ).fetchall()
+            if same and not new:
+                run_id = same[-1][0]
+            else:
+                text = json.dumps(config.to_dict(), sort_keys=True)
+                columns = {"config": text, "started_at": _now(), "arena_version": __version__}
+                run_id = self._insert_run("tournament", "config_hash", config.digest(), columns)
+        self._leases.take("tournament", run_id)
+        return self.tournament(run_id)
 
     @_guarded
     def record(self, tournament_id: int, match: MatchRecord) -> None:
-        """Commit one finished match and its games in a single transaction."""
+        """Commit one finished match and its games in a single transaction; it takes the place of the match's
+        infrastructure failure (:attr:`MatchRecord.infrastructure`) if one is stored."""
+        values = (tournament_id, match.right, match.left, match.seed, match.wall_s, _now(), match.error)
         try:
             with self._db:  # one transaction: committed at the end, rolled back on an exception
+                self._db.execute(
+                    "DELETE FROM match WHERE tournament_id = ? AND right_spec = ? AND left_spec = ? AND infrastructure",
+                    (tournament_id, match.right, match.left),
+                )
                 cursor = self._db.execute(
-                    "INSERT INTO match (tournament_id, right_spec, left_spec, seed, wall_s, finished_at, error)"
-                    " VALUES (?, ?, ?, ?, ?, ?, ?)",
-                    (tournament_id, match.right, match.left, match.seed, match.wall_s, _now(), match.error),
+                    "INSERT INTO match (tournament_id, right_spec, left_spec, seed, wall_s, finished_at, error,"
+                    " infrastructure) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                    (*values, match.infrastructure),
                 )
                 self._db.executemany(
                     "INSERT INTO game (match_id, game_index, right_points, left_points, steps, truncated, wall_s,"
@@ -436,8 +521,10 @@ class ResultStore:
     @_guarded
     def matches(self, tournament_id: int) -> list[MatchRecord]:
         """The finished matches of a tournament, in the order they finished."""
+        infrastructure = "infrastructure" if "infrastructure" in self._columns("match") else "0"
         matches = self._db.execute(
-            "SELECT id, right_spec, left_spec, seed, wall_s, error FROM match WHERE tournament_id = ? ORDER BY id",
+            f"SELECT id, right_spec, left_spec, seed, wall_s, error, {infrastructure} FROM match"
+            " WHERE tournament_id = ? ORDER BY id",
             (tournament_id,),
         ).fetchall()
         games: dict[int, list[GameResult]] = {match_id: [] for match_id, *_ in matches}
@@ -462,8 +549,8 @@ class ResultStore:
                 )
             )
         return [
-            MatchRecord(right, left, seed, games[match_id], wall_s, error)
-            for match_id, right, left, seed, wall_s, error in matches
+            MatchRecord(right, left, seed, games[match_id], wall_s, error, bool(infrastructure))
+            for match_id, right, left, seed, wall_s, error, infrastructure in matches
         ]
 
     # -- checkpoints ---------------------------------------------------------------------------------
@@ -501,16 +588,17 @@ class ResultStore:
 
     @_guarded
     def start_league(self, config: LeagueConfig) -> StoredLeague:
-        """The latest league with this config (to resume or read it) or, if there is none, a new one."""
-        same = [league for league in self.leagues() if league.config == config]
-        if same:
-            return same[-1]
-        with self._db:
-            cursor = self._db.execute(
-                "INSERT INTO league (config, stored_at, arena_version) VALUES (?, ?, ?)",
-                (json.dumps(config.to_dict(), sort_keys=True), _now(), __version__),
-            )
-        return next(league for league in self.leagues() if league.id == cursor.lastrowid)
+        """The latest league with this config (to resume or read it) or, if there is none, a new one; this
+        store then holds it (as :meth:`start`)."""
+        with self._immediate():
+            same = [league for league in self.leagues() if league.config == config]
+            if same:
+                run_id = same[-1].id
+            else:
+                text = json.dumps(config.to_dict(), sort_keys=True)
+                run_id = self._insert_run("league", "config", text, {"stored_at": _now(), "arena_version": __version__})
+        self._leases.take("league", run_id)
+        return next(league for league in self.leagues() if league.id == run_id)
 
     @_guarded
     def record_episode(
@@ -592,16 +680,18 @@ class ResultStore:
 
     @_guarded
     def start_training(self, config: TrainingConfig) -> StoredTraining:
-        """The latest training run with this config (to resume or read it) or, if there is none, a new one."""
-        same = [run for run in self.trainings() if run.config == config]
-        if same:
-            return same[-1]
-        with self._db:
-            cursor = self._db.execute(
-                "INSERT INTO training (config, config_hash, started_at, arena_version) VALUES (?, ?, ?, ?)",
-                (json.dumps(config.to_dict(), sort_keys=True), config.digest(), _now(), __version__),
-            )
-        return next(run for run in self.trainings() if run.id == cursor.lastrowid)
+        """The latest training run with this config (to resume or read it) or, if there is none, a new one; this
+        store then holds it (as :meth:`start`)."""
+        with self._immediate():
+            same = [run for run in self.trainings() if run.config == config]
+            if same:
+                run_id = same[-1].id
+            else:
+                text = json.dumps(config.to_dict(), sort_keys=True)
+                columns = {"config": text, "started_at": _now(), "arena_version": __version__}
+                run_id = self._insert_run("training", "config_hash", config.digest(), columns)
+        self._leases.take("training", run_id)
+        return next(run for run in self.trainings() if run.id == run_id)
 
     @_guarded
     def record_points(
