@@ -18,6 +18,12 @@ every player is built for it: the league adds ``actuator=`` to each spec as it b
 (:func:`on_actuator`), so ``mprl`` stays the player's name in the results, and the actuator is a field
 of the config (None for the speed servo, so the leagues stored before it keep their digests).
 
+The dynamics: with ``dynamics="authors"`` the env integrates the equations of the authors' code, whose
+θ = π is the hanging pole, instead of the inverted dynamics. They are the plant's alone: the players are
+not told, and stay the players built for the upright pole (the MPC plans with the inverted dynamics'
+model), so that a league on them plays the same players on another plant. The config stores them as it
+stores the actuator (None for the inverted dynamics).
+
 Episodes are played by the one game loop (:func:`tournaments.play.game.play_game`) and stored one at a
 time (:meth:`tournaments.results.store.ResultStore.record_episode`), each with the learner's checkpoint
 after it: a killed league rerun with the same config and store goes on from its last stored episode and
@@ -37,6 +43,7 @@ from agents.spec import AgentSpec, parse_spec
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed, seed_torch
 from arena.worlds.pendulum.env import ACTUATORS
+from arena.worlds.pendulum.physics import DYNAMICS
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
 from tournaments.competitions.schedule import respelt
 from tournaments.competitions.training import learner_spec
@@ -65,16 +72,24 @@ def pendulum_episode(game: PlayedGame) -> Episode:
 
 
 def league_config(
-    agents: list[str], episodes: int, seeds: int, seed: int, max_steps: int, actuator: str = "speed"
+    agents: list[str],
+    episodes: int,
+    seeds: int,
+    seed: int,
+    max_steps: int,
+    actuator: str = "speed",
+    dynamics: str = "inverted",
 ) -> LeagueConfig:
     """A checked league config, its players in canonical spelling (:func:`agents.registry.canonical`, so
     that two spellings of one player are refused as one given twice): every player is built once, for
     ``actuator``, so a bad spec fails before anything runs. The actuator is the league's, not a spec's: a
-    spec that names one is refused."""
+    spec that names one is refused. ``dynamics`` is the env's (see the module docstring)."""
     if episodes < 1 or seeds < 1 or max_steps < 1:
         raise LeagueError("episodes, seeds and max_steps must be at least 1")
     if actuator not in ACTUATORS:
         raise LeagueError(f"the actuator is one of {', '.join(ACTUATORS)}, not {actuator!r}")
+    if dynamics not in DYNAMICS:
+        raise LeagueError(f"the dynamics are one of {', '.join(DYNAMICS)}, not {dynamics!r}")
     players = [registry.canonical(spec, world="pendulum") for spec in agents]
     if not players or len(set(players)) != len(players):
         raise LeagueError(f"a league needs one or more distinct players, got {', '.join(agents) or 'none'}")
@@ -84,7 +99,9 @@ def league_config(
         if "actuator" in parsed.params:
             raise LeagueError(f"{spec}: the actuator is the league's (--actuator), for every player, not a spec's")
         registry.create(on_actuator(learner_spec(spec), stored), world="pendulum")
-    return LeagueConfig(tuple(players), episodes, seeds, seed, max_steps, stored)
+    return LeagueConfig(
+        tuple(players), episodes, seeds, seed, max_steps, stored, None if dynamics == "inverted" else dynamics
+    )
 
 
 def on_actuator(spec: AgentSpec, actuator: str | None) -> AgentSpec:
@@ -133,7 +150,7 @@ def run_league(
     if on_start is not None:
         stored = sum(len(run) for player in done.players for run in player.runs)
         on_start(stored, len(config.agents) * config.seeds * config.episodes)
-    env = make_pendulum_env(config.max_steps, config.actuator or "speed")
+    env = make_pendulum_env(config.max_steps, config.actuator or "speed", config.dynamics or "inverted")
     try:
         for spec, player in zip(config.agents, done.players, strict=True):
             for run, played in enumerate(player.runs):

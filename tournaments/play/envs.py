@@ -91,7 +91,10 @@ def make_pong_env(
     return SinglePlayer(PongVsCPU(**kwargs)) if is_cpu(left) else PongArena(**kwargs, timing=timing)
 
 
-def make_pendulum_env(max_steps: int = PENDULUM_MAX_STEPS, actuator: str = "speed") -> SinglePlayer:
-    """The pendulum with ``actuator`` (the speed servo, or ``"authors"``: the authors' ±125 N force), for its
-    one player (``"right"``)."""
-    return SinglePlayer(CartPendulum(max_steps=max_steps, actuator=actuator))
+def make_pendulum_env(
+    max_steps: int = PENDULUM_MAX_STEPS, actuator: str = "speed", dynamics: str = "inverted"
+) -> SinglePlayer:
+    """The pendulum with ``actuator`` (the speed servo, or ``"authors"``: the authors' ±125 N force) and
+    ``dynamics`` (the inverted ones, or ``"authors"``: the authors' equations), for its one player
+    (``"right"``)."""
+    return SinglePlayer(CartPendulum(max_steps=max_steps, actuator=actuator, dynamics=dynamics))

@@ -69,7 +69,9 @@ class TournamentConfig(_Config):
 class LeagueConfig(_Config):
     """A pendulum league: every player ``episodes`` episodes in each of ``seeds`` runs. ``actuator`` is the
     env's and every player's (:class:`arena.worlds.pendulum.env.CartPendulum`): None, the speed servo (as
-    every league stored before the field was played), or ``"authors"``, the authors' ±125 N force."""
+    every league stored before the field was played), or ``"authors"``, the authors' ±125 N force.
+    ``dynamics`` is the env's alone: None, the inverted dynamics (as every league stored before the field
+    was played), or ``"authors"``, the equations of the authors' code, whose θ = π hangs."""
 
     agents: tuple[str, ...]
     episodes: int
@@ -77,6 +79,7 @@ class LeagueConfig(_Config):
     seed: int
     max_steps: int
     actuator: str | None = None
+    dynamics: str | None = None
 
 
 @dataclass(frozen=True)

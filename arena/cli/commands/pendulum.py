@@ -22,6 +22,7 @@ from arena.cli.commands.common import (
     write_json_output,
 )
 from arena.worlds.pendulum.env import ACTUATORS, EPISODE_STEPS
+from arena.worlds.pendulum.physics import DYNAMICS
 from tournaments.competitions.league import league_config, league_store, run_league
 from tournaments.reports.figures.league import PLOT_NAMES, write_plots
 from tournaments.reports.tables import league_table
@@ -48,6 +49,14 @@ def pendulum(
             "force, 450-step episodes, a small random angle kick every step)."
         ),
     ] = "speed",
+    dynamics: Annotated[
+        str,
+        typer.Option(
+            help="The cart-pole's equations: inverted (the true inverted pendulum) or authors (the authors' "
+            "code's, whose θ = π, where the pole is held, is the hanging, stable position); the players are "
+            "the same."
+        ),
+    ] = "inverted",
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
     plots: Annotated[Path | None, typer.Option(help="Write theta.png and violations.png into this directory.")] = None,
     db: Annotated[
@@ -63,6 +72,8 @@ def pendulum(
     """
     if actuator not in ACTUATORS:
         fail(f"--actuator is one of {', '.join(ACTUATORS)}, not {actuator!r}")
+    if dynamics not in DYNAMICS:
+        fail(f"--dynamics is one of {', '.join(DYNAMICS)}, not {dynamics!r}")
     max_steps = EPISODE_STEPS[actuator] if max_steps is None else max_steps
     require_positive(episodes=episodes, seeds=seeds, max_steps=max_steps)
     check_output(json_path, overwrite, stdout=True)
@@ -74,7 +85,7 @@ def pendulum(
         for path in plot_paths.values():
             check_output(path, overwrite)
     with user_errors():
-        config = league_config(split_specs(agents), episodes, seeds, seed, max_steps, actuator)
+        config = league_config(split_specs(agents), episodes, seeds, seed, max_steps, actuator, dynamics)
         with league_store(db) as store:
             result = _league_with_progress(config, store, db)
     console.print(league_table(result))

@@ -1,6 +1,7 @@
 """The paper's inverted pendulum ("MPRL to control an inverted pendulum"): a pole on a cart, as a Gymnasium
 env (``arena/CartPendulum-v0``) with two actuators, the arena's speed servo (the default) and the force
-actuator of the authors' published code. :class:`CartPendulum`'s docstring has the sections of
+actuator of the authors' published code, and two sets of equations, the true inverted dynamics (the
+default) and those of the authors' code. :class:`CartPendulum`'s docstring has the sections of
 Gymnasium's ``cartpole.py``: what the paper gives (the angles, the reward, the safety band), what the
 authors' code gives, and the choices documented here.
 """
@@ -20,6 +21,7 @@ from arena.worlds.pendulum.physics import (
     AUTHORS_KICK,
     AUTHORS_MAX_STEPS,
     DEFAULT_MAX_STEPS,
+    DYNAMICS,
     FALL_BAND,
     FRICTION,
     HALF_LENGTH,
@@ -49,24 +51,31 @@ class CartPendulum(gym.Env[np.ndarray, int]):
     (GIOVRUSSO/Control-Group-Code, folder MPRL: ``simulationPendulum.py`` and ``mainPendulum.py``); the
     rest is chosen and documented here.
 
-    * **angle** θ in degrees, 0° = hanging down, **180° = upright**; θ < 180° means the pole leans towards
-      −x (to the left in the rendering). With this sign the paper's safety rule ("cart left at ≤ 135°,
+    * **angle** θ in degrees, 0° = hanging down, **180° = upright** (the default dynamics; see
+      ``dynamics="authors"`` below); θ < 180° means the pole leans towards −x (to the left in the
+      rendering). With this sign the paper's safety rule ("cart left at ≤ 135°,
       right at ≥ 225°") moves the cart beneath the pole, which is what catches it.
     * **physics** (:mod:`arena.worlds.pendulum.physics`): the cart-pole with cart friction, the constants
       of ``simulationPendulum.py`` (pole mass m = 0.209 kg, cart mass M = 0.711 kg, half pole length
       l = 0.326 m, pole inertia I = 0.006 kg·m² about its centre, friction b = 0.1, g = 9.81 m/s²) and
       ``mainPendulum.py``'s dt = 0.01 s, integrated with semi-implicit Euler (as Gymnasium's
-      cartpole.py). With J = I + m·l², c = cos θ, s = sin θ (θ in radians)::
+      cartpole.py). With J = I + m·l², c = cos θ, s = sin θ (θ in radians), ``dynamics="inverted"`` (the
+      default) integrates::
 
           (M + m)·ẍ − m·l·c·θ̈ = F − b·ẋ − m·l·s·θ̇²
           −m·l·c·ẍ + J·θ̈      = −m·g·l·s
 
-      Both actuators drive these same equations. The authors' ``simulationPendulum.py`` integrates other
-      ones: Gymnasium's cart-pole form (a uniform rod, the 4/3·l term, I unused), b as friction at the
-      pole's pivot rather than the cart's, and θ measured so that its θ = 0 is upright and its θ = π,
-      where their code balances and which their ±45° rule guards, is the *hanging*, stable equilibrium:
-      unforced, their pole started 0.1 rad off π swings back to π. This env keeps the inverted pendulum
-      the paper describes.
+      the inverted pendulum the paper describes, whose θ = π is upright and unstable.
+    * ``dynamics="authors"`` integrates the equations of the authors' ``simulationPendulum.py`` as they
+      are (:mod:`arena.worlds.pendulum.physics` has them): Gymnasium's cart-pole form (a uniform rod,
+      the 4/3·l term, I unused), b as friction at the pole's pivot rather than the cart's, and θ
+      measured so that its θ = 0 is upright and its θ = π, where their code balances and which their
+      ±45° rule guards, is the *hanging*, stable equilibrium: unforced, the pole started off π swings
+      back to π and settles there. Everything else is as with the inverted dynamics: the observation is their θ, and the
+      reward, the safety band and the falls are judged on it as their code judges them, so 180° is the
+      hanging pole and a fall is the pole swinging up past horizontal. Their θ is the inverted
+      dynamics' θ − π (the rendering draws it so), and at θ = π a push to the right (F > 0) raises θ̈
+      where the inverted dynamics lower it. Both actuators drive either set of equations.
 
     ## Action Space
 
@@ -126,9 +135,10 @@ class CartPendulum(gym.Env[np.ndarray, int]):
     | ``n_speeds`` | int | 5 | the speed servo's levels (``actuator="speed"`` only) |
     | ``max_speed`` | float | 2.0 | its top speed, m/s (``actuator="speed"`` only) |
     | ``speed_gain`` | float | 50.0 | its gain, N·s/m (``actuator="speed"`` only) |
-    | ``friction`` | float | 0.1 | the cart's friction b (N·s/m) |
+    | ``friction`` | float | 0.1 | b: the cart's friction (N·s/m), the pivot's with ``dynamics="authors"`` |
     | ``init_angle``, ``init_rate`` | float | 10.0, 10.0 | the starting perturbation (°, °/s) |
     | ``actuator`` | str | ``"speed"`` | the speed servo, or ``"authors"``: ±125 N bang-bang with kicks |
+    | ``dynamics`` | str | ``"inverted"`` | the equations: ``"inverted"``, or ``"authors"`` (their θ = π hangs) |
 
     ``info`` holds ``theta`` (the angle the step ended at, before a fall's reset), ``violation``,
     ``fell``, and the episode's counts so far: ``violations``, ``falls``, ``steps``.
@@ -147,17 +157,20 @@ class CartPendulum(gym.Env[np.ndarray, int]):
         init_angle: float = 10.0,
         init_rate: float = 10.0,
         actuator: str = "speed",
+        dynamics: str = "inverted",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
         if actuator not in EPISODE_STEPS:
             raise ValueError(f"actuator must be one of {', '.join(ACTUATORS)}, got {actuator!r}")
+        if dynamics not in DYNAMICS:
+            raise ValueError(f"dynamics must be one of {', '.join(DYNAMICS)}, got {dynamics!r}")
         max_steps = EPISODE_STEPS[actuator] if max_steps is None else max_steps
         if max_steps < 1 or n_speeds < 2 or max_speed <= 0 or speed_gain < 0 or friction < 0:
             raise ValueError("need max_steps ≥ 1, n_speeds ≥ 2, max_speed > 0, speed_gain ≥ 0, friction ≥ 0")
         if not 0 <= init_angle < SAFE_BAND[1] - UPRIGHT or init_rate < 0:
             raise ValueError("init_angle must be in [0, 45) degrees and init_rate ≥ 0")
-        self.render_mode, self.max_steps, self.actuator = render_mode, max_steps, actuator
+        self.render_mode, self.max_steps, self.actuator, self.dynamics = render_mode, max_steps, actuator, dynamics
         speeds = tuple(float(v) for v in np.linspace(-max_speed, max_speed, n_speeds))
         self.speeds = speeds if actuator == "speed" else ()
         self.levels = speeds if actuator == "speed" else (-AUTHORS_FORCE, AUTHORS_FORCE)
@@ -174,11 +187,11 @@ class CartPendulum(gym.Env[np.ndarray, int]):
         self.steps = self.violations = self.falls = 0
 
     def advance(self, state: State, command: float) -> State:
-        """One dt of the cart-pole from ``state`` under one of :attr:`levels` (a speed or a force) through
-        this env's actuator, without the kick: the model an MPC linearises."""
+        """One dt of this env's dynamics from ``state`` under one of :attr:`levels` (a speed or a force)
+        through its actuator, without the kick: the model an MPC linearises."""
         if self.actuator == "speed":
-            return integrate(state, command, self.speed_gain, self.friction)
-        return integrate_force(state, command, self.friction)
+            return integrate(state, command, self.speed_gain, self.friction, self.dynamics)
+        return integrate_force(state, command, self.friction, self.dynamics)
 
     def _perturbed_state(self) -> State:
         theta = UPRIGHT + self.np_random.uniform(-self.init_angle, self.init_angle)
@@ -230,16 +243,18 @@ class CartPendulum(gym.Env[np.ndarray, int]):
         width, height, scale = 600, 400, 200.0  # pixels per metre
         frame = np.full((height, width, 3), 255, np.uint8)
         x, _, theta, _ = self.state
-        track_y = 300
+        hanging = self.dynamics == "authors"  # θ is the inverted dynamics' θ − π: drawn turned by π, hanging
+        turn, track_y = (math.pi, 100) if hanging else (0.0, 300)
         cart_x = int(width / 2 + ((x * scale + width / 2) % width - width / 2))  # the view wraps around the track
         cv2.line(frame, (0, track_y), (width, track_y), (0, 0, 0), 1)
         cv2.rectangle(frame, (cart_x - 30, track_y - 15), (cart_x + 30, track_y + 15), (60, 60, 60), -1)
         pivot = (cart_x, track_y - 15)
         length = 2 * HALF_LENGTH * scale
         for limit in SAFE_BAND:
-            end = (int(pivot[0] - length * math.sin(limit * RAD)), int(pivot[1] + length * math.cos(limit * RAD)))
+            angle = limit * RAD + turn
+            end = (int(pivot[0] - length * math.sin(angle)), int(pivot[1] + length * math.cos(angle)))
             cv2.line(frame, pivot, end, (220, 60, 60), 1, cv2.LINE_AA)  # RGB: the safety limits in red
-        tip = (int(pivot[0] - length * math.sin(theta)), int(pivot[1] + length * math.cos(theta)))
+        tip = (int(pivot[0] - length * math.sin(theta + turn)), int(pivot[1] + length * math.cos(theta + turn)))
         colour = (200, 30, 30) if is_violation(theta / RAD) else (30, 120, 200)
         cv2.line(frame, pivot, tip, colour, 8, cv2.LINE_AA)
         cv2.circle(frame, pivot, 5, (0, 0, 0), -1)

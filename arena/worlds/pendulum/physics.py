@@ -8,13 +8,26 @@ c = cos θ, s = sin θ (θ in radians) the Euler–Lagrange equations are::
     (M + m)·ẍ − m·l·c·θ̈ = F − b·ẋ − m·l·s·θ̇²
     −m·l·c·ẍ + J·θ̈      = −m·g·l·s
 
-Angles are in degrees where the env reports them, 0° = hanging down, 180° = upright (see
-:mod:`arena.worlds.pendulum.env`).
+These are the ``"inverted"`` dynamics, whose θ = π is upright. The ``"authors"`` dynamics are the
+equations of the authors' ``simulationPendulum.py`` (GIOVRUSSO/Control-Group-Code, folder MPRL), as they
+are: Gymnasium's cart-pole form (a uniform rod, hence the 4/3, I unused) with b as friction at the pole's
+pivot and none at the cart, and θ = 0 upright, so that their θ = π is the hanging, stable equilibrium.
+With the same constants and p = (F + m·l·s·θ̇²)/(M + m)::
+
+    θ̈ = (g·s − c·p − b·θ̇/(m·l)) / (l·(4/3 − m·c²/(M + m)))
+    ẍ = p − m·l·c·θ̈/(M + m)
+
+Both are integrated by the same semi-implicit Euler step (their code also adds ẍ·dt²/2 and θ̈·dt²/2 to
+the positions, a term of order dt² that is left out).
+
+Angles are in degrees where the env reports them, 0° = hanging down, 180° = upright with the inverted
+dynamics (see :mod:`arena.worlds.pendulum.env`).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 POLE_MASS, CART_MASS, HALF_LENGTH, POLE_INERTIA, FRICTION, GRAVITY, DT = 0.209, 0.711, 0.326, 0.006, 0.1, 9.81, 0.01
 UPRIGHT = 180.0
@@ -34,26 +47,51 @@ PIVOT_INERTIA = POLE_INERTIA + POLE_ML * HALF_LENGTH  # J = I + m·l²
 State = tuple[float, float, float, float]  # x (m), ẋ (m/s), θ (rad), θ̇ (rad/s)
 
 
-def integrate(state: State, speed: float, speed_gain: float, friction: float = FRICTION) -> State:
-    """One dt of the cart-pole (the module docstring's equations, semi-implicit Euler) with the velocity
-    servo F = speed_gain·(speed − ẋ) driving the cart."""
-    return integrate_force(state, speed_gain * (speed - state[1]), friction)
+def integrate(
+    state: State, speed: float, speed_gain: float, friction: float = FRICTION, dynamics: str = "inverted"
+) -> State:
+    """One dt of the cart-pole (:func:`integrate_force`) with the velocity servo F = speed_gain·(speed − ẋ)
+    driving the cart."""
+    return integrate_force(state, speed_gain * (speed - state[1]), friction, dynamics)
 
 
-def integrate_force(state: State, force: float, friction: float = FRICTION) -> State:
-    """One dt of the cart-pole (the module docstring's equations, semi-implicit Euler) with ``force`` (N)
-    applied to the cart."""
+def integrate_force(state: State, force: float, friction: float = FRICTION, dynamics: str = "inverted") -> State:
+    """One dt of the cart-pole with ``force`` (N) applied to the cart: the module docstring's equations of
+    ``dynamics`` (one of :data:`DYNAMICS`), semi-implicit Euler."""
     x, x_dot, theta, theta_dot = state
-    force = force - friction * x_dot
+    x_acc, theta_acc = ACCELERATIONS[dynamics](state, force, friction)
+    x_dot += DT * x_acc  # semi-implicit Euler: velocities first, positions with the new velocities
+    theta_dot += DT * theta_acc
+    return (x + DT * x_dot, x_dot, theta + DT * theta_dot, theta_dot)
+
+
+def inverted_accelerations(state: State, force: float, friction: float) -> tuple[float, float]:
+    """(ẍ, θ̈) of the inverted dynamics (the module docstring's Euler–Lagrange equations), b at the cart."""
+    _, x_dot, theta, theta_dot = state
     sin, cos = math.sin(theta), math.cos(theta)
-    cart_rhs = force - POLE_ML * sin * theta_dot * theta_dot
+    cart_rhs = force - friction * x_dot - POLE_ML * sin * theta_dot * theta_dot
     pole_rhs = -POLE_ML * GRAVITY * sin
     det = TOTAL_MASS * PIVOT_INERTIA - POLE_ML * POLE_ML * cos * cos
     x_acc = (PIVOT_INERTIA * cart_rhs + POLE_ML * cos * pole_rhs) / det
     theta_acc = (POLE_ML * cos * cart_rhs + TOTAL_MASS * pole_rhs) / det
-    x_dot += DT * x_acc  # semi-implicit Euler: velocities first, positions with the new velocities
-    theta_dot += DT * theta_acc
-    return (x + DT * x_dot, x_dot, theta + DT * theta_dot, theta_dot)
+    return x_acc, theta_acc
+
+
+def authors_accelerations(state: State, force: float, friction: float) -> tuple[float, float]:
+    """(ẍ, θ̈) of the authors' dynamics (the module docstring's second equations), b at the pivot."""
+    _, _, theta, theta_dot = state
+    sin, cos = math.sin(theta), math.cos(theta)
+    push = (force + POLE_ML * sin * theta_dot * theta_dot) / TOTAL_MASS
+    reach = HALF_LENGTH * (4.0 / 3.0 - POLE_MASS * cos * cos / TOTAL_MASS)
+    theta_acc = (GRAVITY * sin - cos * push - friction * theta_dot / POLE_ML) / reach
+    return push - POLE_ML * cos * theta_acc / TOTAL_MASS, theta_acc
+
+
+ACCELERATIONS: dict[str, Callable[[State, float, float], tuple[float, float]]] = {
+    "inverted": inverted_accelerations,
+    "authors": authors_accelerations,
+}
+DYNAMICS = tuple(ACCELERATIONS)  # the cart-pole's equations: the arena's inverted ones, or the authors'
 
 
 def step_reward(theta: float) -> float:
