@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import json
 import subprocess
+from collections import Counter
+from dataclasses import replace
 
 import pytest
 from typer.testing import CliRunner
@@ -15,7 +17,21 @@ from agents.shipped import SHIPPED, shipped, shipped_checkpoint, shipped_metadat
 from arena.cli.app import app
 from tests.test_resume_kill import ARENA, _count, _env, _kill_once_stored
 from tournaments.competitions.entrants import checkpoint_path, entrant_training, train_entrants
-from tournaments.competitions.training import SELF, SNAPSHOT_GAMES, Fixture, train, training_config
+from tournaments.competitions.training import (
+    PFSP_WINDOW,
+    SELF,
+    SNAPSHOT_GAMES,
+    Fixture,
+    TrainingError,
+    best_evaluation,
+    evaluation_evidence,
+    pfsp_opponents,
+    pfsp_weights,
+    snapshot_keys,
+    train,
+    training_config,
+)
+from tournaments.results.records import CurvePoint
 from tournaments.results.store import ResultStore
 
 POOL = "cpu,tracker,random,self"
@@ -160,3 +176,68 @@ def test_two_spellings_of_one_training_run_are_one_run():
     one = training_config("mprl(h_y=5.0)", "tracker( deadzone=3.0 ),cpu", episodes=2, steps=None, seed=0)
     other = training_config("mprl", "tracker(deadzone=3),cpu", episodes=2, steps=None, seed=0)
     assert one == other and one.digest() == other.digest() and one.pool == ("tracker(deadzone=3)", "cpu")
+
+
+def _lost(opponent: str, share: float) -> CurvePoint:
+    """A training game against ``opponent`` in which the learner won ``share`` of 10 points."""
+    return CurvePoint("train", 1, 1, 0.0, 10 * share, 10 * (1 - share), 1, False, 0.0, {}, opponent, "right")
+
+
+def test_pfsp_draws_the_opponents_the_learner_loses_to_most_and_keeps_the_others_in_play():
+    config = training_config("ql", "cpu,tracker,random", episodes=8, steps=None, seed=0, sampling="pfsp")
+    curve = [_lost("tracker", 0.1)] * PFSP_WINDOW + [_lost("cpu", 1.0)] * PFSP_WINDOW
+    weights = dict(zip(["cpu", "tracker", "random"], pfsp_weights(["cpu", "tracker", "random"], curve), strict=True))
+    assert weights["tracker"] > weights["random"] > weights["cpu"] > 0  # unplayed random counts as an even game
+    drawn = Counter(Fixture.of(config, index, curve).opponent for index in range(400))
+    assert drawn["tracker"] > drawn["random"] > drawn["cpu"] > 0
+    assert [Fixture.of(config, i, curve) for i in range(20)] == [Fixture.of(config, i, curve) for i in range(20)]
+
+
+def test_pfsp_plays_a_population_of_the_learners_last_snapshots_from_both_seats():
+    assert snapshot_keys(0) == ["self:0"] and snapshot_keys(SNAPSHOT_GAMES - 1) == ["self:0"]
+    assert snapshot_keys(10 * SNAPSHOT_GAMES) == [f"self:{g * SNAPSHOT_GAMES}" for g in range(7, 11)]
+    config = training_config("ql", "tracker,self", episodes=8, steps=None, seed=0, sides="both", sampling="pfsp")
+    assert pfsp_opponents(config, 3 * SNAPSHOT_GAMES) == ["tracker", *snapshot_keys(3 * SNAPSHOT_GAMES)]
+    fixtures = [Fixture.of(config, index) for index in range(40)]
+    assert {f.side for f in fixtures[1::2]} == {"left"} and {f.side for f in fixtures[::2]} == {"right"}
+
+
+def test_a_pfsp_run_stopped_and_resumed_plays_the_games_of_one_uninterrupted_run(tmp_path):
+    config = training_config(
+        "ql", "tracker,self", episodes=SNAPSHOT_GAMES + 4, steps=None, seed=3, points_to_win=1, max_steps=300,
+        sides="both", sampling="pfsp", eval_every=2000, eval_games=2,
+    )  # fmt: skip
+    with ResultStore(tmp_path / "whole.db") as store:
+        whole = train(config, store).curve
+        snapshots = [store.checkpoint(store.trainings()[-1].owner, key) for key in ("self:0", "self:20")]
+
+    class Stop(Exception):
+        pass
+
+    def stop_after(point: CurvePoint) -> None:
+        if point.kind == "train" and point.episode == SNAPSHOT_GAMES + 2:
+            raise Stop
+
+    with ResultStore(tmp_path / "resumed.db") as store:
+        with pytest.raises(Stop):
+            train(config, store, on_point=stop_after)
+        resumed = train(config, store).curve
+        restored = [store.checkpoint(store.trainings()[-1].owner, key) for key in ("self:0", "self:20")]
+    assert [replace(p, wall_s=0.0) for p in resumed] == [replace(p, wall_s=0.0) for p in whole]
+    assert restored == snapshots and None not in snapshots and snapshots[0] != snapshots[1]
+
+
+def test_the_best_learner_is_chosen_by_the_lower_bound_of_its_evaluation_not_its_mean():
+    def evaluation(step: int, mean: float, sd: float) -> CurvePoint:
+        return CurvePoint("eval", 1, step, mean, 0, 0, 1, False, 0.0, {"game_reward_sd": sd}, "mpc", "both")
+
+    steady, lucky = evaluation(100, 3.0, 1.0), evaluation(200, 4.0, 12.0)  # 16 games each
+    assert evaluation_evidence([lucky], 16) < evaluation_evidence([steady], 16) < 3.0
+    assert best_evaluation([steady, lucky], 16) == (100, evaluation_evidence([steady], 16))
+
+
+def test_pfsp_is_refused_with_one_opponent():
+    with pytest.raises(TrainingError, match="pfsp draws from a pool"):
+        training_config("ql", "tracker", episodes=2, steps=None, seed=0, sampling="pfsp")
+    with pytest.raises(TrainingError, match="--sampling must be one of"):
+        training_config("ql", "tracker,cpu", episodes=2, steps=None, seed=0, sampling="elo")

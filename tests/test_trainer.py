@@ -68,7 +68,7 @@ def test_arena_train_dqn_goes_through_the_same_trainer_and_writes_the_same_outpu
     assert (out / "curve.png").read_bytes()[:4] == b"\x89PNG"
     metadata = json.loads((out / "agent.json").read_text())
     assert metadata["training"]["steps"] == 150 and metadata["steps"] >= 150 and metadata["command"]
-    assert metadata["arena_version"] and -1 <= metadata["best_eval_reward"] <= 1
+    assert metadata["arena_version"] and -1 <= metadata["best_eval_lower_bound"] <= 1
     with open(out / "curve.csv") as file:
         kinds = [row["kind"] for row in csv.DictReader(file)]
     assert "train" in kinds and "eval" in kinds

@@ -15,8 +15,20 @@ which only plays the left paddle), so that a player whose observation is egocent
 The pool's players do not learn. ``self`` is a frozen snapshot of the learner, taken before every
 :data:`SNAPSHOT_GAMES`-th game (self-play against its own earlier play). Every curve point names its
 opponent and the learner's side; an evaluation plays each opponent but ``self`` (alternating sides with
-``"both"``), one curve point each, and the best learner is the one with the best mean over them. With
+``"both"``), one curve point each (its ``stats`` hold ``game_reward_sd``, the games' standard deviation),
+and the best learner is the one chosen on evidence: the evaluation whose mean game reward over all its
+games has the highest lower 95 % confidence bound (:func:`evaluation_evidence`). With
 one opponent (the paper's runs) the learner plays the right paddle and the opponent learns too if it can.
+
+**Prioritized fictitious self-play** (``sampling="pfsp"``, AlphaStar's league sampling): game ``i``'s
+opponent is drawn (seeded ``derive_seed(seed, "pool", i)``) from the pool's players and a *population* of
+the learner's snapshots, one taken before every :data:`SNAPSHOT_GAMES`-th game, the last
+:data:`POPULATION` of them kept (``self:G``, the snapshot taken before game ``G``). Each is weighted by how
+hard it is for the learner: ``(1 − x)²`` plus :data:`PFSP_FLOOR`, with ``x`` the share of the points the
+learner won in its last :data:`PFSP_WINDOW` training games against it (½ before any), so the opponents it
+loses to are met most and the ones it beats are still met now and then. With ``sides="both"`` the learner
+plays the left paddle in the odd games (but against the Atari CPU). The weights are read from the curve,
+so a resumed run draws the same opponents.
 
 With ``eval_every`` > 0, once the learner has played that many more env steps, at the end of the game that
 crosses the mark (and at the end of training), everyone plays ``eval_games`` greedy games with learning off
@@ -59,6 +71,8 @@ from dataclasses import dataclass, replace
 from functools import partial
 from typing import Any
 
+import numpy as np
+
 from agents import registry
 from agents.base import Agent
 from agents.spec import FRESH, AgentSpec, parse_spec, split_specs
@@ -74,11 +88,17 @@ from tournaments.play.match import NO_OPENINGS, GameResult, play_match
 from tournaments.play.openings import PAPER, OpeningBook
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.records import CurvePoint
+from tournaments.results.statistics import t_half_width
 from tournaments.results.store import ResultStore, StoredTraining
 
 BEST = "best"  # the checkpoint key of the best-evaluated learner
 SELF = "self"  # in a pool, a frozen snapshot of the learner; also its checkpoint key
 SNAPSHOT_GAMES = 20  # the learner's snapshot (``self``) is retaken before every this many-th game
+SAMPLINGS = ("cycle", "pfsp")  # how a pool's opponent is chosen: in turn, or by prioritized fictitious self-play
+PFSP = "pfsp"
+POPULATION = 4  # with pfsp, the learner's latest snapshots kept in the pool
+PFSP_WINDOW = 8  # with pfsp, the last training games against an opponent that say how hard it is
+PFSP_FLOOR = 0.05  # with pfsp, the weight of an opponent the learner always beats, so that it is not forgotten
 LEARNER, OPPONENT = "right", "left"  # the checkpoint keys of the learner and of a single learning opponent
 SIDES_CHOICES = ("right", "both")  # where the learner plays: the right paddle, or both in turn
 ENV_PROCESS_GROUPS = 2  # with the envs in a worker process, the games' groups taking turns: one steps, one learns
@@ -123,6 +143,7 @@ def training_config(
     sticky: float = 0.0,
     env_process: bool = False,
     timing: str = "fair",
+    sampling: str = "cycle",
 ) -> TrainingConfig:
     """A checked config, its players in canonical spelling (:func:`agents.registry.canonical`: two
     spellings of one run are one run): the learner learns, every player builds, one budget is given and
@@ -148,12 +169,16 @@ def training_config(
     check_timing(timing)
     book = OpeningBook.parse(openings, sticky)
     pool = _pool(opponent)
+    if sampling not in SAMPLINGS:
+        raise TrainingError(f"--sampling must be one of {', '.join(SAMPLINGS)}, got {sampling!r}")
+    if sampling == PFSP and len(pool) == 1 and pool[0] != SELF:
+        raise TrainingError("--sampling pfsp draws from a pool; give two or more opponents, or self")
     built = registry.create(learner_spec(learner))
     if envs > 1:
         rival = None if is_cpu(pool[0]) or pool[0] == SELF else registry.create(pool[0])
         if not isinstance(built, BatchActing):
             raise TrainingError(f"{entry.name!r} plays one game at a time; --envs above 1 needs a learner like dqn")
-        if len(pool) > 1 or pool[0] == SELF or sides != "right" or book != NO_OPENINGS:
+        if len(pool) > 1 or pool[0] == SELF or sides != "right" or book != NO_OPENINGS or sampling == PFSP:
             raise TrainingError("--envs above 1 plays one opponent from the right, without openings; use --envs 1")
         if rival is not None and rival.learns:
             raise TrainingError(
@@ -167,6 +192,7 @@ def training_config(
         book.sticky or None,
         env_process or None,
         timing,
+        sampling if sampling == PFSP else None,
     )  # fmt: skip
 
 
@@ -177,18 +203,63 @@ def openings_of(config: TrainingConfig) -> OpeningBook:
 
 @dataclass(frozen=True)
 class Fixture:
-    """Training game ``index``: whom the learner plays and from which side."""
+    """Training game ``index``: whom the learner plays (a pool's spec, or with pfsp a snapshot ``self:G``)
+    and from which side."""
 
     index: int
     opponent: str
     side: Side
 
     @classmethod
-    def of(cls, config: TrainingConfig, index: int) -> Fixture:
+    def of(cls, config: TrainingConfig, index: int, curve: list[CurvePoint] | None = None) -> Fixture:
+        """Game ``index``'s fixture; with pfsp drawn by the opponents' hardness in ``curve``, the run's
+        points before the game."""
         pool = config.pool
+        if config.sampling == PFSP:
+            opponents = pfsp_opponents(config, index)
+            weights = pfsp_weights(opponents, curve or [])
+            rng = np.random.default_rng(derive_seed(config.seed, "pool", index))
+            opponent = opponents[int(rng.choice(len(opponents), p=weights))]
+            flipped = config.sides == "both" and not plays_cpu(opponent) and index % 2 == 1
+            return cls(index, opponent, "left" if flipped else "right")
         opponent = pool[index % len(pool)]
         flipped = config.sides == "both" and not is_cpu(opponent) and (index // len(pool)) % 2 == 1
         return cls(index, opponent, "left" if flipped else "right")
+
+
+def is_snapshot(opponent: str) -> bool:
+    """A population's snapshot of the learner (``self:G``), or the cycle's moving ``self``."""
+    return opponent == SELF or opponent.startswith(f"{SELF}:")
+
+
+def plays_cpu(opponent: str) -> bool:
+    """Whether a training game's ``opponent`` is the Atari CPU."""
+    return not is_snapshot(opponent) and is_cpu(opponent)
+
+
+def snapshot_keys(index: int) -> list[str]:
+    """With pfsp, the snapshots in the population before game ``index``: taken before games 0,
+    :data:`SNAPSHOT_GAMES`, ... up to ``index``, the last :data:`POPULATION` of them."""
+    return [f"{SELF}:{game}" for game in range(0, index + 1, SNAPSHOT_GAMES)][-POPULATION:]
+
+
+def pfsp_opponents(config: TrainingConfig, index: int) -> list[str]:
+    """Whom game ``index`` can be played against: the pool's players, and the population for ``self``."""
+    players = [spec for spec in dict.fromkeys(config.pool) if spec != SELF]
+    return players + (snapshot_keys(index) if SELF in config.pool else [])
+
+
+def pfsp_weights(opponents: list[str], curve: list[CurvePoint]) -> np.ndarray:
+    """The sampling probabilities of ``opponents``: ``(1 − x)²`` plus :data:`PFSP_FLOOR`, ``x`` the share
+    of points the learner won in its last :data:`PFSP_WINDOW` training games against each (½ before any)."""
+    shares: dict[str, list[float]] = {opponent: [] for opponent in opponents}
+    for point in curve:
+        if point.kind == "train" and point.opponent in shares:
+            total = point.points + point.opponent_points
+            shares[point.opponent].append(point.points / total if total else 0.5)
+    won = np.array([np.mean(shares[o][-PFSP_WINDOW:]) if shares[o] else 0.5 for o in opponents])
+    weights = (1.0 - won) ** 2 + PFSP_FLOOR
+    return weights / weights.sum()
 
 
 @dataclass
@@ -225,21 +296,25 @@ class TrainingRun:
 
 class _Players:
     """The learner and its opponents, built once: ``opponents`` by spec (none for the Atari CPU), ``self``
-    the learner's snapshot."""
+    the learner's snapshot; with pfsp, ``snapshots`` the population's checkpoints by key (``self:G``),
+    each played by an agent of its own."""
 
     def __init__(self, config: TrainingConfig) -> None:
-        spec = learner_spec(config.learner)
-        registry.entry(spec.name)  # imports the player's module (and torch, for a network) before seeding
+        self.spec = learner_spec(config.learner)
+        registry.entry(self.spec.name)  # imports the player's module (and torch, for a network) before seeding
         seed_torch(config.seed)
-        self.learner = registry.create(spec)
+        self.pfsp = config.sampling == PFSP
+        self.learner = registry.create(self.spec)
         self.learner.training = True
         self.single = len(config.pool) == 1 and config.pool[0] != SELF
         self.opponents: dict[str, Agent] = {}
         for opponent in dict.fromkeys(config.pool):
-            if not is_cpu(opponent):
-                agent = registry.create(spec if opponent == SELF else opponent)
+            if not is_cpu(opponent) and not (self.pfsp and opponent == SELF):
+                agent = registry.create(self.spec if opponent == SELF else opponent)
                 agent.training = self.single and agent.learns  # the paper's runs: both learn if they can
                 self.opponents[opponent] = agent
+        self.takes_snapshots = SELF in config.pool
+        self.snapshots: dict[str, bytes] = {}
 
     def learning(self) -> dict[str, Agent]:
         """The players that learn, by checkpoint key."""
@@ -252,27 +327,51 @@ class _Players:
 
     def kept(self) -> dict[str, Agent]:
         """The players whose checkpoints follow every stored point, by key: the learning ones and the
-        snapshot."""
+        cycle's snapshot."""
         snapshot = {SELF: self.opponents[SELF]} if SELF in self.opponents else {}
         return {**self.learning(), **snapshot}
 
     def checkpoints(self) -> dict[str, bytes]:
-        return {key: checkpoint_bytes(agent) for key, agent in self.kept().items()}
+        return {key: checkpoint_bytes(agent) for key, agent in self.kept().items()} | self.snapshots
 
-    def restore(self, store: ResultStore, training: StoredTraining) -> None:
+    def restore(self, store: ResultStore, training: StoredTraining, episode: int) -> None:
+        """The players as they were after ``episode`` stored games."""
         for key, agent in self.kept().items():
             data = store.checkpoint(training.owner, key)
             if data is not None:
                 restore_checkpoint(agent, data)
+        if self.pfsp and self.takes_snapshots and episode > 0:
+            for key in snapshot_keys(episode - 1):
+                data = store.checkpoint(training.owner, key)
+                if data is not None:
+                    self.snapshots[key] = data
 
     def game(self, fixture: Fixture) -> dict[Side, Agent]:
         """The sides of a game, the learner first (the order the game loop seeds them in)."""
-        if SELF in self.opponents and fixture.index % SNAPSHOT_GAMES == 0:
-            restore_checkpoint(self.opponents[SELF], checkpoint_bytes(self.learner))
+        if self.takes_snapshots and fixture.index % SNAPSHOT_GAMES == 0:
+            if self.pfsp:
+                self.snapshots[f"{SELF}:{fixture.index}"] = checkpoint_bytes(self.learner)
+                self.snapshots = {key: self.snapshots[key] for key in snapshot_keys(fixture.index)}
+            else:
+                restore_checkpoint(self.opponents[SELF], checkpoint_bytes(self.learner))
         agents = {fixture.side: self.learner}
-        if not is_cpu(fixture.opponent):
-            agents[other_side(fixture.side)] = self.opponents[fixture.opponent]
+        if not plays_cpu(fixture.opponent):
+            agents[other_side(fixture.side)] = self._opponent(fixture.opponent)
         return agents
+
+    def _opponent(self, opponent: str) -> Agent:
+        """The agent that plays ``opponent``: a pool player, or a population snapshot loaded into an agent
+        of its own (kept while the snapshot is in the population)."""
+        if opponent not in self.snapshots:
+            return self.opponents[opponent]
+        agent = self.opponents.get(opponent)
+        if agent is None:
+            self.opponents = {key: agent for key, agent in self.opponents.items() if not key.startswith(f"{SELF}:")
+                              or key in self.snapshots}  # fmt: skip
+            agent = self.opponents[opponent] = registry.create(self.spec)
+            restore_checkpoint(agent, self.snapshots[opponent])
+            agent.training = False
+        return agent
 
 
 def _mean_point(kind: str, episode: int, step: int, games: list[GameResult], side: Side, opponent: str,
@@ -313,7 +412,7 @@ def evaluate(players: _Players, config: TrainingConfig, step: int, episode: int)
                     config.learner, opponent, config.eval_games, seed, players.learner, config.envs,
                     config.points_to_win, config.max_steps, config.arena_timing,
                 ).games  # fmt: skip
-                stats = games[-1].stats.get("right", {})
+                stats = games[-1].stats.get("right", {}) | _spread(games)
                 points.append(_mean_point("eval", episode, step, games, "right", opponent, stats))
                 continue
             both = config.sides == "both" and not is_cpu(opponent)
@@ -333,7 +432,7 @@ def evaluate(players: _Players, config: TrainingConfig, step: int, episode: int)
                     agents=agents, first_game=j, timing=config.arena_timing,
                 ).games[0]  # fmt: skip
                 games.append(_seen_from_right(game, side))
-            stats = games[-1].stats.get("right", {})
+            stats = games[-1].stats.get("right", {}) | _spread(games)
             points.append(_mean_point("eval", episode, step, games, "right", opponent, stats))
             if both:
                 points[-1] = replace(points[-1], side="both")
@@ -384,14 +483,15 @@ def train(
     players = _Players(config)
     best = None
     if store is not None and training is not None and curve:
-        players.restore(store, training)
+        players.restore(store, training, sum(point.kind == "train" for point in curve))
         best = store.checkpoint(training.owner, BEST)
     if on_start is not None:
         on_start(curve)
     episode = sum(point.kind == "train" for point in curve)
     step = max((point.step for point in curve), default=0)
     evaluated = [point for point in curve if point.kind == "eval"]
-    best_reward = _best_reward(evaluated)
+    best_so_far = best_evaluation(evaluated, config.eval_games)
+    best_reward = None if best_so_far is None else best_so_far[1]
     next_eval = _next_evaluation(config, evaluated[-1].step if evaluated else 0)
 
     def run_so_far() -> TrainingRun:
@@ -410,7 +510,7 @@ def train(
             next_eval = _next_evaluation(config, step)
             evaluation = evaluate(players, config, step, episode)
             points.extend(evaluation)
-            reward = _best_reward(evaluation)
+            reward = evaluation_evidence(evaluation, config.eval_games)
             if best_reward is None or (reward is not None and reward >= best_reward):
                 best_reward = reward
                 best = checkpoints[LEARNER] if store is not None else checkpoint_bytes(players.learner)
@@ -430,16 +530,17 @@ def train(
     pixels = reads_pixels([players.learner, *players.opponents.values()])  # every opponent shares an env
 
     def env_for(opponent: str) -> Any:
-        cpu = is_cpu(opponent)
+        cpu = plays_cpu(opponent)
         if cpu not in envs:
-            envs[cpu] = make_pong_env(config.learner, opponent, config.points_to_win, config.max_steps,
+            envs[cpu] = make_pong_env(config.learner, "cpu" if cpu else config.learner, config.points_to_win,
+                                      config.max_steps,
                                       sticky=book.sticky, pixels=pixels, timing=config.arena_timing)  # fmt: skip
         return envs[cpu]
 
     try:
         if config.envs == 1:
             while _budget_left(config, episode, step):
-                fixture = Fixture.of(config, episode)
+                fixture = Fixture.of(config, episode, curve)
                 opening = book.opening(openings_from, episode)
                 played = play_game(
                     env_for(fixture.opponent), players.game(fixture), derive_seed(config.seed, episode),
@@ -460,13 +561,36 @@ def _opponent_side(players: _Players) -> dict[Side, Agent]:
     return {OPPONENT: next(iter(players.opponents.values()))} if players.single and players.opponents else {}
 
 
-def _best_reward(evaluations: list[CurvePoint]) -> float | None:
-    """What the best learner is chosen by: the best of the evaluations' mean game rewards over their
-    opponents (an evaluation is the points of one step)."""
-    by_step: dict[int, list[float]] = {}
+def _spread(games: list[GameResult]) -> dict[str, float]:
+    """``game_reward_sd``: the standard deviation of the learner's game rewards over ``games`` (0 for one)."""
+    rewards = [game.game_reward("right") for game in games]
+    return {"game_reward_sd": float(np.std(rewards, ddof=1)) if len(rewards) > 1 else 0.0}
+
+
+def evaluation_evidence(points: list[CurvePoint], games: int) -> float | None:
+    """How good one evaluation (its points, ``games`` games each) shows the learner to be: the lower 95 %
+    Student-t bound of its mean game reward over all its games (None without points)."""
+    if not points:
+        return None
+    means = np.array([point.game_reward for point in points])
+    sds = np.array([point.stats["game_reward_sd"] for point in points])
+    n = games * len(points)
+    mean = float(means.mean())
+    if n < 2:
+        return mean
+    variance = (float(((games - 1) * sds**2).sum()) + games * float(((means - mean) ** 2).sum())) / (n - 1)
+    return mean - t_half_width(variance, n)
+
+
+def best_evaluation(evaluations: list[CurvePoint], games: int) -> tuple[int, float] | None:
+    """The step of the evaluation with the best evidence, and that evidence (the later of equals, the one
+    the trainer keeps); None without evaluations. An evaluation is the points of one step."""
+    by_step: dict[int, list[CurvePoint]] = {}
     for point in evaluations:
-        by_step.setdefault(point.step, []).append(point.game_reward)
-    return max((sum(rewards) / len(rewards) for rewards in by_step.values()), default=None)
+        by_step.setdefault(point.step, []).append(point)
+    scored = [(evaluation_evidence(points, games), step) for step, points in by_step.items()]
+    return max(((step, evidence) for evidence, step in scored if evidence is not None),
+               key=lambda item: (item[1], item[0]), default=None)  # fmt: skip
 
 
 def _train_batched(

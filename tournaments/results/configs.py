@@ -98,7 +98,9 @@ class TrainingConfig(_Config):
     True, the envs step in a worker process while the learner learns, the games in two halves taking
     turns, which orders its updates and acts otherwise than one batch of all games does (other numbers
     for the same seed); None, all in this process in one batch, as every run stored before it was
-    played. ``timing``: the two-player arena's, as :class:`TournamentConfig`'s."""
+    played. ``timing``: the two-player arena's, as :class:`TournamentConfig`'s. ``sampling``: how a pool's
+    opponent is chosen, None in turn, ``"pfsp"`` by prioritized fictitious self-play over the pool and a
+    population of the learner's snapshots."""
 
     learner: str
     opponent: str
@@ -115,6 +117,7 @@ class TrainingConfig(_Config):
     sticky: float | None = None
     env_process: bool | None = None
     timing: str | None = None
+    sampling: str | None = None
 
     @property
     def arena_timing(self) -> str:
@@ -123,7 +126,7 @@ class TrainingConfig(_Config):
 
     @property
     def pool(self) -> tuple[str, ...]:
-        """The opponents, one per game in turn."""
+        """The opponents (one per game in turn, unless ``sampling`` draws them)."""
         return tuple(split_specs(self.opponent))
 
     def canonical(self) -> dict[str, Any]:

@@ -21,6 +21,11 @@ def mean_ci95(values: list[float]) -> tuple[float, float | None]:
     return mean, float(half_width)
 
 
+def t_half_width(variance: float, n: int) -> float:
+    """The half-width of the 95 % Student-t interval of a mean of ``n`` ≥ 2 values of sample ``variance``."""
+    return float(stats.t.ppf(0.975, n - 1)) * math.sqrt(variance / n)
+
+
 def mean_band(runs: np.ndarray, level: float = CONFIDENCE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per-episode mean of ``runs`` (seeds × episodes) and its Student-t confidence band (the mean
     alone, band of zero width, for a single seed)."""

@@ -20,7 +20,7 @@ from agents.spec import parse_spec
 from arena.cli.commands.common import TIMING_HELP, console, fail, require_positive, user_errors
 from arena.core.files import write_bytes, write_json, write_text
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.competitions.training import TrainingRun, train, training_config
+from tournaments.competitions.training import TrainingRun, best_evaluation, train, training_config
 from tournaments.play.openings import PAPER
 from tournaments.reports.curve_csv import curve_csv
 from tournaments.reports.figures.curves import training_curve_figure
@@ -62,6 +62,13 @@ def train_command(
     sides: Annotated[
         str, typer.Option(help="right: the learner plays the right paddle; both: right and left in turn.")
     ] = "right",
+    sampling: Annotated[
+        str,
+        typer.Option(
+            help="How a pool's opponent is chosen: cycle (in turn) or pfsp (prioritized fictitious self-play: drawn "
+            "by how hard each is for the learner, self a population of its last snapshots)."
+        ),
+    ] = "cycle",
     openings: Annotated[
         str, typer.Option(help="Where games start: none (the paper's protocol), noop[:K] or random[:K].")
     ] = PAPER,
@@ -103,7 +110,8 @@ def train_command(
 
     Examples: arena train mprl --vs cpu --episodes 50 --seed 0 --out runs/mprl-s0
               arena train dqn --vs cpu --steps 300000 --seed 0 --envs 8 --out runs/dqn-8
-              arena train dqn --vs cpu,tracker,mpc,mprl,self --sides both --steps 1000000 --out runs/dqn-league
+              arena train dqn --vs cpu,tracker,mpc,mprl,self --sides both --sampling pfsp --steps 1000000 \
+                  --eval-every 100000 --eval-games 16 --out runs/dqn-league
               arena train --resume --out runs/dqn-league
     """
     require_positive(points=points, max_steps=max_steps, eval_games=eval_games, threads=threads, envs=envs)
@@ -121,7 +129,7 @@ def train_command(
             every = defaults.get("eval_every", 0) if eval_every is None else eval_every
             config = training_config(
                 agent, vs, episodes, steps, seed, points, max_steps, every, eval_games, envs, sides, openings, sticky,
-                env_process, timing,
+                env_process, timing, sampling,
             )  # fmt: skip
         _set_torch_threads(threads)
         store_path = _training_folder(out, config)
@@ -202,8 +210,10 @@ def _train_with_progress(
                 board.add(point)
             if point.kind == "eval":
                 against = f" vs {point.opponent}" if len(config.pool) > 1 else ""
+                spread = point.stats["game_reward_sd"]
                 console.print(
-                    f"step {point.step}: greedy evaluation{against} {point.game_reward:+.2f}",
+                    f"step {point.step}: greedy evaluation{against} {point.game_reward:+.2f} "
+                    f"(sd {spread:.2f} over {config.eval_games} games)",
                     highlight=False,
                     markup=False,
                 )
@@ -248,11 +258,8 @@ def _metadata(run: TrainingRun) -> dict[str, Any]:
     budget spent, wall time, the evaluations (each opponent's mean game reward) and the arena version."""
     from arena import __version__
 
-    by_step: dict[int, list[float]] = {}
-    for point in run.evaluations:
-        by_step.setdefault(point.step, []).append(point.game_reward)
-    means = {step: sum(rewards) / len(rewards) for step, rewards in by_step.items()}
-    best = max(means, key=lambda step: (means[step], step), default=None)  # the trainer keeps the last of equals
+    games = run.training.config.eval_games if run.training is not None else 1
+    best = best_evaluation(run.evaluations, games)
     return {
         "command": ["arena", *sys.argv[1:]],
         "arena_version": __version__,
@@ -264,9 +271,10 @@ def _metadata(run: TrainingRun) -> dict[str, Any]:
         "train_s": round(run.train_s, 1),
         "steps_per_s": round(run.steps / run.train_s, 1) if run.train_s else None,
         "evaluations": [
-            {"step": point.step, "opponent": point.opponent, "side": point.side, "game_reward": point.game_reward}
+            {"step": point.step, "opponent": point.opponent, "side": point.side, "game_reward": point.game_reward,
+             "game_reward_sd": point.stats["game_reward_sd"]}
             for point in run.evaluations
         ],
-        "best_eval_step": best,
-        "best_eval_reward": means[best] if best is not None else None,
+        "best_eval_step": best[0] if best is not None else None,
+        "best_eval_lower_bound": best[1] if best is not None else None,
     }
