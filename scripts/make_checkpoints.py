@@ -28,7 +28,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINTS = ROOT / "agents" / "checkpoints"
 ARENA = [sys.executable, "-m", "arena.cli.app"]
-EVAL_GAMES = 4  # per side and opponent
+EVAL_GAMES = 8  # per side and opponent
+EVAL_SEED = 101  # the evaluation's match seed, used by no training run
 
 
 @dataclass(frozen=True)
@@ -48,25 +49,27 @@ class Recipe:
     ships: bool = True
 
 
-# The DQN first learns the Atari CPU alone (the checkpoint shipped before the league), then a league:
-# the CPU, the scripted tracker, pure MPC, the shipped MPRL and its own snapshots, from both sides.
+# The DQN first learns the Atari CPU alone, then a league on the fair arena from both seats: the fixed
+# players and a population of its own snapshots, drawn by prioritized fictitious self-play.
 DQN_CPU = Recipe(
     "pong_dqn_cpu", ".pt", "dqn",
-    ("dqn(eps_steps=50000)", "--vs", "cpu", "--steps", "400000", "--seed", "0", "--eval-every", "20000",
+    ("dqn(eps_steps=50000)", "--vs", "cpu", "--steps", "400000", "--seed", "0", "--eval-every", "50000",
      "--eval-games", "3"),
     "best.ckpt", ("cpu",), ships=False,
 )  # fmt: skip
-LEAGUE = ("cpu", "tracker", "mpc", "mprl")
+FIXED = ("mpc", "mprl", "tracker", "cpu")  # the fixed players every league keeps in its pool
+LEAGUE = (",".join((*FIXED, "self")), "--sides", "both", "--sampling", "pfsp")
 RECIPES = (
     Recipe(
         "pong_mprl", ".ckpt", "mprl",
-        ("mprl", "--vs", "cpu", "--episodes", "50", "--seed", "0", "--eval-every", "0"),
-        "agent.ckpt", ("cpu",),
+        ("mprl", "--vs", "mpc,tracker,cpu", "--sides", "both", "--episodes", "50", "--seed", "0",
+         "--eval-every", "0"),
+        "agent.ckpt", ("mpc", "tracker", "cpu"),
     ),
     Recipe(
         "pong_mprl_plus", ".ckpt", "mprl-plus",
-        ("mprl-plus", "--vs", "cpu,mpc", "--episodes", "50", "--seed", "0", "--eval-every", "0"),
-        "agent.ckpt", ("cpu", "mpc"),
+        ("mprl-plus", "--vs", *LEAGUE, "--episodes", "100", "--seed", "0", "--eval-every", "0"),
+        "agent.ckpt", FIXED,
     ),
     Recipe(
         "pong_ql", ".ckpt", "ql",
@@ -76,9 +79,9 @@ RECIPES = (
     DQN_CPU,
     Recipe(
         "pong_dqn_features", ".pt", "dqn",
-        ("dqn(eps_start=0.3,eps_steps=400000)", "--vs", ",".join((*LEAGUE, "self")), "--sides", "both",
-         "--steps", "500000", "--seed", "0", "--eval-every", "100000", "--eval-games", "2"),
-        "best.ckpt", LEAGUE, start_from=DQN_CPU,
+        ("dqn(eps_start=0.3,eps_steps=300000)", "--vs", *LEAGUE, "--steps", "500000", "--seed", "0",
+         "--eval-every", "125000", "--eval-games", "8"),
+        "best.ckpt", FIXED, start_from=DQN_CPU,
     ),
 )  # fmt: skip
 
@@ -89,12 +92,16 @@ def arena(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run([*ARENA, *args], cwd=ROOT, check=True, text=True, stdout=subprocess.PIPE)
 
 
-def mean_reward(player: str, opponent: str, side: str) -> float:
-    """The mean game reward of ``player`` over ``EVAL_GAMES`` greedy games from ``side``."""
+def mean_reward(player: str, opponent: str, side: str) -> dict[str, float | None]:
+    """The mean game reward of ``player`` over ``EVAL_GAMES`` greedy games from ``side``, and the half-width
+    of its 95 % interval."""
+    from tournaments.results.statistics import mean_ci95
+
     right, left = (player, opponent) if side == "right" else (opponent, player)
-    result = json.loads(arena("play", right, "vs", left, "--games", str(EVAL_GAMES), "--json", "-").stdout)
-    games = result["match"]["games"]
-    return sum(game["game_reward"][side] for game in games) / len(games)
+    command = ("play", right, "vs", left, "--games", str(EVAL_GAMES), "--seed", str(EVAL_SEED), "--json", "-")
+    games = json.loads(arena(*command).stdout)["match"]["games"]
+    mean, half_width = mean_ci95([game["game_reward"][side] for game in games])
+    return {"mean": mean, "ci95": half_width}
 
 
 def evaluation_of(recipe: Recipe, spec: str) -> dict[str, object]:
@@ -107,7 +114,8 @@ def evaluation_of(recipe: Recipe, spec: str) -> dict[str, object]:
     return {
         "games_per_side": EVAL_GAMES,
         "timing": "fair",
-        "command": f"arena play {recipe.player} vs OPPONENT --games {EVAL_GAMES} (and OPPONENT vs {recipe.player})",
+        "command": f"arena play {recipe.player} vs OPPONENT --games {EVAL_GAMES} --seed {EVAL_SEED} "
+        f"(and OPPONENT vs {recipe.player})",
         "mean_game_reward": scores,
     }
 
