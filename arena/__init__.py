@@ -2,7 +2,8 @@
 
 Importing ``arena`` registers every Gymnasium id of its worlds (:data:`GYMNASIUM_IDS`) by name only: an
 env's module is imported when ``gymnasium.make`` first builds one, so this package stays light (Gymnasium
-itself is the one import it adds, and every world needs it).
+itself is the one import it adds, and every world needs it). :mod:`arena.pong_v0` makes the two-player
+arena in PettingZoo's style.
 """
 
 from importlib.metadata import PackageNotFoundError, version
@@ -14,11 +15,14 @@ try:
 except PackageNotFoundError:  # running from a source tree that was never installed
     __version__ = "0.0.0+source"
 
-GYMNASIUM_IDS = {
-    "arena/PongVsCPU-v0": "arena.worlds.pong.vs_cpu:PongVsCPU",
-    "arena/CartPendulum-v0": "arena.worlds.pendulum.env:CartPendulum",
+# Each id's entry point and its spec's max_episode_steps: Pong's is its env's own step cap (Scoreboard's
+# DEFAULT_MAX_STEPS, not imported here: it would import the worlds), so TimeLimit truncates on the step the env
+# does; the pendulum sets none.
+GYMNASIUM_IDS: dict[str, tuple[str, int | None]] = {
+    "arena/PongVsCPU-v0": ("arena.worlds.pong.vs_cpu:PongVsCPU", 20_000),
+    "arena/CartPendulum-v0": ("arena.worlds.pendulum.env:CartPendulum", None),
 }
 
-for _id, _entry_point in GYMNASIUM_IDS.items():
+for _id, (_entry_point, _max_episode_steps) in GYMNASIUM_IDS.items():
     if _id not in gymnasium.registry:
-        gymnasium.register(id=_id, entry_point=_entry_point)
+        gymnasium.register(id=_id, entry_point=_entry_point, max_episode_steps=_max_episode_steps)

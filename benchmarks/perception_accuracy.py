@@ -30,7 +30,7 @@ def ram_ball_grid(ram: np.ndarray) -> tuple[float, float]:
 
 def ball_errors(steps: int, seed: int) -> dict[str, np.ndarray]:
     """Per-frame ball errors (grid units) of each side over ``steps`` steps of tracker vs random games."""
-    env = PongArena()
+    env = PongArena(obs_type="dict")
     players = {"right": TrackerPlayer(), "left": RandomPlayer()}
     errors: dict[str, list[float]] = {side: [] for side in SIDES}
     observations, _ = env.reset(seed=seed)

@@ -24,7 +24,7 @@ RAM_Y = {"right": 51, "left": 50}  # each paddle's vertical position byte
 def moving_frames(frames: int = 12, start: int = 3) -> dict[str, list[int]]:
     """The emulator frames (counted from the reset) on which each paddle's RAM position changes, both told
     "up" from frame ``start`` on."""
-    env = PongArena(pixels=False, serve=False)
+    env = PongArena(obs_type="dict", pixels=False, serve=False)
     env.reset(seed=0)
     up = env._ale_actions[PLAIN_ACTIONS[UP], PLAIN_ACTIONS[UP]]
     moved: dict[str, list[int]] = {side: [] for side in RAM_Y}

@@ -13,14 +13,14 @@ from arena.worlds.pong.vs_cpu import PongVsCPU
 
 @pytest.fixture
 def arena_env():
-    env = PongArena()
+    env = PongArena(obs_type="dict")
     yield env
     env.close()
 
 
 @pytest.fixture
 def cpu_env():
-    env = PongVsCPU()
+    env = PongVsCPU(obs_type="dict")
     yield env
     env.close()
 

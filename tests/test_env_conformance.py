@@ -1,7 +1,7 @@
 """What clients of the envs rely on, on the real emulator: copies and pickles of both Pong envs are
 independent envs at the same state, SuperSuit's vector-env pipeline runs on the arena, the arena's
 PettingZoo ``state()`` is the true frame (also through TorchRL's wrapper), and ``import arena`` registers
-every Gymnasium id."""
+every Gymnasium id (tests/test_clients.py runs the other clients' wrappers)."""
 
 from __future__ import annotations
 
@@ -23,7 +23,6 @@ import torch
 from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import state_test
 from pettingzoo.utils.conversions import parallel_to_aec
-from pettingzoo.utils.wrappers import BaseParallelWrapper
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
 from arena.worlds.pong.observation import egocentric_frame
@@ -42,7 +41,7 @@ def cpu_action(step: int) -> int:
 
 
 ENVS: dict[str, tuple[Callable[[float], Any], Callable[[int], Any]]] = {
-    "arena": (lambda sticky: PongArena(repeat_action_probability=sticky), arena_actions),
+    "arena": (lambda sticky: PongArena(obs_type="dict", repeat_action_probability=sticky), arena_actions),
     # through gymnasium.make: its wrappers are copied with the env
     "cpu": (lambda sticky: gymnasium.make("arena/PongVsCPU-v0", repeat_action_probability=sticky), cpu_action),
 }
@@ -168,7 +167,7 @@ def test_a_pickled_env_comes_back_at_the_same_state(kind: str) -> None:
 
 
 def test_a_pickled_arena_plays_on_the_same_in_another_process() -> None:
-    env = PongArena(repeat_action_probability=0.25)
+    env = PongArena(obs_type="dict", repeat_action_probability=0.25)
     env.reset(seed=2)
     for step in range(80):
         env.step(arena_actions(step))
@@ -199,7 +198,7 @@ def test_a_pickled_arena_plays_on_the_same_in_another_process() -> None:
 def test_supersuit_vector_env_pipeline_runs_independent_arenas() -> None:
     """PettingZoo's tutorial pipeline: each agent of each copy is one vector entry; every copy plays as an
     arena of its own, seeded as SuperSuit seeds it (seed + copy), would, and the env handed in is untouched."""
-    env = PongArena()
+    env = PongArena(obs_type="dict")
     vector = supersuit.concat_vec_envs_v1(
         supersuit.pettingzoo_env_to_vec_env_v1(env), num_vec_envs=2, num_cpus=0, base_class="gymnasium"
     )
@@ -208,7 +207,7 @@ def test_supersuit_vector_env_pipeline_runs_independent_arenas() -> None:
     observations, _ = vector.reset(seed=0)
     assert observations["pixels"].shape == (4, 210, 160, 3) and observations["pixels"].dtype == np.uint8
     assert observations["features"].shape == (4, 7) and observations["features"].dtype == np.float32
-    references = [PongArena(), PongArena()]
+    references = [PongArena(obs_type="dict"), PongArena(obs_type="dict")]
     for seed, reference in enumerate(references):
         reference.reset(seed=seed)
     for step in range(120):
@@ -236,7 +235,7 @@ def test_supersuit_vector_env_pipeline_runs_independent_arenas() -> None:
 def test_the_arena_state_is_the_true_unmirrored_frame(timing: str) -> None:
     """After a step, the frame the step ended on (the right player's); under the fair timing the left player
     saw the court a frame on, which a step in turns shows: after the first turn the state is that frame."""
-    env = PongArena(timing=timing)
+    env = PongArena(obs_type="dict", timing=timing)
     assert env.state_space == gymnasium.spaces.Box(0, 255, (210, 160, 3), np.uint8)
     env.reset(seed=0)
     for step in range(60):
@@ -258,32 +257,17 @@ def test_the_arena_state_is_the_true_unmirrored_frame(timing: str) -> None:
         state = env.state()
     state[:] = 0  # a copy: the caller's to change
     assert env.state().any()
-    state_test(parallel_to_aec(PongArena(timing=timing)), PongArena(timing=timing), num_cycles=50)
-
-
-class WithoutTextInfos(BaseParallelWrapper):
-    """The arena with the game's fingerprint (a hex string) left out of the infos: TorchRL's wrapper makes a
-    tensor of every info value."""
-
-    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
-        observations, infos = self.env.reset(seed=seed, options=options)
-        return observations, self._numbers(infos)
-
-    def step(self, actions: dict) -> tuple[dict, ...]:
-        *outputs, infos = self.env.step(actions)
-        return *outputs, self._numbers(infos)
-
-    @staticmethod
-    def _numbers(infos: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
-        return {
-            agent: {key: value for key, value in info.items() if key != "fingerprint"} for agent, info in infos.items()
-        }
+    state_test(
+        parallel_to_aec(PongArena(obs_type="dict", timing=timing)),
+        PongArena(obs_type="dict", timing=timing),
+        num_cycles=50,
+    )
 
 
 @pytest.mark.filterwarnings("ignore:PettingZoo in TorchRL is tested")
 def test_torchrl_returns_the_arena_state() -> None:
-    arena = PongArena()
-    env = PettingZooWrapper(WithoutTextInfos(arena), return_state=True, seed=0)
+    arena = PongArena(obs_type="dict")
+    env = PettingZooWrapper(arena, return_state=True, seed=0)
     assert env.observation_spec["state"].shape == (210, 160, 3)
     rollout = env.rollout(10)
     states = rollout["next", "state"]
@@ -311,10 +295,3 @@ def test_import_arena_registers_every_env_and_imports_no_world() -> None:
                            check=False)  # fmt: skip
     assert child.returncode == 0, child.stderr
     assert child.stdout.splitlines()[-1] == "['arena/CartPendulum-v0', 'arena/PongVsCPU-v0']"
-
-
-def test_the_registered_pong_env_passes_the_gymnasium_env_checker() -> None:
-    """(``arena/CartPendulum-v0``'s is in tests/test_pendulum_env.py.)"""
-    env = gymnasium.make("arena/PongVsCPU-v0")
-    check_env(env.unwrapped, skip_render_check=True)
-    env.close()

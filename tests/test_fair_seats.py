@@ -36,10 +36,15 @@ RECORDER = "dqn(eps_start=0,eps_end=0,learning_starts=1000000,batch_size=32,buff
 
 
 class ParallelOnly:
-    """An arena seen through its parallel API alone: the game loop then steps it with both moves at once."""
+    """An arena seen through its parallel API (and its game's fingerprint) alone: the game loop then steps it
+    with both moves at once."""
 
     def __init__(self, env: PongArena) -> None:
         self.env = env
+
+    @property
+    def fingerprint(self) -> str:
+        return self.env.fingerprint
 
     def reset(self, seed=None, options=None):
         return self.env.reset(seed=seed, options=options)
@@ -51,7 +56,7 @@ class ParallelOnly:
 def _aec_game(seed: int, options: dict | None, timing: str) -> tuple[float, int, str]:
     """``mpc`` against ``random`` to 3 points in the AEC env: the right player's reward, the steps, the
     fingerprint."""
-    env = PongArenaAEC(pixels=False, points_to_win=3, max_steps=3000, timing=timing)
+    env = PongArenaAEC(obs_type="dict", pixels=False, points_to_win=3, max_cycles=3000, timing=timing)
     agents = {"right": registry.create("mpc"), "left": registry.create("random")}
     env.reset(seed=seed, options=options)
     for side, agent_seed in agent_seeds(seed, agents).items():
@@ -61,18 +66,24 @@ def _aec_game(seed: int, options: dict | None, timing: str) -> tuple[float, int,
         observation, reward, terminated, truncated, info = env.last()
         total += reward if agent == "right" else 0.0
         env.step(None if terminated or truncated else agents[agent].act(observation))
+    fingerprint = env.fingerprint
     env.close()
-    return total, info["steps"], info["fingerprint"]
+    return total, int(info["steps"]), fingerprint
 
 
 @pytest.mark.parametrize("timing", TIMINGS)
 def test_the_aec_env_passes_pettingzoos_api_and_seed_tests(timing):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # PettingZoo's notes on agent names and observation dtypes
-        api_test(PongArenaAEC(max_steps=300, timing=timing), num_cycles=300)
-        seed_test(functools.partial(PongArenaAEC, max_steps=200, pixels=False, timing=timing), num_cycles=200)
-        parallel_seed_test(functools.partial(PongArena, max_steps=200, pixels=False, timing=timing), num_cycles=200)
-        parallel_api_test(PongArena(max_steps=300, pixels=False, timing=timing), num_cycles=300)
+        api_test(PongArenaAEC(obs_type="dict", max_cycles=300, timing=timing), num_cycles=300)
+        seed_test(
+            functools.partial(PongArenaAEC, obs_type="dict", max_cycles=200, pixels=False, timing=timing),
+            num_cycles=200,
+        )
+        parallel_seed_test(
+            functools.partial(PongArena, obs_type="dict", max_cycles=200, pixels=False, timing=timing), num_cycles=200
+        )
+        parallel_api_test(PongArena(obs_type="dict", max_cycles=300, pixels=False, timing=timing), num_cycles=300)
 
 
 @pytest.mark.parametrize("timing", TIMINGS)
@@ -97,7 +108,7 @@ def test_the_left_player_sees_the_court_a_frame_after_the_right_player_decides()
     """In turns: after the right player's move one frame runs, and the left player's features are the paper's
     perception of that frame (its own, seeded apart); the right player's are of the frame that ends the step.
     Its pixels are that frame mirrored (the env's observation module), its serve the court's."""
-    env = PongArena(points_to_win=21, max_steps=5000)
+    env = PongArena(obs_type="dict", points_to_win=21, max_cycles=5000)
     seed = 3
     observations, _ = env.start(seed=seed)
     right, left = PongPerception(seed), PongPerception(derive_seed(seed, "left", "perception"))

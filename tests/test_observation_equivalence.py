@@ -144,15 +144,16 @@ class Digests:
 
 
 def pinned(infos: dict[Side, dict]) -> dict[Side, dict]:
-    """The infos' entries the recorded digests cover (entries added since are not the perception's)."""
-    return {side: {key: info[key] for key in PINNED_INFO} for side, info in infos.items()}
+    """The infos' entries the recorded digests cover (entries added since are not the perception's), as the
+    Python numbers they were recorded as (the infos hold numpy scalars, whose repr differs)."""
+    return {side: {key: info[key].item() for key in PINNED_INFO} for side, info in infos.items()}
 
 
 def replay(pixels: bool = True) -> dict[str, str]:
     """Replay the game, asserting each observation read equals the reference; the digests of what was read.
     Without ``pixels``, asserting that every pixel read is refused instead (the same reads are tried)."""
     rng = np.random.default_rng(SEED)
-    env = PongArena(pixels=pixels, timing="simultaneous")  # the recorded game's timing
+    env = PongArena(obs_type="dict", pixels=pixels, timing="simultaneous")  # the recorded game's timing
     digests = Digests()
     checked = dict.fromkeys(["late", "now", "features", "state"] if pixels else ["refused", "features", "state"], 0)
     pending: list[tuple[dict, dict[Side, np.ndarray]]] = []  # observations whose pixels are read a step late
@@ -283,7 +284,7 @@ def test_lazy_pixels_are_built_once_on_first_read_and_read_like_a_plain_dict(mon
     assert isinstance(observation, dict) and list(observation) == ["pixels", "features"] and len(observation) == 2
     assert "pixels" in observation and observation["features"] is features and not builds
     assert observation["pixels"] is frame and observation["pixels"] is frame and builds == ["left"]
-    space = observation_space()
+    space = observation_space("dict")
     readers = {
         "get": lambda o: o.get("pixels"),
         "values": lambda o: next(iter(o.values())),
@@ -313,7 +314,7 @@ def test_lazy_pixels_are_built_once_on_first_read_and_read_like_a_plain_dict(mon
 
 
 def test_the_frame_a_lazy_mirror_is_built_from_cannot_be_written_to():
-    env = PongArena()
+    env = PongArena(obs_type="dict")
     observations, _ = env.reset(seed=0)
     for _ in range(2):
         with pytest.raises(ValueError, match="read-only"):

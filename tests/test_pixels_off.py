@@ -45,7 +45,8 @@ def test_a_features_only_observation_refuses_its_pixels_with_one_clear_error():
     assert observation["features"] is features and observation.get("features") is features
     for twin in (copy.deepcopy(observation), pickle.loads(pickle.dumps(observation))):
         assert type(twin) is FeaturesOnly and np.array_equal(twin["features"], features)
-    assert observation_space(pixels=False).contains(observation) and not observation_space().contains(observation)
+    assert observation_space("dict", pixels=False).contains(observation)
+    assert not observation_space("dict").contains(observation)
 
 
 def test_every_built_in_player_but_dqn_on_pixels_reads_only_the_features():
@@ -92,10 +93,10 @@ def test_the_game_loop_gives_pixels_to_a_player_that_reads_them_and_refuses_one_
 
 
 def test_the_envs_without_pixels_pass_their_api_checkers():
-    arena = PongArena(max_steps=300, pixels=False)
+    arena = PongArena(obs_type="dict", max_cycles=300, pixels=False)
     parallel_api_test(arena, num_cycles=300)
     arena.close()
-    cpu = PongVsCPU(pixels=False)
+    cpu = PongVsCPU(obs_type="dict", pixels=False)
     check_env(cpu, skip_render_check=True)
     cpu.close()
 
@@ -105,8 +106,8 @@ def test_the_envs_without_pixels_pass_their_api_checkers():
 def test_state_render_and_copies_of_an_arena_without_pixels_are_exact(render, timing):
     """Against an arena with pixels playing the same moves, whose right player's pixels are the true frame
     (under the fair timing the emulator has drawn the left player's peek since)."""
-    env = PongArena(pixels=False, render_mode="rgb_array" if render else None, timing=timing)
-    seen = PongArena(timing=timing)
+    env = PongArena(obs_type="dict", pixels=False, render_mode="rgb_array" if render else None, timing=timing)
+    seen = PongArena(obs_type="dict", timing=timing)
     env.reset(seed=2)
     seen.reset(seed=2)
     for step in range(120):
@@ -141,7 +142,7 @@ def test_state_render_and_copies_of_an_arena_without_pixels_are_exact(render, ti
 def test_a_game_can_only_end_on_a_frame_that_scores():
     """What lets the arena's frame loop ask the emulator for the game's end only after a point: a whole game
     to 21, one frame a step, asking after every frame."""
-    env = PongArena(frame_skip=1, pixels=False)
+    env = PongArena(obs_type="dict", frame_skip=1, pixels=False)
     tracker, frames, points = TrackerPlayer(), 0, 0
     observations, _ = env.reset(seed=0)
     while not env.ale.game_over():

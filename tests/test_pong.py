@@ -20,7 +20,7 @@ RAM_BALL_AND_PADDLES = [49, 50, 51, 54]
 
 
 def test_arena_passes_the_pettingzoo_parallel_api_test():
-    env = PongArena(max_steps=300)
+    env = PongArena(obs_type="dict", max_cycles=300)
     parallel_api_test(env, num_cycles=300)
     env.close()
 
@@ -59,7 +59,7 @@ def test_auto_serve_does_not_change_rally_physics():
     """From the same mid-rally state, the auto-serving arena and one that only ever sends the plain moves
     (NOOP, RIGHT, LEFT) give the same frames and ball and paddle RAM, step by step, through paddle hits,
     until the point ends."""
-    served, plain = PongArena(), PongArena(serve=False)
+    served, plain = PongArena(obs_type="dict"), PongArena(obs_type="dict", serve=False)
     observations, _ = served.reset(seed=1)
     plain.reset(seed=1)
     players = {"right": TrackerPlayer(), "left": TrackerPlayer(deadzone=4.0)}
@@ -86,7 +86,7 @@ def test_auto_serve_does_not_change_rally_physics():
 
 
 def test_left_player_sees_the_mirrored_frame_with_paddle_colours_swapped():
-    env = PongArena(render_mode="rgb_array")
+    env = PongArena(obs_type="dict", render_mode="rgb_array")
     env.reset(seed=0)
     observations = move(env, UP, DOWN, 40)
     frame = env.render()
@@ -103,7 +103,7 @@ def test_left_player_sees_the_mirrored_frame_with_paddle_colours_swapped():
 
 
 def test_frame_skip_repeats_the_action_and_sums_the_rewards():
-    fast, slow = PongArena(frame_skip=4), PongArena(frame_skip=1)
+    fast, slow = PongArena(obs_type="dict", frame_skip=4), PongArena(obs_type="dict", frame_skip=1)
     fast.reset(seed=5)
     slow.reset(seed=5)
     fast_total = slow_total = 0.0
@@ -120,7 +120,7 @@ def test_frame_skip_repeats_the_action_and_sums_the_rewards():
 
 
 def test_a_game_ends_at_points_to_win_and_reports_the_score():
-    env = PongArena(points_to_win=2)
+    env = PongArena(obs_type="dict", points_to_win=2)
     env.reset(seed=0)
     for _ in range(5000):
         _, _, terminations, truncations, infos = env.step({"right": STAY, "left": UP})
@@ -134,7 +134,7 @@ def test_a_game_ends_at_points_to_win_and_reports_the_score():
 
 
 def test_the_step_cap_truncates_and_says_so(cpu_env):
-    env = PongVsCPU(max_steps=50)
+    env = PongVsCPU(obs_type="dict", max_steps=50)
     env.reset(seed=0)
     for step in range(1, 51):
         _, _, terminated, truncated, info = env.step(STAY)

@@ -63,7 +63,7 @@ def test_save_load_round_trip_through_the_spec_gives_identical_actions(trained):
     agent, _, path = trained
     loaded = registry.create(f"mprl@{path}")
     assert len(loaded.q) == len(agent.q)
-    env = PongVsCPU(points_to_win=1)
+    env = PongVsCPU(obs_type="dict", points_to_win=1)
     obs, _ = env.reset(seed=5)
     agent.training = loaded.training = False
     agent.reset(7)

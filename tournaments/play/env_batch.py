@@ -22,7 +22,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any, Protocol
 
 from arena.core.sides import Side
-from tournaments.play.game import in_turns
+from tournaments.play.game import final_infos, in_turns
 
 Actions = dict[Side, int]  # one env step's actions, by side
 Reset = tuple[dict[Side, Any], dict[Side, dict[str, Any]]]  # a parallel env's reset: observations, infos
@@ -244,5 +244,10 @@ def _begin(env: Any, seed: int) -> Reset:
 
 
 def _step(env: Any, actions: Actions) -> Step:
-    """The step: in turns, the second side's turn."""
-    return env.second_turn(actions[env.turn_order[1]]) if in_turns(env) else env.step(actions)
+    """The step: in turns, the second side's turn; a game's last step has its :func:`final_infos`."""
+    observations, rewards, terminations, truncations, infos = (
+        env.second_turn(actions[env.turn_order[1]]) if in_turns(env) else env.step(actions)
+    )
+    if any(terminations.values()) or any(truncations.values()):
+        infos = final_infos(env, infos)
+    return observations, rewards, terminations, truncations, infos

@@ -38,6 +38,11 @@ class SinglePlayer:
     def render(self) -> np.ndarray | None:
         return self.env.render()
 
+    @property
+    def fingerprint(self) -> str | None:
+        """The game's fingerprint, where the env keeps one (Pong's)."""
+        return getattr(self.env.unwrapped, "fingerprint", None)
+
     def close(self) -> None:
         self.env.close()
 
@@ -76,19 +81,22 @@ def make_pong_env(
 ) -> Any:
     """The env for a Pong pairing: Pong against the Atari CPU when the left side is ``cpu``, else the
     two-player arena with ``timing`` (:data:`~arena.worlds.pong.two_player.TIMINGS`). The CPU only ever
-    plays the left paddle. ``sticky``: ALE's repeat-action probability; ``pixels``: whether observations
-    hold the frames, :func:`reads_pixels` of the players that will play in it (without them the env never
-    grabs the RGB frame unless it renders, and its step costs a fraction)."""
+    plays the left paddle. Its observations are the dicts the players read (``obs_type="dict"``).
+    ``sticky``: ALE's repeat-action probability; ``pixels``: whether observations hold the frames,
+    :func:`reads_pixels` of the players that will play in it (without them the env never grabs the RGB frame
+    unless it renders, and its step costs a fraction)."""
     if is_cpu(right):
         raise ValueError("the Atari CPU always plays the left paddle")
     kwargs: dict[str, Any] = dict(
+        obs_type="dict",
         points_to_win=points_to_win,
-        max_steps=max_steps,
         render_mode="rgb_array" if render else None,
         repeat_action_probability=sticky,
         pixels=pixels,
     )
-    return SinglePlayer(PongVsCPU(**kwargs)) if is_cpu(left) else PongArena(**kwargs, timing=timing)
+    if is_cpu(left):
+        return SinglePlayer(PongVsCPU(**kwargs, max_steps=max_steps))
+    return PongArena(**kwargs, max_cycles=max_steps, timing=timing)
 
 
 def make_pendulum_env(

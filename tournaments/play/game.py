@@ -31,7 +31,8 @@ StepCallback = Callable[[dict[str, Any]], None]  # called with the right player'
 @dataclass(frozen=True)
 class PlayedGame:
     """What one game leaves behind, per side: the summed reward, the last step's info (a world's scores
-    live there: Pong's points, the pendulum's violations) and the agent's statistics."""
+    live there: Pong's points, the pendulum's violations; with the game's fingerprint where the env keeps
+    one: :func:`final_infos`) and the agent's statistics."""
 
     steps: int
     rewards: dict[Side, float]
@@ -121,6 +122,7 @@ def play_game(
         if on_step is not None:
             on_step(infos["right"])
         if ended:
+            infos = final_infos(env, infos)
             break
     return PlayedGame(
         steps,
@@ -129,6 +131,15 @@ def play_game(
         {side: agent.stats() for side, agent in agents.items()},
         time.perf_counter() - started,
     )
+
+
+def final_infos(env: Any, infos: dict[Side, dict[str, Any]]) -> dict[Side, dict[str, Any]]:
+    """A game's last infos with the game's ``fingerprint`` in each, where the env keeps one (Pong's
+    ``env.fingerprint``: a text, which the env keeps out of its infos for clients that make tensors of them)."""
+    fingerprint = getattr(env, "fingerprint", None)
+    if fingerprint is None:
+        return infos
+    return {side: {**info, "fingerprint": fingerprint} for side, info in infos.items()}
 
 
 def in_turns(env: Any) -> bool:

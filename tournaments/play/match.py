@@ -39,12 +39,13 @@ class GameResult:
 
     @classmethod
     def of(cls, game: PlayedGame, opening: Opening | None = None) -> GameResult:
-        """The Pong result of a game the loop played (the scoreboard's points are in the right side's info)."""
+        """The Pong result of a game the loop played (the scoreboard's points are in the right side's info, as
+        numpy scalars: here Python's numbers, for JSON and the store)."""
         right = game.infos["right"]
         return cls(
-            points={"right": right["points"], "left": right["opponent_points"]},
-            steps=right["steps"],
-            truncated=right["truncated_by_step_cap"],
+            points={"right": int(right["points"]), "left": int(right["opponent_points"])},
+            steps=int(right["steps"]),
+            truncated=bool(right["truncated_by_step_cap"]),
             wall_s=game.wall_s,
             stats=dict(game.stats),
             opening=opening,

@@ -12,6 +12,9 @@ both ways and compares frames and RAM).
 from __future__ import annotations
 
 ACTION_NAMES = ("stay", "up", "down")
+# The same actions by the ALE's names of actions (``get_action_meanings``): its NOOP, and its joystick's UP and
+# DOWN for where the paddle goes (the emulator's own action set calls them RIGHT and LEFT).
+ACTION_MEANINGS = ("NOOP", "UP", "DOWN")
 STAY, UP, DOWN = 0, 1, 2
 # Indices into Pong's minimal action set [NOOP, FIRE, RIGHT, LEFT, RIGHTFIRE, LEFTFIRE] (tuples of ints:
 # this is looked up for every player every step).

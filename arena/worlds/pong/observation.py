@@ -1,12 +1,20 @@
-"""What every Pong player observes: ``Dict(pixels=Box(210, 160, 3), features=Box(7))``, the frame as the
-right-hand player sees it (the left player's is mirrored with the paddle colours swapped) and the paper's
-perception features (:mod:`arena.worlds.pong.perception`) in the same egocentric frame.
+"""What a Pong player observes, as ALE's ``obs_type`` names it (:data:`OBS_TYPES`), always egocentric: the
+frame as the right-hand player sees it (the left player's is mirrored with the paddle colours swapped) and
+the paper's perception features (:mod:`arena.worlds.pong.perception`) in the same frame.
+
+* ``"rgb"``: the frame, ``Box(0, 255, (210, 160, 3), uint8)``, what Gymnasium's and SuperSuit's image
+  wrappers take;
+* ``"grayscale"``: the frame in the ALE's grayscale (``ale.getScreenGrayscale``), ``Box(0, 255, (210, 160),
+  uint8)``;
+* ``"features"``: the seven features, ``Box(7)`` float32, what an MLP policy takes;
+* ``"dict"``: ``Dict(pixels=Box(210, 160, 3), features=Box(7))``, what the arena's own players read.
 
 The left player's mirrored frame costs about as much as the whole perception, and most players read only
-the features, so it is built when first read (:class:`LazyPixels`). Grabbing the RGB frame at all costs
-more than the rest of the arena's step, so an env made with ``pixels=False`` (what the game loop makes when
-no player reads pixels: :attr:`agents.base.Agent.reads_pixels`) never grabs it, and its observations hold
-the features only (:class:`FeaturesOnly`, whose pixels raise :class:`PixelsOffError`)."""
+the features, so in a dict it is built when first read (:class:`LazyPixels`). Grabbing the RGB frame at all
+costs more than the rest of the arena's step, so an env of dicts made with ``pixels=False`` (what the game
+loop makes when no player reads pixels: :attr:`agents.base.Agent.reads_pixels`) never grabs it, and its
+observations hold the features only (:class:`FeaturesOnly`, whose pixels raise :class:`PixelsOffError`);
+neither does an env of ``"features"``."""
 
 from __future__ import annotations
 
@@ -30,11 +38,46 @@ PADDLE_RGB: dict[Side, np.ndarray] = {
 _COLOUR_REGIONS = (np.s_[:CROP_TOP], np.s_[CROP_TOP:, 16:20], np.s_[CROP_TOP:, 140:144])
 
 
-def observation_space(pixels: bool = True) -> spaces.Dict:
-    """The observation space shared by every player of every Pong env here (without ``pixels``: the
+OBS_TYPES = ("rgb", "grayscale", "features", "dict")
+FRAME_TYPES = ("rgb", "grayscale")  # the observation types that are the frame
+Observation = np.ndarray | dict[str, np.ndarray]
+
+
+def holds_frame(obs_type: str, pixels: bool) -> bool:
+    """Whether observations of ``obs_type`` hold the frame (a dict's, with ``pixels``); raises
+    :class:`ValueError` for an unknown type, or a frame type without ``pixels``."""
+    if obs_type not in OBS_TYPES:
+        raise ValueError(f"obs_type must be one of {', '.join(OBS_TYPES)}, got {obs_type!r}")
+    if obs_type in FRAME_TYPES and not pixels:
+        raise ValueError(f"obs_type={obs_type!r} is the frame: pixels=False only goes with 'dict'")
+    return obs_type in FRAME_TYPES or (obs_type == "dict" and pixels)
+
+
+def observation_space(obs_type: str, pixels: bool = True) -> spaces.Space:
+    """The observation space of every player of a Pong env of ``obs_type`` (a dict without ``pixels``: the
     features alone, what an env made with ``pixels=False`` observes)."""
-    features = {"features": spaces.Box(FEATURES_LOW, FEATURES_HIGH, dtype=np.float32)}
-    return spaces.Dict({"pixels": spaces.Box(0, 255, FRAME_SHAPE, dtype=np.uint8), **features} if pixels else features)
+    frame = spaces.Box(0, 255, FRAME_SHAPE, dtype=np.uint8)
+    features = spaces.Box(FEATURES_LOW, FEATURES_HIGH, dtype=np.float32)
+    if obs_type == "rgb":
+        return frame
+    if obs_type == "grayscale":
+        return spaces.Box(0, 255, FRAME_SHAPE[:2], dtype=np.uint8)
+    if obs_type == "features":
+        return features
+    return spaces.Dict({"pixels": frame, "features": features} if pixels else {"features": features})
+
+
+def observation(obs_type: str, features: np.ndarray, frame: np.ndarray | None, side: Side) -> Observation:
+    """``side``'s observation of ``obs_type`` from its features and the emulator's RGB frame of the court it
+    saw, unmirrored (None where the observation holds no frame: :func:`holds_frame`)."""
+    if obs_type == "features":
+        return features
+    if frame is None:
+        return FeaturesOnly(features=features)
+    if obs_type == "dict":
+        return {"pixels": frame, "features": features} if side == "right" else LazyPixels(features, frame, side)
+    own = egocentric_frame(frame, side)
+    return own if obs_type == "rgb" else cv2.cvtColor(own, cv2.COLOR_RGB2GRAY)
 
 
 PIXELS_OFF = (

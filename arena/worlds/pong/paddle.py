@@ -52,9 +52,9 @@ def record_paddle(steps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """Drive the real emulator (vs the CPU) with random actions held 1-10 steps; return the perceived
     paddle heights y_0..y_steps and the controls u_0..u_{steps−1}."""
     rng = np.random.default_rng(seed)
-    env = PongVsCPU()
+    env = PongVsCPU(obs_type="features")
     observation, _ = env.reset(seed=seed)
-    heights = [PongFeatures.from_array(observation["features"]).paddle_y]
+    heights = [PongFeatures.from_array(observation).paddle_y]
     controls: list[int] = []
     action, hold = STAY, 0
     while len(controls) < steps:
@@ -63,11 +63,11 @@ def record_paddle(steps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
         observation, _, terminated, truncated, _ = env.step(action)
         hold -= 1
         controls.append(CONTROL[action])
-        heights.append(PongFeatures.from_array(observation["features"]).paddle_y)
+        heights.append(PongFeatures.from_array(observation).paddle_y)
         if terminated or truncated:
             observation, _ = env.reset(seed=seed + len(controls))
             heights[-1] = np.nan  # the reset breaks the trajectory
-            heights.append(PongFeatures.from_array(observation["features"]).paddle_y)
+            heights.append(PongFeatures.from_array(observation).paddle_y)
             controls.append(0)
     env.close()
     return np.array(heights[: steps + 1]), np.array(controls[:steps], dtype=float)

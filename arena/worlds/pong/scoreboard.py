@@ -4,13 +4,17 @@ Each action is repeated for ``frame_skip`` frames (4, as PongDeterministic-v4) a
 when the opponent misses, -1 when you miss (one point per step at most: see :meth:`Scoreboard.record`). A
 game ends when a player reaches ``points_to_win`` (21) and is truncated after ``max_steps`` agent steps so
 endless rallies end; ``info["truncated_by_step_cap"]`` says which happened.
+
+A step's info holds numbers only, as numpy scalars, under the same keys every step: clients make a tensor of
+every value (TorchRL's PettingZoo wrapper of each key it saw at reset; its ``default_info_dict_reader`` reads
+each value's ``dtype``, which Python's numbers lack). The game's fingerprint, a hex digest, is read from the
+env instead (``env.fingerprint``).
 """
 
 from __future__ import annotations
 
 import hashlib
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
@@ -66,12 +70,11 @@ class Scoreboard:
     def capped(self) -> bool:
         return not self.decided and self.steps >= self.max_steps
 
-    def info(self, side: Side) -> dict[str, Any]:
+    def info(self, side: Side) -> dict[str, np.generic]:
         other = other_side(side)
         return {
-            "points": self.points[side],
-            "opponent_points": self.points[other],
-            "steps": self.steps,
-            "truncated_by_step_cap": self.capped,
-            "fingerprint": self.fingerprint,
+            "points": np.int64(self.points[side]),
+            "opponent_points": np.int64(self.points[other]),
+            "steps": np.int64(self.steps),
+            "truncated_by_step_cap": np.bool_(self.capped),
         }

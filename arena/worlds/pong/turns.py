@@ -87,6 +87,10 @@ class PongArenaAEC(AECEnv):
         self._accumulate_rewards()
         self.agent_selection = "right"
 
+    @property
+    def fingerprint(self) -> str:
+        return self.arena.fingerprint
+
     def state(self) -> np.ndarray:
         return self.arena.state()
 

@@ -42,7 +42,7 @@ from arena.core.sides import SIDES, Side
 from arena.worlds.pong.actions import ACTION_NAMES, PLAIN_ACTIONS, STAY, emulator_action
 from arena.worlds.pong.copies import PRIMING_FRAMES, EmulatorCopies
 from arena.worlds.pong.emulator import FrameCalls
-from arena.worlds.pong.observation import FRAME_SHAPE, FeaturesOnly, LazyPixels, observation_space
+from arena.worlds.pong.observation import FRAME_SHAPE, Observation, holds_frame, observation, observation_space
 from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
@@ -53,17 +53,55 @@ ROMS_DIR = os.path.join(os.path.dirname(ale_py.__file__), "roms")
 NOOPS = (PLAIN_ACTIONS[STAY], PLAIN_ACTIONS[STAY])  # both paddles still, in Pong's minimal action set
 TIMINGS = ("fair", "simultaneous")  # the schedules of a step (the module docstring)
 TURN_ORDER: tuple[Side, Side] = ("right", "left")  # who decides first and second in a step of the fair timing
-Observation = dict[str, np.ndarray]
 Step = tuple[dict[Side, Observation], dict[Side, float], dict[Side, bool], dict[Side, bool], dict[Side, dict[str, Any]]]
 
 
 class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
-    """Two-player Pong on ``pettingzoo.atari.pong_v3``; agents ``"right"`` (green) and ``"left"`` (orange).
+    """Two-player Pong on ``pettingzoo.atari.pong_v3``; agents ``"right"`` (green) and ``"left"`` (orange),
+    the seats' names throughout the arena (PettingZoo's API test recommends numbered names; a number would not
+    say which paddle). Deep copies and pickles are independent arenas at the same state
+    (:mod:`arena.worlds.pong.copies`).
 
-    ``timing``: ``"fair"`` or ``"simultaneous"`` (the module docstring). Deep copies and pickles are
-    independent arenas at the same state (:mod:`arena.worlds.pong.copies`). The perception reads the
-    emulator's palette-index screen; the RGB frame is grabbed every step only when pixels may be read
-    (``pixels``, or ``render_mode="rgb_array"``), and on demand by :meth:`state`."""
+    ## Action Space
+
+    ``Discrete(3)`` for each player: stay, up, down, serving automatically (:mod:`arena.worlds.pong.actions`).
+
+    ## Observation Space
+
+    Egocentric, by ``obs_type`` (:mod:`arena.worlds.pong.observation`): ``"rgb"`` (the default) the frame,
+    ``Box(0, 255, (210, 160, 3), uint8)``; ``"grayscale"`` ``Box(0, 255, (210, 160), uint8)``; ``"features"``
+    the perception's ``Box(7)``; ``"dict"`` both, ``{"pixels", "features"}``, what the arena's players read.
+    :meth:`state` is the unmirrored frame (:attr:`state_space`). The perception reads the emulator's
+    palette-index screen; the RGB frame is grabbed every step only when observations hold it or
+    ``render_mode="rgb_array"``, and on demand by :meth:`state`.
+
+    ## Rewards
+
+    +1 to the player whose opponent misses, −1 to the one who misses (:mod:`arena.worlds.pong.scoreboard`).
+
+    ## Episode End
+
+    Terminated when a player reaches ``points_to_win``; truncated after ``max_cycles`` steps (PettingZoo's
+    name for the cap).
+
+    ## Arguments
+
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | ``obs_type`` | str | ``"rgb"`` | ``"rgb"``, ``"grayscale"``, ``"features"`` or ``"dict"`` |
+    | ``timing`` | str | ``"fair"`` | ``"fair"`` or ``"simultaneous"`` (the module docstring) |
+    | ``frame_skip`` | int | 4 | emulator frames a step lasts, rewards summed |
+    | ``points_to_win`` | int | 21 | the points that end a game |
+    | ``max_cycles`` | int | 20 000 | the step cap |
+    | ``render_mode`` | str or None | None | ``"rgb_array"``: the emulator's frame |
+    | ``serve`` | bool | True | FIRE added while no ball is in play |
+    | ``repeat_action_probability`` | float | 0.0 | sticky actions (Machado et al. 2018), from the next seeded reset |
+    | ``pixels`` | bool | True | with ``obs_type="dict"``: whether it holds the frame (the features are the same) |
+
+    ``info`` holds numbers only, as numpy scalars: ``points``, ``opponent_points``, ``steps`` and
+    ``truncated_by_step_cap`` (each player's own points first). The game's :attr:`fingerprint` is read from
+    the env.
+    """
 
     _EMULATOR = ("_pong", "ale", "_frames")
 
@@ -73,23 +111,20 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
         self,
         frame_skip: int = 4,
         points_to_win: int = 21,
-        max_steps: int = DEFAULT_MAX_STEPS,
+        max_cycles: int = DEFAULT_MAX_STEPS,
         render_mode: str | None = None,
         serve: bool = True,
         repeat_action_probability: float = 0.0,
         pixels: bool = True,
         timing: str = "fair",
+        obs_type: str = "rgb",
     ) -> None:
-        """``repeat_action_probability``: sticky actions (Machado et al. 2018), from the next seeded reset.
-        ``pixels``: whether observations hold the egocentric frames; without them they hold the features
-        only (:class:`~arena.worlds.pong.observation.FeaturesOnly`), and the arena never grabs the RGB frame,
-        which costs more than the rest of its step. The features are the same either way."""
         if frame_skip < 1:
             raise ValueError("frame_skip must be positive")
         if timing not in TIMINGS:
             raise ValueError(f"timing must be one of {', '.join(TIMINGS)}, got {timing!r}")
         self.frame_skip, self.render_mode = frame_skip, render_mode
-        self.pixels = pixels
+        self.obs_type, self.pixels = obs_type, holds_frame(obs_type, pixels)
         self.serve = serve
         self.timing = timing
         self.staggered = timing == "fair"  # the players decide in turn within a step (TURN_ORDER)
@@ -100,15 +135,15 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
         self._rom_sticky = 0.0  # the sticky actions the loaded ROM was started with (see _start_emulator)
         self._moves = NOOPS  # the (right, left) moves the emulator was last told, in the minimal action set
         self._start_emulator()
-        self._space = observation_space(pixels)
+        self._space = observation_space(obs_type, pixels)
         self._actions = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()  # what the right player sees (both players, simultaneously timed)
         self._left_perception = PongPerception() if self.staggered else self.perception
-        self.scoreboard = Scoreboard(points_to_win, max_steps)
+        self.scoreboard = Scoreboard(points_to_win, max_cycles)
         self._start_state = StartState()
         self._start_screen()
         self._left_screen = np.zeros(FRAME_SHAPE[:2], np.uint8)
-        self._left_frame: np.ndarray | None = None  # the RGB frame the left player saw last (with pixels)
+        self._left_frame: np.ndarray | None = None  # the RGB frame the left player saw last (if held)
         self._step_reward, self._game_over = 0.0, False  # of the step in progress
         self.state_space = spaces.Box(0, 255, FRAME_SHAPE, dtype=np.uint8)
 
@@ -285,25 +320,28 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
         return self._right_observation() if side == "right" else self._left_observation()
 
     def _right_observation(self) -> Observation:
-        """The right player's pixels are the frame itself, made read-only here so that nothing (the right
-        player included) can change what the left player's mirror may be built from; without ``pixels``,
-        the features alone."""
-        features = self.perception.features_array("right")
-        if not self.pixels:
-            return FeaturesOnly(features=features)
-        frame = self._latest_frame()
-        frame.setflags(write=False)
-        return {"pixels": frame, "features": features}
+        """The right player's frame is the emulator's, made read-only here so that nothing (the right player
+        included) can change what the left player's mirror may be built from."""
+        frame = None
+        if self.pixels:
+            frame = self._latest_frame()
+            frame.setflags(write=False)
+        return observation(self.obs_type, self.perception.features_array("right"), frame, "right")
 
     def _left_observation(self) -> Observation:
-        """The left player's mirrored frame is only built if read (:class:`LazyPixels`), from the frame it
-        saw (this step's, simultaneously timed); without ``pixels``, the features alone."""
-        features = self._left_perception.features_array("left")
-        if not self.pixels:
-            return FeaturesOnly(features=features)
-        assert self._left_frame is not None
-        self._left_frame.setflags(write=False)
-        return LazyPixels(features, self._left_frame, "left")
+        """The left player's, from the frame it saw (this step's, simultaneously timed); in a dict its
+        mirrored frame is only built if read (:class:`~arena.worlds.pong.observation.LazyPixels`)."""
+        frame = None
+        if self.pixels:
+            assert self._left_frame is not None
+            frame = self._left_frame
+            frame.setflags(write=False)
+        return observation(self.obs_type, self._left_perception.features_array("left"), frame, "left")
+
+    @property
+    def fingerprint(self) -> str:
+        """The game's fingerprint so far (:meth:`~arena.worlds.pong.scoreboard.Scoreboard.record`)."""
+        return self.scoreboard.fingerprint
 
     def state(self) -> np.ndarray:
         """PettingZoo's global state (:attr:`state_space`): the latest frame as the emulator drew it, not

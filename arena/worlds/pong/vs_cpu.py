@@ -9,9 +9,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from arena.worlds.pong.actions import ACTION_NAMES, PLAIN_ACTIONS, STAY, emulator_action
+from arena.worlds.pong.actions import ACTION_MEANINGS, ACTION_NAMES, PLAIN_ACTIONS, STAY, emulator_action
 from arena.worlds.pong.copies import PRIMING_FRAMES, EmulatorCopies
-from arena.worlds.pong.observation import FeaturesOnly, observation_space
+from arena.worlds.pong.observation import Observation, holds_frame, observation, observation_space
 from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS, Scoreboard
@@ -22,8 +22,46 @@ from arena.worlds.pong.start_state import StartState
 class PongVsCPU(EmulatorScreen, EmulatorCopies, gym.Env):
     """Pong against the Atari's built-in CPU: ``ALE/Pong-v5`` with frameskip 4 and no sticky actions,
     i.e. the old PongDeterministic-v4. The player is the right (green) paddle; its interface is
-    exactly that of one side of :class:`PongArena`, ``pixels`` included. Deep copies and pickles are
-    independent envs at the same state (:mod:`arena.worlds.pong.copies`)."""
+    exactly that of one side of :class:`~arena.worlds.pong.two_player.PongArena`. Deep copies and pickles
+    are independent envs at the same state (:mod:`arena.worlds.pong.copies`).
+
+    ## Action Space
+
+    ``Discrete(3)``: stay, up, down, serving automatically (:mod:`arena.worlds.pong.actions`);
+    :meth:`get_action_meanings` names them as the ALE does, ``NOOP`` first.
+
+    ## Observation Space
+
+    By ``obs_type`` (:mod:`arena.worlds.pong.observation`): ``"rgb"`` (the default) the frame,
+    ``Box(0, 255, (210, 160, 3), uint8)``; ``"grayscale"`` ``Box(0, 255, (210, 160), uint8)``;
+    ``"features"`` the perception's ``Box(7)``; ``"dict"`` both, ``{"pixels", "features"}``.
+
+    ## Rewards
+
+    +1 when the CPU misses, −1 when you miss (:mod:`arena.worlds.pong.scoreboard`).
+
+    ## Episode End
+
+    Terminated when a player reaches ``points_to_win``; truncated after ``max_steps`` steps (the
+    registered id's ``spec.max_episode_steps``, whose ``TimeLimit`` truncates on the same step).
+
+    ## Arguments
+
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | ``obs_type`` | str | ``"rgb"`` | ``"rgb"``, ``"grayscale"``, ``"features"`` or ``"dict"`` |
+    | ``frame_skip`` | int | 4 | emulator frames an action is repeated for, rewards summed |
+    | ``points_to_win`` | int | 21 | the points that end a game |
+    | ``max_steps`` | int | 20 000 | the step cap |
+    | ``render_mode`` | str or None | None | ``"rgb_array"``: the emulator's frame |
+    | ``serve`` | bool | True | FIRE added while no ball is in play |
+    | ``repeat_action_probability`` | float | 0.0 | sticky actions (Machado et al. 2018; 0 is PongDeterministic) |
+    | ``pixels`` | bool | True | with ``obs_type="dict"``: whether it holds the frame (:class:`FeaturesOnly`) |
+
+    ``info`` holds numbers only, as numpy scalars (what TorchRL's ``default_info_dict_reader`` reads):
+    ``points``, ``opponent_points``, ``steps`` and ``truncated_by_step_cap``. The game's
+    :attr:`fingerprint` is read from the env.
+    """
 
     _EMULATOR = ("_ale_env", "ale")
 
@@ -38,16 +76,16 @@ class PongVsCPU(EmulatorScreen, EmulatorCopies, gym.Env):
         serve: bool = True,
         repeat_action_probability: float = 0.0,
         pixels: bool = True,
+        obs_type: str = "rgb",
     ) -> None:
-        """``repeat_action_probability``: sticky actions (Machado et al. 2018; 0 is PongDeterministic).
-        ``pixels``: whether observations hold the frame (:class:`~arena.worlds.pong.two_player.PongArena`)."""
-        self.serve, self.pixels = serve, pixels
+        self.obs_type, self.pixels = obs_type, holds_frame(obs_type, pixels)
+        self.serve = serve
         self.frame_skip = frame_skip
         self.repeat_action_probability = repeat_action_probability
         self._last_move = PLAIN_ACTIONS[STAY]  # what the emulator was last told (a copy primes with it)
         self._start_emulator()
         self.render_mode = render_mode
-        self.observation_space = observation_space(pixels)
+        self.observation_space = observation_space(obs_type, pixels)
         self.action_space = spaces.Discrete(len(ACTION_NAMES))
         self.perception = PongPerception()
         self.scoreboard = Scoreboard(points_to_win, max_steps)
@@ -108,11 +146,19 @@ class PongVsCPU(EmulatorScreen, EmulatorCopies, gym.Env):
             self.scoreboard.info("right"),
         )
 
-    def _observation(self) -> dict[str, np.ndarray]:
-        features = self.perception.features_array("right")
-        if not self.pixels:
-            return FeaturesOnly(features=features)
-        return {"pixels": self._latest_frame(), "features": features}
+    def _observation(self) -> Observation:
+        frame = self._latest_frame() if self.pixels else None
+        return observation(self.obs_type, self.perception.features_array("right"), frame, "right")
+
+    @property
+    def fingerprint(self) -> str:
+        """The game's fingerprint so far (:meth:`~arena.worlds.pong.scoreboard.Scoreboard.record`)."""
+        return self.scoreboard.fingerprint
+
+    def get_action_meanings(self) -> list[str]:
+        """The ALE's names of the actions (:data:`~arena.worlds.pong.actions.ACTION_MEANINGS`), which Atari
+        wrappers read: ``AtariPreprocessing`` and SB3's ``AtariWrapper`` need ``NOOP`` first."""
+        return list(ACTION_MEANINGS)
 
     def render(self) -> np.ndarray | None:
         return self._latest_frame().copy() if self.render_mode == "rgb_array" else None
