@@ -20,7 +20,6 @@ import numpy as np
 import pytest
 import supersuit
 import torch
-from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import state_test
 from pettingzoo.utils.conversions import parallel_to_aec
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper
