@@ -12,6 +12,8 @@
   under the fair timing shows the left player a peek (one more emulated frame on a saved state, and the
   RGB frame grabbed before it): what an external parallel-API client pays;
 * **arena, simultaneous**: the arena with ``timing="simultaneous"`` (pong_v3's timing; other games);
+* **arena, features**: the arena run's moves replayed in its turn order through ``PongArena(obs_type="features")``
+  with no players and no game loop: what a client reading the features (``Box(7)``) pays for the env;
 * **raw ALE** (the target's baseline): the two-player ALE of pettingzoo.atari.pong_v3's emulator core
   replaying exactly the emulator actions of the arena run, frame by frame in the fair timing's schedule,
   through its Python wrapper: ``ale.act`` for each of the 4 frames of an agent step and one RGB screen grab
@@ -23,9 +25,10 @@
 
 For context it also replays them through pong_v3's core ``step()`` (which grabs a frame on every emulator
 frame) and through pong_v3's public ``parallel_env`` (the core behind PettingZoo's AEC conversion
-wrappers). Target: arena / raw ALE ≥ 0.90. Rates are per wall-clock second and per second of this
-process's CPU time (the steadier one on a shared machine). Variants are interleaved, each round plays
-every one, and a ratio is taken within each round: its median over the rounds is printed, with its range.
+wrappers). Target: arena / raw ALE ≥ 0.90, with ``obs_type="features"`` too. Rates are per wall-clock
+second and per second of this process's CPU time (the steadier one on a shared machine). Variants are
+interleaved, each round plays every one, and a ratio is taken within each round: its median over the rounds
+is printed, with its range.
 
     .venv/bin/python benchmarks/throughput.py [--steps 6000] [--repeats 3]
 """
@@ -44,13 +47,14 @@ from pettingzoo.atari import pong_v3
 from agents.scripted.tracker import TrackerPlayer
 from arena.worlds.pong.actions import PLAIN_ACTIONS, STAY, emulator_action
 from arena.worlds.pong.emulator import FrameCalls
-from arena.worlds.pong.two_player import ROMS_DIR
+from arena.worlds.pong.two_player import ROMS_DIR, PongArena
 from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import play_game
 
 FRAME_SKIP = 4
 Rates = tuple[float, float]  # agent steps per wall-clock second, per CPU second
 Actions = list[dict[str, int]]  # the emulator actions of each agent step, keyed by pong_v3 agent
+Moves = list[tuple[int, int]]  # the players' actions of each agent step, (right, left)
 
 
 class Clock:
@@ -64,14 +68,15 @@ class Clock:
 
 
 class RecordingTracker(TrackerPlayer):
-    """The tracker, noting the emulator action the arena sends for each of its actions."""
+    """The tracker, noting each of its actions and the emulator action the arena sends for it."""
 
-    def __init__(self, log: list[int]) -> None:
+    def __init__(self, log: list[int], moves: list[int]) -> None:
         super().__init__()
-        self.log = log
+        self.log, self.moves = log, moves
 
     def act(self, observation: dict[str, Any]) -> int:
         action = super().act(observation)
+        self.moves.append(action)
         self.log.append(emulator_action(action, serve=True, ball_in_play=observation["features"][4] >= 0.5))
         return action
 
@@ -94,18 +99,35 @@ class ParallelStep:
 
 def arena(
     steps: int, pixels: bool | None = None, timing: str = "fair", parallel: bool = False
-) -> tuple[Rates, Actions]:
+) -> tuple[Rates, Actions, Moves]:
     """One game (one reset) capped at ``steps``; no points limit can end it early. ``pixels``: the env's,
-    by default what the game loop gives these players. The emulator actions of each agent step come back."""
-    right, left = [], []
-    agents = {"right": RecordingTracker(right), "left": RecordingTracker(left)}
+    by default what the game loop gives these players. The emulator actions and the players' actions of each
+    agent step come back."""
+    right, left, right_moves, left_moves = [], [], [], []
+    agents = {"right": RecordingTracker(right, right_moves), "left": RecordingTracker(left, left_moves)}
     pixels = reads_pixels(agents.values()) if pixels is None else pixels
     env = make_pong_env("tracker", "tracker", points_to_win=10**9, max_steps=steps, pixels=pixels, timing=timing)
     clock = Clock()
     done = play_game(ParallelStep(env) if parallel else env, agents, seed=0).steps
     rates = clock.rates(done)
     env.close()
-    return rates, [{"first_0": a, "second_0": b} for a, b in zip(right, left, strict=True)]
+    actions = [{"first_0": a, "second_0": b} for a, b in zip(right, left, strict=True)]
+    return rates, actions, list(zip(right_moves, left_moves, strict=True))
+
+
+def features_arena(moves: Moves) -> Rates:
+    """The fair arena of ``obs_type="features"`` played in turns with ``moves``, from the same seed: the same
+    game as the arena run's (the features, which the serve follows, are the same), its rate."""
+    env = PongArena(obs_type="features", points_to_win=10**9, max_cycles=len(moves))
+    clock = Clock()
+    env.start(seed=0)
+    for right, left in moves:
+        env.first_turn(right)
+        env.second_turn(left)
+    rates = clock.rates(len(moves))
+    assert env.scoreboard.capped, "the replayed game ended before its moves did"
+    env.close()
+    return rates
 
 
 def _core():
@@ -182,15 +204,16 @@ def main() -> None:
         "pong_v3 core step()": core_step,
         "pong_v3.parallel_env": public_parallel_env,
     }
-    arenas = ["arena", "arena, pixels on", "arena, parallel step", "arena, simultaneous"]
+    arenas = ["arena", "arena, pixels on", "arena, parallel step", "arena, simultaneous", "arena, features"]
     rounds: list[dict[str, Rates]] = []
     for _ in range(args.repeats):  # interleaved, so load changes hit every variant alike
-        rates, actions = arena(args.steps)
-        with_pixels, same_actions = arena(args.steps, pixels=True)
+        rates, actions, moves = arena(args.steps)
+        with_pixels, same_actions, _ = arena(args.steps, pixels=True)
         assert same_actions == actions, "the arena's features differ with pixels on"
         measured = {"arena": rates, "arena, pixels on": with_pixels}
         measured["arena, parallel step"] = arena(args.steps, parallel=True)[0]
         measured["arena, simultaneous"] = arena(args.steps, timing="simultaneous")[0]
+        measured["arena, features"] = features_arena(moves)
         measured |= {name: replay(actions) for name, replay in replays.items()}
         rounds.append(measured)
     for name in rounds[0]:
@@ -200,7 +223,7 @@ def main() -> None:
     for baseline in ("raw ALE", "emulator floor"):
         for name in arenas:
             ratios = {i: [measured[name][i] / measured[baseline][i] for measured in rounds] for i in range(2)}
-            target = "  (target >= 0.90)" if (name, baseline) == ("arena", "raw ALE") else ""
+            target = "  (target >= 0.90)" if name in ("arena", "arena, features") and baseline == "raw ALE" else ""
             print(f"{name + ' / ' + baseline:>36}: {median(ratios[0]):.3f} wall "
                   f"[{min(ratios[0]):.3f}-{max(ratios[0]):.3f}], {median(ratios[1]):.3f} CPU time{target}")  # fmt: skip
 
