@@ -167,8 +167,8 @@ def test_gymnasiums_image_wrappers_chain_on_the_frame() -> None:
 
 
 def test_pong_v0_makes_the_arena_as_pettingzoo_makes_its_envs() -> None:
-    api_test(pong_v0.env(max_cycles=200), num_cycles=200)
-    parallel_api_test(pong_v0.parallel_env(max_cycles=200), num_cycles=200)
+    api_test(pong_v0.env(), num_cycles=200)
+    parallel_api_test(pong_v0.parallel_env(obs_type="features"), num_cycles=200)
     assert isinstance(pong_v0.raw_env().arena, PongArena) and pong_v0.env().unwrapped.arena.obs_type == "rgb"
 
 
