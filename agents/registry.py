@@ -34,6 +34,7 @@ from __future__ import annotations
 import difflib
 import importlib
 import inspect
+import warnings
 from dataclasses import dataclass, replace
 from importlib.metadata import entry_points
 from pathlib import Path
@@ -143,11 +144,28 @@ def _load(target: str) -> type[Agent]:
     return getattr(importlib.import_module(module), attribute)
 
 
+class PluginWarning(UserWarning):
+    """A plugin that cannot be loaded: it is skipped, and the other players work."""
+
+
+_SKIPPED: set[str] = set()  # the plugins skipped so far (their entry points' values), each warned about once
+
+
 def _plugins() -> dict[str, dict[str, type[Agent]]]:
+    """The players of the ``arena.agents`` entry points, by world; one that fails to load (its module does
+    not import, or it is not a player class) is skipped with a :class:`PluginWarning` naming it."""
     found: dict[str, dict[str, type[Agent]]] = {world: {} for world in WORLDS}
     for point in entry_points(group=ENTRY_POINT_GROUP):
-        cls = point.load()
-        for world in getattr(cls, "envs", None) or cls.worlds:
+        try:
+            cls = point.load()
+            worlds = getattr(cls, "envs", None) or cls.worlds
+        except Exception as error:
+            if point.value not in _SKIPPED:  # once a process, however often the plugins are looked up
+                _SKIPPED.add(point.value)
+                message = f"skipped player plugin {point.name} ({point.value}): {type(error).__name__}: {error}"
+                warnings.warn(message, PluginWarning, stacklevel=2)
+            continue
+        for world in worlds:
             found.setdefault(world, {})[point.name] = cls
     return found
 

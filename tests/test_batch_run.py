@@ -14,8 +14,9 @@ import pytest
 from typer.testing import CliRunner
 
 from arena.cli.app import app
+from arena.core.folders import FolderError
 from tournaments.batch.config import parse_config
-from tournaments.batch.run import BatchOutputError, run_batch
+from tournaments.batch.run import run_batch
 from tournaments.competitions.roundrobin import load_report
 
 CONFIG = """\
@@ -68,8 +69,8 @@ def finished(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_a_batch_writes_the_store_json_plots_and_report(finished: Path) -> None:
     assert sorted(p.name for p in finished.iterdir() if not p.name.startswith("results.sqlite-")) == [
-        ".arena-batch", "batch.toml", "plots", "rematch.json", "report.html", "results.sqlite", "scripted.json",
-        "tracker-vs-random.json",
+        ".arena-run", "batch.toml", "plots", "rematch.json", "report.html", "results.sqlite", "results.sqlite.lock",
+        "scripted.json", "tracker-vs-random.json",
     ]  # fmt: skip
     assert sorted(p.name for p in (finished / "plots").iterdir()) == [
         "rematch-head-to-head.png", "rematch-ratings.png", "scripted-head-to-head.png", "scripted-ratings.png",
@@ -120,7 +121,7 @@ def test_a_partly_played_batch_is_finished_with_the_same_results(finished: Path,
 
 def test_other_jobs_in_the_same_output_folder_are_refused(finished: Path) -> None:
     before = store_rows(finished / "results.sqlite")
-    with pytest.raises(BatchOutputError, match="holds the results of other jobs"):
+    with pytest.raises(FolderError, match="holds the results of other jobs"):
         batch(finished, CONFIG.replace("seed = 7", "seed = 8"))
     assert store_rows(finished / "results.sqlite") == before
 

@@ -5,11 +5,13 @@ games, the real SQLite file)."""
 from __future__ import annotations
 
 import csv
+import signal
 from pathlib import Path
 
 from typer.testing import CliRunner
 
 from arena.cli.app import app
+from arena.core.signals import Interrupted
 from tournaments.competitions import experiments
 from tournaments.competitions.experiments import load_results
 from tournaments.results.store import ResultStore
@@ -36,14 +38,14 @@ def test_a_killed_experiment_resumes_with_the_runs_it_had_not_finished(tmp_path,
 
     def killed_at_mprl(config, *args, **kwargs):
         if config.learner == "mprl":
-            raise KeyboardInterrupt  # Ctrl-C (one worker: the runs are played in this process, ql's first)
+            raise Interrupted(signal.SIGINT)  # Ctrl-C (one worker: the runs are played in this process, ql's first)
         played.append((config.learner, config.seed))
         return real_train(config, *args, **kwargs)
 
     monkeypatch.setattr(experiments, "train", killed_at_mprl)
     out = tmp_path / "killed"
     killed = runner.invoke(app, fig3(out, "--seeds", "2"))
-    assert killed.exit_code == 130 and "rerun the same command to resume" in killed.output
+    assert killed.exit_code == 130 and "interrupted: 2 of 4 runs stored" in killed.output
     assert played == [("ql", 0), ("ql", 1)] and not (out / "fig3.csv").exists()
     with ResultStore(out / "experiment.sqlite", readonly=True) as store:
         finished = [run for run in store.trainings() if store.curve(run)]

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import logging
+import warnings
 from typing import Annotated
 
 import typer
@@ -19,9 +20,12 @@ from arena.cli.commands.replay import replay_command
 from arena.cli.commands.results import results
 from arena.cli.commands.tournament import tournament
 from arena.cli.commands.train import train_command
+from arena.core.signals import raise_on_signals
 
 # TorchRL logs every replay buffer it allocates at INFO; the CLI's own output says what runs.
 logging.getLogger("torchrl").setLevel(logging.WARNING)
+# A warning is one line, as an error is (a skipped plugin: agents.registry.PluginWarning).
+warnings.formatwarning = lambda message, category, *_: f"warning: {message}\n"
 
 app = typer.Typer(
     name="arena",
@@ -46,6 +50,7 @@ def main(
 ) -> None:
     """MPRL Arena: MPC-augmented Q-learning and friends playing Atari Pong and balancing a pendulum."""
     console.stderr = False  # status lines go to stdout unless this command sends an output there (--json -)
+    raise_on_signals()  # SIGINT and SIGTERM: one policy for every command (arena.core.signals)
 
 
 app.command()(play)

@@ -181,6 +181,25 @@ def commit(temporary: Path, path: str | Path) -> None:
     _fsync_folder(target.parent)
 
 
+def publish(temporary: Path, path: str | Path) -> bool:
+    """Flush ``temporary`` to disk, give it the permissions a plain new file gets and link it to ``path`` only
+    if nothing is there (never replacing what another process put there meanwhile); whether it did. The
+    temporary file is still removed by its :func:`temporary_beside` block."""
+    try:
+        with open(temporary, "rb+") as file:
+            os.fsync(file.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)
+        os.link(temporary, path)
+    except FileExistsError:
+        return False
+    except OSError as error:
+        raise _failure(Path(path), error) from None
+    _fsync_folder(Path(path).parent)
+    return True
+
+
 @contextmanager
 def atomic_writer(path: str | Path) -> Iterator[IO[bytes]]:
     """A binary file to write ``path``'s new content into; it replaces ``path`` when the block ends without

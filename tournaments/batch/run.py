@@ -2,8 +2,8 @@
 
 The output folder::
 
-    OUT/.arena-batch      the marker that claims the folder: a batch writes only into a new or empty folder,
-                          or one with this marker
+    OUT/.arena-run        the marker that claims the folder for these jobs (arena.core.folders): a batch
+                          writes only into a new or empty folder, or one with its own marker
     OUT/batch.toml        the config that filled the folder; a rerun with other jobs is refused
     OUT/results.sqlite    the results store (tournaments.results.store): every tournament job's matches, every league
     OUT/JOB.json          each job's results: a tournament's report, a play job's match, a league
@@ -19,6 +19,7 @@ every run.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import tomllib
 from collections.abc import Callable
@@ -27,7 +28,8 @@ from pathlib import Path
 
 from agents import registry
 from arena.core.errors import UserError
-from arena.core.files import PARTIAL, remove_partials, write_bytes, write_json, write_text
+from arena.core.files import remove_partials, write_bytes, write_json, write_text
+from arena.core.folders import claim_folder
 from tournaments.batch.config import BatchConfig, PendulumJob, PlayJob, TournamentJob, parse_config
 from tournaments.competitions.executors import Executor, make_executor
 from tournaments.competitions.league import league_config, run_league
@@ -50,8 +52,7 @@ from tournaments.results.records import MatchRecord
 from tournaments.results.store import ResultStore, StoredTournament
 
 CONFIG_COPY = "batch.toml"
-MARKER = ".arena-batch"  # claims a folder for batch results: a batch writes only into a folder with one
-MARKER_TEXT = "This folder holds the results of `arena batch`; its config is batch.toml.\n"
+OLD_MARKER = ".arena-batch"  # the claim of a batch folder before every output folder had one (arena.core.folders)
 STORE = "results.sqlite"
 REPORT = "report.html"
 PLOTS = "plots"
@@ -68,37 +69,46 @@ class BatchOutputError(UserError):
     """An output folder that cannot take this batch's results."""
 
 
-def prepare_output(out: Path, config: BatchConfig, config_text: str) -> None:
-    """Claim ``out`` for this batch (or check that it holds this config's results) and keep a copy of the
-    config. A folder is a batch's when it holds the marker file (:data:`MARKER`); an existing folder without
-    one is taken only if it is empty (or it is a batch folder of an older version: the config copy and
-    results beside it), so that a batch never writes over files it did not make. Temporary files that a
-    killed run left (:func:`arena.core.files.remove_partials`) are cleared."""
-    copy, marker = out / CONFIG_COPY, out / MARKER
-    if out.exists() and not out.is_dir():
-        raise BatchOutputError(f"{out} is a file, not an output folder")
-    others = out.is_dir() and any(PARTIAL not in path.name for path in out.iterdir())  # a kill's leftovers: ours
-    if others and not marker.is_file() and not _older_batch_folder(out, config):
-        raise BatchOutputError(
-            f"{out} is not empty and holds no batch results (no {MARKER}); use a new or empty --out folder"
-        )
-    if copy.is_file():
-        try:
-            previous = parse_config(tomllib.loads(copy.read_text()), str(copy))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
-            raise BatchOutputError(f"cannot read {copy}, the config of the results in {out}: {error}") from None
-        if previous.jobs != config.jobs:
-            raise BatchOutputError(
-                f"{out} holds the results of other jobs (see {copy}); use another --out, or rerun that config"
-            )
+def jobs_digest(config: BatchConfig) -> str:
+    """What a batch's results depend on: its jobs (not where or how many at once they run)."""
+    jobs = json.dumps([job.model_dump() for job in config.jobs], sort_keys=True, default=str)
+    return hashlib.sha256(jobs.encode()).hexdigest()
+
+
+def _copied_jobs(out: Path) -> BatchConfig | None:
+    """The config a batch folder keeps (:data:`CONFIG_COPY`), None if it has none; one that cannot be read is
+    refused."""
+    copy = out / CONFIG_COPY
+    if not copy.is_file():
+        return None
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        if not marker.is_file():
-            write_text(marker, MARKER_TEXT)
+        return parse_config(tomllib.loads(copy.read_text(encoding="utf-8")), str(copy))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+        raise BatchOutputError(f"cannot read {copy}, the config of the results in {out}: {error}") from None
+
+
+def prepare_output(out: Path, config: BatchConfig, config_text: str) -> None:
+    """Claim ``out`` for this batch's jobs (:func:`arena.core.folders.claim_folder`), or check that it holds
+    their results, and keep a copy of the config. A folder that an older version filled (its marker
+    :data:`OLD_MARKER`, or the config copy with results beside it) is taken back when its config copy has
+    these jobs. Temporary files that a killed run left (:func:`arena.core.files.remove_partials`) are
+    cleared."""
+
+    def adopt(folder: Path) -> bool:
+        older = (folder / OLD_MARKER).is_file() or _older_batch_folder(folder, config)
+        copied = _copied_jobs(folder)
+        return older and copied is not None and copied.jobs == config.jobs
+
+    def explain(folder: Path) -> str:
+        copy = folder / CONFIG_COPY
+        return f"{folder} holds the results of other jobs (see {copy}); use another --out, or rerun that config"
+
+    claim_folder(out, "batch", jobs_digest(config), adopt, explain)
+    try:
         remove_partials(out)
         (out / PLOTS).mkdir(exist_ok=True)
-        if not copy.is_file():
-            write_text(copy, config_text)
+        if not (out / CONFIG_COPY).is_file():
+            write_text(out / CONFIG_COPY, config_text)
     except OSError as error:
         raise BatchOutputError(f"cannot write to {out}: {error.strerror}") from None
 
@@ -221,8 +231,16 @@ def run_pendulum_job(job: PendulumJob, out: Path, say: Say) -> tuple[Section, in
     return Section(f"{job.name}: pendulum league", [league_table(result)], figures, notes), 0
 
 
-def run_batch(config: BatchConfig, config_text: str, out: Path, title: str, say: Say = print) -> int:
-    """Run (or resume) every job, write the report, and return how many matches failed."""
+def run_batch(
+    config: BatchConfig,
+    config_text: str,
+    out: Path,
+    title: str,
+    say: Say = print,
+    on_job: Callable[[], None] | None = None,
+) -> int:
+    """Run (or resume) every job, write the report, and return how many matches failed; ``on_job`` is called
+    as each job's results are stored."""
     prepare_output(out, config, config_text)
     executor = make_executor(config.backend, config.workers, config.address)
     sections, failed = [], 0
@@ -235,6 +253,8 @@ def run_batch(config: BatchConfig, config_text: str, out: Path, title: str, say:
             section, job_failed = run_play_job(job, out, executor, say)
         sections.append(section)
         failed += job_failed
+        if on_job is not None:
+            on_job()
     write_report(out / REPORT, title, sections, config_text, datetime.now(UTC).isoformat(timespec="seconds"))
     say(f"report: {out / REPORT}")
     return failed

@@ -1,4 +1,4 @@
-"""Where jobs run: a local process pool (the default) or a Ray cluster.
+"""Where jobs run: a local pool of supervised worker processes (the default) or a Ray cluster.
 
 A job (:class:`Job`) is any picklable piece of work with a result: a scheduled match
 (:class:`~tournaments.competitions.schedule.MatchTask`, whose result is its
@@ -7,6 +7,13 @@ A job (:class:`Job`) is any picklable piece of work with a result: a scheduled m
 result as soon as its job finishes, in whatever order they finish; the caller (the driver) alone writes
 them down. A job that raises yields what its :meth:`Job.failed` makes of the traceback, and the others
 go on.
+
+Failures are of two kinds. A job that raised failed for good: it would fail the same way again. A job whose
+worker died under it (``kill -9``, a player's native code that crashed or called ``os._exit``, a lost Ray
+node, a node that cannot import the project) failed through no fault of its own: its result is marked
+``infrastructure``, the local pool starts a new worker in the dead one's place, Ray retries it
+:data:`RAY_RETRIES` times first, and a rerun plays it again. A job over its time limit (:attr:`Job.limit_s`)
+is stopped with its worker and failed for good.
 
 Each match builds its players afresh from their specs (:func:`tournaments.play.match.play_match`), and
 each learning run its learner, so nothing a player learns in one job reaches another, and a result does
@@ -17,21 +24,28 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import signal
 import socket
 import sys
 import threading
 import time
 import traceback
+from collections import deque
 from collections.abc import Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from contextlib import suppress
 from multiprocessing import get_context
-from multiprocessing.connection import Connection
+from multiprocessing.connection import Connection, wait
+from multiprocessing.context import BaseContext
+from multiprocessing.process import BaseProcess
+from pathlib import Path
 from typing import Protocol, TypeVar
 
 from arena.core.errors import UserError
 
 BACKENDS = ("local", "ray")
+RAY_RETRIES = 3  # tries of a Ray task after the first whose worker or node died, before it is an infrastructure failure
+GRACE_S = 5.0  # how long past its limit a job's worker is given before it is stopped from outside
+PACKAGES = ("arena", "agents", "tournaments")  # the project's code, shipped to a Ray cluster's nodes
 
 ResultT = TypeVar("ResultT")
 ResultT_co = TypeVar("ResultT_co", covariant=True)
@@ -45,20 +59,30 @@ class Job(Protocol[ResultT_co]):
     """A piece of work for a worker: picklable, of a class its workers can import, and deterministic in
     its fields (a result must not depend on the worker that runs it)."""
 
+    @property
+    def name(self) -> str:
+        """What the job is, for messages: ``match random vs tracker``."""
+
+    @property
+    def limit_s(self) -> float | None:
+        """How long the job may run (it stops itself then; its worker is stopped :data:`GRACE_S` later)."""
+
     def run(self) -> ResultT_co:
         """Do the work (in a worker) and return its result."""
 
-    def failed(self, error: str, wall_s: float) -> ResultT_co:
+    def failed(self, error: str, wall_s: float, infrastructure: bool = False) -> ResultT_co:
         """The result of a run that did not finish: ``error`` is its traceback (or how its worker
-        died), ``wall_s`` how long it ran."""
+        died), ``wall_s`` how long it ran, ``infrastructure`` whether its worker died under it."""
 
 
 def run_job(job: Job[ResultT]) -> ResultT:
-    """Run one job (in a worker); an exception becomes ``job.failed`` with the traceback."""
+    """Run one job (in a worker); an exception becomes ``job.failed`` with the traceback, and so does a
+    ``SystemExit`` or ``KeyboardInterrupt`` that the job's own code raised (the user's Ctrl-C is
+    :class:`~arena.core.signals.Interrupted`, which goes on up)."""
     started = time.perf_counter()
     try:
         return job.run()
-    except Exception:
+    except (Exception, SystemExit, KeyboardInterrupt):
         return job.failed(traceback.format_exc(), time.perf_counter() - started)
 
 
@@ -82,14 +106,28 @@ def _preload(jobs: Sequence[Job[object]]) -> list[str]:
     return [*modules, *(name for name in list(sys.modules) if name.partition(".")[0] == package and name != main.name)]
 
 
-def _start_worker(lifeline: Connection) -> None:
-    """Set up a pool worker: one thread each (K workers on K cores: a player built on torch must not
-    start a thread per core in every worker; Ray does the same), and exit as soon as the driver is
-    gone, even killed by SIGKILL, instead of running jobs nobody will store."""
+def _serve(connection: Connection, lifeline: Connection) -> None:
+    """A pool worker: one thread (K workers on K cores: a player built on torch must not start a thread per
+    core in every worker; Ray does the same), deaf to SIGINT (the driver decides what a Ctrl-C stops), gone
+    as soon as the driver is, even killed by SIGKILL, instead of running jobs nobody will store; it runs each
+    job it is sent and sends back its result."""
     os.environ["OMP_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_exit_with_driver, args=(lifeline,), daemon=True).start()
+    while True:
+        try:
+            job = connection.recv()
+        except (EOFError, OSError):
+            return
+        result = run_job(job)
+        try:
+            connection.send(result)
+        except (EOFError, OSError):
+            return
+        except Exception:  # a result that cannot be pickled: the job failed
+            connection.send(job.failed(traceback.format_exc(), 0.0))
 
 
 def _exit_with_driver(lifeline: Connection) -> None:
@@ -99,38 +137,131 @@ def _exit_with_driver(lifeline: Connection) -> None:
     os._exit(1)
 
 
+def _exit_cause(code: int | None) -> str:
+    """How a worker ended: its exit code, or the signal that killed it."""
+    if code is not None and code < 0:
+        return f"was killed by {signal.Signals(-code).name}"
+    return f"exited with code {code}"
+
+
+class _Worker:
+    """One process of the pool and the job it runs."""
+
+    def __init__(self, context: BaseContext, lifeline: Connection) -> None:
+        self.connection, theirs = context.Pipe()
+        self.process: BaseProcess = context.Process(target=_serve, args=(theirs, lifeline))  # type: ignore[attr-defined]
+        self.process.start()
+        theirs.close()
+        self.job: Job[object] | None = None
+        self.started = 0.0
+
+    def give(self, job: Job[object]) -> None:
+        self.job, self.started = job, time.monotonic()
+        self.connection.send(job)
+
+    @property
+    def deadline(self) -> float | None:
+        """When the job's worker is stopped from outside (its limit and :data:`GRACE_S`), if it has a limit."""
+        limit = self.job.limit_s if self.job is not None else None
+        return None if limit is None else self.started + limit + GRACE_S
+
+    def outcome(self, now: float, answered: bool) -> tuple[object, bool]:
+        """The result of the job, now that its worker ``answered`` (sent a result, or died) or is overdue; and
+        whether the worker must be replaced (it is stopped then)."""
+        job = self.job
+        assert job is not None
+        self.job = None
+        if self.connection.poll():
+            try:
+                return self.connection.recv(), False
+            except (EOFError, OSError):  # it died without a result
+                pass
+        if answered:
+            self.process.join(GRACE_S)  # its end is on its way; one that closed its pipe but lives on is killed
+            self.stop()
+            cause = _exit_cause(self.process.exitcode)
+            return job.failed(f"worker {cause} during {job.name}", now - self.started, infrastructure=True), True
+        self.stop()
+        error = f"{job.name} ran past its limit of {job.limit_s} s; its worker was stopped"
+        return job.failed(error, now - self.started), True
+
+    def stop(self) -> None:
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join()
+        self.connection.close()
+
+
 class LocalExecutor:
-    """A pool of ``workers`` processes on this machine, forked from a fresh server process that
-    imported the jobs' code once (no threads or state of this process reach them); with one worker,
-    the jobs run in this process, one after the other (no pool to start, a debugger works)."""
+    """A pool of ``workers`` supervised processes on this machine, forked from a fresh server process that
+    imported the jobs' code once (no threads or state of this process reach them). A worker that dies fails
+    its job as an infrastructure failure and is replaced; one whose job runs past its limit is stopped and
+    replaced. With one worker the jobs run in this process, one after the other (no pool to start, a
+    debugger works, and nothing supervises them: a player that ends the process ends the run)."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
 
     def run(self, jobs: Sequence[Job[ResultT]]) -> Iterator[ResultT]:
-        workers = min(self.workers, len(jobs))
-        if workers <= 1:
+        if self.workers <= 1 or not jobs:
             yield from map(run_job, jobs)
             return
         context = get_context("forkserver")
         context.set_forkserver_preload(_preload(jobs))
         lifeline, driver_end = context.Pipe(duplex=False)
-        with lifeline, driver_end, ProcessPoolExecutor(workers, context, _start_worker, (lifeline,)) as pool:
-            pending: set[Future[ResultT]] = {pool.submit(run_job, job) for job in jobs}
-            try:
-                while pending:
-                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in done:
-                        yield future.result()
-            finally:
-                for future in pending:
-                    future.cancel()
+        todo: deque[Job[ResultT]] = deque(jobs)
+        pool: list[_Worker] = []
+        try:
+            pool = [_Worker(context, lifeline) for _ in range(min(self.workers, len(jobs)))]
+            for worker in pool:
+                worker.give(todo.popleft())
+            while busy := [worker for worker in pool if worker.job is not None]:
+                deadlines = [worker.deadline for worker in busy if worker.deadline is not None]
+                timeout = max(0.0, min(deadlines) - time.monotonic()) if deadlines else None
+                ready = set(wait([w.connection for w in busy] + [w.process.sentinel for w in busy], timeout))
+                now = time.monotonic()
+                for index, worker in enumerate(pool):
+                    deadline = worker.deadline
+                    answered = bool({worker.connection, worker.process.sentinel} & ready)
+                    if worker.job is None or not (answered or (deadline is not None and now > deadline)):
+                        continue
+                    result, replace = worker.outcome(now, answered)
+                    if replace:
+                        pool[index] = worker = _Worker(context, lifeline)
+                    yield result  # type: ignore[misc]
+                    if todo:
+                        worker.give(todo.popleft())
+        finally:
+            for worker in pool:
+                worker.stop()
+            lifeline.close()
+            driver_end.close()
+
+
+def _running_cluster() -> str | None:
+    """The address of the Ray cluster this machine runs (``ray start``, ``RAY_ADDRESS``), if any: where
+    ``ray.init()`` without an address would connect (through Ray's own lookup)."""
+    from ray._private import services
+
+    try:
+        return services.canonicalize_bootstrap_address(None, None)
+    except ConnectionError:
+        return None
+
+
+def shipped_code() -> dict[str, object]:
+    """The ``runtime_env`` that gives every node of a cluster this project's code: its packages as
+    ``py_modules`` (uploaded once per version, cached by Ray), without byte code."""
+    root = Path(__file__).resolve().parents[2]
+    return {"py_modules": [str(root / package) for package in PACKAGES], "excludes": ["__pycache__", "*.pyc"]}
 
 
 class RayExecutor:
-    """Each job a Ray task (one CPU each) on the cluster at ``address``, or on a local Ray started
-    with ``workers`` CPUs when no address is given and Ray is not running yet. The cluster's workers
-    must be able to import this project (install it there, as here)."""
+    """Each job a Ray task (one CPU each) on the cluster at ``address`` (``auto``: the one this machine
+    belongs to), on the running local cluster when none is given and one runs (``ray start``), or else on a
+    local Ray started here with ``workers`` CPUs. A cluster that was not started here gets the project's code
+    with its tasks (:func:`shipped_code`), so a node needs only the project's dependencies. A task whose
+    worker or node dies is retried :data:`RAY_RETRIES` times; after that it is an infrastructure failure."""
 
     def __init__(self, workers: int, address: str | None = None) -> None:
         self.workers, self.address = workers, address
@@ -142,29 +273,36 @@ class RayExecutor:
 
         started_here = not ray.is_initialized()
         if started_here:
+            address = self.address or _running_cluster()
             try:
-                if self.address is None:
+                if address is None:
                     ray.init(
                         num_cpus=self.workers, include_dashboard=False, log_to_driver=False, logging_level="WARNING"
                     )
                 else:
-                    ray.init(address=self.address, log_to_driver=False, logging_level="WARNING")
+                    ray.init(address=address, runtime_env=shipped_code(), log_to_driver=False, logging_level="WARNING")
             except (ConnectionError, RuntimeError, ValueError) as error:
-                raise BackendError(
-                    f"cannot start or reach Ray at {self.address or 'a local cluster'}: {error}"
-                ) from error
+                raise BackendError(f"cannot start or reach Ray at {address or 'a local cluster'}: {error}") from error
+        pending: dict[object, Job[ResultT]] = {}
         try:
-            remote_run = ray.remote(num_cpus=1)(run_job)
+            remote_run = ray.remote(num_cpus=1, max_retries=RAY_RETRIES, retry_exceptions=False)(run_job)
             pending = {remote_run.remote(job): job for job in jobs}
             while pending:
                 done, _ = ray.wait(list(pending), num_returns=1)
                 job = pending.pop(done[0])
                 try:
                     result = ray.get(done[0])
-                except ray.exceptions.RayError as error:  # the worker itself died (run_job() catches the rest)
-                    result = job.failed(f"{type(error).__name__}: {error}", 0.0)
+                except (
+                    ray.exceptions.RayError
+                ) as error:  # its worker or node died, or cannot run it (run_job: the rest)
+                    cause = str(error).strip().splitlines()[-1] if str(error).strip() else ""
+                    message = f"{type(error).__name__} during {job.name} after {RAY_RETRIES + 1} tries: {cause}"
+                    result = job.failed(message, 0.0, infrastructure=True)
                 yield result
         finally:
+            for reference in pending:  # interrupted: nothing runs on for a driver that is gone
+                with suppress(Exception):
+                    ray.cancel(reference, force=True)
             if started_here:
                 ray.shutdown()
 

@@ -181,6 +181,7 @@ class TrainingOutcome:
     curve: list[CurvePoint]
     wall_s: float
     error: str | None = None
+    infrastructure: bool = False  # its worker died under it (executors)
 
     @property
     def rows(self) -> list[dict[str, object]]:
@@ -212,14 +213,22 @@ class TrainingJob:
             openings=self.openings, sticky=self.sticky, timing=self.timing,
         )  # fmt: skip
 
+    @property
+    def name(self) -> str:
+        return f"run {self.spec} seed {self.seed}"
+
+    @property
+    def limit_s(self) -> float | None:
+        return None
+
     def run(self) -> TrainingOutcome:
         """Learn from scratch: the run's curve, one point per episode."""
         curve = train(self.config).curve  # a player that does not learn (pure MPC) just plays
         return TrainingOutcome(self.spec, self.seed, curve, sum(e.wall_s for e in curve))
 
-    def failed(self, error: str, wall_s: float) -> TrainingOutcome:
-        """A run that raised: no curve, the traceback as its error."""
-        return TrainingOutcome(self.spec, self.seed, [], wall_s, error)
+    def failed(self, error: str, wall_s: float, infrastructure: bool = False) -> TrainingOutcome:
+        """A run that did not finish: no curve, the traceback (or its worker's end) as its error."""
+        return TrainingOutcome(self.spec, self.seed, [], wall_s, error, infrastructure)
 
 
 @dataclass
@@ -274,12 +283,14 @@ def run_experiment(
     openings: OpeningBook = NO_OPENINGS,
     store: ResultStore | None = None,
     timing: str = "fair",
+    on_read_back: Callable[[int], None] | None = None,
 ) -> ExperimentResult:
     """Every variant of experiment ``name`` (or those whose spec is in ``only``) for seeds 0..seeds−1
     against ``opponent``, from ``openings`` (the paper's protocol by default), on ``executor``; with a
-    ``store``, the runs it holds are read back and every run that finishes is stored (see the module
-    docstring). A run that raises is reported to ``on_failure`` and in the result's ``failed`` (and is not
-    stored: a rerun plays it again); the others go on. ``on_run`` gets each run played, not those read back."""
+    ``store``, the runs it holds are read back (``on_read_back`` gets how many) and every run that finishes is
+    stored (see the module docstring). A run that raises is reported to ``on_failure`` and in the result's
+    ``failed`` (and is not stored: a rerun plays it again); the others go on. ``on_run`` gets each run played,
+    not those read back."""
     variants = [v for v in EXPERIMENTS[name]() if not only or v.spec in only]
     result = ExperimentResult()
 
@@ -304,6 +315,8 @@ def run_experiment(
             jobs.remove(job)
         else:
             trainings[job] = training, len(curve)
+    if on_read_back is not None:
+        on_read_back(result.stored)
     by_run = {(job.spec, job.seed): job for job in jobs}
     for run in executor.run(jobs):
         if run.error is not None:

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from tournaments.competitions.executors import Executor
 from tournaments.competitions.schedule import respelt, schedule
+from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
 from tournaments.results.standings import Report, tally
@@ -36,14 +37,19 @@ def run_tournament(
     new: bool = False,
     on_start: StartCallback | None = None,
     on_match: MatchCallback | None = None,
+    act_timeout: float | None = DEFAULT_ACT_TIMEOUT_S,
+    match_timeout: float | None = None,
 ) -> StoredTournament:
     """Play (or finish) ``config``'s tournament and store it in ``db``; ``new`` starts another
     tournament in the file instead of resuming the latest one with the same config. A stored tournament
     whose players are these but spelt as before specs were canonical is the same config: it is resumed with
-    its own spelling, which its matches (and their seeds) are keyed by."""
+    its own spelling, which its matches (and their seeds) are keyed by. A match stored as an infrastructure
+    failure (its worker died) is played again. ``act_timeout`` and ``match_timeout`` limit each call of a
+    player's ``act()`` and each match, in seconds (None: no limit); they are not part of the config."""
     with ResultStore(db) as store:
         tournament = store.start(config if new else _as_stored(store, config), new)
-        tasks = schedule(tournament.config)
+        limits = {"act_timeout": act_timeout, "match_timeout": match_timeout}
+        tasks = [replace(task, **limits) for task in schedule(tournament.config)]
         finished = {match.key for match in store.matches(tournament.id) if not match.infrastructure}
         if on_start is not None:
             on_start(tournament, len(finished), len(tasks))

@@ -24,6 +24,7 @@ from agents import registry
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed
 from tournaments.play.envs import is_cpu
+from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
 from tournaments.play.match import play_match
 from tournaments.play.openings import OpeningBook
 from tournaments.results.configs import TournamentConfig
@@ -80,11 +81,21 @@ class MatchTask:
     sticky: float = 0.0
     opening_seed: int | None = None  # shared by both sides of a pairing: its game pairs
     timing: str = "fair"  # the two-player arena's (arena.worlds.pong.two_player.TIMINGS)
+    act_timeout: float | None = DEFAULT_ACT_TIMEOUT_S  # seconds per call of act(); None: no limit
+    match_timeout: float | None = None  # seconds for the whole match; None: no limit
 
     @property
     def key(self) -> tuple[str, str]:
         """What identifies the match within its tournament (the store keeps it unique)."""
         return self.right, self.left
+
+    @property
+    def name(self) -> str:
+        return f"match {self.right} vs {self.left}"
+
+    @property
+    def limit_s(self) -> float | None:
+        return self.match_timeout
 
     def run(self) -> MatchRecord:
         """Play the match, its players built afresh from their specs."""
@@ -100,12 +111,14 @@ class MatchTask:
             openings=OpeningBook.parse(self.openings, self.sticky),
             opening_seed=self.opening_seed,
             timing=self.timing,
+            act_timeout=self.act_timeout,
+            match_timeout=self.match_timeout,
         )
         return MatchRecord(self.right, self.left, self.seed, match.games, time.perf_counter() - started)
 
-    def failed(self, error: str, wall_s: float) -> MatchRecord:
-        """The record of a match that raised: no games, the traceback as its error."""
-        return MatchRecord(self.right, self.left, self.seed, [], wall_s, error)
+    def failed(self, error: str, wall_s: float, infrastructure: bool = False) -> MatchRecord:
+        """The record of a match that did not finish: no games, the traceback (or its worker's end) as its error."""
+        return MatchRecord(self.right, self.left, self.seed, [], wall_s, error, infrastructure)
 
 
 def opening_seed(config: TournamentConfig, right: str, left: str) -> int:

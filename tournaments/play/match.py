@@ -7,6 +7,7 @@ the same two agents, which keep what they learned from game to game when ``learn
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -17,7 +18,7 @@ from arena.core.seeds import derive_seed
 from arena.core.sides import SIDES, Side, other_side
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
-from tournaments.play.game import FrameCallback, PlayedGame, StepCallback, play_game
+from tournaments.play.game import FrameCallback, Limits, PlayedGame, StepCallback, play_game
 from tournaments.play.openings import Opening, OpeningBook
 
 NO_OPENINGS = OpeningBook()  # the paper's protocol: every game from the power-on position, no sticky actions
@@ -102,6 +103,8 @@ def play_match(
     openings: OpeningBook = NO_OPENINGS,
     opening_seed: int | None = None,
     timing: str = "fair",
+    act_timeout: float | None = None,
+    match_timeout: float | None = None,
 ) -> MatchResult:
     """``games`` games of ``right`` against ``left``; game ``i`` is seeded with ``derive_seed(seed, i)`` and
     starts from ``openings``' opening ``i`` of ``opening_seed`` (by default ``seed``; a tournament gives
@@ -109,19 +112,23 @@ def play_match(
     same arguments always give the same result. Pass ``agents`` to reuse built agents, ``first_game`` to
     go on with a match from its game of that index, and ``stop`` to end the match early once it returns
     true for the games so far (a sequential test). ``timing``: the two-player arena's
-    (:data:`~arena.worlds.pong.two_player.TIMINGS`)."""
+    (:data:`~arena.worlds.pong.two_player.TIMINGS`). ``act_timeout`` limits each call of a player's ``act()``
+    and ``match_timeout`` the whole match, in seconds (None: no limit); a player over one raises
+    :class:`~tournaments.play.game.PlayerError`."""
     if games < 1:
         raise ValueError("games must be at least 1")
     agents = agents if agents is not None else create_agents(right, left, learn)
     env = make_pong_env(right, left, points_to_win, max_steps, render=on_frame is not None, sticky=openings.sticky,
                         pixels=reads_pixels(agents.values()), timing=timing)  # fmt: skip
     openings_from = derive_seed(seed if opening_seed is None else opening_seed, "openings")
+    deadline = None if match_timeout is None else time.monotonic() + match_timeout
+    limits = Limits(act_timeout, deadline, match_timeout)
     results: list[GameResult] = []
     try:
         for index in range(first_game, first_game + games):
             opening = openings.opening(openings_from, index)
             options = None if opening is None else {"opening": opening}
-            game = play_game(env, agents, derive_seed(seed, index), on_frame, on_step, options=options)
+            game = play_game(env, agents, derive_seed(seed, index), on_frame, on_step, options=options, limits=limits)
             result = GameResult.of(game, opening)
             results.append(result)
             if on_game is not None:

@@ -53,7 +53,7 @@ import numpy as np
 
 from arena import __version__
 from arena.core.errors import UserError
-from arena.core.files import OutputError, temporary_beside
+from arena.core.files import OutputError, publish, temporary_beside
 from tournaments.play.match import GameResult
 from tournaments.results.configs import LeagueConfig, TournamentConfig, TrainingConfig
 from tournaments.results.league import LeagueResult, PlayerResult
@@ -303,12 +303,7 @@ def _create(path: Path) -> None:
                 raise _store_error(path, error) from error
             finally:
                 db.close()
-            try:
-                os.link(temporary, path)
-            except FileExistsError:
-                pass
-            except OSError as error:
-                raise StoreError(f"cannot create {path}: {error.strerror}") from None
+            publish(temporary, path)  # or not: another opener made it meanwhile, and that one is used
     except OutputError as error:
         raise StoreError(str(error)) from None
 

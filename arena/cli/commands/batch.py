@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from arena.cli.commands.common import FAILED_EXIT_CODE, console, resumable, user_errors
+from arena.cli.commands.common import FAILED_EXIT_CODE, Tally, console, resumable, user_errors
 from tournaments.batch.config import load_config
 from tournaments.batch.run import REPORT, run_batch
 
@@ -33,8 +33,9 @@ def batch(
     with user_errors():
         loaded, text = load_config(config)
         folder = out if out is not None else Path(loaded.out)
-        with resumable("matches", folder):
-            failed = run_batch(loaded, text, folder, f"Batch report: {config.name}", _say)
+        tally = Tally("jobs", total=len(loaded.jobs))
+        with resumable(tally, folder):
+            failed = run_batch(loaded, text, folder, f"Batch report: {config.name}", _say, tally.one_more)
     if failed:
         console.print(f"[red]{failed} match(es) failed[/]; see {escape(str(folder / REPORT))}", soft_wrap=True)
         raise typer.Exit(FAILED_EXIT_CODE)

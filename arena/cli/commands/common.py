@@ -7,6 +7,7 @@ import os
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -16,12 +17,12 @@ from rich.markup import escape
 
 from arena.core.errors import UserError
 from arena.core.files import check_replaceable, json_document, write_json
+from arena.core.signals import Interrupted
 
 console = Console()
 error_console = Console(stderr=True)
 USAGE_EXIT_CODE = 2
 FAILED_EXIT_CODE = 1  # the command ran, but some of its work (a match, a run) failed; the failures are named
-INTERRUPTED_EXIT_CODE = 130
 DEFAULT_RESULTS = Path("arena-results.sqlite")  # the results file of `arena tournament` and `arena results`
 STDOUT = Path("-")  # an output option given as `-` writes to standard output (see reserve_stdout)
 
@@ -34,20 +35,37 @@ def fail(message: str) -> NoReturn:
     raise typer.Exit(USAGE_EXIT_CODE)
 
 
+@dataclass
+class Tally:
+    """How much of a command's work (``what``: ``"matches"``, ``"runs"``) is stored so far, of ``total``."""
+
+    what: str
+    stored: int = 0
+    total: int | None = None
+
+    def started(self, stored: int, total: int) -> None:
+        self.stored, self.total = stored, total
+
+    def one_more(self, *_: object) -> None:
+        self.stored += 1
+
+
 @contextmanager
-def resumable(finished: str, where: Path) -> Iterator[None]:
-    """Ctrl-C inside the block: one line saying that the ``finished`` work (``"matches"``, ``"runs"``) is
-    kept in ``where`` and that the same command resumes it, then exit with 130."""
+def resumable(tally: Tally, where: Path) -> Iterator[None]:
+    """SIGINT or SIGTERM inside the block (:mod:`arena.core.signals`): the block's ``finally`` clauses run
+    (workers stopped, temporary files removed), then one line saying how much of the work is stored in
+    ``where`` and that the same command resumes it, and the exit code of the signal (130, 143)."""
     try:
         yield
-    except KeyboardInterrupt:
+    except Interrupted as interrupt:
+        of = f" of {tally.total}" if tally.total is not None else ""
         console.print(
-            f"interrupted: finished {finished} are in {where}; rerun the same command to resume",
+            f"interrupted: {tally.stored}{of} {tally.what} stored in {where}, rerun to resume",
             soft_wrap=True,
             highlight=False,
             markup=False,
         )
-        raise typer.Exit(INTERRUPTED_EXIT_CODE) from None
+        raise typer.Exit(interrupt.exit_code) from None
 
 
 @contextmanager
@@ -61,13 +79,18 @@ def user_errors() -> Iterator[None]:
 
 def one_line_errors(command: Callable[..., Any]) -> Callable[..., Any]:
     """``command`` with :func:`user_errors` around all of it, so that a :class:`UserError` its own blocks do
-    not catch (one raised while it writes its outputs at the end) is still one line and exit code 2.
+    not catch (one raised while it writes its outputs at the end) is still one line and exit code 2; and a
+    signal that no :func:`resumable` block reported is one ``interrupted`` line and the signal's exit code.
     The signature is the command's (``functools.wraps``), which is what Typer reads its options from."""
 
     @functools.wraps(command)
     def run(*args: Any, **kwargs: Any) -> Any:
-        with user_errors():
-            return command(*args, **kwargs)
+        try:
+            with user_errors():
+                return command(*args, **kwargs)
+        except Interrupted as interrupt:
+            error_console.print(f"interrupted ({interrupt}): nothing more was written", highlight=False)
+            raise typer.Exit(interrupt.exit_code) from None
 
     return run
 
@@ -77,6 +100,17 @@ def require_positive(**values: int) -> None:
     for name, value in values.items():
         if value < 1:
             fail(f"--{name.replace('_', '-')} must be at least 1, got {value}")
+
+
+def check_limits(**seconds: float) -> dict[str, float | None]:
+    """Time limits given in seconds (``act_timeout=30``), 0 meaning none (None); a negative one or one that
+    is not a finite number is refused with one line naming the option."""
+    limits: dict[str, float | None] = {}
+    for name, value in seconds.items():
+        if not 0 <= value < float("inf"):
+            fail(f"--{name.replace('_', '-')} must be 0 (no limit) or a number of seconds, got {value}")
+        limits[name] = value or None
+    return limits
 
 
 def check_output(path: Path | None, overwrite: bool = False, stdout: bool = False) -> None:

@@ -7,6 +7,7 @@ to the same executors as tournaments (``--backend local|ray``)."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from pathlib import Path
@@ -21,6 +22,7 @@ from arena.cli.commands.common import (
     FAILED_EXIT_CODE,
     STICKY_HELP,
     TIMING_HELP,
+    Tally,
     console,
     error_console,
     fail,
@@ -29,6 +31,7 @@ from arena.cli.commands.common import (
     user_errors,
 )
 from arena.core.files import write_bytes, write_json
+from arena.core.folders import claim_folder
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.executors import make_executor
 from tournaments.competitions.experiments import (
@@ -55,25 +58,34 @@ DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
 STORE, SETTINGS = "experiment.sqlite", "experiment.json"  # in --out: the runs, and what they are runs of
 
 
-def _open_out(out: Path, settings: dict[str, object]) -> bool:
-    """Make ``out`` for an experiment with ``settings`` (its name, episodes, points, step cap, opponent
-    and openings: what its runs are), or take it back to resume one with the same settings; whether it
-    is resumed. A folder that holds anything else is refused, so no result is overwritten."""
-    if not out.exists():
-        try:
-            out.mkdir(parents=True)
-        except OSError as error:
-            fail(f"cannot create --out {out}: {error.strerror}")
-        write_json(out / SETTINGS, {"settings": settings})
-        return False
+def _stored_settings(folder: Path) -> dict[str, object] | None:
+    """The settings of the experiment a folder holds, None if it holds none."""
     try:
-        stored = json.loads((out / SETTINGS).read_text())["settings"]
-    except (OSError, ValueError, KeyError, TypeError):
-        fail(f"{out} already exists and holds no experiment to resume; choose a new --out directory")
-    if stored != settings:
+        stored = json.loads((folder / SETTINGS).read_text(encoding="utf-8"))["settings"]
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        return None
+    return stored if isinstance(stored, dict) else None
+
+
+def _open_out(out: Path, settings: dict[str, object]) -> bool:
+    """Claim ``out`` (:func:`arena.core.folders.claim_folder`) for an experiment with ``settings`` (its name,
+    episodes, points, step cap, opponent and openings: what its runs are), to start it or resume one with the
+    same settings; whether it is resumed. A folder that holds anything else is refused."""
+
+    def explain(folder: Path) -> str | None:
+        stored = _stored_settings(folder)
+        if stored is None:
+            return None
         given = ", ".join(f"{key}={value}" for key, value in stored.items())
-        fail(f"{out} holds another experiment ({given}); rerun its own command to resume it, or choose a new --out")
-    return True
+        return f"{folder} holds another experiment ({given}); rerun its own command to resume it, or choose a new --out"
+
+    digest = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()
+    with user_errors():
+        resumed = claim_folder(out, "experiment", digest, lambda folder: _stored_settings(folder) == settings, explain)
+    if not (out / SETTINGS).is_file():
+        with user_errors():
+            write_json(out / SETTINGS, {"settings": settings})
+    return resumed
 
 
 def experiment(
@@ -148,16 +160,34 @@ def experiment(
     where = f"{workers} processes" if backend == "local" else f"Ray at {address or 'a local cluster'}"
     console.print(f"{name}: {runs} runs of {episodes} episodes against {vs} on {where}", markup=False)
 
+    tally, played = Tally("runs", total=runs), set()
+
     def on_run(result: RunResult) -> None:
+        if (result.variant.spec, result.seed) not in played:  # a run drawn as two variants is stored once
+            played.add((result.variant.spec, result.seed))
+            tally.one_more()
         mean = sum(result.rewards) / len(result.rewards)
         console.print(f"  done {result.variant.spec} seed {result.seed}: mean game reward {mean:+.2f}")
 
     def on_failure(run: TrainingOutcome) -> None:
         console.print(f"  [red]failed[/] {run.spec} seed {run.seed} after {run.wall_s:.1f} s", highlight=False)
 
-    with user_errors(), ResultStore(out / STORE) as store, resumable("runs", out / STORE):
+    with user_errors(), ResultStore(out / STORE) as store, resumable(tally, out / STORE):
         experiment = run_experiment(
-            name, seeds, episodes, points, max_steps, executor, on_run, on_failure, selected, vs, book, store, timing
+            name,
+            seeds,
+            episodes,
+            points,
+            max_steps,
+            executor,
+            on_run,
+            on_failure,
+            selected,
+            vs,
+            book,
+            store,
+            timing,
+            on_read_back=lambda stored: tally.started(stored, runs),
         )
     if resumed or experiment.stored:
         console.print(f"{experiment.stored} of {runs} runs were read back from {out / STORE}", markup=False)

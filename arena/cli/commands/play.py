@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import traceback
 from collections.abc import Callable
 from contextlib import nullcontext
 from dataclasses import asdict
@@ -14,12 +15,15 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from agents import registry
 from arena.cli.commands.common import (
+    FAILED_EXIT_CODE,
     OPENINGS_HELP,
     STICKY_HELP,
     TIMING_HELP,
     check_distinct,
+    check_limits,
     check_output,
     console,
+    error_console,
     fail,
     require_positive,
     reserve_stdout,
@@ -28,6 +32,7 @@ from arena.cli.commands.common import (
 )
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.envs import check_timing, is_cpu
+from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S, PlayerError
 from tournaments.play.match import GameResult, MatchResult, play_match
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
@@ -55,11 +60,18 @@ def play(
         str | None,
         typer.Option(help="Stop once a sequential test decides, e.g. elo0=0,elo1=50,alpha=0.05,beta=0.05."),
     ] = None,
+    act_timeout: Annotated[
+        float, typer.Option(help="Seconds a player may take in one act(); over them the match fails. 0: no limit.")
+    ] = DEFAULT_ACT_TIMEOUT_S,
+    debug: Annotated[bool, typer.Option(help="Show the traceback of a player that breaks the match.")] = False,
 ) -> None:
     """Play GAMES games of Pong between two players and print the score of each.
 
     Each game starts from its own opening (--openings: no-op starts by default; none for the paper's
     power-on position, where a deterministic pair plays the same game every time).
+
+    A player that breaks the match (an action outside the action space, an exception in act(), more than
+    --act-timeout in one act()) ends it: one line naming the player, the step and the value, exit code 1.
 
     With --sprt the match stops as soon as the sequential probability ratio test decides whether the right
     player's Elo advantage is elo1 (H1) rather than elo0 (H0); the LLR and the games used are printed.
@@ -70,6 +82,7 @@ def play(
     if vs != "vs":
         fail(f"expected 'A vs B', got {first!r} {vs!r} {second!r}")
     require_positive(games=games, points=points, max_steps=max_steps)
+    limits = check_limits(act_timeout=act_timeout)
     check_output(json_path, overwrite, stdout=True)
     check_output(video, overwrite)
     check_distinct({"--json": json_path, "--video": video})
@@ -85,7 +98,15 @@ def play(
             console.print("[dim]the Atari CPU always plays the left paddle: sides swapped[/]")
             first, second = second, first
         stop = _sequential_stop(test) if test is not None else None
-        match = _play_with_progress(first, second, games, seed, points, max_steps, learn, video, stop, book, timing)
+        try:
+            match = _play_with_progress(
+                first, second, games, seed, points, max_steps, learn, video, stop, book, timing, limits["act_timeout"]
+            )
+        except PlayerError as error:
+            if debug and error.__cause__ is not None:
+                error_console.print("".join(traceback.format_exception(error.__cause__)), markup=False, highlight=False)
+            error_console.print(f"[bold red]error:[/] {escape(str(error))}", highlight=False, soft_wrap=True)
+            raise typer.Exit(FAILED_EXIT_CODE) from None
     console.print(results_table(match))
     document: dict[str, Any] = {"match": match.to_dict()}
     if test is not None:
@@ -129,6 +150,7 @@ def _play_with_progress(
     stop: Callable[[list[GameResult]], bool] | None,
     openings: OpeningBook,
     timing: str,
+    act_timeout: float | None,
 ) -> MatchResult:
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     recorder = VideoRecorder(video) if video is not None else None
@@ -159,4 +181,5 @@ def _play_with_progress(
                 stop=stop,
                 openings=openings,
                 timing=timing,
+                act_timeout=act_timeout,
             )

@@ -22,7 +22,9 @@ from arena.cli.commands.common import (
     OPENINGS_HELP,
     STICKY_HELP,
     TIMING_HELP,
+    Tally,
     check_distinct,
+    check_limits,
     check_output,
     console,
     fail,
@@ -38,6 +40,7 @@ from tournaments.competitions.executors import make_executor
 from tournaments.competitions.roundrobin import load_report, run_tournament
 from tournaments.competitions.schedule import canonical_players
 from tournaments.play.envs import check_timing
+from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
 from tournaments.reports.tables import standings_table
@@ -168,6 +171,12 @@ def tournament(
     train_vs: Annotated[
         str, typer.Option(help="Whom --train learns against: cpu, or pool (the other players, both sides).")
     ] = "cpu",
+    act_timeout: Annotated[
+        float, typer.Option(help="Seconds a player may take in one act(); over them its match fails. 0: no limit.")
+    ] = DEFAULT_ACT_TIMEOUT_S,
+    match_timeout: Annotated[
+        float, typer.Option(help="Seconds one match may take; over them it fails. 0: no limit.")
+    ] = 0.0,
 ) -> None:
     """Play a round robin: every pair of players meets in GAMES games on each side, each match stored when it ends.
 
@@ -192,6 +201,7 @@ def tournament(
               arena tournament --agents mprl,dqn@runs/dqn.pt,tracker,cpu --games 5 --db league.db
     """
     require_positive(games=games, workers=workers, points=points, max_steps=max_steps)
+    limits = check_limits(act_timeout=act_timeout, match_timeout=match_timeout)
     if train < 0:
         fail(f"--train must be 0 (no training) or more episodes, got {train}")
     if rating_interval < 0:
@@ -210,10 +220,19 @@ def tournament(
             players, games, seed, points, max_steps, learn, players[0] if gauntlet else None, str(book), book.sticky,
             check_timing(timing),
         )  # fmt: skip
-        view = LiveView(db, rating_interval)
+        view, tally = LiveView(db, rating_interval), Tally("matches")
+
+        def started(tournament: StoredTournament, done: int, total: int) -> None:
+            tally.started(done, total)
+            view.started(tournament, done, total)
+
+        def finished(match: MatchRecord) -> None:
+            tally.one_more()
+            view.finished(match)
+
         try:
-            with resumable("matches", db):
-                stored = run_tournament(db, config, executor, new, on_start=view.started, on_match=view.finished)
+            with resumable(tally, db):
+                stored = run_tournament(db, config, executor, new, started, finished, **limits)
         finally:
             view.live.stop()
         report = load_report(db, stored.id)

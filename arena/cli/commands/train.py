@@ -19,6 +19,7 @@ from agents import registry
 from agents.spec import parse_spec
 from arena.cli.commands.common import TIMING_HELP, console, fail, require_positive, user_errors
 from arena.core.files import write_bytes, write_json, write_text
+from arena.core.folders import claim_folder
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.training import TrainingRun, best_evaluation, train, training_config
 from tournaments.play.openings import PAPER
@@ -162,23 +163,27 @@ def _set_torch_threads(threads: int) -> None:
 
 
 def _training_folder(out: Path, config: TrainingConfig) -> Path:
-    """OUT's results file: a new folder is made for it; an existing folder must hold this very run."""
+    """OUT's results file, once OUT is claimed for this run (:func:`arena.core.folders.claim_folder`): a new or
+    empty folder, or one that holds this very run."""
     store = out / STORE
-    if not out.exists():
-        try:
-            out.mkdir(parents=True)
-        except OSError as error:
-            fail(f"cannot create {out}: {error.strerror}")
-        return store
-    if not store.is_file():
-        fail(f"{out} already exists and holds no training run; choose a new --out directory")
-    with ResultStore(store, readonly=True) as existing:
-        held = existing.trainings()
-    if held and all(run.config != config for run in held):
-        there, here = held[-1].config.to_dict(), config.to_dict()
-        changed = [key for key in here if here[key] != there[key]]
-        differences = "; ".join(f"{key} {here[key]} here, {there[key]} there" for key in changed)
-        fail(f"{out} holds another training run ({differences}); choose a new --out directory")
+
+    def held(folder: Path) -> list[TrainingConfig]:
+        if not (folder / STORE).is_file():
+            return []
+        with ResultStore(folder / STORE, readonly=True) as existing:
+            return [run.config for run in existing.trainings()]
+
+    def differences(folder: Path) -> str | None:
+        configs = held(folder)
+        if not configs:
+            return None
+        there, here = configs[-1].to_dict(), config.to_dict()
+        changed = "; ".join(
+            f"{key} {here[key]} here, {there.get(key)} there" for key in here if here[key] != there.get(key)
+        )
+        return f"{folder} holds another training run ({changed}); choose a new --out directory"
+
+    claim_folder(out, "training run", config.digest(), lambda folder: config in held(folder), differences)
     return store
 
 

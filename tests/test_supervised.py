@@ -1,0 +1,245 @@
+"""Supervised runs, tried as a hostile player would: real ``arena`` processes, the real emulator and SQLite
+file, a real plugin (a package with its entry point on PYTHONPATH) whose ``act()`` ends its process, hangs,
+raises or answers nonsense, real ``kill -9`` of a worker and real SIGINT/SIGTERM to the process group."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tournaments.results.store import ResultStore
+
+ROOT = Path(__file__).resolve().parents[1]
+HOSTILE = '''
+import os
+import time
+from pathlib import Path
+from typing import Any, ClassVar
+
+from agents.base import Agent
+
+
+class HostilePlayer(Agent):
+    """Stays for ``after`` steps, then does what ``mode`` says."""
+
+    name: ClassVar[str] = "hostile"
+    reads_pixels = False
+
+    def __init__(self, mode: str = "stay", after: int = 0, note: str = "") -> None:
+        super().__init__()
+        self.mode, self.after, self.note, self.steps = mode, after, note, 0
+
+    def act(self, observation: Any) -> Any:
+        self.steps += 1
+        if self.steps <= self.after:
+            return 0
+        if self.note:  # a folder: the process that got here says so
+            (Path(self.note) / str(os.getpid())).touch()
+        if self.mode == "exit":
+            os._exit(3)
+        if self.mode == "sleep":
+            time.sleep(3600)
+        if self.mode == "spin":
+            while True:
+                pass
+        if self.mode == "raise":
+            raise ValueError("boom")
+        if self.mode == "systemexit":
+            raise SystemExit(0)
+        if self.mode == "keyboard":
+            raise KeyboardInterrupt
+        return {"seven": 7, "none": None, "float": 1.7}.get(self.mode, 0)
+'''
+
+
+def plugin(folder: Path, name: str, source: str, entry: str) -> Path:
+    """A real installed plugin: module ``name`` and a dist-info whose ``arena.agents`` entry point is ``entry``."""
+    folder.mkdir(exist_ok=True)
+    (folder / f"{name}.py").write_text(source)
+    info = folder / f"{name}-0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0\n")
+    (info / "entry_points.txt").write_text(f"[arena.agents]\n{entry}\n")
+    return folder
+
+
+@pytest.fixture(scope="module")
+def hostile(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return plugin(tmp_path_factory.mktemp("plugins"), "hostile", HOSTILE, "hostile = hostile:HostilePlayer")
+
+
+def command(*args: object) -> list[str]:
+    return [sys.executable, "-m", "arena.cli.app", *map(str, args)]
+
+
+def environment(plugins: Path | None) -> dict[str, str]:
+    paths = [str(ROOT), *([str(plugins)] if plugins is not None else [])]
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(paths), "COLUMNS": "200"}
+
+
+def arena(*args: object, plugins: Path | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        command(*args), capture_output=True, text=True, timeout=timeout, env=environment(plugins), cwd=ROOT,
+        check=False,
+    )  # fmt: skip
+
+
+def tournament(db: Path, agents: str, *extra: object) -> list[object]:
+    return ["tournament", "--agents", agents, "--games", "1", "--points", "1", "--db", db, *extra]
+
+
+def matches(db: Path) -> dict[tuple[str, str], tuple[str | None, bool]]:
+    with ResultStore(db, readonly=True) as store:
+        return {m.key: (m.error, m.infrastructure) for m in store.matches(store.tournament().id)}
+
+
+def test_a_player_that_ends_its_worker_fails_that_match_only_and_the_rerun_retries_only_it(tmp_path, hostile):
+    db = tmp_path / "t.db"
+    args = tournament(db, "random,tracker,hostile(mode=exit)", "--workers", "2", "--max-steps", "300")
+    first = arena(*args, plugins=hostile)
+    assert first.returncode == 1, first.stdout + first.stderr
+    assert "Traceback" not in first.stdout + first.stderr
+    stored = matches(db)
+    assert len(stored) == 6
+    failed = {key: error for key, (error, infrastructure) in stored.items() if error is not None}
+    assert set(failed) == {key for key in stored if "hostile(mode=exit)" in key}
+    for (right, left), error in failed.items():
+        assert error == f"worker exited with code 3 during match {right} vs {left}"
+        assert stored[right, left][1]  # an infrastructure failure: the rerun plays it again
+    again = arena(*args, plugins=hostile)
+    assert again.returncode == 1 and "2 of 6 matches already played" in again.stdout, again.stdout
+
+
+def waiting(process: subprocess.Popen, note: Path, count: int) -> list[int]:
+    """The ids of the processes that noted themselves in folder ``note``, once ``count`` have."""
+    deadline = time.monotonic() + 120
+    while len(list(note.iterdir())) < count:
+        if time.monotonic() > deadline or process.poll() is not None:
+            process.kill()
+            pytest.fail(f"{len(list(note.iterdir()))} of {count} workers noted: {process.communicate()}")
+        time.sleep(0.05)
+    return [int(path.name) for path in note.iterdir()]
+
+
+def test_kill_9_of_a_worker_fails_its_match_and_every_other_match_is_stored(tmp_path, hostile):
+    db, note = tmp_path / "t.db", tmp_path / "workers"
+    note.mkdir()
+    agents = f"random,tracker,hostile(mode=sleep,after=5,note={note})"
+    args = tournament(db, agents, "--workers", "2", "--max-steps", "300", "--act-timeout", "0")
+    process = subprocess.Popen(command(*args), env=environment(hostile), cwd=ROOT, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        killed: set[int] = set()
+        for count in range(1, 5):  # each match with the sleeper, as it starts; the others are played meanwhile
+            for worker in set(waiting(process, note, count)) - killed:
+                os.kill(worker, signal.SIGKILL)
+                killed.add(worker)
+        out, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == 1, out + err
+    assert "Traceback" not in out + err and "BrokenProcessPool" not in out + err
+    assert "4 match(es) failed" in out, out
+    for (right, left), (error, infrastructure) in matches(db).items():
+        if "hostile" in right + left:
+            assert error == f"worker was killed by SIGKILL during match {right} vs {left}" and infrastructure
+        else:
+            assert error is None
+
+
+def test_a_hung_player_loses_its_matches_within_the_limit_and_the_others_are_stored(tmp_path, hostile):
+    db = tmp_path / "t.db"
+    args = tournament(db, "random,tracker,hostile(mode=spin)", "--workers", "2", "--max-steps", "200")
+    started = time.monotonic()
+    done = arena(*args, "--act-timeout", "1", plugins=hostile, timeout=60)
+    assert time.monotonic() - started < 40
+    assert done.returncode == 1, done.stdout + done.stderr
+    stored = matches(db)
+    assert len(stored) == 6
+    for (right, left), (error, infrastructure) in stored.items():
+        if "hostile(mode=spin)" in (right, left):
+            side = "right" if right.startswith("hostile") else "left"
+            assert error is not None and not infrastructure
+            assert f"{side} player hostile took more than 1 s in act() at step 0" in error
+        else:
+            assert error is None
+
+
+def test_a_match_over_its_limit_fails_with_one_line(tmp_path, hostile):
+    db = tmp_path / "t.db"
+    args = tournament(db, "random,hostile(mode=sleep,after=3)", "--workers", "2", "--act-timeout", "0")
+    done = arena(*args, "--match-timeout", "1", plugins=hostile, timeout=60)
+    assert done.returncode == 1, done.stdout + done.stderr
+    for (right, left), (error, infrastructure) in matches(db).items():
+        assert error == f"match {right} vs {left} ran past its limit of 1.0 s; its worker was stopped"
+        assert not infrastructure
+
+
+@pytest.mark.parametrize(
+    ("mode", "said"),
+    [
+        ("seven", "returned 7 at step 0, not an action of Discrete(3)"),
+        ("none", "returned None at step 0, not an action of Discrete(3)"),
+        ("float", "returned 1.7 at step 0, not an action of Discrete(3)"),
+        ("raise", "raised ValueError: boom in act() at step 0"),
+        ("systemexit", "raised SystemExit: 0 in act() at step 0"),
+        ("keyboard", "raised KeyboardInterrupt:  in act() at step 0"),
+    ],
+)
+def test_a_player_that_breaks_the_game_is_one_line_in_play_and_a_failed_match_in_a_tournament(
+    tmp_path, hostile, mode, said
+):
+    played = arena("play", f"hostile(mode={mode})", "vs", "random", "--points", "1", plugins=hostile)
+    lines = [line for line in played.stderr.splitlines() if line.startswith("error")]
+    assert played.returncode == 1, played.stdout + played.stderr
+    assert "Traceback" not in played.stdout + played.stderr
+    assert lines == [f"error: right player hostile {said}"], played.stderr
+    debug = arena("play", f"hostile(mode={mode})", "vs", "random", "--points", "1", "--debug", plugins=hostile)
+    assert debug.returncode == 1 and ("Traceback" in debug.stderr) == (mode in ("raise", "systemexit", "keyboard"))
+    db = tmp_path / "t.db"
+    stored = arena(*tournament(db, f"random,hostile(mode={mode})", "--workers", "1"), plugins=hostile)
+    assert stored.returncode == 1, stored.stdout + stored.stderr
+    errors = [error for error, _ in matches(db).values()]
+    assert len(errors) == 2 and all(error is not None and said in error for error in errors)
+
+
+BROKEN = "raise ImportError('no such native library')\n"
+
+
+def test_a_plugin_that_fails_to_import_is_skipped_with_one_warning(tmp_path, hostile):
+    plugins = plugin(tmp_path / "plugins", "broken", BROKEN, "broken = broken:Player")
+    listed = arena("agents", plugins=plugins)
+    assert listed.returncode == 0, listed.stderr
+    warning = "warning: skipped player plugin broken (broken:Player): ImportError: no such native library"
+    assert listed.stderr.splitlines() == [warning] and "tracker" in listed.stdout
+    misspelt = arena("play", "trakcer", "vs", "random", plugins=plugins)
+    assert misspelt.returncode == 2 and "did you mean tracker" in misspelt.stderr
+    assert "Traceback" not in misspelt.stderr
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupt_stores_what_finished_says_one_line_and_exits_with_the_signal(tmp_path, hostile, signum):
+    db, note = tmp_path / "t.db", tmp_path / "workers"
+    note.mkdir()
+    agents = f"random,tracker,hostile(mode=sleep,after=5,note={note})"
+    args = tournament(db, agents, "--workers", "2", "--max-steps", "300")
+    process = subprocess.Popen(command(*args), env=environment(hostile), cwd=ROOT, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    try:
+        waiting(process, note, 2)  # both workers asleep in a match with the sleeper
+        os.killpg(process.pid, signum)  # as Ctrl-C does: the whole process group
+        out, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == 128 + signum, out + err
+    for word in ("Traceback", "InvalidStateError", "leaked", "Exception in thread"):
+        assert word not in out + err, out + err
+    done = len([error for error, _ in matches(db).values() if error is None])
+    assert f"interrupted: {len(matches(db))} of 6 matches stored in {db}, rerun to resume" in out, out
+    assert done == len(matches(db))
