@@ -8,9 +8,10 @@ arena version (:mod:`agents.shipped`).
 The pendulum's learners (``pendulum``) come from one ``arena pendulum`` league, each shipped with its
 checkpoint after its last episode.
 
-Usage: ``python scripts/make_checkpoints.py [NAME ...] [--runs DIR] [--evaluate]``, NAME a file stem of
+Usage: ``python scripts/make_checkpoints.py [NAME ...] [--runs DIR] [--evaluate] [--table]``, NAME a file stem of
 :data:`RECIPES` or ``pendulum`` (all by default). ``--evaluate`` only evaluates the shipped Pong checkpoints
-again (the arena's default, fair, timing) and rewrites the evaluation in their metadata. Times on the
+again (the arena's default, fair, timing) and rewrites the evaluation in their metadata; ``--table`` prints
+those evaluations as the Markdown table of docs/players.md. Times on the
 2-core machine the numbers were measured on are in the README.
 """
 
@@ -79,8 +80,8 @@ RECIPES = (
     DQN_CPU,
     Recipe(
         "pong_dqn_features", ".pt", "dqn",
-        ("dqn(eps_start=0.3,eps_steps=300000)", "--vs", *LEAGUE, "--steps", "500000", "--seed", "0",
-         "--eval-every", "125000", "--eval-games", "8"),
+        ("dqn(eps_start=0.3,eps_steps=200000)", "--vs", *LEAGUE, "--steps", "300000", "--seed", "0",
+         "--eval-every", "150000", "--eval-games", "8"),
         "best.ckpt", FIXED, start_from=DQN_CPU,
     ),
 )  # fmt: skip
@@ -126,6 +127,32 @@ def evaluate_shipped(recipe: Recipe) -> None:
     metadata = json.loads(path.read_text()) | {"evaluation": evaluation_of(recipe, recipe.player)}
     path.write_text(json.dumps(metadata, indent=2, sort_keys=True) + "\n")
     print(f"evaluated {path.relative_to(ROOT)}: {json.dumps(metadata['evaluation']['mean_game_reward'])}", flush=True)
+
+
+def evaluation_table() -> str:
+    """The shipped Pong players' evaluations, from their metadata, as a Markdown table: the mean game
+    reward [95 % interval] against each opponent from each seat."""
+    opponents = ("cpu", "mpc", "mprl", "tracker")
+    header = " | ".join(f"vs `{opponent}`, right / left" for opponent in opponents)
+    lines = [f"| player | trained (`scripts/make_checkpoints.py`) | {header} |", "|---|---|" + "---|" * len(opponents)]
+    for recipe in RECIPES:
+        path = (CHECKPOINTS / recipe.stem).with_suffix(".json")
+        if not recipe.ships or not path.is_file():
+            continue
+        metadata = json.loads(path.read_text())
+        scores = metadata["evaluation"]["mean_game_reward"]
+        cells = []
+        for opponent in opponents:
+            seats = scores.get(opponent, {})
+            cells.append(" / ".join(_score(seats[side]) for side in ("right", "left") if side in seats) or "—")
+        trained = f"{metadata['episodes']} games, {metadata['steps']} steps, {metadata['wall_s'] / 60:.0f} min"
+        lines.append(f"| `{recipe.player}` | {trained} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _score(score: dict[str, float | None]) -> str:
+    half = score["ci95"]
+    return f"{score['mean']:+.2f}" + ("" if half is None else f" ±{half:.2f}")
 
 
 def make(recipe: Recipe, runs: Path, given: dict[str, Path]) -> None:
@@ -235,7 +262,11 @@ def main() -> None:
         help="use FILE as stage STEM's checkpoint instead of running that stage (recorded in the metadata)",
     )  # fmt: skip
     parser.add_argument("--evaluate", action="store_true", help="only evaluate the shipped Pong checkpoints again")
+    parser.add_argument("--table", action="store_true", help="only print the shipped Pong players' evaluations")
     args = parser.parse_args()
+    if args.table:
+        print(evaluation_table())
+        return
     given = {}
     for item in args.start_from:
         stem, _, file = item.partition("=")
