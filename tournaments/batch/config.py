@@ -230,14 +230,28 @@ def parse_config(document: dict[str, Any], source: str = "config") -> BatchConfi
         raise BatchConfigError(f"{source}: {error}") from None
 
 
+MAX_CONFIG_BYTES = 1_000_000  # a batch config is a few lines; more is not one (or is /dev/zero)
+
+
 def load_config(path: Path) -> tuple[BatchConfig, str]:
-    """Read and validate a batch config file; returns it with its text (which the report shows)."""
+    """Read and validate a batch config file, UTF-8 text of at most :data:`MAX_CONFIG_BYTES` (read no further,
+    so that a device that never ends is refused too) and not nested deeper than the TOML reader can go;
+    returns it with its text (which the report shows)."""
     try:
-        text = path.read_text()
+        with path.open("rb") as file:
+            data = file.read(MAX_CONFIG_BYTES + 1)
     except OSError as error:
         raise BatchConfigError(f"cannot read {path}: {error.strerror}") from None
+    if len(data) > MAX_CONFIG_BYTES:
+        raise BatchConfigError(f"{path} is larger than {MAX_CONFIG_BYTES} bytes: not a batch config")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise BatchConfigError(f"{path} is not UTF-8 text ({error.reason} at byte {error.start})") from None
     try:
         document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise BatchConfigError(f"{path}: not valid TOML: {error}") from None
+    except RecursionError:
+        raise BatchConfigError(f"{path}: nested too deep to be a batch config") from None
     return parse_config(document, str(path)), text

@@ -30,6 +30,7 @@ import sys
 import threading
 import time
 import traceback
+import warnings
 from collections import deque
 from collections.abc import Iterator, Sequence
 from contextlib import suppress
@@ -108,13 +109,15 @@ def _preload(jobs: Sequence[Job[object]]) -> list[str]:
 
 def _serve(connection: Connection, lifeline: Connection) -> None:
     """A pool worker: one thread (K workers on K cores: a player built on torch must not start a thread per
-    core in every worker; Ray does the same), deaf to SIGINT (the driver decides what a Ctrl-C stops), gone
+    core in every worker; Ray does the same), deaf to SIGINT and SIGTERM (sent to the whole process group,
+    they are the driver's to handle: it stops the workers, and no match is failed by them), gone
     as soon as the driver is, even killed by SIGKILL, instead of running jobs nobody will store; it runs each
     job it is sent and sends back its result."""
     os.environ["OMP_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, signal.SIG_IGN)
     threading.Thread(target=_exit_with_driver, args=(lifeline,), daemon=True).start()
     while True:
         try:
@@ -322,8 +325,13 @@ def check_ray_address(address: str, timeout_s: float = 5.0) -> None:
 
 
 def make_executor(backend: str, workers: int, address: str | None = None) -> Executor:
-    """The executor for ``--backend``; ``address`` only means something to Ray, and is checked here."""
+    """The executor for ``--backend``; ``address`` only means something to Ray, and is checked here. More
+    local workers than cores is allowed, with a warning (each is a process and an emulator)."""
     if backend == "local":
+        cores = os.cpu_count() or 1
+        if workers > cores:
+            message = f"--workers {workers} is more than the {cores} cores here: the matches take longer, not less"
+            warnings.warn(message, stacklevel=2)
         if address is not None:
             raise BackendError("--address is for --backend ray")
         return LocalExecutor(workers)

@@ -27,8 +27,10 @@ class _Config:
 
     def canonical(self) -> dict[str, Any]:
         """The dict the digest is taken of: fields left at None are left out, so a field added later with
-        a None default keeps the digests of the configs stored before it."""
-        return {key: value for key, value in self.to_dict().items() if value is not None}
+        a None default keeps the digests of the configs stored before it; a float is canonical (−0.0 is
+        0.0), so that one value is one run however it was written."""
+        return {key: value + 0.0 if isinstance(value, float) else value
+                for key, value in self.to_dict().items() if value is not None}  # fmt: skip
 
     def digest(self) -> str:
         """Equal digests mean the same run."""

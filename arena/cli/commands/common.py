@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import functools
 import os
 import sys
@@ -88,18 +89,31 @@ def one_line_errors(command: Callable[..., Any]) -> Callable[..., Any]:
         try:
             with user_errors():
                 return command(*args, **kwargs)
+        except OSError as error:  # a path too long for the filesystem, wherever it was first used
+            if error.errno != errno.ENAMETOOLONG:
+                raise
+            fail(f"file name too long: {error.filename or 'a path given'}")
         except Interrupted as interrupt:
-            error_console.print(f"interrupted ({interrupt}): nothing more was written", highlight=False)
+            error_console.print(f"interrupted ({interrupt}): what was stored is kept; rerun to resume", highlight=False)
             raise typer.Exit(interrupt.exit_code) from None
 
     return run
 
 
+# The most each count may be (the --help of each option says so): enough for any real run, and few enough
+# that a mistyped --games 1000000000000 is refused instead of running for ever without storing a match.
+BOUNDS = {"games": 100_000, "points": 99, "max_steps": 10_000_000, "episodes": 1_000_000, "seeds": 10_000,
+          "workers": 4096, "steps": 10**10, "eval_games": 10_000}  # fmt: skip
+
+
 def require_positive(**values: int) -> None:
-    """Refuse counts below 1 (``--games 0``) with one line naming the option."""
+    """Refuse counts below 1 (``--games 0``), or above their :data:`BOUNDS`, with one line naming the option."""
     for name, value in values.items():
+        option, most = f"--{name.replace('_', '-')}", BOUNDS.get(name)
         if value < 1:
-            fail(f"--{name.replace('_', '-')} must be at least 1, got {value}")
+            fail(f"{option} must be at least 1, got {value}")
+        if most is not None and value > most:
+            fail(f"{option} must be at most {most}, got {value}")
 
 
 def check_limits(**seconds: float) -> dict[str, float | None]:

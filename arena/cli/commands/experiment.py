@@ -92,9 +92,9 @@ def experiment(
     name: Annotated[
         str, typer.Argument(help="Which experiment: fig3 (MPC, Q-L, MPRL), fig4 (MPRL sweeps), ablation, plus.")
     ],
-    episodes: Annotated[int, typer.Option(help="Episodes (games) per run.")] = 50,
-    seeds: Annotated[int, typer.Option(help="Seeds (runs) per agent variant.")] = 3,
-    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
+    episodes: Annotated[int, typer.Option(help="Episodes (games) per run; 1-1000000.")] = 50,
+    seeds: Annotated[int, typer.Option(help="Seeds (runs) per agent variant; 1-10000.")] = 3,
+    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong); 1-99.")] = 21,
     max_steps: Annotated[int, typer.Option(help="Step cap of one game (its score so far counts).")] = (
         DEFAULT_MAX_STEPS
     ),

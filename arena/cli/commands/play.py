@@ -45,10 +45,14 @@ def play(
     first: Annotated[str, typer.Argument(help="Player spec for the right (green) paddle, e.g. mprl(h_y=6).")],
     vs: Annotated[str, typer.Argument(metavar="vs", help="The word 'vs'.")],
     second: Annotated[str, typer.Argument(help="Player spec for the left (orange) paddle; 'cpu' for the Atari.")],
-    games: Annotated[int, typer.Option(help="Games (episodes to --points) to play; with --sprt, at most.")] = 1,
+    games: Annotated[
+        int, typer.Option(help="Games (episodes to --points) to play; with --sprt, at most; 1-100000.")
+    ] = 1,
     seed: Annotated[int, typer.Option(help="Match seed; the same seed gives the same result.")] = 0,
-    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
-    max_steps: Annotated[int, typer.Option(help="Step cap that truncates a game.")] = DEFAULT_MAX_STEPS,
+    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong); 1-99.")] = 21,
+    max_steps: Annotated[
+        int, typer.Option(help="Step cap that truncates a game; at most 10000000.")
+    ] = DEFAULT_MAX_STEPS,
     learn: Annotated[bool, typer.Option(help="Let learning players learn during the match.")] = False,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
     video: Annotated[Path | None, typer.Option(help="Record the match to this MP4 file.")] = None,

@@ -142,7 +142,9 @@ def tournament(
     db: Annotated[
         Path, typer.Option(help="SQLite results file: created, or resumed if it holds this tournament's config.")
     ] = DEFAULT_RESULTS,
-    games: Annotated[int, typer.Option(help="Games per side of every pair (a pair with cpu: 2×GAMES, cpu left).")] = 2,
+    games: Annotated[
+        int, typer.Option(help="Games per side of every pair (a pair with cpu: 2×GAMES, cpu left); 1-100000.")
+    ] = 2,
     seed: Annotated[int, typer.Option(help="Tournament seed; every match's seed derives from it and the pairing.")] = 0,
     workers: Annotated[int, typer.Option(help="Matches played at once (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
     backend: Annotated[str, typer.Option(help="Where matches run: 'local' (process pool) or 'ray'.")] = "local",
@@ -150,8 +152,10 @@ def tournament(
     learn: Annotated[
         bool, typer.Option("--learn/--frozen", help="Let learning players learn within each match (frozen: never).")
     ] = False,
-    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
-    max_steps: Annotated[int, typer.Option(help="Step cap that truncates a game.")] = DEFAULT_MAX_STEPS,
+    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong); 1-99.")] = 21,
+    max_steps: Annotated[
+        int, typer.Option(help="Step cap that truncates a game; at most 10000000.")
+    ] = DEFAULT_MAX_STEPS,
     new: Annotated[
         bool, typer.Option(help="Play this config again as a new tournament in --db; earlier ones are kept.")
     ] = False,
