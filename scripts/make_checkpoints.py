@@ -69,7 +69,7 @@ RECIPES = (
     ),
     Recipe(
         "pong_mprl_plus", ".ckpt", "mprl-plus",
-        ("mprl-plus", "--vs", *LEAGUE, "--episodes", "100", "--seed", "0", "--eval-every", "0"),
+        ("mprl-plus", "--vs", *LEAGUE, "--episodes", "40", "--seed", "0", "--eval-every", "0"),
         "agent.ckpt", FIXED,
     ),
     Recipe(
