@@ -31,7 +31,7 @@ pytestmark = pytest.mark.usefixtures("one_torch_thread")
 def _transitions(run: TrainingRun) -> tuple[torch.Tensor, torch.Tensor]:
     """The learner's replay buffer as a multiset of rows (the distinct rows and their counts): the same
     transitions in whatever order the games interleaved them."""
-    data = run.learner.buffer[:]
+    data = run.learner.core.buffer[:]
     columns = [
         data["observation"].flatten(1), data["action"][:, None].float(), data["next", "observation"].flatten(1),
         data["next", "reward"], data["next", "terminated"].float(), data["next", "done"].float(),
@@ -50,7 +50,7 @@ def test_a_batch_of_games_plays_the_games_one_at_a_time_would(opponent):
     ]
     one, batched = ([(p.game_reward, p.steps) for p in run.curve] for run in runs)
     assert sorted(one) == sorted(batched) and len(one) == 5
-    assert runs[0].steps == runs[1].steps == runs[1].learner.steps
+    assert runs[0].steps == runs[1].steps == runs[1].learner.core.steps
     for a, b in zip(_transitions(runs[0]), _transitions(runs[1]), strict=True):
         assert torch.equal(a, b)
 
@@ -78,7 +78,7 @@ def test_batched_training_curve_is_one_point_per_game_in_order_with_the_same_upd
     trained = [p for p in run.curve if p.kind == "train"]
     assert [p.episode for p in trained] == list(range(1, len(trained) + 1))
     assert all(a.step <= b.step for a, b in itertools.pairwise(trained))
-    assert trained[-1].step == run.steps == run.learner.steps == len(run.learner.buffer)  # every step learned
+    assert trained[-1].step == run.steps == run.learner.core.steps == len(run.learner.core.buffer)  # every step learned
     assert sum(p.steps for p in trained) == run.steps  # every game that started ended, and is on the curve
     assert trained[-5].step < 500 <= trained[-4].step  # no game starts once the budget is spent
     evaluations = run.evaluations
@@ -86,7 +86,7 @@ def test_batched_training_curve_is_one_point_per_game_in_order_with_the_same_upd
     marks = [p.step // 200 for p in evaluations[:-1]]  # before it, one at the game that crosses each mark
     assert marks == sorted(set(marks)) and all(mark >= 1 for mark in marks)
     # one update of batch_size every train_every (4) env steps from learning_starts on, as one game at a time
-    assert run.learner.updates == len(range(100, run.steps + 1, 4))
+    assert run.learner.core.updates == len(range(100, run.steps + 1, 4))
     assert run.best is not None and run.train_s > 0
     assert multiprocessing.active_children() == []  # the env worker ended with the run
 
@@ -108,7 +108,7 @@ def test_a_killed_batched_run_resumes_from_its_last_stored_game(tmp_path, env_pr
         assert multiprocessing.active_children() == []  # the env worker ended with the killed run
         run = train(config, store)
     assert [p.episode for p in run.curve] == [1, 2, 3, 4, 5, 6]
-    assert run.learner.steps == run.steps  # the stored checkpoint's steps, then the games after the resume
+    assert run.learner.core.steps == run.steps  # the stored checkpoint's steps, then the games after the resume
 
 
 def test_a_config_without_envs_is_read_back_with_one_and_keeps_its_digest():

@@ -9,14 +9,15 @@ import pytest
 import torch
 from tensordict import TensorDict
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
-from torchrl.modules import EGreedyModule, QValueActor
-from torchrl.objectives import DQNLoss, SoftUpdate
+from torchrl.modules import QValueActor
 from typer.testing import CliRunner
 
 from agents import registry
 from agents.base import CheckpointError
+from agents.dqn.learner import DQNLearner
 from agents.dqn.network import plain_forward
 from agents.dqn.player import DQNPlayer
+from agents.dqn.reference import torchrl_dqn
 from agents.shipped import shipped_checkpoint
 from agents.tasks.pong import FRAME_SIZE, FRAME_STACK
 from arena.cli.app import app
@@ -39,28 +40,19 @@ def trained() -> TrainingRun:
     return train(config)
 
 
-def test_training_is_built_from_torchrl_parts(trained: TrainingRun) -> None:
-    agent = trained.learner
-    assert isinstance(agent.actor, QValueActor)
-    assert isinstance(agent.explore[1], EGreedyModule)
-    assert isinstance(agent.loss, DQNLoss) and agent.loss.delay_value and agent.loss.double_dqn
-    assert isinstance(agent.buffer, TensorDictReplayBuffer)
-    assert isinstance(agent.buffer._storage, LazyTensorStorage)
-    assert isinstance(agent.target_updater, SoftUpdate)
-    assert len(agent.buffer) == agent.steps == trained.steps >= 300
+def test_training_keeps_its_transitions_in_a_torchrl_replay_buffer(trained: TrainingRun) -> None:
+    core = trained.learner.core
+    assert isinstance(core.buffer, TensorDictReplayBuffer)
+    assert isinstance(core.buffer.storage, LazyTensorStorage)
+    assert len(core.buffer) == core.steps == trained.steps >= 300
 
 
 def test_short_training_changes_the_network_and_anneals_epsilon(trained: TrainingRun) -> None:
     torch.manual_seed(3)  # the trainer seeds torch the same way before building its learner
     untrained = registry.create(SMALL_SPEC.replace("dqn(", "dqn(pretrained=false,"))
-    changed = [
-        not torch.equal(before, after)
-        for before, after in zip(
-            untrained.actor.state_dict().values(), trained.learner.actor.state_dict().values(), strict=True
-        )
-    ]
-    assert all(changed)
-    assert trained.learner.updates == trained.steps - SMALL["learning_starts"] + 1
+    networks = (player.core.network.state_dict().values() for player in (untrained, trained.learner))
+    assert all(not torch.equal(before, after) for before, after in zip(*networks, strict=True))
+    assert trained.learner.core.updates == trained.steps - SMALL["learning_starts"] + 1
     assert trained.learner.epsilon < 1.0
     kinds = [point.kind for point in trained.curve]
     assert kinds.count("eval") == 1 and kinds.count("train") == trained.episodes
@@ -68,115 +60,132 @@ def test_short_training_changes_the_network_and_anneals_epsilon(trained: Trainin
 
 
 def test_features_state_is_the_last_two_feature_vectors(trained: TrainingRun) -> None:
-    step = trained.learner.buffer[10]
+    step = trained.learner.core.buffer[10]
     assert step["observation"].shape == (2, 7)
     assert torch.equal(step["next", "observation"][0], step["observation"][1])
 
 
 def test_checkpoint_round_trip_gives_identical_greedy_actions(trained: TrainingRun, tmp_path) -> None:
+    """A loaded checkpoint has the saved network's Q-values and actions; its weights are a TorchRL
+    QValueActor's state dict, which loads into one around the network."""
     path = tmp_path / "dqn.pt"
+    core = trained.learner.core
     trained.learner.save(path)
     loaded = registry.create(f"dqn@{path}")
     assert isinstance(loaded, DQNPlayer)
-    states = trained.learner.buffer[:300]["observation"]
-    assert torch.equal(loaded.greedy_actions(states), trained.learner.greedy_actions(states))
+    states = core.buffer[:300]["observation"]
+    assert torch.equal(loaded.core.greedy_actions(states), core.greedy_actions(states))
+    with torch.no_grad():
+        assert torch.equal(loaded.core.network(states), core.network(states))
+    actor = QValueActor(loaded.core.network, in_keys=["observation"], spec=loaded.core.action_spec)
+    actor.load_state_dict(torch.load(path, weights_only=True)["q_network"])
     batch = TensorDict({"observation": states}, batch_size=[len(states)])
-    values = loaded.actor(batch.clone())["action_value"]
-    assert torch.equal(values, trained.learner.actor(batch.clone())["action_value"])
+    assert torch.equal(actor(batch)["action"], core.greedy_actions(states))
 
 
-def _loss_and_gradients(agent: DQNPlayer, loss: torch.Tensor) -> list[torch.Tensor]:
-    agent.optimizer.zero_grad()
+def _loss_and_gradients(core: DQNLearner, loss: torch.Tensor) -> list[torch.Tensor]:
+    core.optimizer.zero_grad()
     loss.backward()
-    return [loss.detach(), *(parameter.grad.clone() for parameter in agent.actor.parameters())]
+    return [loss.detach(), *(parameter.grad.clone() for parameter in core.network.parameters())]
 
 
 @pytest.mark.parametrize("loaded", [False, True])
 def test_the_update_computes_torchrl_dqn_loss_bit_for_bit(trained: TrainingRun, tmp_path, loaded: bool) -> None:
-    """The update's loss (:mod:`agents.dqn.loss`) is DQNLoss's forward without its TensorDict plumbing: the same
-    loss and gradients to the last bit, with the loss's own target network, soft-updated away from the online one
-    by training, and the online one again once a checkpoint is loaded."""
-    agent = trained.learner
+    """The update's double-DQN loss (:mod:`agents.dqn.loss`) is DQNLoss's forward on the same minibatch and
+    target parameters: the same loss and gradients to the last bit, with the target soft-updated away from
+    the online network by training, and the online one again once a checkpoint is loaded."""
+    core = trained.learner.core
     if loaded:
-        agent.save(tmp_path / "dqn.pt")
-        agent = registry.create(f"{SMALL_SPEC}@{tmp_path / 'dqn.pt'}")
-    batch = trained.learner.buffer.sample()
-    torchrl = _loss_and_gradients(agent, agent.loss(batch.clone())["loss"])
-    ours = _loss_and_gradients(agent, agent.tensor_loss(batch))
+        trained.learner.save(tmp_path / "dqn.pt")
+        core = registry.create(f"{SMALL_SPEC}@{tmp_path / 'dqn.pt'}").core
+    batch = trained.learner.core.buffer.sample()
+    loss = torchrl_dqn(core).loss
+    torchrl = _loss_and_gradients(core, loss(batch.clone())["loss"])
+    ours = _loss_and_gradients(core, core.loss(batch))
     assert all(torch.equal(a, b) for a, b in zip(torchrl, ours, strict=True))
-    online, target = agent.actor.state_dict().values(), agent.tensor_loss.target.state_dict().values()
+    online, target = core.network.state_dict().values(), core.target.state_dict().values()
     assert all(torch.equal(a, b) for a, b in zip(online, target, strict=True)) == loaded
+
+
+def test_the_loss_without_double_dqn_is_torchrl_dqn_loss_bit_for_bit(trained: TrainingRun) -> None:
+    """With ``double_dqn=false`` the target network picks the next action too, as in DQNLoss."""
+    torch.manual_seed(0)
+    core = registry.create(SMALL_SPEC.replace("dqn(", "dqn(pretrained=false,double_dqn=false,")).core
+    with torch.no_grad():
+        for parameter in core.network.parameters():
+            parameter.add_(torch.randn_like(parameter) * 0.1)  # the target stays where the network started
+    batch = trained.learner.core.buffer.sample()
+    loss = torchrl_dqn(core).loss
+    torchrl = _loss_and_gradients(core, loss(batch.clone())["loss"])
+    ours = _loss_and_gradients(core, core.loss(batch))
+    assert all(torch.equal(a, b) for a, b in zip(torchrl, ours, strict=True))
 
 
 @pytest.mark.parametrize("training", [True, False])
 def test_choosing_actions_on_tensors_is_torchrl_exploration_bit_for_bit(trained: TrainingRun, training: bool) -> None:
-    """The batched games' actions (:meth:`DQNPlayer.choose`) are those of the ``explore`` (ε-greedy) or
-    ``actor`` (greedy) modules: the same actions from the same random draws, leaving the same generator
-    state, at every ε."""
-    agent = trained.learner
-    states = agent.buffer[:64]["observation"]
-    was, eps = agent.training, agent.explore[1].eps.clone()
-    agent.training = training
+    """The actions of :meth:`DQNLearner.choose` are those of TorchRL's ε-greedy actor (QValueActor, then
+    EGreedyModule) while training, and of the QValueActor otherwise: the same actions from the same random
+    draws, leaving the same generator state, at every ε."""
+    core = trained.learner.core
+    states = core.buffer[:64]["observation"]
+    was, eps = core.training, core.eps.clone()
+    explore = torchrl_dqn(core).explore
+    core.training = training
     try:
         for epsilon in (1.0, 0.5, 0.05):
-            agent.explore[1].eps.data.fill_(epsilon)
+            core.eps.fill_(epsilon)
+            explore[1].eps.data.fill_(epsilon)
             torch.manual_seed(7)
-            module = agent.explore if training else agent.actor
+            module = explore if training else explore[0]
             torchrl = module(TensorDict({"observation": states}, batch_size=[len(states)]))["action"]
             after_torchrl = torch.random.get_rng_state()
             torch.manual_seed(7)
-            assert torch.equal(agent.choose(states), torchrl)
+            assert torch.equal(core.choose(states), torchrl)
             assert torch.equal(torch.random.get_rng_state(), after_torchrl)
     finally:
-        agent.training = was
-        agent.explore[1].eps.data.copy_(eps)
+        core.training = was
+        core.eps.copy_(eps)
 
 
 @pytest.mark.parametrize("frames", [1, 7])
 def test_annealing_epsilon_is_torchrl_egreedy_step_bit_for_bit(frames: int) -> None:
     """ε after every call, through the anneal and past its end, is what ``EGreedyModule.step`` makes it."""
-    ours = registry.create("dqn(pretrained=false,eps_steps=50)")
-    theirs = registry.create("dqn(pretrained=false,eps_steps=50)").explore[1]
+    ours = registry.create("dqn(pretrained=false,eps_steps=50)").core
+    theirs = torchrl_dqn(ours).explore
     for _ in range(70 // frames + 2):
         ours.anneal(frames)
-        theirs.step(frames)
-        assert torch.equal(ours.explore[1].eps, theirs.eps)
+        theirs[1].step(frames)
+        assert torch.equal(ours.eps, theirs[1].eps)
     assert ours.epsilon == pytest.approx(0.02)
 
 
-def test_the_soft_update_is_torchrl_soft_update_bit_for_bit() -> None:
-    """The update's target step (:class:`~agents.dqn.loss.TensorSoftUpdate`) is SoftUpdate's step: the same
-    target parameters to the last bit, step after step, with the online network moving between steps; and
-    they are the parameters the update's loss computes its targets with."""
+def test_the_soft_update_is_torchrl_soft_update_bit_for_bit(trained: TrainingRun) -> None:
+    """The update's target step (:func:`~agents.dqn.loss.soft_update`) is SoftUpdate's step: the same
+    target parameters to the last bit, update after update, with the online network moving between them."""
     torch.manual_seed(0)
-    agent = registry.create(SMALL_SPEC.replace("dqn(", "dqn(pretrained=false,"))
-    targets = list(agent.loss.target_value_network_params.values(True, True))
+    core = registry.create(SMALL_SPEC.replace("dqn(", "dqn(pretrained=false,")).core
+    core.buffer.extend(trained.learner.core.buffer[:200])
+    torchrl = torchrl_dqn(core)
+    loss, updater = torchrl.loss, torchrl.updater
+    targets = loss.target_value_network_params
+    theirs = [targets.get(key) for key in targets.keys(True, True)]
     for _ in range(5):
-        with torch.no_grad():
-            for parameter in agent.actor.parameters():
-                parameter.add_(torch.randn_like(parameter) * 0.1)
-        before = [target.clone() for target in targets]
-        agent.target_updater.step()
-        torchrl = [target.clone() for target in targets]
-        with torch.no_grad():
-            for target, value in zip(targets, before, strict=True):
-                target.copy_(value)
-        agent.soft_update.step()
-        assert all(torch.equal(a, b) for a, b in zip(torchrl, targets, strict=True))
-        assert not any(torch.equal(a, b) for a, b in zip(before, targets, strict=True))
-    used = agent.tensor_loss.target.state_dict().values()
-    assert all(torch.equal(a, b) for a, b in zip(targets, used, strict=True))
+        core.update()
+        updater.step()
+        ours = list(core.target.parameters())
+        assert all(torch.equal(a, b) for a, b in zip(theirs, ours, strict=True))
+        assert not any(torch.equal(a, b) for a, b in zip(ours, core.network.parameters(), strict=True))
 
 
 def test_a_minibatch_is_the_replay_buffers_sample_bit_for_bit(trained: TrainingRun) -> None:
     """The update's minibatch (the sampler's indices into the storage) is ``buffer.sample()``: the same rows
     from the same random draws, leaving the same generator state."""
-    agent = trained.learner
+    core = trained.learner.core
     torch.manual_seed(11)
-    torchrl = agent.buffer.sample()
+    torchrl = core.buffer.sample()
     after_torchrl = torch.random.get_rng_state()
     torch.manual_seed(11)
-    ours = agent._sample()
+    ours = core.sample()
     assert torch.equal(torch.random.get_rng_state(), after_torchrl)
     assert set(ours.keys(True, True)) == set(torchrl.keys(True, True))
     assert all(torch.equal(ours[key], torchrl[key]) for key in torchrl.keys(True, True))
@@ -186,8 +195,8 @@ def test_a_minibatch_is_the_replay_buffers_sample_bit_for_bit(trained: TrainingR
 def test_the_plain_forward_is_the_networks_bit_for_bit(trained: TrainingRun) -> None:
     """The features MLP's plain forward gives the network's outputs and gradients to the last bit; the pixels
     CNN is called as the module it is."""
-    network = trained.learner.network
-    states = trained.learner.buffer[:64]["observation"]
+    network = trained.learner.core.network
+    states = trained.learner.core.buffer[:64]["observation"]
     outputs = []
     for forward in (network, plain_forward(network)):
         network.zero_grad()
@@ -197,7 +206,7 @@ def test_the_plain_forward_is_the_networks_bit_for_bit(trained: TrainingRun) -> 
     network.zero_grad()
     assert plain_forward(network) is not network
     assert all(torch.equal(a, b) for a, b in zip(*outputs, strict=True))
-    cnn = registry.create("dqn(mode=pixels,pretrained=false)").network
+    cnn = registry.create("dqn(mode=pixels,pretrained=false)").core.network
     assert plain_forward(cnn) is cnn
 
 
@@ -257,9 +266,9 @@ def test_pixels_mode_stacks_four_grey_frames_and_learns() -> None:
         "dqn(mode=pixels, pretrained=false, learning_starts=40, batch_size=4, buffer_size=100, train_every=1)"
     )
     play_match("dqn(mode=pixels)", "cpu", games=1, seed=0, points_to_win=1, agents={"right": agent})
-    assert agent.buffer[0]["observation"].shape == (FRAME_STACK, FRAME_SIZE, FRAME_SIZE)
-    assert agent.buffer[0]["observation"].dtype == torch.uint8
-    assert agent.updates == agent.steps - 40 + 1 > 0
+    assert agent.core.buffer[0]["observation"].shape == (FRAME_STACK, FRAME_SIZE, FRAME_SIZE)
+    assert agent.core.buffer[0]["observation"].dtype == torch.uint8
+    assert agent.core.updates == agent.core.steps - 40 + 1 > 0
     with pytest.raises(CheckpointError, match="no shipped dqn checkpoint for pixels in pong"):
         registry.create("dqn(mode=pixels)").reset()
 
@@ -268,7 +277,7 @@ def test_a_loaded_checkpoint_goes_on_from_its_step_count_and_epsilon(trained: Tr
     path = tmp_path / "dqn.pt"
     trained.learner.save(path)
     loaded = registry.create(f"{SMALL_SPEC}@{path}")
-    assert loaded.steps == trained.learner.steps
+    assert loaded.core.steps == trained.learner.core.steps
     assert loaded.epsilon == pytest.approx(trained.learner.epsilon, abs=1e-4)  # float32 sums vs one product
 
 

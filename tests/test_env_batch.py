@@ -46,7 +46,8 @@ def _make_env(opponent: str, points_to_win: int = 1):
 
 def _play(envs: EnvBatch, spec: str, opponent: str, steps: int, groups: int, seed: int = 0):
     """Games seeded ``derive_seed(seed, i)`` while fewer than ``steps`` env steps are played, by a learner
-    built right after seeding torch with ``seed``; the games by index (game reward, steps) and the learner."""
+    built right after seeding torch with ``seed``; the games by index (game reward, steps) and the learner's
+    core."""
     seed_torch(seed)
     learner = registry.create(spec)
     learner.training = True
@@ -60,7 +61,7 @@ def _play(envs: EnvBatch, spec: str, opponent: str, steps: int, groups: int, see
             envs, pairing_batch(learner, opponent, len(envs)),
             lambda started, played: derive_seed(seed, started) if played < steps else None, on_game, groups=groups,
         )  # fmt: skip
-    return games, learner
+    return games, learner.core
 
 
 @pytest.mark.parametrize("opponent", ["cpu", "tracker"])
@@ -80,7 +81,7 @@ def test_two_groups_in_a_worker_learn_bit_for_bit_as_two_groups_in_this_process(
     worker_games, worker = _play(WorkerEnvs(_make_env("cpu"), 5), SMALL, "cpu", 700, groups=2)
     assert worker_games == local_games
     assert worker.steps == local.steps >= 700 and worker.updates == local.updates > 0
-    for a, b in zip(local.actor.state_dict().values(), worker.actor.state_dict().values(), strict=True):
+    for a, b in zip(local.network.state_dict().values(), worker.network.state_dict().values(), strict=True):
         assert torch.equal(a, b)
     assert (worker.buffer[:] == local.buffer[:]).all()
 

@@ -170,7 +170,7 @@ def pendulum_dqn():
     torch.manual_seed(0)
     spec = "dqn(learning_starts=64, batch_size=16, train_every=1, eps_steps=300)@fresh"
     agent = registry.create(spec, world="pendulum")
-    before = {key: value.clone() for key, value in agent.actor.state_dict().items()}
+    before = {key: value.clone() for key, value in agent.core.network.state_dict().items()}
     run_pendulum(agent, 300)
     return agent, before
 
@@ -179,9 +179,9 @@ def test_dqn_plays_the_pendulum_untrained_and_learns_from_real_transitions(pendu
     agent, before = pendulum_dqn
     assert agent.learns and agent.training and not agent.pretrained
     assert agent.config == {"mode": "features", "hidden": 128, "history": 1, "world": "pendulum"}
-    assert agent.buffer[0]["observation"].shape == (1, 4)
-    assert agent.steps == 300 and agent.updates == 300 - 64 + 1 and agent.epsilon < 0.1
-    after = agent.actor.state_dict()
+    assert agent.core.buffer[0]["observation"].shape == (1, 4)
+    assert agent.core.steps == 300 and agent.core.updates == 300 - 64 + 1 and agent.epsilon < 0.1
+    after = agent.core.network.state_dict()
     assert all(not torch.equal(before[key], after[key]) for key in before)
     actions = {agent.act(observation(theta, rate)) for theta in (150.0, 180.0, 210.0) for rate in (-50.0, 50.0)}
     assert actions <= set(range(5))
@@ -194,8 +194,8 @@ def test_pendulum_dqn_checkpoints_fit_only_the_pendulum(pendulum_dqn, tmp_path):
     path = tmp_path / "dqn.pt"
     agent.save(path)
     loaded = registry.create(f"dqn@{path}", world="pendulum")
-    states = agent.buffer[:100]["observation"]
-    assert torch.equal(loaded.greedy_actions(states), agent.greedy_actions(states))
+    states = agent.core.buffer[:100]["observation"]
+    assert torch.equal(loaded.core.greedy_actions(states), agent.core.greedy_actions(states))
     with pytest.raises(CheckpointError, match="trained for pendulum, not for pong"):
         registry.create(f"dqn@{path}", world="pong")
 

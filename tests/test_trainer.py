@@ -31,16 +31,16 @@ def test_a_step_budget_ends_with_the_game_that_crosses_it_and_evaluates_on_a_gri
     assert [p.step // 150 for p in evaluations] == sorted({p.step // 150 for p in evaluations})
     assert run.best is not None and stored == run.curve
     learner = run.learner
-    assert learner.steps == run.steps and len(learner.buffer) == run.steps  # it learned from every step
-    assert learner.updates > 0
+    assert learner.core.steps == run.steps and len(learner.core.buffer) == run.steps  # it learned from every step
+    assert learner.core.updates > 0
 
 
 def test_the_same_seed_gives_the_same_dqn_run():
     config = training_config(SMALL_DQN, "cpu", episodes=2, steps=None, seed=5, points_to_win=1)
     first, second = train(config), train(config)
     assert [(p.game_reward, p.steps) for p in first.curve] == [(p.game_reward, p.steps) for p in second.curve]
-    for a, b in zip(first.learner.actor.state_dict().values(), second.learner.actor.state_dict().values(), strict=True):
-        assert torch.equal(a, b)
+    networks = (run.learner.core.network.state_dict().values() for run in (first, second))
+    assert all(torch.equal(a, b) for a, b in zip(*networks, strict=True))
 
 
 @pytest.mark.parametrize(

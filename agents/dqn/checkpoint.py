@@ -2,8 +2,9 @@
 
 A checkpoint is a ``torch.save`` dict ``{"format": "mprl-arena-dqn", "version": 1, "arena_version",
 "config", "steps", "q_network"}``; ``config`` is what a player must match to load the weights:
-``{"mode", "hidden", "history", "world"}`` (a checkpoint without ``world`` was trained for Pong, as
-every one written before the pendulum had DQN).
+``{"mode", "hidden", "history", "world"}`` (a checkpoint without ``world`` holds a Pong network).
+``q_network`` holds the Q-network's weights under the keys of a TorchRL
+:class:`~torchrl.modules.QValueActor`'s state dict: the network's own keys after ``WEIGHTS_PREFIX``.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from arena.core.files import atomic_writer
 
 CHECKPOINT_FORMAT = "mprl-arena-dqn"
 CHECKPOINT_VERSION = 1
+WEIGHTS_PREFIX = "module.0.module."  # where a QValueActor's state dict holds its network's
 
 
 def describe(config: object) -> str:
@@ -29,23 +31,24 @@ def describe(config: object) -> str:
 
 
 def save_checkpoint(path: str | Path, config: dict[str, Any], q_network: dict[str, Any], steps: int) -> None:
-    """Write Q-network weights (a :class:`~torchrl.modules.QValueActor` state dict) with their config and
-    the version, atomically (a kill mid-save leaves the previous checkpoint, never a truncated one)."""
+    """Write Q-network weights (the network's state dict) with their config and the version, atomically
+    (a kill mid-save leaves the previous checkpoint, never a truncated one)."""
     payload = {
         "format": CHECKPOINT_FORMAT,
         "version": CHECKPOINT_VERSION,
         "arena_version": __version__,
         "config": config,
         "steps": steps,
-        "q_network": {key: value.detach().cpu() for key, value in q_network.items()},
+        "q_network": {WEIGHTS_PREFIX + key: value.detach().cpu() for key, value in q_network.items()},
     }
     with atomic_writer(path) as file:
         torch.save(payload, file)
 
 
 def read_checkpoint(path: str | Path, device: torch.device) -> dict[str, Any]:
-    """The payload of a checkpoint written by :func:`save_checkpoint`, its config's world filled in;
-    :class:`CheckpointError` if the file is missing, corrupt or of another format or version."""
+    """The payload of a checkpoint written by :func:`save_checkpoint`, its config's world filled in and
+    its weights under the network's own keys; :class:`CheckpointError` if the file is missing, corrupt or
+    of another format or version."""
     try:
         payload = torch.load(path, map_location=device, weights_only=True)
     except FileNotFoundError as error:
@@ -60,6 +63,7 @@ def read_checkpoint(path: str | Path, device: torch.device) -> dict[str, Any]:
         )
     _check_contents(path, payload)
     payload["config"] = {"world": "pong"} | payload["config"]
+    payload["q_network"] = {key.removeprefix(WEIGHTS_PREFIX): value for key, value in payload["q_network"].items()}
     return payload
 
 

@@ -1,0 +1,227 @@
+"""DQN's learner (Mnih et al. 2015, with double DQN and a soft target update): the Q-network and its
+target network, ε-greedy exploration, the replay buffer, the minibatch update and the checkpoint file.
+
+One game (:class:`~agents.dqn.player.DQNPlayer`) and many games at once
+(:class:`~agents.dqn.batch.DQNGames`) act and learn through it: they keep each game's frame stack and
+hand it the network inputs to act on and the transitions to store. It counts env steps summed over the
+games, so ε anneals and updates fall due (one minibatch of ``batch_size`` every ``train_every`` env steps,
+after ``learning_starts``) as if the same steps had come one after another.
+
+The network and the replay buffer are TorchRL's (:mod:`agents.dqn.network`,
+:class:`~torchrl.data.TensorDictReplayBuffer` on a :class:`~torchrl.data.LazyTensorStorage`); acting,
+annealing, the loss and the target's update are plain tensor operations with the numbers and random
+draws of TorchRL's :class:`~torchrl.modules.QValueActor`, :class:`~torchrl.modules.EGreedyModule`,
+:class:`~torchrl.objectives.DQNLoss` and :class:`~torchrl.objectives.SoftUpdate` (:mod:`agents.dqn.loss`
+says why, ``tests/test_dqn.py`` pins them to those modules).
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torch import nn
+from torchrl.data import Categorical, LazyTensorStorage, TensorDictReplayBuffer
+
+from agents.base import CheckpointError, Transition
+from agents.dqn.checkpoint import describe, read_checkpoint, save_checkpoint
+from agents.dqn.config import DQNConfig
+from agents.dqn.loss import soft_update, td_loss
+from agents.dqn.network import default_device, plain_forward, q_network
+
+
+class DQNInput(Protocol):
+    """A world as DQN's network sees it."""
+
+    world: str
+    mode: str  # "features" (an MLP) or "pixels" (the Nature CNN)
+    n_actions: int
+    shape: tuple[int, ...]  # of one encoded observation
+    stack: int | None  # observations the network always stacks (pixels: 4), None: the config's history
+
+    def encode(self, observation: Any) -> np.ndarray:
+        """One observation as the network's input."""
+        ...
+
+    def terminal(self, transition: Transition) -> bool:
+        """Whether the TD target stops at this transition."""
+        ...
+
+
+class DQNLearner:
+    """The networks, exploration, replay buffer and update of a DQN on ``task``'s input, configured by
+    ``config``; ``training`` switches acting between ε-greedy and greedy."""
+
+    def __init__(self, task: DQNInput, config: DQNConfig) -> None:
+        self.task, self.settings = task, config
+        self.history = task.stack or config.history
+        self.device = default_device()
+        self.training = False
+        self.action_spec = Categorical(task.n_actions, device=self.device)
+        network = q_network(task.mode, task.shape, task.n_actions, config.hidden, self.history)
+        self.network = network.to(self.device)
+        self.target = copy.deepcopy(self.network).requires_grad_(False)
+        # both forwards as plain tensor ops on their parameters, which updates and loads change in place
+        self._online, self._target = plain_forward(self.network), plain_forward(self.target)
+        self._parameters = list(self.network.parameters())
+        self._online_data = [parameter.data for parameter in self._parameters]
+        self._target_data = [parameter.data for parameter in self.target.parameters()]
+        # foreach: one call per update for all the tensors, the same numbers as the per-tensor loop
+        self.optimizer = torch.optim.Adam(self._parameters, lr=config.lr, foreach=True)
+        self.buffer = TensorDictReplayBuffer(
+            storage=LazyTensorStorage(config.buffer_size, device=self.device), batch_size=config.batch_size
+        )
+        # ε and its bounds as EGreedyModule holds them, and what its step takes off ε, computed as it does
+        self._eps_start = torch.as_tensor(config.eps_start, device=self.device)
+        self._eps_end = torch.as_tensor(config.eps_end, device=self.device)
+        self.eps = torch.as_tensor(config.eps_start, dtype=torch.float32, device=self.device)
+        self._eps_decrement = (self._eps_start - self._eps_end) / config.eps_steps
+        self.steps = self.updates = 0
+        self._last_loss: torch.Tensor | None = None
+
+    # -- acting --------------------------------------------------------------------------------------
+
+    @property
+    def epsilon(self) -> float:
+        return float(self.eps)
+
+    def greedy_actions(self, states: torch.Tensor) -> torch.Tensor:
+        """Argmax-Q actions for a batch of network inputs (QValueActor's categorical actions)."""
+        with torch.no_grad():
+            return torch.argmax(self._online(states.to(self.device)), dim=-1)
+
+    def choose(self, states: torch.Tensor) -> torch.Tensor:
+        """The actions for a batch of network inputs: ε-greedy while training (EGreedyModule's random
+        draws: one uniform per row, then a random action for every row), greedy otherwise."""
+        action = self.greedy_actions(states)
+        if not self.training:
+            return action
+        explore = torch.rand(action.shape, device=self.device) < self.eps
+        return torch.where(explore, self.action_spec.rand(action.shape), action)
+
+    def anneal(self, frames: int) -> None:
+        """ε's linear annealing over ``frames`` env steps: EGreedyModule's ``step(frames)`` (each frame
+        one float32 step down, floored at ``eps_end``), in two in-place tensor ops a frame, and none once
+        ε is at the floor, where a step changes nothing."""
+        if self.eps <= self._eps_end:
+            return
+        for _ in range(frames):
+            self.eps.sub_(self._eps_decrement)
+            torch.maximum(self.eps, self._eps_end, out=self.eps)
+
+    # -- learning ------------------------------------------------------------------------------------
+
+    def record(
+        self,
+        states: torch.Tensor,
+        actions: Sequence[int],
+        next_states: torch.Tensor,
+        rewards: Sequence[float],
+        terminated: Sequence[bool],
+        done: Sequence[bool],
+    ) -> None:
+        """Store one transition per row in one ``extend``, count their env steps (annealing ε over them),
+        then run the minibatch updates those steps are due."""
+        device, settings = self.device, self.settings
+        self.buffer.extend(
+            TensorDict(
+                {
+                    "observation": states,
+                    "action": torch.tensor(actions, device=device),
+                    "next": {
+                        "observation": next_states,
+                        "reward": torch.tensor(rewards, dtype=torch.float32, device=device)[:, None],
+                        "terminated": torch.tensor(terminated, device=device)[:, None],
+                        "done": torch.tensor(done, device=device)[:, None],
+                    },
+                },
+                batch_size=[len(actions)],
+                device=device,
+            )
+        )
+        first = self.steps + 1
+        self.steps += len(actions)
+        self.anneal(len(actions))
+        if len(self.buffer) >= settings.batch_size:
+            for step in range(max(first, settings.learning_starts), self.steps + 1):
+                if step % settings.train_every == 0:
+                    self.update()
+
+    def sample(self) -> TensorDictBase:
+        """A minibatch: the rows of the buffer's storage at its sampler's indices, which is what
+        ``buffer.sample()`` returns (the same random draws and rows) without its locks and bookkeeping."""
+        index, _ = self.buffer.sampler.sample(self.buffer.storage, self.settings.batch_size)
+        return self.buffer.storage.get(index)
+
+    def loss(self, batch: TensorDictBase) -> torch.Tensor:
+        """The TD loss of a minibatch (:func:`~agents.dqn.loss.td_loss`), with its graph to the network."""
+        return td_loss(self._online, self._target, batch, self.settings.gamma, self.settings.double_dqn)
+
+    def update(self) -> None:
+        """One minibatch update: the loss of a sample, an Adam step on its gradients clipped to norm 10,
+        then the target's soft update."""
+        loss = self.loss(self.sample())
+        self.optimizer.zero_grad()
+        loss.backward()
+        nn.utils.clip_grad_norm_(self._parameters, 10.0, foreach=True)
+        self.optimizer.step()
+        soft_update(self._target_data, self._online_data, self.settings.target_tau)
+        self.updates += 1
+        self._last_loss = loss.detach()
+
+    @property
+    def last_loss(self) -> float:
+        """The loss of the last minibatch update (NaN before the first): read when stats are, not after
+        every update (on a GPU that would wait for the update to finish)."""
+        return float("nan") if self._last_loss is None else float(self._last_loss)
+
+    def stats(self) -> dict[str, float]:
+        return {"epsilon": self.epsilon, "loss": self.last_loss, "steps": float(self.steps)}
+
+    # -- checkpoints ---------------------------------------------------------------------------------
+
+    @property
+    def network_config(self) -> dict[str, Any]:
+        """The network a checkpoint's weights must fit."""
+        return {"mode": self.task.mode, "hidden": self.settings.hidden, "history": self.history}
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """What a checkpoint must match to be loaded into this learner: the network and the world."""
+        return self.network_config | {"world": self.task.world}
+
+    def save(self, path: str | Path) -> None:
+        """A checkpoint file (:mod:`agents.dqn.checkpoint`) of the Q-network's weights and the step count."""
+        save_checkpoint(path, self.config, self.network.state_dict(), self.steps)
+
+    def load(self, path: str | Path) -> None:
+        """Load a checkpoint written by :meth:`save` into both networks and go on from its step count;
+        :class:`CheckpointError` if it is missing, corrupt or made for another world, mode or network
+        size."""
+        payload = read_checkpoint(path, self.device)
+        network = dict(payload["config"])
+        world = network.pop("world")
+        if world != self.task.world:
+            raise CheckpointError(f"{path} holds a dqn trained for {world}, not for {self.task.world}")
+        if network != self.network_config:
+            raise CheckpointError(
+                f"{path} holds a dqn({describe(network)}), not a dqn({describe(self.network_config)})"
+            )
+        try:
+            self.network.load_state_dict(payload["q_network"])
+        except (KeyError, RuntimeError) as error:
+            raise CheckpointError(f"{path}: its weights do not fit dqn({describe(self.network_config)})") from error
+        torch._foreach_copy_(self._target_data, self._online_data)  # the target starts as the loaded network
+        self._continue_from(int(payload.get("steps", 0)))
+
+    def _continue_from(self, steps: int) -> None:
+        """Go on learning from ``steps`` env steps (a loaded checkpoint's): ε where that many steps of
+        annealing left it (a replay buffer is not saved: updates wait until it holds a minibatch again)."""
+        annealed = self._eps_start - (self._eps_start - self._eps_end) * steps / self.settings.eps_steps
+        self.eps.copy_(torch.maximum(self._eps_end, torch.as_tensor(annealed, dtype=self.eps.dtype)))
+        self.steps = steps
