@@ -3,10 +3,11 @@ off, against the same pool, on the same games? And how fast does it learn, game 
 
 * *The ablation.* Each training run (``--runs``, folders of ``arena train``) gives one seed: its learner
   (``PLAYER@RUN/agent.ckpt``) and the control (``--control``, the same player with learning off) play the
-  same seeded games (``arena play``'s games for ``--seed`` + the run's seed) against every opponent of
-  ``--pool``, from both seats (the Atari CPU only from the right). The learner's game reward minus the
-  control's, game by game, is the paired difference: its mean per opponent and seat, per seed, and over
-  the seeds (a 95 % Student-t interval over the seeds' means, and one over all paired games).
+  same seeded games (``arena play``'s games for ``--seed`` + the run's seed, from its default openings)
+  against every opponent of ``--pool``, from both seats (the Atari CPU only from the right). The
+  learner's game reward minus the control's, game by game, is the paired difference: its mean per
+  opponent and seat, per seed, and over the seeds (a 95 % Student-t interval over the seeds' means, and
+  one over all paired games).
 * *The learning curves* (``--figure``): the training game reward of each run against the games played,
   a running mean over ``--window`` games, the mean over the runs of each player with its 95 % band
   (``--runs`` and ``--compare NAME=RUN,RUN...``).
@@ -29,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from tournaments.play.match import play_match
+from tournaments.play.openings import TOURNAMENT, OpeningBook
 from tournaments.results.statistics import mean_ci95
 from tournaments.results.store import ResultStore
 
@@ -49,7 +51,7 @@ class Games:
 
         torch.set_num_threads(1)
         right, left = (self.player, self.opponent) if self.side == "right" else (self.opponent, self.player)
-        match = play_match(right, left, self.games, self.seed)
+        match = play_match(right, left, self.games, self.seed, openings=OpeningBook.parse(TOURNAMENT))
         return [game.game_reward(self.side) for game in match.games]
 
 
