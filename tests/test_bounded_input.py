@@ -4,11 +4,14 @@ than cores, and resume keys that mean the run (−0.0 is 0.0)."""
 
 from __future__ import annotations
 
+import io
 import os
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
+import numpy
 import pytest
 from typer.testing import CliRunner
 
@@ -80,3 +83,17 @@ def test_minus_zero_sticky_resumes_the_tournament_of_zero(tmp_path: Path) -> Non
     assert arena("tournament", *PAIR, "--sticky", "0.0", "--db", db).exit_code == 0
     again = arena("tournament", *PAIR, "--sticky", "-0.0", "--db", db)
     assert again.exit_code == 0 and "2 of 2 matches already played" in again.stdout, again.stdout
+
+
+def test_a_q_table_is_checked_before_any_array_is_allocated(tmp_path: Path) -> None:
+    forged = tmp_path / "forged.npz"
+    header = {"descr": "<f8", "fortran_order": False, "shape": (800_000_000_000,)}  # 5.8 TiB
+    buffer = io.BytesIO()
+    numpy.lib.format.write_array_header_1_0(buffer, header)
+    with zipfile.ZipFile(forged, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("states.npy", buffer.getvalue())  # the header alone: a forged file needs no data
+    one_line(arena("play", f"ql@{forged}", "vs", "random", "--points", "1"), "declares 6400000000000 bytes")
+    text = tmp_path / "table.txt"
+    text.write_text("not a table\n")
+    one_line(arena("play", f"ql@{text}", "vs", "random", "--points", "1"), "not an .npz file")
+    assert "allow_pickle" not in arena("play", f"ql@{text}", "vs", "random").stderr

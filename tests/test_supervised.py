@@ -243,3 +243,23 @@ def test_an_interrupt_stores_what_finished_says_one_line_and_exits_with_the_sign
     done = len([error for error, _ in matches(db).values() if error is None])
     assert f"interrupted: {len(matches(db))} of 6 matches stored in {db}, rerun to resume" in out, out
     assert done == len(matches(db))
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_play_says_so_and_leaves_no_temporary_video(tmp_path, signum):
+    video = tmp_path / "match.mp4"
+    args = command("play", "tracker", "vs", "random", "--games", "50", "--video", video)
+    process = subprocess.Popen(args, env=environment(None), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while not list(tmp_path.glob(".match.mp4.*.partial.mp4")):  # the video is being written
+            assert time.monotonic() < deadline and process.poll() is None, process.communicate()
+            time.sleep(0.05)
+        os.killpg(process.pid, signum)
+        out, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == 128 + signum, out + err
+    assert f"interrupted ({signal.Signals(signum).name})" in err and "Traceback" not in out + err, err
+    assert sorted(path.name for path in tmp_path.iterdir()) == []

@@ -123,6 +123,7 @@ class QTable:
         """Read a table written by :meth:`save`, with its header and flagged states. Every ``expected`` header
         field (e.g. ``agent="mprl"``, ``n_actions=3``) must match; a missing, corrupt or mismatched file
         raises CheckpointError."""
+        _check_arrays(path)
         try:
             with np.load(path, allow_pickle=False) as data:
                 header = json.loads(str(data["header"]))
@@ -144,6 +145,39 @@ class QTable:
             index = table._row(state)  # first: it may grow the value array, which the assignment must see
             table._values[index] = row
         return table, header, {tuple(states[row].tolist()) for row in flags.tolist()}
+
+
+MAX_TABLE_BYTES = 4 << 30  # the most one array of a Q-table may hold once loaded
+ARRAYS = ("states.npy", "values.npy", "flagged.npy")
+
+
+def _check_arrays(path: str | Path) -> None:
+    """Refuse, before any array is allocated, a file that is not a Q-table's ``.npz`` (a text file, for one)
+    or whose arrays' headers declare more than :data:`MAX_TABLE_BYTES`, or more than their compressed bytes
+    can hold (deflate packs at most 1032 bytes into one): a forged header must not allocate terabytes."""
+    try:
+        if not zipfile.is_zipfile(path):
+            raise CheckpointError(f"cannot read Q-table {path}: not an .npz file (a Q-table is one)")
+        with zipfile.ZipFile(path) as archive:
+            for member in archive.infolist():
+                if member.filename not in ARRAYS:
+                    continue
+                with archive.open(member) as file:
+                    version = np.lib.format.read_magic(file)
+                    read = (
+                        np.lib.format.read_array_header_1_0
+                        if version == (1, 0)
+                        else np.lib.format.read_array_header_2_0
+                    )
+                    shape, _, dtype = read(file)
+                size = int(np.prod(shape, dtype=object)) * dtype.itemsize
+                if size > MAX_TABLE_BYTES or size > 1032 * member.compress_size + 1024:
+                    raise CheckpointError(
+                        f"{path} is corrupt: {member.filename} declares {size} bytes ({shape} of {dtype}), more than "
+                        "a Q-table's file can hold"
+                    )
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as error:
+        raise CheckpointError(f"cannot read Q-table {path}: corrupt or not a Q-table ({error})") from error
 
 
 def _check_contents(path: str | Path, header: dict[str, Any], states: Any, values: Any, flags: Any) -> None:
