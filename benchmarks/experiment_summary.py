@@ -3,7 +3,7 @@ optionally one figure of all of them (e.g. fig3's MPRL and MPC/Q-L runs made wit
 An ``arena train`` learning curve (``DIR/curve.csv``) is read as one run labelled ``DIR``.
 
 ``--baseline SPEC`` pairs every spec of all the CSVs with ``SPEC``'s runs seed by seed, as ``arena experiment
-ablation`` pairs its variants (:func:`~tournaments.competitions.experiments.paired_contrasts`), so that runs
+ablation`` pairs its variants (:func:`~tournaments.results.experiments.paired_contrasts`), so that runs
 of one experiment made in parts (e.g. ``--only`` into two folders) are compared as one; ``--contrasts``
 also writes that table as CSV.
 
@@ -21,15 +21,9 @@ from rich.console import Console
 
 from arena.cli.commands.experiment import contrast_table, summary_table
 from arena.core.files import write_bytes
-from tournaments.competitions.experiments import (
-    RunResult,
-    Variant,
-    curve_panels,
-    load_results,
-    paired_contrasts,
-    write_contrasts,
-)
+from tournaments.reports.experiments import load_results, write_contrasts
 from tournaments.reports.figures.curves import learning_curves_figure
+from tournaments.results.experiments import RunResult, Variant, curve_panels, paired_contrasts
 
 
 def load(path: Path) -> list[RunResult]:

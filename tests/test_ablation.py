@@ -23,9 +23,10 @@ from agents.tasks.pong import PongHandover
 from arena.cli.app import app
 from arena.worlds.pong.actions import STAY
 from tournaments.competitions import experiments
-from tournaments.competitions.experiments import EXPERIMENTS, RunResult, Variant, paired_contrasts
+from tournaments.competitions.experiments import EXPERIMENTS
 from tournaments.competitions.training import train, training_config
 from tournaments.play.match import play_match
+from tournaments.results.experiments import RunResult, Variant, paired_contrasts
 
 runner = CliRunner()
 

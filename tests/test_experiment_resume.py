@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 from arena.cli.app import app
 from arena.core.signals import Interrupted
 from tournaments.competitions import experiments
-from tournaments.competitions.experiments import load_results
+from tournaments.reports.experiments import load_results
 from tournaments.results.store import ResultStore
 
 runner = CliRunner()

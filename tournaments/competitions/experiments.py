@@ -6,7 +6,8 @@ CPU) over several seeds:
 * **fig4** (Figure 4): MPRL with H_y ∈ {4, 5, 6}; r̄ ∈ {0.1, 0.3, 0.5, 0.7, 0.9} (r̲ = 0); and
   r̲ ∈ {−0.1, −0.3, −0.5, −0.7, −0.9} (r̄ = 0.1); H_y = 5 wherever it is not the swept parameter;
 * **ablation** (beyond the paper): what each part of MPRL contributes (:func:`_ablation`), each variant
-  compared with the paper's ``mprl`` seed by seed (:func:`paired_contrasts`);
+  compared with the paper's ``mprl`` seed by seed
+  (:func:`~tournaments.results.experiments.paired_contrasts`);
 * **plus** (beyond the paper): ``mprl-plus`` against itself with learning off and with the paper's
   crediting, and the paper's ``mprl`` (:func:`_plus`), compared with ``mprl-plus`` seed by seed.
 
@@ -25,50 +26,20 @@ worker on another machine cannot): a run killed midway is played again from its 
 
 from __future__ import annotations
 
-import csv
-import io
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from dataclasses import dataclass, field
 
-import numpy as np
-
-from arena.core.files import write_text
 from tournaments.competitions.executors import Executor
 from tournaments.competitions.training import train
 from tournaments.play.envs import is_cpu
 from tournaments.play.match import NO_OPENINGS
 from tournaments.play.openings import PAPER, OpeningBook
 from tournaments.results.configs import TrainingConfig
+from tournaments.results.experiments import RunResult, Variant, episode_rows
 from tournaments.results.records import CurvePoint
-from tournaments.results.statistics import mean_ci95
 from tournaments.results.store import ResultStore, StoredTraining
 
 OPPONENT = "cpu"  # the paper's opponent, the default of every experiment
-ROW_FIELDS = (
-    "panel",
-    "label",
-    "spec",
-    "seed",
-    "episode",
-    "game_reward",
-    "steps",
-    "truncated",
-    "wall_s",
-    "mpc_share",
-    "ql_in_shaped_share",
-    "q_states",
-    "q_table_mb",
-)
-
-
-@dataclass(frozen=True)
-class Variant:
-    """One curve of a figure: which panel, its legend label and the agent spec."""
-
-    panel: str
-    label: str
-    spec: str
 
 
 def _fig3() -> list[Variant]:
@@ -138,38 +109,6 @@ def _plus() -> list[Variant]:
 EXPERIMENTS: dict[str, Callable[[], list[Variant]]] = {
     "fig3": _fig3, "fig4": _fig4, "ablation": _ablation, "plus": _plus,
 }  # fmt: skip
-
-
-@dataclass(frozen=True)
-class RunResult:
-    variant: Variant
-    seed: int
-    rows: list[dict[str, object]]
-
-    @property
-    def rewards(self) -> list[int]:
-        return [int(float(row["game_reward"])) for row in self.rows]  # a CSV holds them as 19.0
-
-
-def episode_rows(spec: str, seed: int, curve: list[CurvePoint]) -> list[dict[str, object]]:
-    """A run's CSV rows (without panel and label), one per training game of its curve."""
-    return [
-        {
-            "spec": spec,
-            "seed": seed,
-            "episode": e.episode,
-            "game_reward": e.game_reward,
-            "steps": e.steps,
-            "truncated": int(e.truncated),
-            "wall_s": round(e.wall_s, 3),
-            "mpc_share": round(e.stats.get("mpc_share", float("nan")), 4),
-            "ql_in_shaped_share": round(e.stats.get("ql_in_shaped_share", float("nan")), 4),
-            "q_states": int(e.stats.get("q_states", 0)),
-            "q_table_mb": round(e.stats.get("q_table_mb", 0.0), 3),
-        }
-        for e in curve
-        if e.kind == "train"
-    ]
 
 
 @dataclass(frozen=True)
@@ -333,195 +272,3 @@ def run_experiment(
     result.runs.sort(key=lambda r: (variants.index(r.variant), r.seed))
     result.failed.sort(key=lambda r: (r.spec, r.seed))
     return result
-
-
-def write_results(results: list[RunResult], csv_path: Path) -> None:
-    """All episodes as CSV rows, written atomically."""
-    buffer = io.StringIO(newline="")
-    writer = csv.DictWriter(buffer, fieldnames=ROW_FIELDS)
-    writer.writeheader()
-    for result in results:
-        writer.writerows(result.rows)
-    write_text(csv_path, buffer.getvalue())
-
-
-def curve_panels(results: list[RunResult]) -> dict[str, dict[str, list[list[int]]]]:
-    """The runs' game rewards per panel and label, one list per seed: what
-    :func:`tournaments.reports.figures.curves.learning_curves_figure` draws."""
-    panels: dict[str, dict[str, list[list[int]]]] = {}
-    for result in results:
-        panels.setdefault(result.variant.panel, {}).setdefault(result.variant.label, []).append(result.rewards)
-    return panels
-
-
-def load_results(csv_path: Path) -> list[RunResult]:
-    """The runs of a CSV written by :func:`write_results`."""
-    runs: dict[tuple[str, str, str, int], list[dict[str, object]]] = {}
-    with open(csv_path, newline="") as file:
-        for row in csv.DictReader(file):
-            runs.setdefault((row["panel"], row["label"], row["spec"], int(row["seed"])), []).append(row)
-    return [RunResult(Variant(panel, label, spec), seed, rows) for (panel, label, spec, seed), rows in runs.items()]
-
-
-@dataclass(frozen=True)
-class Summary:
-    """The issue's targets for one variant over its seeds."""
-
-    label: str
-    seeds: int
-    late_mean: list[float]  # per seed: mean game reward over the second half (episodes 26-50 of 50)
-    from_11_mean: list[float]  # per seed: mean game reward from episode 11 on
-    losses_after_5: list[int]  # per seed: games lost after episode 5
-    truncated: list[int]  # per seed: games cut by the step cap
-    minutes: list[float]  # per seed: wall-clock minutes of the whole run
-    q_table_mb: list[float]  # per seed: Q-table memory after the last episode
-    mpc_share: list[float]  # per seed: mean share of steps MPC controlled (nan for players without MPC)
-    ql_in_shaped: list[float]  # per seed: mean share of Q-L's decisions in states r̄/r̲ had updated (MPRL)
-    mean_all: float
-
-
-def _mean_of(run: RunResult, field: str) -> float:
-    """The mean of a per-episode share over a run; nan where the CSV predates the field."""
-    return float(np.mean([float(row.get(field, "nan")) for row in run.rows]))
-
-
-def summarise(results: list[RunResult]) -> list[Summary]:
-    """One summary per label; a spec drawn in two panels under one label (the ablation's MPRL) counts its
-    run of each seed once."""
-    by_label: dict[str, dict[tuple[str, int], RunResult]] = {}
-    for result in results:
-        by_label.setdefault(result.variant.label, {}).setdefault((result.variant.spec, result.seed), result)
-    summaries = []
-    for label, keyed in by_label.items():
-        runs = list(keyed.values())
-        rewards = [np.array(run.rewards) for run in runs]
-        half = len(rewards[0]) // 2
-        summaries.append(
-            Summary(
-                label=label,
-                seeds=len(runs),
-                late_mean=[float(r[half:].mean()) for r in rewards],
-                from_11_mean=[float(r[10:].mean()) if len(r) > 10 else float("nan") for r in rewards],
-                losses_after_5=[int((r[5:] < 0).sum()) for r in rewards],
-                truncated=[sum(int(row["truncated"]) for row in run.rows) for run in runs],
-                minutes=[sum(float(row["wall_s"]) for row in run.rows) / 60 for run in runs],
-                q_table_mb=[float(run.rows[-1]["q_table_mb"]) for run in runs],
-                mpc_share=[_mean_of(run, "mpc_share") for run in runs],
-                ql_in_shaped=[_mean_of(run, "ql_in_shaped_share") for run in runs],
-                mean_all=float(np.mean([r.mean() for r in rewards])),
-            )
-        )
-    return summaries
-
-
-Interval = tuple[float, float]
-CONTRAST_FIELDS = (
-    "label",
-    "spec",
-    "seeds",
-    "late_mean_per_seed",
-    "late_mean",
-    "late_ci95_low",
-    "late_ci95_high",
-    "difference_per_seed",
-    "difference",
-    "difference_ci95_low",
-    "difference_ci95_high",
-    "ci_excludes_zero",
-)
-
-
-@dataclass(frozen=True)
-class Contrast:
-    """One variant against an experiment's baseline: per seed, the mean game reward over the second half of
-    the run (episodes 26-50 of 50), and its paired difference to the baseline's on the same seed (the
-    same games: seed ``s`` plays ``derive_seed(s, episode)``), each with its 95 % Student-t interval over
-    the seeds (None with fewer than two); no difference where the baseline did not run."""
-
-    label: str
-    spec: str
-    seeds: list[int]
-    late_mean: list[float]
-    mean: float
-    ci95: Interval | None
-    difference: list[float]
-    difference_mean: float | None
-    difference_ci95: Interval | None
-
-    @property
-    def excludes_zero(self) -> bool | None:
-        """Whether the difference's interval excludes 0 (None without an interval)."""
-        if self.difference_ci95 is None:
-            return None
-        low, high = self.difference_ci95
-        return bool(low > 0 or high < 0)
-
-
-def _interval(values: list[float]) -> tuple[float, Interval | None]:
-    """The mean of ``values`` and its 95 % Student-t interval (None for one value)."""
-    mean, half = mean_ci95(values)
-    return mean, None if half is None else (mean - half, mean + half)
-
-
-def paired_contrasts(results: list[RunResult], baseline: str) -> list[Contrast]:
-    """One :class:`Contrast` per spec of ``results`` (in their order, labelled as first drawn) against the
-    runs of spec ``baseline``, paired over the seeds both finished."""
-    labels: dict[str, str] = {}
-    late: dict[str, dict[int, float]] = {}
-    for result in results:
-        labels.setdefault(result.variant.spec, result.variant.label)
-        rewards = np.array(result.rewards, dtype=float)
-        late.setdefault(result.variant.spec, {})[result.seed] = float(rewards[len(rewards) // 2 :].mean())
-    base = late.get(baseline, {})
-    contrasts = []
-    for spec, by_seed in late.items():
-        seeds = sorted(by_seed)
-        values = [by_seed[seed] for seed in seeds]
-        difference = [by_seed[seed] - base[seed] for seed in seeds if seed in base]
-        difference_mean, difference_ci95 = _interval(difference) if difference else (None, None)
-        contrasts.append(Contrast(labels[spec], spec, seeds, values, *_interval(values), difference,
-                                  difference_mean, difference_ci95))  # fmt: skip
-    return contrasts
-
-
-def contrast_row(contrast: Contrast) -> dict[str, object]:
-    """A contrast as a row of :data:`CONTRAST_FIELDS`: values to 4 decimals, per-seed ones joined by spaces,
-    a missing one (an interval of one seed, a difference without the baseline) an empty cell."""
-
-    def cell(value: float | None) -> str:
-        return "" if value is None else f"{value:.4f}"
-
-    late, difference = contrast.ci95 or (None, None), contrast.difference_ci95 or (None, None)
-    return {
-        "label": contrast.label,
-        "spec": contrast.spec,
-        "seeds": " ".join(map(str, contrast.seeds)),
-        "late_mean_per_seed": " ".join(map(cell, contrast.late_mean)),
-        "late_mean": cell(contrast.mean),
-        "late_ci95_low": cell(late[0]),
-        "late_ci95_high": cell(late[1]),
-        "difference_per_seed": " ".join(map(cell, contrast.difference)),
-        "difference": cell(contrast.difference_mean),
-        "difference_ci95_low": cell(difference[0]),
-        "difference_ci95_high": cell(difference[1]),
-        "ci_excludes_zero": "" if contrast.excludes_zero is None else int(contrast.excludes_zero),
-    }
-
-
-def write_contrasts(contrasts: list[Contrast], csv_path: Path) -> None:
-    """One row per variant (:func:`contrast_row`), written atomically."""
-    buffer = io.StringIO(newline="")
-    writer = csv.DictWriter(buffer, fieldnames=CONTRAST_FIELDS)
-    writer.writeheader()
-    writer.writerows(map(contrast_row, contrasts))
-    write_text(csv_path, buffer.getvalue())
-
-
-def contrasts_summary(contrasts: list[Contrast], baseline: str, episodes: int) -> dict[str, object]:
-    """The JSON summary of the contrasts: the baseline, the episodes averaged and every variant."""
-    return {
-        "baseline": baseline,
-        "late_episodes": [episodes // 2 + 1, episodes],
-        "confidence": "95 % Student-t interval over seeds",
-        "variants": [asdict(contrast) | {"excludes_zero": contrast.excludes_zero} for contrast in contrasts],
-    }

@@ -34,24 +34,12 @@ from arena.core.files import write_bytes, write_json
 from arena.core.folders import claim_folder
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.competitions.executors import make_executor
-from tournaments.competitions.experiments import (
-    BASELINES,
-    EXPERIMENTS,
-    OPPONENT,
-    Contrast,
-    RunResult,
-    TrainingOutcome,
-    contrasts_summary,
-    curve_panels,
-    paired_contrasts,
-    run_experiment,
-    summarise,
-    write_contrasts,
-    write_results,
-)
+from tournaments.competitions.experiments import BASELINES, EXPERIMENTS, OPPONENT, TrainingOutcome, run_experiment
 from tournaments.play.envs import check_timing, is_cpu
 from tournaments.play.openings import PAPER, OpeningBook
+from tournaments.reports.experiments import contrasts_summary, write_contrasts, write_results
 from tournaments.reports.figures.curves import learning_curves_figure
+from tournaments.results.experiments import Contrast, RunResult, curve_panels, paired_contrasts, summarise
 from tournaments.results.store import ResultStore
 
 DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
