@@ -31,6 +31,7 @@ import numpy as np
 
 from tournaments.play.match import play_match
 from tournaments.play.openings import TOURNAMENT, OpeningBook
+from tournaments.results.records import CurvePoint
 from tournaments.results.statistics import mean_ci95
 from tournaments.results.store import ResultStore
 
@@ -64,11 +65,15 @@ def training_seed(run: Path) -> int:
     return int(json.loads((run / "agent.json").read_text())["training"]["seed"])
 
 
-def training_rewards(run: Path) -> list[float]:
-    """The run's training game rewards, in the order they were played."""
+def training_games(run: Path) -> list[CurvePoint]:
+    """The run's training games, in the order they were played."""
     with ResultStore(run / "results.sqlite", readonly=True) as store:
         curve = store.curve(store.trainings()[-1])
-    return [point.game_reward for point in curve if point.kind == "train"]
+    return [point for point in curve if point.kind == "train"]
+
+
+def training_rewards(run: Path) -> list[float]:
+    return [point.game_reward for point in training_games(run)]
 
 
 def running_mean(values: list[float], window: int) -> np.ndarray:
@@ -111,6 +116,21 @@ def ablation(args: argparse.Namespace, runs: list[Path]) -> None:
     print(f"\nover the seeds: {interval(per_seed)} (n={len(per_seed)}); over all paired games: {interval(every_game)}")
 
 
+def halves(name: str, folders: list[Path]) -> None:
+    """Each opponent and seat's mean training game reward over the runs' first and second half of games."""
+    print(f"\n| `{name}` against | seat | first half of the games | second half | games (first / second) |")
+    print("|---|---|---|---|---|")
+    halved = [(games[: len(games) // 2], games[len(games) // 2 :]) for games in map(training_games, folders)]
+    fixtures = sorted({(p.opponent.split(":")[0], p.side) for first, second in halved for p in first + second})
+    for opponent, side in fixtures:
+        parts = [
+            [p.game_reward for half in halves_ for p in half if (p.opponent.split(":")[0], p.side) == (opponent, side)]
+            for halves_ in zip(*halved, strict=True)
+        ]
+        cells = " | ".join(interval(part) if part else "—" for part in parts)
+        print(f"| `{opponent}` | {side} | {cells} | {len(parts[0])} / {len(parts[1])} |")
+
+
 def curves(args: argparse.Namespace, runs: list[Path]) -> None:
     from tournaments.reports.figures.curves import learning_curves_figure
 
@@ -119,15 +139,16 @@ def curves(args: argparse.Namespace, runs: list[Path]) -> None:
         for name, _, folders in (item.partition("=") for item in args.compare)
     }
     panel: dict[str, list[list[float]]] = {}
-    print(f"\n| player | runs | games | running mean (last {args.window}) at games 10, 25, 50, last |")
+    print(f"\n| player | runs | games | running mean of the last {args.window} games, after game G (G: mean) |")
     print("|---|---|---|---|")
     for name, folders in players.items():
         series = [running_mean(training_rewards(run), args.window) for run in folders]
         games = min(len(s) for s in series)
         panel[name] = [list(s[:games]) for s in series]
-        marks = [g for g in (10, 25, 50) if g <= games] + [games]
-        means = ", ".join(f"{np.mean([s[g - 1] for s in series]):+.1f}" for g in marks)
+        marks = sorted({g for g in (10, 20, 30, 50, 100) if g <= games} | {games})
+        means = ", ".join(f"{g}: {np.mean([s[g - 1] for s in series]):+.1f}" for g in marks)
         print(f"| `{name}` | {len(folders)} | {games} | {means} |")
+        halves(name, folders)
     png = learning_curves_figure({f"league training games (running mean of {args.window})": panel})
     Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
     Path(args.figure).write_bytes(png)
