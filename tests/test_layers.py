@@ -15,7 +15,7 @@ PACKAGES = ("arena", "agents", "tournaments")
 # ``__init__`` (a docstring) to the layer named for it.
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("basics", ("arena", "arena.core")),
-    ("worlds", ("arena.worlds",)),
+    ("worlds", ("arena.worlds", "arena.pong_v0")),
     ("players", ("agents",)),
     ("playing games", ("tournaments", "tournaments.play")),
     ("results", ("tournaments.results",)),

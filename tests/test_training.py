@@ -46,9 +46,11 @@ def test_bad_input_is_one_line_and_exit_code_2(tmp_path, args, message):
     assert message in result.output
 
 
-def test_train_refuses_an_existing_output_directory(tmp_path):
+def test_train_refuses_an_output_directory_that_holds_something_else(tmp_path):
+    (tmp_path / "notes.txt").write_text("not a training run")
     result = runner.invoke(app, ["train", "mprl", "--out", str(tmp_path)])
-    assert result.exit_code == 2 and "already exists" in result.output
+    assert result.exit_code == 2 and "holds no training run" in result.output
+    assert (tmp_path / "notes.txt").read_text() == "not a training run"
 
 
 def test_experiments_list_the_papers_variants():
