@@ -80,8 +80,8 @@ RECIPES = (
     DQN_CPU,
     Recipe(
         "pong_dqn_features", ".pt", "dqn",
-        ("dqn(eps_start=0.3,eps_steps=200000)", "--vs", *LEAGUE, "--steps", "300000", "--seed", "0",
-         "--eval-every", "150000", "--eval-games", "8"),
+        ("dqn(eps_start=0.3,eps_steps=100000)", "--vs", *LEAGUE, "--steps", "150000", "--seed", "0",
+         "--eval-every", "75000", "--eval-games", "8"),
         "best.ckpt", FIXED, start_from=DQN_CPU,
     ),
 )  # fmt: skip
