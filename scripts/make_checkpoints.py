@@ -150,7 +150,10 @@ def evaluation_table() -> str:
     return "\n".join(lines)
 
 
-def _score(score: dict[str, float | None]) -> str:
+def _score(score: dict[str, float | None] | float) -> str:
+    """A seat's evaluation: its mean and 95 % half-width, or a bare mean (an evaluation without one)."""
+    if isinstance(score, float):
+        return f"{score:+.2f}"
     half = score["ci95"]
     return f"{score['mean']:+.2f}" + ("" if half is None else f" ±{half:.2f}")
 
