@@ -166,7 +166,8 @@ def test_the_second_player_learns_in_turns_what_it_saw_next_in_both_loops():
     envs = LocalEnvs([make_pong_env("mpc", RECORDER, points_to_win=2, max_steps=3000, pixels=False)])
     players = {"right": OnePerGame([registry.create("mpc")]), "left": OnePerGame([batched])}
     play_games(envs, players, lambda begun, _: seed if begun == 0 else None, lambda ended: None)
-    rows = {name: agent.buffer[: agent.buffer.write_count] for name, agent in (("one", one), ("batched", batched))}
+    buffers = {"one": one.core.buffer, "batched": batched.core.buffer}
+    rows = {name: buffer[: buffer.write_count] for name, buffer in buffers.items()}
     data = rows["one"]
     assert len(data) == played.steps > 50
     assert torch.equal(data["next", "observation"][:-1], data["observation"][1:])

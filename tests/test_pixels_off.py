@@ -28,6 +28,7 @@ from arena.worlds.pong.observation import FeaturesOnly, PixelsOffError, observat
 from arena.worlds.pong.two_player import TIMINGS, PongArena
 from arena.worlds.pong.vs_cpu import PongVsCPU
 from tournaments.play.envs import make_pong_env, reads_pixels
+from tournaments.play.game import PlayerError
 from tournaments.play.match import play_match
 
 
@@ -85,8 +86,9 @@ def test_the_game_loop_gives_pixels_to_a_player_that_reads_them_and_refuses_one_
     agents = {"right": reader} | ({} if left == "cpu" else {"left": TrackerPlayer()})
     (game,) = play_match("tracker", left, 1, seed=0, points_to_win=1, agents=agents).games
     assert reader.frames == game.steps > 50  # every observation it acted on
-    with pytest.raises(PixelsOffError):
+    with pytest.raises(PlayerError, match="right player tracker raised PixelsOffError") as refused:
         play_match("tracker", left, 1, seed=0, points_to_win=1, agents=agents | {"right": PixelReader(False)})
+    assert isinstance(refused.value.__cause__, PixelsOffError)
     env = make_pong_env("tracker", left, pixels=reads_pixels(agents.values()))
     assert getattr(env, "env", env).pixels
     env.close()

@@ -162,7 +162,14 @@ def test_a_full_disk_when_training_writes_its_outputs_is_one_line(tmp_path, monk
     """``arena train`` writes its checkpoint, curve and metadata after its run: a failure there is caught by
     the CLI's outer net (every command's UserError is one line), and the run itself stays stored."""
     out = tmp_path / "run"
-    monkeypatch.setattr(files.os, "fsync", lambda _fd: (_ for _ in ()).throw(OSError(errno.ENOSPC, "full")))
+    fsync = os.fsync
+
+    def full_for_outputs(fd: int) -> None:  # the disk fills once the run is stored: its outputs cannot be written
+        if any(name in os.readlink(f"/proc/self/fd/{fd}") for name in ("agent.", "curve.", "best.")):
+            raise OSError(errno.ENOSPC, "full")
+        fsync(fd)
+
+    monkeypatch.setattr(files.os, "fsync", full_for_outputs)
     refused(arena("train", "ql", "--episodes", "1", "--points", "1", "--out", out), "disk full writing")
     assert (out / "results.sqlite").is_file() and partials(out) == []
     monkeypatch.undo()

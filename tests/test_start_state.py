@@ -53,12 +53,12 @@ def test_a_restoring_reset_starts_the_game_a_rom_loading_one_does(
     make: Callable[..., Any], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     actions = np.random.default_rng(0).integers(0, 3, (STEPS, 2))
-    played = make(pixels=False)
+    played = make(obs_type="dict", pixels=False)
     _game(played, 1, actions[::-1])  # a first game: the ROM is loaded, its start state saved
     own_resets = _count_own_resets(played, monkeypatch)
     restored = _game(played, 2, actions)
     assert own_resets == [None]  # the seeded reset did not load the ROM: it restored the start state
-    fresh = make(pixels=False)
+    fresh = make(obs_type="dict", pixels=False)
     own_resets = _count_own_resets(fresh, monkeypatch)
     loaded = _game(fresh, 2, actions)
     assert own_resets == [2]  # a new env's first seeded reset loads the ROM
@@ -70,7 +70,7 @@ def test_a_restoring_reset_starts_the_game_a_rom_loading_one_does(
 def test_with_sticky_actions_every_seeded_reset_loads_the_rom(
     make: Callable[..., Any], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    env = make(pixels=False, repeat_action_probability=0.25)
+    env = make(obs_type="dict", pixels=False, repeat_action_probability=0.25)
     own_resets = _count_own_resets(env, monkeypatch)
     for seed in (1, 2, None, 3):
         env.reset(seed=seed)
