@@ -164,16 +164,21 @@ def temporary_beside(path: str | Path) -> Iterator[Path]:
         os.close(descriptor)  # the lock goes with it, after the file is renamed or removed
 
 
+def _flush_as_plain_file(temporary: Path) -> None:
+    """Flush ``temporary`` to disk and give it the permissions a plain new file gets (its own are private)."""
+    with open(temporary, "rb+") as file:
+        os.fsync(file.fileno())
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(temporary, 0o666 & ~umask)
+
+
 def commit(temporary: Path, path: str | Path) -> None:
     """Flush ``temporary`` to disk, give it the permissions a plain new file gets (the temporary file's own
     are private) and rename it over ``path``'s target."""
     target = target_of(path)
     try:
-        with open(temporary, "rb+") as file:
-            os.fsync(file.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)
+        _flush_as_plain_file(temporary)
         check_replaceable(target)  # again: something may have appeared there while the data was written
         os.replace(temporary, target)
     except OSError as error:
@@ -186,11 +191,7 @@ def publish(temporary: Path, path: str | Path) -> bool:
     if nothing is there (never replacing what another process put there meanwhile); whether it did. The
     temporary file is still removed by its :func:`temporary_beside` block."""
     try:
-        with open(temporary, "rb+") as file:
-            os.fsync(file.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)
+        _flush_as_plain_file(temporary)
         os.link(temporary, path)
     except FileExistsError:
         return False
