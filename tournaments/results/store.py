@@ -299,6 +299,7 @@ def _create(path: Path) -> None:
             db = sqlite3.connect(temporary)
             try:
                 db.executescript(f"BEGIN; PRAGMA application_id = {APPLICATION_ID}; {SCHEMA} COMMIT;")
+                db.execute("PRAGMA journal_mode = WAL")
             except sqlite3.DatabaseError as error:
                 raise _store_error(path, error) from error
             finally:
@@ -325,7 +326,9 @@ class ResultStore:
         try:
             self._check_format(readonly)
             if not readonly:
-                self._db.execute("PRAGMA journal_mode = WAL")
+                # Asked through the connection: opening the file any other way would drop its POSIX locks.
+                if self._db.execute("PRAGMA journal_mode").fetchone()[0] != "wal":
+                    self._db.execute("PRAGMA journal_mode = WAL")
                 self._set_up()
         except BaseException as error:
             self._db.close()
