@@ -15,12 +15,12 @@ try:
 except PackageNotFoundError:  # running from a source tree that was never installed
     __version__ = "0.0.0+source"
 
-# Each id's entry point and its spec's max_episode_steps: Pong's is its env's own step cap (Scoreboard's
-# DEFAULT_MAX_STEPS, not imported here: it would import the worlds), so TimeLimit truncates on the step the env
-# does; the pendulum sets none.
-GYMNASIUM_IDS: dict[str, tuple[str, int | None]] = {
+# Each id's entry point and its spec's max_episode_steps: the env's own step cap with its defaults (Pong's
+# Scoreboard DEFAULT_MAX_STEPS, the pendulum's DEFAULT_MAX_STEPS of its default speed servo; neither imported
+# here: that would import the worlds), so TimeLimit truncates on the step the env does.
+GYMNASIUM_IDS: dict[str, tuple[str, int]] = {
     "arena/PongVsCPU-v0": ("arena.worlds.pong.vs_cpu:PongVsCPU", 20_000),
-    "arena/CartPendulum-v0": ("arena.worlds.pendulum.env:CartPendulum", None),
+    "arena/CartPendulum-v0": ("arena.worlds.pendulum.env:CartPendulum", 1000),
 }
 
 for _id, (_entry_point, _max_episode_steps) in GYMNASIUM_IDS.items():

@@ -10,7 +10,15 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from arena.worlds.pendulum.env import ENV_ID, CartPendulum
-from arena.worlds.pendulum.physics import POLE_ML, RAD, TOTAL_MASS, energy, integrate
+from arena.worlds.pendulum.physics import (
+    AUTHORS_MAX_STEPS,
+    DEFAULT_MAX_STEPS,
+    POLE_ML,
+    RAD,
+    TOTAL_MASS,
+    energy,
+    integrate,
+)
 
 ZERO_SPEED = 2  # the middle of the five default speed levels
 
@@ -108,6 +116,19 @@ def test_passes_gymnasiums_env_checker_and_renders():
     assert (frame != 255).any()
     assert CartPendulum().render() is None
     env.close()
+
+
+def test_the_spec_caps_an_episode_where_the_env_does():
+    """The registered cap is the default env's own, so Gymnasium's TimeLimit and the env truncate on the same
+    step; the authors' actuator's shorter episodes end by the env's own cap."""
+    for kwargs, steps in (({}, DEFAULT_MAX_STEPS), ({"actuator": "authors"}, AUTHORS_MAX_STEPS)):
+        env = gym.make(ENV_ID, **kwargs)
+        assert env.spec.max_episode_steps == DEFAULT_MAX_STEPS and env.unwrapped.max_steps == steps
+        env.reset(seed=0)
+        for step in range(1, steps + 1):
+            *_, terminated, truncated, info = env.step(0)
+            assert not terminated and truncated == (step == steps)
+        assert info["steps"] == steps
 
 
 def test_bad_configuration_is_refused():
