@@ -1,7 +1,8 @@
 """Ray on real clusters on this machine, each node its own raylet: ``ray.cluster_utils.Cluster`` nodes and
 ``ray start`` processes. The project's code is shipped to the nodes, tasks land on both nodes of a cluster,
-killing a node mid-tournament loses no match (its tasks are retried on the other), and a node whose Python
-lacks the project plays every match with the shipped code.
+killing a node mid-tournament loses no match (its tasks are retried on the other), a node whose Python
+lacks the project plays every match with the shipped code, and ``--backend ray`` without ``--address``
+joins the cluster that ``ray start`` runs here.
 
 Each test gives Ray a temporary directory of its own (``RAY_TMPDIR``: its sessions, sockets and the address
 file ``ray start`` leaves), so it neither finds nor disturbs another Ray on this machine."""
@@ -24,10 +25,12 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
 
 ray = pytest.importorskip("ray")
 from ray.cluster_utils import Cluster  # noqa: E402
 
+from arena.cli.app import app  # noqa: E402
 from tournaments.competitions import executors  # noqa: E402
 from tournaments.competitions.executors import PACKAGES, RayExecutor  # noqa: E402
 from tournaments.competitions.roundrobin import run_tournament  # noqa: E402
@@ -272,3 +275,21 @@ def test_a_node_without_the_project_plays_every_match_with_the_shipped_code(
     for where in (first, second):
         assert where["python"] == str(python) and where["node"] != head
         assert len(where["shipped"]) == len(PACKAGES) and where["tournaments"].startswith(str(ray_home)), where
+
+
+def test_the_ray_backend_without_an_address_joins_the_cluster_ray_start_runs_here(tmp_path, plugins, notes, ray_home):
+    """``ray start --head`` (on ports of its own) runs here; ``arena tournament --backend ray`` without ``--address``
+    plays its matches on it, as ``ray.init()`` would, rather than failing because it asks that cluster for
+    ``--workers`` CPUs, as it does a Ray it starts."""
+    port = free_port()
+    ports = (f"--port={port}", f"--ray-client-server-port={free_port()}", f"--dashboard-port={free_port()}")
+    head_options = ("--head", *ports, "--dashboard-agent-listen-port=0", "--include-dashboard=false", "--num-cpus=1")
+    with ray_start(Path(sys.executable), *head_options, STORE, env=node_environment(plugins), cwd=tmp_path) as head:
+        wait_for_cpus(f"127.0.0.1:{port}", 1, head, tmp_path / "ray-start.log")
+        db = tmp_path / "t.db"
+        arguments = ["tournament", "--agents", f"tracker,noting(note={notes})", "--games", "1", "--points", "1"]
+        result = CliRunner().invoke(app, [*arguments, "--max-steps", "150", "--backend", "ray", "--db", str(db)])
+    assert result.exit_code == 0, result.output
+    assert len(stored := stored_matches(db)) == 2 and all(match.error is None for match in stored), stored
+    clusters = {where["cluster"].rpartition(":")[2] for where in noted(notes)}
+    assert clusters == {str(port)} and all(len(where["shipped"]) == len(PACKAGES) for where in noted(notes))

@@ -243,7 +243,9 @@ class LocalExecutor:
 
 def _running_cluster() -> str | None:
     """The address of the Ray cluster this machine runs (``ray start``, ``RAY_ADDRESS``), if any: where
-    ``ray.init()`` without an address would connect (through Ray's own lookup)."""
+    ``ray.init()`` without an address would connect, found by the lookup ``ray.init()`` itself makes. Ray has no
+    public call for it, and ``address="auto"`` is not the same lookup: it also joins any Ray instance it finds
+    running here, another driver's own included."""
     from ray._private import services
 
     try:

@@ -88,7 +88,9 @@ def experiment(
     ),
     workers: Annotated[int, typer.Option(help="Runs in parallel (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
     backend: Annotated[str, typer.Option(help="Where runs run: 'local' (process pool) or 'ray'.")] = "local",
-    address: Annotated[str | None, typer.Option(help="Ray cluster address (default: start a local Ray).")] = None,
+    address: Annotated[
+        str | None, typer.Option(help="Ray cluster address (default: the one `ray start` runs here, else a local Ray).")
+    ] = None,
     out: Annotated[
         Path, typer.Option(help="Directory for NAME.csv, NAME.png...: created, or resumed if it holds this experiment.")
     ] = Path("runs/exp"),

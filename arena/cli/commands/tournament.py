@@ -148,7 +148,9 @@ def tournament(
     seed: Annotated[int, typer.Option(help="Tournament seed; every match's seed derives from it and the pairing.")] = 0,
     workers: Annotated[int, typer.Option(help="Matches played at once (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
     backend: Annotated[str, typer.Option(help="Where matches run: 'local' (process pool) or 'ray'.")] = "local",
-    address: Annotated[str | None, typer.Option(help="Ray cluster address (default: start a local Ray).")] = None,
+    address: Annotated[
+        str | None, typer.Option(help="Ray cluster address (default: the one `ray start` runs here, else a local Ray).")
+    ] = None,
     learn: Annotated[
         bool, typer.Option("--learn/--frozen", help="Let learning players learn within each match (frozen: never).")
     ] = False,
