@@ -333,18 +333,22 @@ def test_a_checkpoint_killed_mid_save_is_absent_the_old_one_or_the_new_one(tmp_p
     versions = [make(0), make(1)]
     target = tmp_path / "checkpoint"
     rng = random.Random(0)
+    started = time.perf_counter()
+    save(versions[0], target)
+    window = max(0.3, 2 * (time.perf_counter() - started))  # two saves at this machine's present speed
+    target.unlink()
     seen, mid_write, kills = set(), 0, 0
     while (seen != {0, 1} or not mid_write) and kills < 80:  # until both versions and a kill mid-write
         kills += 1
         child = os.fork()
-        if child == 0:  # the writer: saves until it is killed
+        if child == 0:  # the writer: saves until it is killed, starting with version 0 or 1 in turn
             try:
                 while True:
-                    for version in versions:
+                    for version in versions[kills % 2 :] + versions[: kills % 2]:
                         save(version, target)
             finally:
                 os._exit(1)
-        time.sleep(rng.uniform(0.02, 0.3))
+        time.sleep(rng.uniform(0.02, window))
         os.kill(child, signal.SIGKILL)
         os.waitpid(child, 0)
         if target.exists():
