@@ -127,6 +127,13 @@ def waiting(process: subprocess.Popen, note: Path, count: int) -> list[int]:
     return [int(path.name) for path in note.iterdir()]
 
 
+def test_a_clean_run_ends_its_workers_and_leaves_the_resource_tracker_nothing(tmp_path):
+    # A DQN's torchrl replay buffer holds named semaphores: a worker killed at the end leaves them registered.
+    done = arena(*tournament(tmp_path / "t.db", "random,dqn", "--workers", "2"), timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "resource_tracker" not in done.stderr and "leaked" not in done.stderr, done.stderr
+
+
 def test_kill_9_of_a_worker_fails_its_match_and_every_other_match_is_stored(tmp_path, hostile):
     db, note = tmp_path / "t.db", tmp_path / "workers"
     note.mkdir()

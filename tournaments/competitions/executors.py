@@ -112,7 +112,7 @@ def _serve(connection: Connection, lifeline: Connection) -> None:
     core in every worker; Ray does the same), deaf to SIGINT and SIGTERM (sent to the whole process group,
     they are the driver's to handle: it stops the workers, and no match is failed by them), gone
     as soon as the driver is, even killed by SIGKILL, instead of running jobs nobody will store; it runs each
-    job it is sent and sends back its result."""
+    job it is sent and sends back its result, until the driver closes its pipe."""
     os.environ["OMP_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
@@ -189,10 +189,21 @@ class _Worker:
         return job.failed(error, now - self.started), True
 
     def stop(self) -> None:
+        """Kill the worker (it died, hung, or the run was interrupted while it ran a job)."""
         if self.process.is_alive():
             self.process.kill()
         self.process.join()
         self.connection.close()
+
+    def finish(self) -> None:
+        """End an idle worker the way it ends by itself: its pipe closed, :func:`_serve` returns and the
+        process exits through Python's exit, whose finalizers unlink the named semaphores its players made
+        (torchrl's replay buffers make some in every DQN) and tell the resource tracker so; a killed worker
+        leaves them to the tracker, which warns of them as leaked when the run ends. One that has not ended
+        :data:`GRACE_S` later is killed."""
+        self.connection.close()
+        self.process.join(GRACE_S)
+        self.stop()
 
 
 class LocalExecutor:
@@ -236,7 +247,10 @@ class LocalExecutor:
                         worker.give(todo.popleft())
         finally:
             for worker in pool:
-                worker.stop()
+                if worker.job is None:
+                    worker.finish()
+                else:
+                    worker.stop()
             lifeline.close()
             driver_end.close()
 
