@@ -5,7 +5,10 @@ than cores, and resume keys that mean the run (−0.0 is 0.0)."""
 from __future__ import annotations
 
 import io
+import json
 import os
+import shutil
+import sqlite3
 import subprocess
 import sys
 import zipfile
@@ -19,6 +22,7 @@ from arena.cli.app import app
 
 ROOT = Path(__file__).resolve().parents[1]
 runner = CliRunner()
+LEAGUE = ["pendulum", "--agents", "mpc", "--episodes", 1, "--seeds", 1, "--max-steps", 20]
 PAIR = ["--agents", "random,tracker", "--games", "1", "--points", "1", "--max-steps", "200", "--workers", "1"]
 
 
@@ -97,3 +101,98 @@ def test_a_q_table_is_checked_before_any_array_is_allocated(tmp_path: Path) -> N
     text.write_text("not a table\n")
     one_line(arena("play", f"ql@{text}", "vs", "random", "--points", "1"), "not an .npz file")
     assert "allow_pickle" not in arena("play", f"ql@{text}", "vs", "random").stderr
+
+
+def tampered(db: Path, statement: str, *values: object) -> Path:
+    with sqlite3.connect(db) as connection:
+        assert connection.execute(statement, values).rowcount == 1
+    connection.close()
+    return db
+
+
+def rows(db: Path) -> list[tuple[object, ...]]:
+    """The tournaments, matches and games a results file holds."""
+    with sqlite3.connect(db) as connection:
+        held = [
+            row for table in ("tournament", "match", "game") for row in connection.execute(f"SELECT * FROM {table}")
+        ]
+    connection.close()
+    return held
+
+
+@pytest.fixture(scope="module")
+def stored(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """One of each kind of run, each in its own real results file: a tournament, a pendulum league, a training."""
+    folder = tmp_path_factory.mktemp("stored")
+    made = {"tournament": folder / "t.db", "league": folder / "l.db", "training": folder / "train"}
+    assert arena("tournament", *PAIR, "--db", made["tournament"]).exit_code == 0
+    league = arena(*LEAGUE, "--db", made["league"])
+    assert league.exit_code == 0, league.output
+    train = arena("train", "ql", "--episodes", 1, "--points", 1, "--max-steps", 200, "--out", made["training"])
+    assert train.exit_code == 0, train.output
+    return made
+
+
+def copied(source: Path, folder: Path) -> Path:
+    target = folder / source.name
+    (shutil.copytree if source.is_dir() else shutil.copy)(source, target)
+    return target
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "said"),
+    [
+        ("games", -3, "games must be at least 1, got -3"),
+        ("points_to_win", 10**5, "points_to_win must be at most 99"),
+        ("games", "two", "games must be int, got 'two'"),
+        ("sticky", 2.5, "sticky must be a probability in [0, 1), got 2.5"),
+        ("timing", "sideways", "timing must be one of"),
+    ],
+)
+def test_a_tampered_tournament_config_is_one_line_and_never_used(tmp_path, stored, field, value, said) -> None:
+    db = copied(stored["tournament"], tmp_path)
+    tampered(db, f"UPDATE tournament SET config = json_set(config, '$.{field}', json(?))", json.dumps(value))
+    before = rows(db)
+    one_line(arena("results", db), str(db), "tournament 1 does not fit", said)
+    one_line(arena("tournament", *PAIR, "--db", db), str(db), said)
+    assert rows(db) == before
+
+
+def test_a_tampered_training_config_is_one_line_and_never_resumed(tmp_path, stored) -> None:
+    out = copied(stored["training"], tmp_path)
+    tampered(out / "results.sqlite", "UPDATE training SET config = json_set(config, '$.episodes', -3)")
+    one_line(arena("train", "--resume", "--out", out), "training run 1 does not fit", "episodes must be at least 1")
+
+
+@pytest.mark.parametrize(
+    ("statement", "said"),
+    [
+        ("UPDATE league_episode SET run = 3", "is of run 3, not of one of its 1 runs"),
+        ("UPDATE league_episode SET run = -1", "is of run -1, not of one of its 1 runs"),
+        ("UPDATE league_episode SET theta = x'0102'", "holds a θ of 2 bytes"),
+        ("UPDATE league SET config = json_set(config, '$.seeds', 0)", "seeds must be at least 1"),
+    ],
+)
+def test_a_tampered_league_row_is_one_line_and_never_used(tmp_path, stored, statement, said) -> None:
+    db = tampered(copied(stored["league"], tmp_path), statement)
+    one_line(arena(*LEAGUE, "--db", db), str(db), said)
+
+
+@pytest.mark.parametrize(
+    ("opening", "said"),
+    [
+        ('{"moves": [[7, -1]]}', "a move is [right, left], each 0, 1 or 2, got [7, -1]"),
+        ('{"noop_steps": 1e300}', "noop_steps must be a whole number"),
+        ('{"noop_steps": 99999999999}', "noop_steps must be a whole number from 0 to 4000"),
+        ('{"castle": 1}', "an opening is one of noop_steps, noop_frames or moves"),
+        ("[1, 2]", "an opening is one of"),
+    ],
+)
+def test_a_tampered_stored_opening_is_one_line_in_replay(tmp_path, stored, opening, said) -> None:
+    db = tampered(
+        copied(stored["tournament"], tmp_path),
+        "UPDATE game SET opening = ? WHERE match_id = 1 AND game_index = 0",
+        opening,
+    )
+    one_line(arena("replay", db, "1/1"), str(db), "a game of match 1 has no opening", said)
+    one_line(arena("replay", db), said)

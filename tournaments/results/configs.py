@@ -7,16 +7,67 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict, dataclass
-from typing import Any, Self
+import math
+import types
+from dataclasses import asdict, dataclass, fields
+from typing import Any, ClassVar, Self, Union, get_args, get_origin, get_type_hints
 
 from agents.spec import split_specs
+from arena.core.bounds import BOUNDS, count_problem
+from arena.core.errors import UserError
+from tournaments.play.envs import check_timing
+from tournaments.play.openings import PAPER, OpeningBook
 
 SIMULTANEOUS = "simultaneous"  # the two-player timing of every run stored before runs said theirs
 
 
+class ConfigError(UserError, ValueError):
+    """A config whose fields do not describe a run: of the wrong type, a count out of its bounds, or a
+    timing, openings or sticky probability that names none."""
+
+
+def _fits(value: object, hint: Any) -> bool:
+    """Whether ``value`` is of the type a field is annotated with (a bool is no int, a float is finite)."""
+    if get_origin(hint) in (Union, types.UnionType):
+        return any(_fits(value, arg) for arg in get_args(hint))
+    if get_origin(hint) is tuple:
+        return isinstance(value, tuple) and all(_fits(item, get_args(hint)[0]) for item in value)
+    if hint is type(None):
+        return value is None
+    if hint is float:
+        return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    if hint is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, hint)
+
+
 class _Config:
-    """A frozen dataclass config: its dict, and the SHA-256 of its canonical JSON."""
+    """A frozen dataclass config: its dict, and the SHA-256 of its canonical JSON. Made, it is checked
+    (:class:`ConfigError`), whether a command builds it or a results file holds it: every field of its
+    annotated type, each of its ``COUNTS`` (field: the name of its bound in :data:`~arena.core.bounds.BOUNDS`)
+    from 1 to its bound, and the timing, openings and sticky probability, where it has them, ones that
+    exist."""
+
+    COUNTS: ClassVar[dict[str, str]] = {}
+
+    def __post_init__(self) -> None:
+        hints = get_type_hints(type(self))
+        for field in fields(self):  # type: ignore[arg-type]
+            value = getattr(self, field.name)
+            if not _fits(value, hint := hints[field.name]):
+                named = hint.__name__ if isinstance(hint, type) else str(hint)
+                raise ConfigError(f"{field.name} must be {named}, got {str(value)[:80]!r}")
+        for name, bound in self.COUNTS.items():
+            value = getattr(self, name)
+            if value is not None and (problem := count_problem(bound, value)) is not None:
+                raise ConfigError(f"{name} {problem}")
+        try:
+            if getattr(self, "timing", None) is not None:
+                check_timing(self.timing)  # type: ignore[attr-defined]
+            if hasattr(self, "openings"):
+                OpeningBook.parse(self.openings or PAPER, self.sticky or 0.0)  # type: ignore[attr-defined]
+        except ValueError as error:
+            raise ConfigError(str(error).removeprefix("--")) from None
 
     def to_dict(self) -> dict[str, Any]:
         return {key: list(value) if isinstance(value, tuple) else value for key, value in asdict(self).items()}
@@ -57,6 +108,8 @@ class TournamentConfig(_Config):
     sticky: float | None = None
     timing: str | None = None
 
+    COUNTS: ClassVar[dict[str, str]] = {"games": "games", "points_to_win": "points", "max_steps": "max_steps"}
+
     @property
     def arena_timing(self) -> str:
         """The timing its two-player games are played with."""
@@ -82,6 +135,8 @@ class LeagueConfig(_Config):
     max_steps: int
     actuator: str | None = None
     dynamics: str | None = None
+
+    COUNTS: ClassVar[dict[str, str]] = {"episodes": "episodes", "seeds": "seeds", "max_steps": "max_steps"}
 
 
 @dataclass(frozen=True)
@@ -121,10 +176,26 @@ class TrainingConfig(_Config):
     timing: str | None = None
     sampling: str | None = None
 
+    COUNTS: ClassVar[dict[str, str]] = {
+        "episodes": "episodes", "steps": "steps", "points_to_win": "points", "max_steps": "max_steps",
+        "envs": "envs",
+    }  # fmt: skip
+
     @property
     def arena_timing(self) -> str:
         """The timing its two-player games are played with."""
         return self.timing or SIMULTANEOUS
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if (self.episodes is None) == (self.steps is None):
+            raise ConfigError(f"a training run has one budget, episodes or steps; got {self.episodes}, {self.steps}")
+        if self.eval_every < 0:
+            raise ConfigError(f"eval_every must be 0 (no evaluation) or more, got {self.eval_every}")
+        if not 0 <= self.eval_games <= BOUNDS["eval_games"]:
+            raise ConfigError(
+                f"eval_games must be from 0 (no evaluation) to {BOUNDS['eval_games']}, got {self.eval_games}"
+            )
 
     @property
     def pool(self) -> tuple[str, ...]:

@@ -55,6 +55,7 @@ from arena import __version__
 from arena.core.errors import UserError
 from arena.core.files import OutputError, publish, temporary_beside
 from tournaments.play.match import GameResult
+from tournaments.play.openings import Opening, checked_opening
 from tournaments.results.configs import LeagueConfig, TournamentConfig, TrainingConfig
 from tournaments.results.league import LeagueResult, PlayerResult
 from tournaments.results.leases import Leases
@@ -208,13 +209,14 @@ def _decoded(path: Path, text: str, what: str = "statistics") -> Any:
 Config = TypeVar("Config", TournamentConfig, LeagueConfig, TrainingConfig)
 
 
-def _config(path: Path, kind: type[Config], data: Any) -> Config:
-    """A stored config (its JSON text, or the dict decoded from it); a :class:`StoreError` if it does not
-    describe one."""
+def _config(path: Path, kind: type[Config], data: Any, row: str) -> Config:
+    """The config of ``row`` (``tournament 3``): its JSON text, or the dict decoded from it; a
+    :class:`StoreError` naming the file and the row if it does not describe one (the config's own checks,
+    :class:`~tournaments.results.configs.ConfigError`: a garbled or tampered row is never used)."""
     try:
         return kind.from_dict(_decoded(path, data, "config") if isinstance(data, str) else data)
-    except (AttributeError, TypeError) as error:
-        raise StoreError(f"{path} is corrupt: a stored {kind.__name__} does not fit ({error})") from error
+    except (AttributeError, TypeError, ValueError) as error:
+        raise StoreError(f"{path} is corrupt: the {kind.__name__} of {row} does not fit ({error})") from error
 
 
 @dataclass(frozen=True)
@@ -441,7 +443,9 @@ class ResultStore:
             "SELECT id, config, config_hash, started_at, arena_version FROM tournament ORDER BY id"
         ).fetchall()
         return [
-            StoredTournament(id_, _config(self.path, TournamentConfig, config), digest, started, version)
+            StoredTournament(
+                id_, _config(self.path, TournamentConfig, config, f"tournament {id_}"), digest, started, version
+            )
             for id_, config, digest, started, version in rows
         ]
 
@@ -542,7 +546,7 @@ class ResultStore:
                     bool(truncated),
                     wall_s,
                     _decoded(self.path, stats),
-                    None if opening is None else _decoded(self.path, opening, "opening"),
+                    None if opening is None else self._opening(opening, match_id),
                     fingerprint,
                 )
             )
@@ -550,6 +554,13 @@ class ResultStore:
             MatchRecord(right, left, seed, games[match_id], wall_s, error, bool(infrastructure))
             for match_id, right, left, seed, wall_s, error, infrastructure in matches
         ]
+
+    def _opening(self, text: str, match_id: int) -> Opening:
+        """A stored game's opening, checked (:func:`~tournaments.play.openings.checked_opening`)."""
+        try:
+            return checked_opening(_decoded(self.path, text, "opening"))
+        except ValueError as error:
+            raise StoreError(f"{self.path} is corrupt: a game of match {match_id} has no opening ({error})") from None
 
     # -- checkpoints ---------------------------------------------------------------------------------
 
@@ -581,7 +592,8 @@ class ResultStore:
         ):
             data = _decoded(self.path, text, "league config")
             wall_s = data.pop("wall_s", None) if isinstance(data, dict) else None  # a league stored whole kept them
-            leagues.append(StoredLeague(id_, _config(self.path, LeagueConfig, data), started, version, wall_s))
+            config = _config(self.path, LeagueConfig, data, f"league {id_}")
+            leagues.append(StoredLeague(id_, config, started, version, wall_s))
         return leagues
 
     @_guarded
@@ -653,6 +665,11 @@ class ResultStore:
                 f"{extra} FROM league_episode WHERE league_id = ? AND spec = ? ORDER BY run, episode",
                 (league_id, spec),
             ):
+                where = f"{self.path} is corrupt: an episode of {spec} in league {league_id}"
+                if type(run) is not int or not 0 <= run < config.seeds:
+                    raise StoreError(f"{where} is of run {str(run)[:80]}, not of one of its {config.seeds} runs")
+                if trace is not None and (not isinstance(trace, bytes) or len(trace) % 4):
+                    raise StoreError(f"{where} holds a θ of {len(trace)} bytes, not of 4-byte floats")
                 runs[run].append(
                     Episode(reward, band, steps, violations, falls, _decoded(self.path, stats), wall_s or 0.0)
                 )
@@ -670,7 +687,7 @@ class ResultStore:
         if not self._has_table("training"):
             return []
         return [
-            StoredTraining(id_, _config(self.path, TrainingConfig, config), started, version)
+            StoredTraining(id_, _config(self.path, TrainingConfig, config, f"training run {id_}"), started, version)
             for id_, config, started, version in self._db.execute(
                 "SELECT id, config, started_at, arena_version FROM training ORDER BY id"
             )

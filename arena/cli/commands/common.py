@@ -16,6 +16,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
+from arena.core.bounds import count_problem
 from arena.core.errors import UserError
 from arena.core.files import check_replaceable, json_document, write_json
 from arena.core.signals import Interrupted
@@ -100,20 +101,12 @@ def one_line_errors(command: Callable[..., Any]) -> Callable[..., Any]:
     return run
 
 
-# The most each count may be (the --help of each option says so): enough for any real run, and few enough
-# that a mistyped --games 1000000000000 is refused instead of running for ever without storing a match.
-BOUNDS = {"games": 100_000, "points": 99, "max_steps": 10_000_000, "episodes": 1_000_000, "seeds": 10_000,
-          "workers": 4096, "steps": 10**10, "eval_games": 10_000}  # fmt: skip
-
-
 def require_positive(**values: int) -> None:
-    """Refuse counts below 1 (``--games 0``), or above their :data:`BOUNDS`, with one line naming the option."""
+    """Refuse counts below 1 (``--games 0``), or above their :data:`~arena.core.bounds.BOUNDS`, with one line
+    naming the option."""
     for name, value in values.items():
-        option, most = f"--{name.replace('_', '-')}", BOUNDS.get(name)
-        if value < 1:
-            fail(f"{option} must be at least 1, got {value}")
-        if most is not None and value > most:
-            fail(f"{option} must be at most {most}, got {value}")
+        if (problem := count_problem(name, value)) is not None:
+            fail(f"--{name.replace('_', '-')} {problem}")
 
 
 def check_limits(**seconds: float) -> dict[str, float | None]:
