@@ -196,3 +196,11 @@ def test_a_tampered_stored_opening_is_one_line_in_replay(tmp_path, stored, openi
     )
     one_line(arena("replay", db, "1/1"), str(db), "a game of match 1 has no opening", said)
     one_line(arena("replay", db), said)
+
+
+def test_a_file_where_the_checkpoints_folder_goes_is_one_line_and_nothing_is_written(tmp_path: Path) -> None:
+    db, blocker = tmp_path / "t.db", tmp_path / "t.db.checkpoints"
+    blocker.write_text("mine")
+    args = ["--agents", "ql,random", "--games", 1, "--points", 1, "--max-steps", 200, "--workers", 1, "--db", db]
+    one_line(arena("tournament", *args, "--train", 1), str(blocker), "is in the way")
+    assert blocker.read_text() == "mine" and sorted(tmp_path.iterdir()) == [blocker]

@@ -51,9 +51,14 @@ def entrant_training(player: str, players: tuple[str, ...], episodes: int, vs: s
     )
 
 
+def checkpoint_folder(db: Path) -> Path:
+    """The folder beside the results file that the trained entrants' checkpoints are written into."""
+    return db.with_name(db.name + ".checkpoints")
+
+
 def checkpoint_path(db: Path, config: TrainingConfig) -> Path:
-    """Where a trained entrant's checkpoint is written, beside the results file."""
-    return db.with_name(db.name + ".checkpoints") / f"{config.digest()[:16]}.ckpt"
+    """Where a trained entrant's checkpoint is written."""
+    return checkpoint_folder(db) / f"{config.digest()[:16]}.ckpt"
 
 
 def train_entrants(
@@ -67,11 +72,16 @@ def train_entrants(
     on_start: TrainedCallback | None = None,
 ) -> tuple[str, ...]:
     """Train every learning player of ``players`` (see the module docstring) in ``db`` and return the
-    players with each learner replaced by its trained checkpoint's spec."""
+    players with each learner replaced by its trained checkpoint's spec. Anything but a folder where the
+    checkpoints go is refused before anything is trained or written."""
     configs = {
         player: entrant_training(player, players, episodes, vs, seed, points_to_win, max_steps)
         for player in learners(players)
     }
+    folder = checkpoint_folder(db)
+    if configs and (folder.exists() or folder.is_symlink()) and not folder.is_dir():
+        raise UserError(f"{folder} is in the way: --train writes the trained players' checkpoints into a folder of "
+                        "that name beside the results file; move it or give another --db")  # fmt: skip
     trained = {}
     with ResultStore(db) as store:
         for player, config in configs.items():
