@@ -29,7 +29,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Annotated, Any
 
-from arena.core.errors import UserError
+from arena.core.errors import UserError, shortened
 
 SPEC_TYPES = (int, float, bool, str)  # what a spec value can be (agents.spec)
 
@@ -130,7 +130,8 @@ class Parameter:
             if not failed:
                 return value
             problem = "is out of range" if isinstance(failed[0], Range) else "is not a choice"
-        raise ParameterError(f"{player} parameter {self.name}={value!r} {problem}; it takes {self.allowed}")
+        given = f"{self.name}={shortened(repr(value))}"
+        raise ParameterError(f"{player} parameter {given} {problem}; it takes {self.allowed}")
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from arena.core.errors import UserError
+from arena.core.errors import UserError, overflowed, shortened
 
 _SPEC = re.compile(r"^\s*(?P<name>[A-Za-z_][\w-]*)\s*(?:\((?P<params>.*)\))?\s*(?:@(?P<checkpoint>.+))?$", re.S)
 _KEY = re.compile(r"^[A-Za-z_]\w*$")
@@ -85,9 +85,12 @@ def _parse_value(text: str) -> Value:
         return text == "true"
     for kind in (int, float):
         try:
-            return kind(text)
+            number = kind(text)
         except ValueError:
-            pass
+            continue
+        if overflowed(text, number):
+            raise SpecError(f"the number {shortened(text)} is too large for a parameter")
+        return number
     if not text:
         raise SpecError("empty parameter value")
     return text
@@ -95,22 +98,22 @@ def _parse_value(text: str) -> Value:
 
 def parse_spec(text: str) -> AgentSpec:
     """Parse one spec string; raises :class:`SpecError` with the reason."""
-    match = _SPEC.match(text)
+    match, shown = _SPEC.match(text), shortened(repr(text))
     if not match:
-        raise SpecError(f"malformed agent spec {text!r} (expected name(key=value,...)@checkpoint)")
+        raise SpecError(f"malformed agent spec {shown} (expected name(key=value,...)@checkpoint)")
     params: dict[str, Value] = {}
     if match["params"] is not None and match["params"].strip():
         for item in _split_top_level(match["params"]):
             key, sep, value = item.partition("=")
             key = key.strip()
             if not sep or not _KEY.match(key):
-                raise SpecError(f"malformed parameter {item.strip()!r} in {text!r} (expected key=value)")
+                raise SpecError(f"malformed parameter {shortened(repr(item.strip()))} in {shown} (expected key=value)")
             if key in params:
-                raise SpecError(f"parameter {key!r} given twice in {text!r}")
+                raise SpecError(f"parameter {key!r} given twice in {shown}")
             params[key] = _parse_value(value)
     checkpoint = match["checkpoint"].strip() if match["checkpoint"] else None
     if match["checkpoint"] is not None and not checkpoint:
-        raise SpecError(f"empty checkpoint path in {text!r}")
+        raise SpecError(f"empty checkpoint path in {shown}")
     return AgentSpec(match["name"], params, checkpoint)
 
 

@@ -204,3 +204,37 @@ def test_a_file_where_the_checkpoints_folder_goes_is_one_line_and_nothing_is_wri
     args = ["--agents", "ql,random", "--games", 1, "--points", 1, "--max-steps", 200, "--workers", 1, "--db", db]
     one_line(arena("tournament", *args, "--train", 1), str(blocker), "is in the way")
     assert blocker.read_text() == "mine" and sorted(tmp_path.iterdir()) == [blocker]
+
+
+def test_a_path_under_a_file_says_the_file_is_no_folder(tmp_path: Path) -> None:
+    blocker = tmp_path / "afile"
+    blocker.write_text("mine")
+    said = f"{blocker} is a file, not a directory"
+    one_line(arena("play", "tracker", "vs", "random", "--json", blocker / "out.json"), said)
+    one_line(arena("tournament", *PAIR, "--db", blocker / "sub" / "t.db"), said)
+    assert blocker.read_text() == "mine"
+
+
+def test_a_file_of_ten_thousand_tournaments_names_them_on_a_short_line(tmp_path: Path, stored) -> None:
+    db = copied(stored["tournament"], tmp_path)
+    with sqlite3.connect(db) as connection:
+        connection.execute(
+            "WITH RECURSIVE n(i) AS (SELECT 2 UNION ALL SELECT i + 1 FROM n WHERE i < 10000) INSERT INTO tournament"
+            " (id, config, config_hash, started_at, arena_version, generation)"
+            " SELECT i, config, config_hash, started_at, arena_version, i FROM n, tournament WHERE id = 1"
+        )
+    connection.close()
+    shown = arena("results", db, "--tournament", 1)
+    assert shown.exit_code == 0, shown.output
+    line = next(line for line in shown.stdout.splitlines() if "holds tournaments" in line)
+    assert len(line) < 200 and "1, 2, 3, 4, 5, …, 9996, 9997, 9998, 9999, 10000 (10000 in all)" in line, line
+
+
+def test_a_number_too_large_for_a_float_is_said_to_be_too_large_and_shown_shortened() -> None:
+    digits = "1" * 100_000
+    played = arena("play", f"tracker(deadzone={digits})", "vs", "random")
+    one_line(played, f"the number {'1' * 40}…{'1' * 40} (100000 characters) is too large")
+    for option in ("--sticky", "--act-timeout"):
+        refused = arena("play", "tracker", "vs", "random", option, digits)
+        assert refused.exit_code == 2 and "Traceback" not in refused.output
+        assert "is too large" in refused.stderr and "inf" not in refused.stderr and len(refused.stderr) < 2000

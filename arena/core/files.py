@@ -63,12 +63,26 @@ def check_replaceable(path: str | Path) -> None:
         mode = target.stat().st_mode
     except FileNotFoundError:
         return
+    except NotADirectoryError:
+        raise OutputError(f"cannot write {path}: {folder_problem(path)}") from None
     except OSError as error:
         raise OutputError(f"cannot write {path}: {error.strerror}") from None
     if stat.S_ISDIR(mode):
         raise OutputError(f"{path} is a directory, not a file")
     if not stat.S_ISREG(mode):
         raise OutputError(f"{path} is not a regular file (a device, FIFO or socket); refusing to replace it")
+
+
+def folder_problem(path: str | Path) -> str | None:
+    """Why the folder ``path`` is in cannot take it, or None if it can: ``directory D does not exist``, or
+    ``F is a file, not a directory`` when a part of the folder's path is a file."""
+    parent = Path(path).parent
+    if parent.is_dir():
+        return None
+    existing = next((above for above in (parent, *parent.parents) if above.exists()), None)
+    if existing is not None and not existing.is_dir():
+        return f"{existing} is a file, not a directory"
+    return f"directory {parent} does not exist"
 
 
 def _failure(path: Path, error: OSError) -> OutputError:

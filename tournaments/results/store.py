@@ -53,7 +53,7 @@ import numpy as np
 
 from arena import __version__
 from arena.core.errors import UserError
-from arena.core.files import OutputError, publish, temporary_beside
+from arena.core.files import OutputError, folder_problem, publish, temporary_beside
 from tournaments.play.match import GameResult
 from tournaments.play.openings import Opening, checked_opening
 from tournaments.results.configs import LeagueConfig, TournamentConfig, TrainingConfig
@@ -284,8 +284,8 @@ def _check_writable(path: Path) -> None:
     parent = path.parent
     if path.is_dir():
         raise StoreError(f"{path} is a directory, not a results file")
-    if not parent.is_dir():
-        raise StoreError(f"cannot write {path}: directory {parent} does not exist")
+    if (problem := folder_problem(path)) is not None:
+        raise StoreError(f"cannot write {path}: {problem}")
     # SQLite writes FILE-wal and FILE-shm beside the file, so the directory must be writable too.
     if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
         raise StoreError(f"cannot write {path}: permission denied")

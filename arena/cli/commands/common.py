@@ -17,8 +17,8 @@ from rich.console import Console
 from rich.markup import escape
 
 from arena.core.bounds import count_problem
-from arena.core.errors import UserError
-from arena.core.files import check_replaceable, json_document, write_json
+from arena.core.errors import UserError, overflowed, shortened
+from arena.core.files import check_replaceable, folder_problem, json_document, write_json
 from arena.core.signals import Interrupted
 
 console = Console()
@@ -109,6 +109,18 @@ def require_positive(**values: int) -> None:
             fail(f"--{name.replace('_', '-')} {problem}")
 
 
+def number(text: str | float) -> float:
+    """A float option's value (``typer.Option(parser=number)``): a numeral too large for a float is refused,
+    shortened, instead of being read as ``inf``."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise typer.BadParameter(f"{shortened(str(text))} is not a number") from None
+    if isinstance(text, str) and overflowed(text, value):
+        raise typer.BadParameter(f"{shortened(text.strip())} is too large")
+    return value
+
+
 def check_limits(**seconds: float) -> dict[str, float | None]:
     """Time limits given in seconds (``act_timeout=30``), 0 meaning none (None); a negative one or one that
     is not a finite number is refused with one line naming the option."""
@@ -136,9 +148,9 @@ def check_output(path: Path | None, overwrite: bool = False, stdout: bool = Fals
         check_replaceable(path)
     if path.exists() and not overwrite:
         fail(f"{path} already exists; pass --overwrite to replace it")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        fail(f"cannot write {path}: directory {parent} does not exist")
+    parent = path.parent
+    if (problem := folder_problem(path)) is not None:
+        fail(f"cannot write {path}: {problem}")
     if not os.access(parent, os.W_OK):
         fail(f"cannot write {path}: directory {parent} is not writable")
 

@@ -26,6 +26,7 @@ from arena.cli.commands.common import (
     console,
     error_console,
     fail,
+    number,
     require_positive,
     resumable,
     user_errors,
@@ -99,7 +100,7 @@ def experiment(
     openings: Annotated[
         str, typer.Option(help="Where games start: none (the paper's protocol), noop[:K], random[:K].")
     ] = PAPER,
-    sticky: Annotated[float, typer.Option(help=STICKY_HELP)] = 0.0,
+    sticky: Annotated[float, typer.Option(parser=number, help=STICKY_HELP)] = 0.0,
     timing: Annotated[str, typer.Option(help=TIMING_HELP)] = "fair",
 ) -> None:
     """Reproduce the paper's Figure 3 or 4, or run the ablation of MPRL: every variant learns against --vs

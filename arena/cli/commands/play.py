@@ -25,6 +25,7 @@ from arena.cli.commands.common import (
     console,
     error_console,
     fail,
+    number,
     require_positive,
     reserve_stdout,
     user_errors,
@@ -58,14 +59,17 @@ def play(
     video: Annotated[Path | None, typer.Option(help="Record the match to this MP4 file.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--video files.")] = False,
     openings: Annotated[str, typer.Option(help=OPENINGS_HELP)] = TOURNAMENT_OPENINGS,
-    sticky: Annotated[float, typer.Option(help=STICKY_HELP)] = 0.0,
+    sticky: Annotated[float, typer.Option(parser=number, help=STICKY_HELP)] = 0.0,
     timing: Annotated[str, typer.Option(help=TIMING_HELP)] = "fair",
     sprt: Annotated[
         str | None,
         typer.Option(help="Stop once a sequential test decides, e.g. elo0=0,elo1=50,alpha=0.05,beta=0.05."),
     ] = None,
     act_timeout: Annotated[
-        float, typer.Option(help="Seconds a player may take in one act(); over them the match fails. 0: no limit.")
+        float,
+        typer.Option(
+            parser=number, help="Seconds a player may take in one act(); over them the match fails. 0: no limit."
+        ),
     ] = DEFAULT_ACT_TIMEOUT_S,
     debug: Annotated[bool, typer.Option(help="Show the traceback of a player that breaks the match.")] = False,
 ) -> None:

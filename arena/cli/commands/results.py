@@ -21,6 +21,7 @@ from arena.cli.commands.common import (
     user_errors,
     write_json_output,
 )
+from arena.core.errors import listed
 from arena.core.files import write_text
 from tournaments.competitions.roundrobin import load_report
 from tournaments.reports.tables import (
@@ -97,6 +98,6 @@ def results(
     print_report(report, stats)
     if len(held) > 1:
         console.print(
-            f"{db} holds tournaments {', '.join(held)}; --tournament N shows another", soft_wrap=True, markup=False
+            f"{db} holds tournaments {listed(held)}; --tournament N shows another", soft_wrap=True, markup=False
         )
     write_outputs(report, json_path, csv_path)

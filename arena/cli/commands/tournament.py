@@ -28,6 +28,7 @@ from arena.cli.commands.common import (
     check_output,
     console,
     fail,
+    number,
     require_positive,
     reserve_stdout,
     resumable,
@@ -162,7 +163,7 @@ def tournament(
         bool, typer.Option(help="Play this config again as a new tournament in --db; earlier ones are kept.")
     ] = False,
     openings: Annotated[str, typer.Option(help=OPENINGS_HELP)] = TOURNAMENT_OPENINGS,
-    sticky: Annotated[float, typer.Option(help=STICKY_HELP)] = 0.0,
+    sticky: Annotated[float, typer.Option(parser=number, help=STICKY_HELP)] = 0.0,
     timing: Annotated[str, typer.Option(help=TIMING_HELP)] = "fair",
     rating_interval: Annotated[
         int, typer.Option(help="Show the standings so far every N finished matches (0: only at the end).")
@@ -178,10 +179,13 @@ def tournament(
         str, typer.Option(help="Whom --train learns against: cpu, or pool (the other players, both sides).")
     ] = "cpu",
     act_timeout: Annotated[
-        float, typer.Option(help="Seconds a player may take in one act(); over them its match fails. 0: no limit.")
+        float,
+        typer.Option(
+            parser=number, help="Seconds a player may take in one act(); over them its match fails. 0: no limit."
+        ),
     ] = DEFAULT_ACT_TIMEOUT_S,
     match_timeout: Annotated[
-        float, typer.Option(help="Seconds one match may take; over them it fails. 0: no limit.")
+        float, typer.Option(parser=number, help="Seconds one match may take; over them it fails. 0: no limit.")
     ] = 0.0,
 ) -> None:
     """Play a round robin: every pair of players meets in GAMES games on each side, each match stored when it ends.

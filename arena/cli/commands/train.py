@@ -17,7 +17,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from agents import registry
 from agents.spec import parse_spec
-from arena.cli.commands.common import TIMING_HELP, console, fail, require_positive, user_errors
+from arena.cli.commands.common import TIMING_HELP, console, fail, number, require_positive, user_errors
 from arena.core.files import write_bytes, write_json, write_text
 from arena.core.folders import claim_folder
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
@@ -73,7 +73,9 @@ def train_command(
     openings: Annotated[
         str, typer.Option(help="Where games start: none (the paper's protocol), noop[:K] or random[:K].")
     ] = PAPER,
-    sticky: Annotated[float, typer.Option(help="Sticky-action probability (0.25 in Machado et al. 2018).")] = 0.0,
+    sticky: Annotated[
+        float, typer.Option(parser=number, help="Sticky-action probability (0.25 in Machado et al. 2018).")
+    ] = 0.0,
     timing: Annotated[str, typer.Option(help=TIMING_HELP)] = "fair",
     threads: Annotated[int, typer.Option(help="Torch CPU threads for players built on torch (1 is fastest).")] = 1,
     envs: Annotated[
@@ -276,8 +278,13 @@ def _metadata(run: TrainingRun) -> dict[str, Any]:
         "train_s": round(run.train_s, 1),
         "steps_per_s": round(run.steps / run.train_s, 1) if run.train_s else None,
         "evaluations": [
-            {"step": point.step, "opponent": point.opponent, "side": point.side, "game_reward": point.game_reward,
-             "game_reward_sd": point.stats["game_reward_sd"]}
+            {
+                "step": point.step,
+                "opponent": point.opponent,
+                "side": point.side,
+                "game_reward": point.game_reward,
+                "game_reward_sd": point.stats["game_reward_sd"],
+            }
             for point in run.evaluations
         ],
         "best_eval_step": best[0] if best is not None else None,
