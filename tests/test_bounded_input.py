@@ -26,8 +26,8 @@ LEAGUE = ["pendulum", "--agents", "mpc", "--episodes", 1, "--seeds", 1, "--max-s
 PAIR = ["--agents", "random,tracker", "--games", "1", "--points", "1", "--max-steps", "200", "--workers", "1"]
 
 
-def arena(*args: object):
-    return runner.invoke(app, [str(arg) for arg in args])
+def arena(*args: object, env: dict[str, str] | None = None):
+    return runner.invoke(app, [str(arg) for arg in args], env=env)
 
 
 def one_line(result, *words: str) -> None:
@@ -44,6 +44,31 @@ def test_counts_have_an_upper_bound_stated_in_help(tmp_path: Path) -> None:
     one_line(arena("experiment", "fig3", "--seeds", 10**6, "--out", tmp_path / "e"), "--seeds must be at most 10000")
     assert not (tmp_path / "t.db").exists() and not (tmp_path / "e").exists()
     assert "1-100000" in arena("tournament", "--help").output
+    train = ["train", "ql", "--points", 1, "--out", tmp_path / "run"]
+    one_line(arena(*train, "--steps", 10**11), "--steps must be at most 10000000000")
+    one_line(arena(*train, "--episodes", 10**7), "--episodes must be at most 1000000")
+    assert not (tmp_path / "run").exists()
+    shown = " ".join(arena("train", "--help", env={"COLUMNS": "300"}).output.split())
+    for bound in ("1-10000000000.", "1-1000000.", "1-99.", "at most 10000000.", "1-10000."):
+        assert bound in shown, bound
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "said"),
+    [
+        ("games", 10**12, "jobs[0].games: must be ≤ 100000, got 1000000000000"),
+        ("points", 100, "jobs[0].points: must be ≤ 99, got 100"),
+        ("max_steps", 10**8, "jobs[0].max_steps: must be ≤ 10000000"),
+    ],
+)
+def test_a_batch_config_count_above_its_bound_is_one_line(tmp_path: Path, key: str, value: int, said: str) -> None:
+    config = tmp_path / "batch.toml"
+    config.write_text(f'[[jobs]]\nkind = "play"\nname = "p"\nplayers = ["tracker", "random"]\n{key} = {value}\n')
+    one_line(arena("batch", config, "--out", tmp_path / "out"), said)
+    league = tmp_path / "league.toml"
+    league.write_text('[[jobs]]\nkind = "pendulum"\nname = "l"\nplayers = ["mpc"]\nseeds = 10001\n')
+    one_line(arena("batch", league, "--out", tmp_path / "out"), "jobs[0].seeds: must be ≤ 10000")
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_path_too_long_is_one_line(tmp_path: Path) -> None:

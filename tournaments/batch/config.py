@@ -26,7 +26,10 @@ Example (``examples/batch.toml`` is a complete one)::
     episodes = 20
     seeds = 3
 
-Every mistake is reported with the key it concerns, e.g. ``jobs[1].games: must be ≥ 1, got 0``.
+Every count has the bounds of the option it stands for (:data:`arena.core.bounds.BOUNDS`: ``games`` 1 to
+100 000, ``points`` 1 to 99, ``max_steps`` 1 to 10 000 000, ``episodes`` 1 to 1 000 000, ``seeds`` 1 to
+10 000, ``workers`` 1 to 4096). Every mistake is reported with the key it concerns, e.g.
+``jobs[1].games: must be ≥ 1, got 0``.
 Unknown keys are refused, so a misspelt option cannot be silently ignored.
 """
 
@@ -39,6 +42,7 @@ from typing import Annotated, Any, Literal
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from agents import registry
+from arena.core.bounds import BOUNDS
 from arena.core.errors import UserError
 from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEPS
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
@@ -86,10 +90,10 @@ def check_openings(text: str) -> str:
 
 
 class _Job(_Named):
-    games: Annotated[int, Field(ge=1)] = 1
+    games: Annotated[int, Field(ge=1, le=BOUNDS["games"])] = 1
     seed: int = 0
-    points: Annotated[int, Field(ge=1)] = 21
-    max_steps: Annotated[int, Field(ge=1)] = DEFAULT_MAX_STEPS
+    points: Annotated[int, Field(ge=1, le=BOUNDS["points"])] = 21
+    max_steps: Annotated[int, Field(ge=1, le=BOUNDS["max_steps"])] = DEFAULT_MAX_STEPS
     learn: bool = False
     openings: Annotated[str, AfterValidator(check_openings)] = TOURNAMENT_OPENINGS
     sticky: Annotated[float, Field(ge=0, lt=1)] = 0.0
@@ -133,10 +137,10 @@ class PendulumJob(_Named):
 
     kind: Literal["pendulum"]
     players: Annotated[list[PendulumPlayer], Field(min_length=1)]
-    episodes: Annotated[int, Field(ge=1)] = 20
-    seeds: Annotated[int, Field(ge=1)] = 3
+    episodes: Annotated[int, Field(ge=1, le=BOUNDS["episodes"])] = 20
+    seeds: Annotated[int, Field(ge=1, le=BOUNDS["seeds"])] = 3
     seed: int = 0
-    max_steps: Annotated[int, Field(ge=1)] = PENDULUM_MAX_STEPS
+    max_steps: Annotated[int, Field(ge=1, le=BOUNDS["max_steps"])] = PENDULUM_MAX_STEPS
 
     @field_validator("players")
     @classmethod
@@ -154,7 +158,7 @@ class BatchConfig(_Strict):
     """The whole run: where results go, how matches are executed, and the jobs in order."""
 
     out: str = "out/batch"
-    workers: Annotated[int, Field(ge=1)] = 1
+    workers: Annotated[int, Field(ge=1, le=BOUNDS["workers"])] = 1
     backend: Literal["local", "ray"] = "local"
     address: str | None = None
     jobs: Annotated[list[Job], Field(min_length=1)]

@@ -18,6 +18,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from agents import registry
 from agents.spec import parse_spec
 from arena.cli.commands.common import TIMING_HELP, console, fail, number, require_positive, user_errors
+from arena.core.bounds import BOUNDS
 from arena.core.files import write_bytes, write_json, write_text
 from arena.core.folders import claim_folder
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
@@ -48,18 +49,28 @@ def train_command(
         ),
     ] = "cpu",
     episodes: Annotated[
-        int | None, typer.Option(help="Episodes (games to --points) to learn over (default: the player's, e.g. 50).")
+        int | None,
+        typer.Option(
+            help=f"Episodes (games to --points) to learn over (default: the player's, e.g. 50); 1-{BOUNDS['episodes']}."
+        ),
     ] = None,
     steps: Annotated[
-        int | None, typer.Option(help="Env steps to learn over instead of episodes (default for dqn: 500000).")
+        int | None,
+        typer.Option(
+            help=f"Env steps to learn over instead of episodes (default for dqn: 500000); 1-{BOUNDS['steps']}."
+        ),
     ] = None,
     seed: Annotated[int, typer.Option(help="Seed; the same seed gives the same run.")] = 0,
-    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong).")] = 21,
-    max_steps: Annotated[int, typer.Option(help="Step cap that truncates a game.")] = DEFAULT_MAX_STEPS,
+    points: Annotated[int, typer.Option(help=f"Points that win a game (21 in Atari Pong); 1-{BOUNDS['points']}.")] = 21,
+    max_steps: Annotated[
+        int, typer.Option(help=f"Step cap that truncates a game; at most {BOUNDS['max_steps']}.")
+    ] = DEFAULT_MAX_STEPS,
     eval_every: Annotated[
         int | None, typer.Option(help="Env steps between greedy evaluations; 0: none (default: the player's).")
     ] = None,
-    eval_games: Annotated[int, typer.Option(help="Greedy games per evaluation (per opponent).")] = 3,
+    eval_games: Annotated[
+        int, typer.Option(help=f"Greedy games per evaluation (per opponent); 1-{BOUNDS['eval_games']}.")
+    ] = 3,
     sides: Annotated[
         str, typer.Option(help="right: the learner plays the right paddle; both: right and left in turn.")
     ] = "right",
@@ -117,7 +128,8 @@ def train_command(
                   --eval-every 100000 --eval-games 16 --out runs/dqn-league
               arena train --resume --out runs/dqn-league
     """
-    require_positive(points=points, max_steps=max_steps, eval_games=eval_games, threads=threads, envs=envs)
+    budget = {name: value for name, value in (("episodes", episodes), ("steps", steps)) if value is not None}
+    require_positive(points=points, max_steps=max_steps, eval_games=eval_games, threads=threads, envs=envs, **budget)
     if save_every < 0:
         fail(f"--save-every must be 0 (at the end) or more, got {save_every}")
     with user_errors():
