@@ -275,3 +275,34 @@ def test_an_interrupted_play_says_so_and_leaves_no_temporary_video(tmp_path, sig
     assert process.returncode == 128 + signum, out + err
     assert f"interrupted ({signal.Signals(signum).name})" in err and "Traceback" not in out + err, err
     assert sorted(path.name for path in tmp_path.iterdir()) == []
+
+
+def trained_episodes(db: Path) -> int:
+    """How many training games a training run's results file holds (0 before it has any)."""
+    if not db.exists():
+        return 0
+    with ResultStore(db, readonly=True) as store:
+        runs = store.trainings()
+        return sum(point.kind == "train" for point in store.curve(runs[0])) if runs else 0
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_train_says_how_many_episodes_of_its_budget_are_stored(tmp_path, signum):
+    out = tmp_path / "run"
+    args = command("train", "ql", "--episodes", "1000", "--points", "1", "--max-steps", "300", "--out", out)
+    process = subprocess.Popen(args, env=environment(None), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while trained_episodes(out / "results.sqlite") < 2:
+            assert time.monotonic() < deadline and process.poll() is None, process.communicate()
+            time.sleep(0.1)
+        os.killpg(process.pid, signum)
+        said, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == 128 + signum, said + err
+    assert "Traceback" not in said + err, said + err
+    stored = trained_episodes(out / "results.sqlite")
+    line = f"interrupted: {stored} of 1000 episodes stored in {out / 'results.sqlite'}, rerun to resume"
+    assert line in " ".join(said.split()), said

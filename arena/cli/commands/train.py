@@ -17,7 +17,16 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from agents import registry
 from agents.spec import parse_spec
-from arena.cli.commands.common import TIMING_HELP, console, fail, number, require_positive, user_errors
+from arena.cli.commands.common import (
+    TIMING_HELP,
+    Tally,
+    console,
+    fail,
+    number,
+    require_positive,
+    resumable,
+    user_errors,
+)
 from arena.core.bounds import BOUNDS
 from arena.core.files import write_bytes, write_json, write_text
 from arena.core.folders import claim_folder
@@ -148,10 +157,11 @@ def train_command(
             )  # fmt: skip
         _set_torch_threads(threads)
         store_path = _training_folder(out, config)
-        with ResultStore(store_path) as store, ExitStack() as logs:
+        tally = Tally("steps" if config.steps is not None else "episodes")
+        with resumable(tally, store_path), ResultStore(store_path) as store, ExitStack() as logs:
             board = logs.enter_context(TensorBoardCurve(tensorboard)) if tensorboard is not None else None
             run = _train_with_progress(
-                config, store, lambda so_far: _write_outputs(out, so_far, quiet=True), save_every, board
+                config, store, lambda so_far: _write_outputs(out, so_far, quiet=True), save_every, board, tally
             )
     _write_outputs(out, run)
 
@@ -207,9 +217,13 @@ def _train_with_progress(
     on_checkpoint: Callable[[TrainingRun], None],
     save_every: int,
     board: TensorBoardCurve | None,
+    tally: Tally,
 ) -> TrainingRun:
+    """Train with a progress bar; ``tally`` counts the episodes (or steps) stored, of the run's budget, for
+    the line an interrupt prints."""
     by_steps = config.steps is not None
     total = config.steps if by_steps else config.episodes
+    assert total is not None
     columns = (
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TimeRemainingColumn()
     )  # fmt: skip
@@ -222,7 +236,9 @@ def _train_with_progress(
             if trained:
                 console.print(f"resuming: {len(trained)} episodes, {trained[-1].step} steps already stored")
             rewards.extend(point.game_reward for point in trained)
-            progress.update(task, completed=(trained[-1].step if by_steps else len(trained)) if trained else 0)
+            done = (trained[-1].step if by_steps else len(trained)) if trained else 0
+            progress.update(task, completed=done)
+            tally.started(done, total)
 
         def on_point(point: CurvePoint) -> None:
             if board is not None:
@@ -242,7 +258,8 @@ def _train_with_progress(
             description = escape(
                 f"{config.learner} vs {config.opponent}: last {point.game_reward:+.0f}, mean {mean:+.2f}"
             )
-            progress.update(task, completed=point.step if by_steps else point.episode, description=description)
+            tally.stored = point.step if by_steps else point.episode
+            progress.update(task, completed=tally.stored, description=description)
 
         return train(
             config, store, on_start=on_start, on_point=on_point, on_checkpoint=on_checkpoint, save_every=save_every
