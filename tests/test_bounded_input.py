@@ -42,6 +42,9 @@ def test_counts_have_an_upper_bound_stated_in_help(tmp_path: Path) -> None:
     one_line(arena("tournament", *PAIR, "--games", 10**12, "--db", tmp_path / "t.db"), "--games must be at most 100000")
     one_line(arena("play", "random", "vs", "tracker", "--points", 10**5), "--points must be at most 99")
     one_line(arena("experiment", "fig3", "--seeds", 10**6, "--out", tmp_path / "e"), "--seeds must be at most 10000")
+    one_line(
+        arena("tournament", *PAIR, "--act-timeout", 1e9, "--db", tmp_path / "t.db"), "up to 604800, got 1000000000.0"
+    )
     assert not (tmp_path / "t.db").exists() and not (tmp_path / "e").exists()
     assert "1-100000" in arena("tournament", "--help").output
     train = ["train", "ql", "--points", 1, "--out", tmp_path / "run"]
@@ -263,3 +266,19 @@ def test_a_number_too_large_for_a_float_is_said_to_be_too_large_and_shown_shorte
         refused = arena("play", "tracker", "vs", "random", option, digits)
         assert refused.exit_code == 2 and "Traceback" not in refused.output
         assert "is too large" in refused.stderr and "inf" not in refused.stderr and len(refused.stderr) < 2000
+
+
+@pytest.mark.parametrize(
+    ("line", "said"),
+    [
+        ("act_timeout = -1", "act_timeout: must be ≥ 0.0, got -1"),
+        ("match_timeout = 1e9", "match_timeout: must be ≤ 604800.0, got 1000000000.0"),
+        ("act_timeout = inf", "act_timeout: input should be a finite number"),
+        ("match_timeout = '5'", "match_timeout: input should be a valid number"),
+    ],
+)
+def test_a_batch_config_time_limit_out_of_its_bounds_is_one_line(tmp_path: Path, line: str, said: str) -> None:
+    config = tmp_path / "batch.toml"
+    config.write_text(f'{line}\n[[jobs]]\nkind = "play"\nname = "p"\nplayers = ["tracker", "random"]\n')
+    one_line(arena("batch", config, "--out", tmp_path / "out"), said)
+    assert not (tmp_path / "out").exists()

@@ -306,3 +306,16 @@ def test_an_interrupted_train_says_how_many_episodes_of_its_budget_are_stored(tm
     stored = trained_episodes(out / "results.sqlite")
     line = f"interrupted: {stored} of 1000 episodes stored in {out / 'results.sqlite'}, rerun to resume"
     assert line in " ".join(said.split()), said
+
+
+def test_a_batch_file_s_time_limits_fail_the_match_of_a_hung_player(tmp_path, hostile):
+    config = tmp_path / "batch.toml"
+    play = '[[jobs]]\nkind = "play"\nname = "{}"\nplayers = ["hostile(mode=sleep,after=3)", "random"]\npoints = 1\n'
+    config.write_text(f"act_timeout = 1\n{play.format('hung')}")
+    done = arena("batch", config, "--out", tmp_path / "out", plugins=hostile, timeout=90)
+    assert done.returncode == 1 and "Traceback" not in done.stderr, done.stdout + done.stderr
+    assert "right player hostile took more than 1 s in act() at step 3" in done.stdout, done.stdout
+    # a sleeper stopped from outside: only a pool of workers can (with one, the match runs in the batch's process)
+    config.write_text(f"act_timeout = 0\nmatch_timeout = 5\nworkers = 2\n{play.format('long')}")
+    done = arena("batch", config, "--out", tmp_path / "other", plugins=hostile, timeout=90)
+    assert done.returncode == 1 and "ran past its limit of 5" in done.stdout, done.stdout + done.stderr

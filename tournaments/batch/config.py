@@ -5,6 +5,8 @@ Example (``examples/batch.toml`` is a complete one)::
     out = "out/batch"        # output folder; `arena batch --out DIR` overrides it
     workers = 2              # parallel matches in tournaments
     backend = "local"        # or "ray" (with `address` for a running cluster)
+    act_timeout = 30         # seconds a player may take in one act() (0: no limit), as --act-timeout
+    match_timeout = 0        # seconds one match may take (0: no limit), as --match-timeout
 
     [[jobs]]
     kind = "tournament"      # every pair of players, both sides
@@ -28,8 +30,8 @@ Example (``examples/batch.toml`` is a complete one)::
 
 Every count has the bounds of the option it stands for (:data:`arena.core.bounds.BOUNDS`: ``games`` 1 to
 100 000, ``points`` 1 to 99, ``max_steps`` 1 to 10 000 000, ``episodes`` 1 to 1 000 000, ``seeds`` 1 to
-10 000, ``workers`` 1 to 4096). Every mistake is reported with the key it concerns, e.g.
-``jobs[1].games: must be ≥ 1, got 0``.
+10 000, ``workers`` 1 to 4096), and so has each time limit (0 to a week). Every mistake is reported with
+the key it concerns, e.g. ``jobs[1].games: must be ≥ 1, got 0``.
 Unknown keys are refused, so a misspelt option cannot be silently ignored.
 """
 
@@ -42,13 +44,14 @@ from typing import Annotated, Any, Literal
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from agents import registry
-from arena.core.bounds import BOUNDS
+from arena.core.bounds import BOUNDS, MAX_TIMEOUT_S
 from arena.core.errors import UserError
 from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEPS
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from arena.worlds.pong.two_player import TIMINGS
 from tournaments.competitions.schedule import canonical_players
 from tournaments.play.envs import is_cpu
+from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
 
@@ -155,13 +158,22 @@ Job = Annotated[PendulumJob | PlayJob | TournamentJob, Field(discriminator="kind
 
 
 class BatchConfig(_Strict):
-    """The whole run: where results go, how matches are executed, and the jobs in order."""
+    """The whole run: where results go, how matches are executed (in how many workers, where, and within what
+    time limits), and the jobs in order."""
 
     out: str = "out/batch"
     workers: Annotated[int, Field(ge=1, le=BOUNDS["workers"])] = 1
     backend: Literal["local", "ray"] = "local"
     address: str | None = None
+    act_timeout: Annotated[float, Field(ge=0, le=MAX_TIMEOUT_S, allow_inf_nan=False)] = DEFAULT_ACT_TIMEOUT_S
+    match_timeout: Annotated[float, Field(ge=0, le=MAX_TIMEOUT_S, allow_inf_nan=False)] = 0.0
     jobs: Annotated[list[Job], Field(min_length=1)]
+
+    @property
+    def limits(self) -> dict[str, float | None]:
+        """The time limits of every match of its play and tournament jobs, as ``--act-timeout`` and
+        ``--match-timeout`` give them (0: none, None); like the workers, not part of what a job is."""
+        return {"act_timeout": self.act_timeout or None, "match_timeout": self.match_timeout or None}
 
     @field_validator("jobs")
     @classmethod

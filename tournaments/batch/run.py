@@ -138,8 +138,11 @@ def _failure(record: MatchRecord) -> str:
     return f"{record.right} vs {record.left} failed:\n{record.error}"
 
 
-def run_tournament_job(job: TournamentJob, out: Path, executor: Executor, say: Say) -> tuple[Section, int]:
-    """A round robin in the batch's store: resumed if the store has this tournament, started if not."""
+def run_tournament_job(
+    job: TournamentJob, out: Path, executor: Executor, say: Say, limits: dict[str, float | None]
+) -> tuple[Section, int]:
+    """A round robin in the batch's store: resumed if the store has this tournament, started if not; its
+    matches within ``limits`` (:attr:`~tournaments.batch.config.BatchConfig.limits`)."""
     db = out / STORE
     config = TournamentConfig(
         canonical_players(job.players), job.games, job.seed, job.points, job.max_steps, job.learn, None, job.openings,
@@ -152,7 +155,7 @@ def run_tournament_job(job: TournamentJob, out: Path, executor: Executor, say: S
 
     # several tournaments share the file: this one is resumed if the file has it, started if not
     tournament = run_tournament(
-        db, config, executor, on_start=started, on_match=lambda r: say(f"{job.name}: {_match_line(r)}")
+        db, config, executor, on_start=started, on_match=lambda r: say(f"{job.name}: {_match_line(r)}"), **limits
     )
     report = load_report(db, tournament.id)
     write_json(out / f"{job.name}.json", {"job": job.model_dump()} | report_to_dict(report))
@@ -177,8 +180,11 @@ def _read_match(path: Path) -> MatchResult:
         raise BatchOutputError(f"cannot read {path} ({error!r}); remove it to play that job again") from None
 
 
-def run_play_job(job: PlayJob, out: Path, executor: Executor, say: Say) -> tuple[Section, int]:
-    """One match, ``players[0]`` on the right; read back from its JSON if an earlier run played it."""
+def run_play_job(
+    job: PlayJob, out: Path, executor: Executor, say: Say, limits: dict[str, float | None]
+) -> tuple[Section, int]:
+    """One match, ``players[0]`` on the right, within ``limits``; read back from its JSON if an earlier run
+    played it."""
     path = out / f"{job.name}.json"
     right, left = (registry.canonical(player) for player in job.players)
     section = Section(f"{job.name}: {right} vs {left}", notes=[f"results: {path.name}"])
@@ -188,7 +194,7 @@ def run_play_job(job: PlayJob, out: Path, executor: Executor, say: Say) -> tuple
     else:
         task = MatchTask(
             right, left, job.games, job.seed, job.points, job.max_steps, job.learn, job.openings, job.sticky,
-            timing=job.timing,
+            timing=job.timing, **limits,
         )  # fmt: skip
         (record,) = executor.run([task])
         say(f"{job.name}: {_match_line(record)}")
@@ -246,11 +252,11 @@ def run_batch(
     sections, failed = [], 0
     for job in config.jobs:
         if isinstance(job, TournamentJob):
-            section, job_failed = run_tournament_job(job, out, executor, say)
+            section, job_failed = run_tournament_job(job, out, executor, say, config.limits)
         elif isinstance(job, PendulumJob):
             section, job_failed = run_pendulum_job(job, out, say)
         else:
-            section, job_failed = run_play_job(job, out, executor, say)
+            section, job_failed = run_play_job(job, out, executor, say, config.limits)
         sections.append(section)
         failed += job_failed
         if on_job is not None:

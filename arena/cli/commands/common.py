@@ -16,7 +16,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from arena.core.bounds import count_problem
+from arena.core.bounds import count_problem, timeout_problem
 from arena.core.errors import UserError, overflowed, shortened
 from arena.core.files import check_replaceable, folder_problem, json_document, write_json
 from arena.core.signals import Interrupted
@@ -122,12 +122,12 @@ def number(text: str | float) -> float:
 
 
 def check_limits(**seconds: float) -> dict[str, float | None]:
-    """Time limits given in seconds (``act_timeout=30``), 0 meaning none (None); a negative one or one that
-    is not a finite number is refused with one line naming the option."""
+    """Time limits given in seconds (``act_timeout=30``), 0 meaning none (None); one out of its bounds
+    (:func:`~arena.core.bounds.timeout_problem`) is refused with one line naming the option."""
     limits: dict[str, float | None] = {}
     for name, value in seconds.items():
-        if not 0 <= value < float("inf"):
-            fail(f"--{name.replace('_', '-')} must be 0 (no limit) or a number of seconds, got {value}")
+        if (problem := timeout_problem(value)) is not None:
+            fail(f"--{name.replace('_', '-')} {problem}")
         limits[name] = value or None
     return limits
 
