@@ -22,6 +22,7 @@ not depend on which worker ran it or what it ran before.
 
 from __future__ import annotations
 
+import gc
 import importlib.util
 import os
 import signal
@@ -112,7 +113,10 @@ def _serve(connection: Connection, lifeline: Connection) -> None:
     core in every worker; Ray does the same), deaf to SIGINT and SIGTERM (sent to the whole process group,
     they are the driver's to handle: it stops the workers, and no match is failed by them), gone
     as soon as the driver is, even killed by SIGKILL, instead of running jobs nobody will store; it runs each
-    job it is sent and sends back its result, until the driver closes its pipe."""
+    job it is sent and sends back its result. After each job it collects the job's garbage: a player's
+    named semaphores (torchrl's replay buffers make some in every DQN, in reference cycles) are unlinked by
+    their finalizers when collected, and a worker is killed when the run ends, which runs no finalizers and
+    would leave them to the resource tracker, which warns of them as leaked."""
     os.environ["OMP_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
@@ -125,6 +129,7 @@ def _serve(connection: Connection, lifeline: Connection) -> None:
         except (EOFError, OSError):
             return
         result = run_job(job)
+        gc.collect()  # the job's players, freed now: their finalizers unlink the named semaphores they made
         try:
             connection.send(result)
         except (EOFError, OSError):
@@ -189,21 +194,10 @@ class _Worker:
         return job.failed(error, now - self.started), True
 
     def stop(self) -> None:
-        """Kill the worker (it died, hung, or the run was interrupted while it ran a job)."""
         if self.process.is_alive():
             self.process.kill()
         self.process.join()
         self.connection.close()
-
-    def finish(self) -> None:
-        """End an idle worker the way it ends by itself: its pipe closed, :func:`_serve` returns and the
-        process exits through Python's exit, whose finalizers unlink the named semaphores its players made
-        (torchrl's replay buffers make some in every DQN) and tell the resource tracker so; a killed worker
-        leaves them to the tracker, which warns of them as leaked when the run ends. One that has not ended
-        :data:`GRACE_S` later is killed."""
-        self.connection.close()
-        self.process.join(GRACE_S)
-        self.stop()
 
 
 class LocalExecutor:
@@ -247,10 +241,7 @@ class LocalExecutor:
                         worker.give(todo.popleft())
         finally:
             for worker in pool:
-                if worker.job is None:
-                    worker.finish()
-                else:
-                    worker.stop()
+                worker.stop()
             lifeline.close()
             driver_end.close()
 
