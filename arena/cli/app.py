@@ -1,5 +1,9 @@
 """The ``arena`` command line (Typer + Rich). Each subcommand lives in its own module under
-:mod:`arena.cli.commands`; bad input prints one line and exits with code 2 (:mod:`arena.cli.commands.common`)."""
+:mod:`arena.cli.commands`; bad input prints one line and exits with code 2 (:mod:`arena.cli.commands.common`).
+
+A subcommand's module imports Typer, Rich and the constants its options show; what the command runs (the
+worlds, the players, the statistics, the plots, the batch schema) it imports when it runs, so that
+``arena --help`` and ``arena --version`` load none of it (``tests/test_cli_startup.py``)."""
 
 from __future__ import annotations
 

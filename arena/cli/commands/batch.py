@@ -9,8 +9,6 @@ import typer
 from rich.markup import escape
 
 from arena.cli.commands.common import FAILED_EXIT_CODE, Tally, console, resumable, user_errors
-from tournaments.batch.config import load_config
-from tournaments.batch.run import REPORT, run_batch
 
 
 def _say(line: str) -> None:
@@ -30,6 +28,9 @@ def batch(
 
     Example: arena batch examples/batch.toml --out out/batch
     """
+    from tournaments.batch.config import load_config
+    from tournaments.batch.run import REPORT, run_batch
+
     with user_errors():
         loaded, text = load_config(config)
         folder = out if out is not None else Path(loaded.out)

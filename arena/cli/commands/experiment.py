@@ -11,7 +11,7 @@ import hashlib
 import json
 import os
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
@@ -34,14 +34,11 @@ from arena.cli.commands.common import (
 from arena.core.files import write_bytes, write_json
 from arena.core.folders import claim_folder
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.competitions.executors import make_executor
-from tournaments.competitions.experiments import BASELINES, EXPERIMENTS, OPPONENT, TrainingOutcome, run_experiment
-from tournaments.play.envs import check_timing, is_cpu
 from tournaments.play.openings import PAPER, OpeningBook
-from tournaments.reports.experiments import contrasts_summary, write_contrasts, write_results
-from tournaments.reports.figures.curves import learning_curves_figure
-from tournaments.results.experiments import Contrast, RunResult, curve_panels, paired_contrasts, summarise
-from tournaments.results.store import ResultStore
+
+if TYPE_CHECKING:
+    from tournaments.competitions.experiments import TrainingOutcome
+    from tournaments.results.experiments import Contrast, RunResult
 
 DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
 STORE, SETTINGS = "experiment.sqlite", "experiment.json"  # in --out: the runs, and what they are runs of
@@ -96,7 +93,7 @@ def experiment(
         Path, typer.Option(help="Directory for NAME.csv, NAME.png...: created, or resumed if it holds this experiment.")
     ] = Path("runs/exp"),
     only: Annotated[str, typer.Option(help="Comma-separated specs: run only these variants (e.g. mprl).")] = "",
-    vs: Annotated[str, typer.Option(help="The opponent every variant learns against: cpu or a spec.")] = OPPONENT,
+    vs: Annotated[str, typer.Option(help="The opponent every variant learns against: cpu or a spec.")] = "cpu",
     openings: Annotated[
         str, typer.Option(help="Where games start: none (the paper's protocol), noop[:K], random[:K].")
     ] = PAPER,
@@ -122,6 +119,14 @@ def experiment(
 
     Example (quick): arena experiment fig3 --episodes 5 --seeds 2 --out runs/fig3-quick
     """
+    from tournaments.competitions.executors import make_executor
+    from tournaments.competitions.experiments import BASELINES, EXPERIMENTS, run_experiment
+    from tournaments.play.envs import check_timing, is_cpu
+    from tournaments.reports.experiments import contrasts_summary, write_contrasts, write_results
+    from tournaments.reports.figures.curves import learning_curves_figure
+    from tournaments.results.experiments import curve_panels, paired_contrasts
+    from tournaments.results.store import ResultStore
+
     if name not in EXPERIMENTS:
         fail(f"unknown experiment {name!r}; choose one of {', '.join(EXPERIMENTS)}")
     require_positive(episodes=episodes, seeds=seeds, points=points, max_steps=max_steps, workers=workers)
@@ -212,6 +217,8 @@ def summary_table(results: list[RunResult], episodes: int) -> Table:
     """Per variant, one value per seed: the issue's targets (second-half mean, mean from episode 11, games
     lost after episode 5), games cut by the step cap, run minutes, the final Q-table memory, MPRL's
     share of MPC-controlled steps and the share of Q-L's decisions in states r̄/r̲ had reached."""
+    from tournaments.results.experiments import summarise
+
     half = episodes // 2
     table = Table(title="one value per seed")
     columns = ("variant", "mean (all)", f"mean ep {half + 1}-{episodes}", "mean ep 11+", "lost after ep 5")

@@ -4,7 +4,7 @@ JSON and the Fig. 6 plots."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
@@ -21,15 +21,13 @@ from arena.cli.commands.common import (
     user_errors,
     write_json_output,
 )
-from arena.worlds.pendulum.env import ACTUATORS, EPISODE_STEPS
 from arena.worlds.pendulum.physics import DYNAMICS
-from tournaments.competitions.league import league_config, league_store, run_league
-from tournaments.reports.figures.league import PLOT_NAMES, write_plots
-from tournaments.reports.tables import league_table
-from tournaments.results.configs import LeagueConfig
-from tournaments.results.league import LeagueResult
-from tournaments.results.records import Episode
-from tournaments.results.store import ResultStore
+
+if TYPE_CHECKING:
+    from tournaments.results.configs import LeagueConfig
+    from tournaments.results.league import LeagueResult
+    from tournaments.results.records import Episode
+    from tournaments.results.store import ResultStore
 
 
 def pendulum(
@@ -70,6 +68,11 @@ def pendulum(
 
     Example: arena pendulum --agents mprl,ql,mpc --episodes 20 --seeds 3 --plots plots/ --db results.sqlite
     """
+    from arena.worlds.pendulum.env import ACTUATORS, EPISODE_STEPS
+    from tournaments.competitions.league import league_config, league_store
+    from tournaments.reports.figures.league import PLOT_NAMES, write_plots
+    from tournaments.reports.tables import league_table
+
     if actuator not in ACTUATORS:
         fail(f"--actuator is one of {', '.join(ACTUATORS)}, not {actuator!r}")
     if dynamics not in DYNAMICS:
@@ -108,6 +111,8 @@ def _plots_folder(plots: Path) -> None:
 
 
 def _league_with_progress(config: LeagueConfig, store: ResultStore, db: Path | None) -> LeagueResult:
+    from tournaments.competitions.league import run_league
+
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     with Progress(*columns, console=console, transient=True) as progress:
         task = progress.add_task("starting", total=len(config.agents) * config.episodes * config.seeds)

@@ -7,7 +7,7 @@ from collections.abc import Callable
 from contextlib import nullcontext
 from dataclasses import asdict
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.markup import escape
@@ -32,14 +32,13 @@ from arena.cli.commands.common import (
     write_json_output,
 )
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.play.envs import check_timing, is_cpu
 from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S, PlayerError
-from tournaments.play.match import GameResult, MatchResult, play_match
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
-from tournaments.reports.tables import results_table
-from tournaments.reports.video import VideoRecorder
 from tournaments.results.sprt import SPRT, wins_draws_losses
+
+if TYPE_CHECKING:
+    from tournaments.play.match import GameResult, MatchResult
 
 
 def play(
@@ -87,6 +86,9 @@ def play(
     Examples: arena play mprl vs cpu --games 3 --seed 1 --json out.json
               arena play tracker vs random --games 100 --sprt elo0=0,elo1=50,alpha=0.05,beta=0.05
     """
+    from tournaments.play.envs import check_timing, is_cpu
+    from tournaments.reports.tables import results_table
+
     if vs != "vs":
         fail(f"expected 'A vs B', got {first!r} {vs!r} {second!r}")
     require_positive(games=games, points=points, max_steps=max_steps)
@@ -160,6 +162,9 @@ def _play_with_progress(
     timing: str,
     act_timeout: float | None,
 ) -> MatchResult:
+    from tournaments.play.match import play_match
+    from tournaments.reports.video import VideoRecorder
+
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     recorder = VideoRecorder(video) if video is not None else None
     with Progress(*columns, console=console, transient=True) as progress:

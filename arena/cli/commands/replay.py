@@ -18,9 +18,6 @@ from arena.cli.commands.common import (
     console,
     user_errors,
 )
-from tournaments.competitions.replay import find_game, replay
-from tournaments.reports.video import VideoRecorder
-from tournaments.results.store import ResultStore
 
 
 def replay_command(
@@ -36,6 +33,10 @@ def replay_command(
 
     Example: arena replay league.db 3/1 --video game.mp4
     """
+    from tournaments.competitions.replay import find_game, replay
+    from tournaments.reports.video import VideoRecorder
+    from tournaments.results.store import ResultStore
+
     check_output(video, overwrite)
     check_distinct({"the results file": db, "--video": video})
     with user_errors():

@@ -6,7 +6,7 @@ import csv
 import io
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
@@ -23,23 +23,17 @@ from arena.cli.commands.common import (
 )
 from arena.core.errors import listed
 from arena.core.files import write_text
-from tournaments.competitions.roundrobin import load_report
-from tournaments.reports.tables import (
-    head_to_head_table,
-    pairings_table,
-    report_to_dict,
-    standing_row,
-    standings_table,
-    stats_table,
-)
-from tournaments.results.standings import Report
-from tournaments.results.store import ResultStore
+
+if TYPE_CHECKING:
+    from tournaments.results.standings import Report
 
 STATS_HELP = "Also show each player's statistics per game (e.g. MPRL's MPC share), averaged."
 
 
 def print_report(report: Report, stats: bool = False) -> None:
     """The tables (with ``stats`` the players' mean statistics per game too), and one line per failed match."""
+    from tournaments.reports.tables import head_to_head_table, pairings_table, standings_table, stats_table
+
     console.print(standings_table(report))
     per_game = stats_table(report) if stats else None
     if per_game is not None:
@@ -58,6 +52,8 @@ def print_report(report: Report, stats: bool = False) -> None:
 def write_outputs(report: Report, json_path: Path | None, csv_path: Path | None) -> None:
     """``--json``: the whole report; ``--csv``: the standings, one row per player (either to stdout for
     ``-``)."""
+    from tournaments.reports.tables import report_to_dict, standing_row
+
     write_json_output(json_path, report_to_dict(report), "report")
     if csv_path is not None:
         rows = [standing_row(rank, standing) for rank, standing in enumerate(report.standings, start=1)]
@@ -87,6 +83,9 @@ def results(
 
     Example: arena results league.db --csv standings.csv
     """
+    from tournaments.competitions.roundrobin import load_report
+    from tournaments.results.store import ResultStore
+
     check_output(json_path, overwrite, stdout=True)
     check_output(csv_path, overwrite, stdout=True)
     check_distinct({"the results file": db, "--json": json_path, "--csv": csv_path})

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from collections import deque
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Group
@@ -36,18 +36,14 @@ from arena.cli.commands.common import (
 )
 from arena.cli.commands.results import STATS_HELP, print_report, write_outputs
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.competitions.entrants import train_entrants
-from tournaments.competitions.executors import make_executor
-from tournaments.competitions.roundrobin import load_report, run_tournament
-from tournaments.competitions.schedule import canonical_players
-from tournaments.play.envs import check_timing
 from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
-from tournaments.reports.tables import standings_table
-from tournaments.results.configs import TournamentConfig, TrainingConfig
-from tournaments.results.records import MatchRecord
-from tournaments.results.store import StoredTournament
+
+if TYPE_CHECKING:
+    from tournaments.results.configs import TrainingConfig
+    from tournaments.results.records import MatchRecord
+    from tournaments.results.store import StoredTournament
 
 LATEST = 5  # results shown in the live view
 DEFAULT_WORKERS = os.cpu_count() or 1
@@ -101,6 +97,9 @@ class LiveView:
             self.live.start()  # only now: a refused --db prints its one line and nothing else
 
     def finished(self, match: MatchRecord) -> None:
+        from tournaments.competitions.roundrobin import load_report
+        from tournaments.reports.tables import standings_table
+
         self.latest.append(match)
         self.progress.advance(self.task)
         self.played += 1
@@ -210,6 +209,13 @@ def tournament(
               arena tournament --gauntlet mprl --agents mpc,ql,dqn,cpu
               arena tournament --agents mprl,dqn@runs/dqn.pt,tracker,cpu --games 5 --db league.db
     """
+    from tournaments.competitions.entrants import train_entrants
+    from tournaments.competitions.executors import make_executor
+    from tournaments.competitions.roundrobin import load_report, run_tournament
+    from tournaments.competitions.schedule import canonical_players
+    from tournaments.play.envs import check_timing
+    from tournaments.results.configs import TournamentConfig
+
     require_positive(games=games, workers=workers, points=points, max_steps=max_steps)
     limits = check_limits(act_timeout=act_timeout, match_timeout=match_timeout)
     if train < 0:

@@ -9,7 +9,7 @@ import sys
 from collections.abc import Callable
 from contextlib import ExitStack
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.markup import escape
@@ -31,14 +31,14 @@ from arena.core.bounds import BOUNDS
 from arena.core.files import write_bytes, write_json, write_text
 from arena.core.folders import claim_folder
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.competitions.training import TrainingRun, best_evaluation, train, training_config
 from tournaments.play.openings import PAPER
-from tournaments.reports.curve_csv import curve_csv
-from tournaments.reports.figures.curves import training_curve_figure
-from tournaments.reports.tensorboard import TensorBoardCurve
-from tournaments.results.configs import TrainingConfig
-from tournaments.results.records import CurvePoint
-from tournaments.results.store import ResultStore
+
+if TYPE_CHECKING:
+    from tournaments.competitions.training import TrainingRun
+    from tournaments.reports.tensorboard import TensorBoardCurve
+    from tournaments.results.configs import TrainingConfig
+    from tournaments.results.records import CurvePoint
+    from tournaments.results.store import ResultStore
 
 STORE, CHECKPOINT, BEST_CHECKPOINT = "results.sqlite", "agent.ckpt", "best.ckpt"
 CURVE_CSV, CURVE_PNG, METADATA = "curve.csv", "curve.png", "agent.json"
@@ -137,6 +137,10 @@ def train_command(
                   --eval-every 100000 --eval-games 16 --out runs/dqn-league
               arena train --resume --out runs/dqn-league
     """
+    from tournaments.competitions.training import training_config
+    from tournaments.reports.tensorboard import TensorBoardCurve
+    from tournaments.results.store import ResultStore
+
     budget = {name: value for name, value in (("episodes", episodes), ("steps", steps)) if value is not None}
     require_positive(points=points, max_steps=max_steps, eval_games=eval_games, threads=threads, envs=envs, **budget)
     if save_every < 0:
@@ -168,6 +172,8 @@ def train_command(
 
 def _stored_config(out: Path, agent: str | None) -> TrainingConfig:
     """The config of the run ``--resume`` goes on with: the latest in OUT's results file."""
+    from tournaments.results.store import ResultStore
+
     if agent is not None:
         fail("--resume goes on with the run stored in --out: give no AGENT (nor other options)")
     store = out / STORE
@@ -189,6 +195,8 @@ def _set_torch_threads(threads: int) -> None:
 def _training_folder(out: Path, config: TrainingConfig) -> Path:
     """OUT's results file, once OUT is claimed for this run (:func:`arena.core.folders.claim_folder`): a new or
     empty folder, or one that holds this very run."""
+    from tournaments.results.store import ResultStore
+
     store = out / STORE
 
     def held(folder: Path) -> list[TrainingConfig]:
@@ -221,6 +229,8 @@ def _train_with_progress(
 ) -> TrainingRun:
     """Train with a progress bar; ``tally`` counts the episodes (or steps) stored, of the run's budget, for
     the line an interrupt prints."""
+    from tournaments.competitions.training import train
+
     by_steps = config.steps is not None
     total = config.steps if by_steps else config.episodes
     assert total is not None
@@ -270,6 +280,8 @@ def _write_outputs(out: Path, run: TrainingRun, quiet: bool = False) -> None:
     """The checkpoints, the curve and the metadata, each file written whole (atomically); ``quiet``: a
     periodic save (``--save-every``), reported by nothing but the files."""
     from tournaments.competitions.checkpoints import checkpoint_bytes
+    from tournaments.reports.curve_csv import curve_csv
+    from tournaments.reports.figures.curves import training_curve_figure
 
     write_bytes(out / CHECKPOINT, checkpoint_bytes(run.learner))
     if run.best is not None:
@@ -293,6 +305,7 @@ def _metadata(run: TrainingRun) -> dict[str, Any]:
     """What a checkpoint's JSON says: the command and the run's config (seed, opponents, budget), the
     budget spent, wall time, the evaluations (each opponent's mean game reward) and the arena version."""
     from arena import __version__
+    from tournaments.competitions.training import best_evaluation
 
     games = run.training.config.eval_games if run.training is not None else 1
     best = best_evaluation(run.evaluations, games)

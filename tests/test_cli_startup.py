@@ -1,0 +1,35 @@
+"""The command line starts without its heavy libraries: importing the Typer app (what ``arena --help`` and
+``arena --version`` run) in a fresh interpreter imports none of them; each command imports what it uses
+when it runs (benchmarks/cli_startup.py times the start)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+# The numerical, plotting, emulator, deep-learning, cluster and config-schema libraries of the commands.
+HEAVY = ("torch", "torchrl", "tensordict", "scipy", "matplotlib", "ray", "cv2", "pydantic", "pettingzoo", "ale_py")
+
+
+def imported_after(statement: str) -> set[str]:
+    """The top-level packages in ``sys.modules`` after ``statement`` runs in a fresh interpreter."""
+    probe = f"{statement}; import json, sys; print(json.dumps(sorted({{name.split('.')[0] for name in sys.modules}})))"
+    path = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
+    done = subprocess.run(
+        [sys.executable, "-c", probe], env={**os.environ, "PYTHONPATH": path}, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    return set(json.loads(done.stdout))
+
+
+def test_the_app_imports_no_heavy_library():
+    heavy = sorted(set(HEAVY) & imported_after("import arena.cli.app"))
+    assert not heavy, f"import arena.cli.app imports {', '.join(heavy)}; import them in the commands that use them"
+
+
+def test_the_probe_sees_a_heavy_import():
+    assert {"scipy", "matplotlib"} <= imported_after("import scipy.stats, matplotlib")
