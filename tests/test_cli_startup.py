@@ -27,9 +27,7 @@ def imported_after(statement: str) -> set[str]:
 
 
 def test_the_app_imports_no_heavy_library():
-    heavy = sorted(set(HEAVY) & imported_after("import arena.cli.app"))
+    imported = imported_after("import arena.cli.app")
+    assert "typer" in imported  # the probe sees what the app imports
+    heavy = sorted(set(HEAVY) & imported)
     assert not heavy, f"import arena.cli.app imports {', '.join(heavy)}; import them in the commands that use them"
-
-
-def test_the_probe_sees_a_heavy_import():
-    assert {"scipy", "matplotlib"} <= imported_after("import scipy.stats, matplotlib")
