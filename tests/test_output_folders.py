@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from arena.cli.app import app
@@ -74,3 +75,26 @@ def test_two_trainings_started_at_once_on_one_folder_make_one_run(tmp_path: Path
 
     with ResultStore(out / "results.sqlite", readonly=True) as store:
         assert len(store.trainings()) == 1
+
+
+def test_a_claim_placed_by_another_run_between_its_reads_is_read_again(tmp_path: Path, monkeypatch) -> None:
+    """The race of two runs started at once on one folder, made certain: the other run's marker appears after
+    this one found none and before it lists the folder; the claim reads the marker again instead of taking it
+    for a folder that holds something else."""
+    from arena.core import folders
+
+    out = tmp_path / "run"
+    out.mkdir()
+    read = folders._marker
+
+    def the_other_run_claims_it_meanwhile(folder: Path):
+        claim = read(folder)
+        if claim is None:
+            assert folders._place_marker(folder, "train", "d1")
+        return claim
+
+    monkeypatch.setattr(folders, "_marker", the_other_run_claims_it_meanwhile)
+    assert folders.claim_folder(out, "train", "d1") is True  # the same run: this one resumes it
+    (out / folders.MARKER).unlink()
+    with pytest.raises(folders.FolderError, match="holds another train"):  # another run: refused as such
+        folders.claim_folder(out, "train", "d2")

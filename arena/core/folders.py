@@ -62,7 +62,11 @@ def claim_folder(
                 "rerun that run's own command to resume it, or use another folder"
             )
         return True
-    held = folder.is_dir() and any(PARTIAL not in path.name for path in folder.iterdir())
+    held = folder.is_dir() and [path.name for path in folder.iterdir() if PARTIAL not in path.name]
+    if held and MARKER in held:  # another run claimed it since the marker was read: is it this one?
+        if not (folder / MARKER).is_file():
+            raise FolderError(f"{folder / MARKER} is not a claim on {folder}; use another folder")
+        return claim_folder(folder, kind, digest, adopt, explain)
     resumed = held and adopt is not None and adopt(folder)
     if held and not resumed:
         raise FolderError(f"{folder} is not empty and holds no {kind} to resume; use a new or empty folder")
