@@ -137,7 +137,9 @@ def test_a_clean_run_ends_its_workers_and_leaves_the_resource_tracker_nothing(tm
 def test_kill_9_of_a_worker_fails_its_match_and_every_other_match_is_stored(tmp_path, hostile):
     db, note = tmp_path / "t.db", tmp_path / "workers"
     note.mkdir()
-    agents = f"random,tracker,hostile(mode=sleep,after=5,note={note})"
+    # the sleeper sleeps at its first act: a 1-point game's first point falls about 34 steps from power-on,
+    # so after an opening of up to 30 no-ops it may be played in 4 steps
+    agents = f"random,tracker,hostile(mode=sleep,note={note})"
     args = tournament(db, agents, "--workers", "2", "--max-steps", "300", "--act-timeout", "0")
     process = subprocess.Popen(command(*args), env=environment(hostile), cwd=ROOT, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)  # fmt: skip
@@ -180,7 +182,7 @@ def test_a_hung_player_loses_its_matches_within_the_limit_and_the_others_are_sto
 
 def test_a_match_over_its_limit_fails_with_one_line(tmp_path, hostile):
     db = tmp_path / "t.db"
-    args = tournament(db, "random,hostile(mode=sleep,after=3)", "--workers", "2", "--act-timeout", "0")
+    args = tournament(db, "random,hostile(mode=sleep)", "--workers", "2", "--act-timeout", "0")
     done = arena(*args, "--match-timeout", "1", plugins=hostile, timeout=60)
     assert done.returncode == 1, done.stdout + done.stderr
     for (right, left), (error, infrastructure) in matches(db).items():
@@ -239,7 +241,7 @@ def test_a_plugin_that_fails_to_import_is_skipped_with_one_warning(tmp_path, hos
 def test_an_interrupt_stores_what_finished_says_one_line_and_exits_with_the_signal(tmp_path, hostile, signum):
     db, note = tmp_path / "t.db", tmp_path / "workers"
     note.mkdir()
-    agents = f"random,tracker,hostile(mode=sleep,after=5,note={note})"
+    agents = f"random,tracker,hostile(mode=sleep,note={note})"
     args = tournament(db, agents, "--workers", "2", "--max-steps", "300")
     process = subprocess.Popen(command(*args), env=environment(hostile), cwd=ROOT, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
