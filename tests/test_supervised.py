@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -127,6 +128,30 @@ def waiting(process: subprocess.Popen, note: Path, count: int) -> list[int]:
     return [int(path.name) for path in note.iterdir()]
 
 
+def wait_for(process: subprocess.Popen, condition: Callable[[], bool]) -> None:
+    """Wait until ``condition()`` holds, failing if ``process`` ends or two minutes pass first."""
+    deadline = time.monotonic() + 120
+    while not condition():
+        assert time.monotonic() < deadline and process.poll() is None, process.communicate()
+        time.sleep(0.05)
+
+
+def interrupted(
+    args: list[object], signum: int, ready: Callable[[subprocess.Popen], None], plugins: Path | None = None
+) -> tuple[subprocess.Popen, str, str]:
+    """Run ``arena ARGS`` in a process group of its own, send ``signum`` to the group (as Ctrl-C does) once
+    ``ready(process)`` returns, and wait for it to end; the process and what it wrote to stdout and stderr."""
+    process = subprocess.Popen(command(*args), env=environment(plugins), cwd=ROOT, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    try:
+        ready(process)
+        os.killpg(process.pid, signum)
+        out, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    return process, out, err
+
+
 def test_a_clean_run_ends_its_workers_and_leaves_the_resource_tracker_nothing(tmp_path):
     # A DQN's torchrl replay buffer holds named semaphores: a worker killed at the end leaves them registered.
     done = arena(*tournament(tmp_path / "t.db", "random,dqn", "--workers", "2"), timeout=300)
@@ -243,14 +268,8 @@ def test_an_interrupt_stores_what_finished_says_one_line_and_exits_with_the_sign
     note.mkdir()
     agents = f"random,tracker,hostile(mode=sleep,note={note})"
     args = tournament(db, agents, "--workers", "2", "--max-steps", "300")
-    process = subprocess.Popen(command(*args), env=environment(hostile), cwd=ROOT, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
-    try:
-        waiting(process, note, 2)  # both workers asleep in a match with the sleeper
-        os.killpg(process.pid, signum)  # as Ctrl-C does: the whole process group
-        out, err = process.communicate(timeout=60)
-    finally:
-        process.kill()
+    # once both workers are asleep in a match with the sleeper
+    process, out, err = interrupted(args, signum, lambda process: waiting(process, note, 2), hostile)
     assert process.returncode == 128 + signum, out + err
     for word in ("Traceback", "InvalidStateError", "leaked", "Exception in thread"):
         assert word not in out + err, out + err
@@ -262,18 +281,12 @@ def test_an_interrupt_stores_what_finished_says_one_line_and_exits_with_the_sign
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_an_interrupted_play_says_so_and_leaves_no_temporary_video(tmp_path, signum):
     video = tmp_path / "match.mp4"
-    args = command("play", "tracker", "vs", "random", "--games", "50", "--video", video)
-    process = subprocess.Popen(args, env=environment(None), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, start_new_session=True)  # fmt: skip
-    try:
-        deadline = time.monotonic() + 120
-        while not list(tmp_path.glob(".match.mp4.*.partial.mp4")):  # the video is being written
-            assert time.monotonic() < deadline and process.poll() is None, process.communicate()
-            time.sleep(0.05)
-        os.killpg(process.pid, signum)
-        out, err = process.communicate(timeout=60)
-    finally:
-        process.kill()
+    args = ["play", "tracker", "vs", "random", "--games", "50", "--video", video]
+
+    def being_written() -> bool:
+        return bool(list(tmp_path.glob(".match.mp4.*.partial.mp4")))
+
+    process, out, err = interrupted(args, signum, lambda process: wait_for(process, being_written))
     assert process.returncode == 128 + signum, out + err
     assert f"interrupted ({signal.Signals(signum).name})" in err and "Traceback" not in out + err, err
     assert sorted(path.name for path in tmp_path.iterdir()) == []
@@ -291,18 +304,12 @@ def trained_episodes(db: Path) -> int:
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_an_interrupted_train_says_how_many_episodes_of_its_budget_are_stored(tmp_path, signum):
     out = tmp_path / "run"
-    args = command("train", "ql", "--episodes", "1000", "--points", "1", "--max-steps", "300", "--out", out)
-    process = subprocess.Popen(args, env=environment(None), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, start_new_session=True)  # fmt: skip
-    try:
-        deadline = time.monotonic() + 120
-        while trained_episodes(out / "results.sqlite") < 2:
-            assert time.monotonic() < deadline and process.poll() is None, process.communicate()
-            time.sleep(0.1)
-        os.killpg(process.pid, signum)
-        said, err = process.communicate(timeout=60)
-    finally:
-        process.kill()
+    args = ["train", "ql", "--episodes", "1000", "--points", "1", "--max-steps", "300", "--out", out]
+
+    def two_stored() -> bool:
+        return trained_episodes(out / "results.sqlite") >= 2
+
+    process, said, err = interrupted(args, signum, lambda process: wait_for(process, two_stored))
     assert process.returncode == 128 + signum, said + err
     assert "Traceback" not in said + err, said + err
     stored = trained_episodes(out / "results.sqlite")
