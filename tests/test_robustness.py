@@ -327,8 +327,8 @@ CHECKPOINTS = {  # what is saved (built before any fork: a forked child only wri
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
 @pytest.mark.parametrize("kind", list(CHECKPOINTS))
 def test_a_checkpoint_killed_mid_save_is_absent_the_old_one_or_the_new_one(tmp_path: Path, kind: str) -> None:
-    """A writer saves version 0, 1, 0, 1... over one path; SIGKILLed at random moments, it always leaves the
-    path absent or holding one whole version, never a truncated file."""
+    """A writer saves version 0, 1, 0, 1... over one path; SIGKILLed at random moments and while it writes, it
+    always leaves the path absent or holding one whole version, never a truncated file."""
     make, save, read = CHECKPOINTS[kind]
     versions = [make(0), make(1)]
     target = tmp_path / "checkpoint"
@@ -348,7 +348,12 @@ def test_a_checkpoint_killed_mid_save_is_absent_the_old_one_or_the_new_one(tmp_p
                         save(version, target)
             finally:
                 os._exit(1)
-        time.sleep(rng.uniform(0.02, window))
+        if kills % 3:  # at a random moment
+            time.sleep(rng.uniform(0.02, window))
+        else:  # as soon as a new version's temporary file is seen: a kill mid-write on a machine of any speed
+            deadline = time.perf_counter() + 4 * window
+            while not partials(tmp_path) and time.perf_counter() < deadline:
+                time.sleep(0.0005)
         os.kill(child, signal.SIGKILL)
         os.waitpid(child, 0)
         if target.exists():
