@@ -48,13 +48,12 @@ def _setup(
     ``settings`` (OSQP's own names); ``cost`` upper-triangular, both matrices CSC with sorted indices, the
     vectors float64 and finite.
 
-    Why not keep ``osqp.OSQP``: per step its ``update`` clamps l and u to ±OSQP_INFTY (two new arrays and two
-    module look-ups) and its ``solve`` copies every info field into a namespace and x, y and both
-    infeasibility certificates into new arrays, about 20 µs of Python around a warm-started solve of 10-30
-    µs. The compiled solver's ``update_data_vec`` and ``solve`` are the C calls that wrapper makes, so the
-    iterates, and every plan, are the same (tests/test_mpc.py compares them bit for bit). The builtin
-    algebra is the one the pinned games were played with (``osqp.OSQP`` would pick MKL or CUDA if
-    installed)."""
+    Why not keep ``osqp.OSQP``: per step its ``update`` clamps l and u to ±OSQP_INFTY (two new arrays and two module
+    look-ups) and its ``solve`` copies every info field into a namespace and x, y and both infeasibility certificates
+    into new arrays, Python that costs about as much as a warm-started solve (docs/results.md, "MPC latency", measures
+    it). The compiled solver's ``update_data_vec`` and ``solve`` are the C calls that wrapper makes, so the iterates,
+    and every plan, are the same (tests/test_mpc.py compares them bit for bit). The builtin algebra is the one the
+    pinned games were played with (``osqp.OSQP`` would pick MKL or CUDA if installed)."""
     config = ext_builtin.OSQPSettings()
     ext_builtin.osqp_set_default_settings(config)
     for name, value in settings.items():

@@ -5,11 +5,10 @@ exactly as pure Q-L does (:mod:`agents.qlearning.player`), and breaks ties the s
 
 In Pong MPRL explores with ε = 0.01 by default while it learns (``ql`` keeps the paper's greedy ε = 0).
 The emulator is deterministic, and so is a greedy policy between points, so a rally can repeat itself
-exactly and never end: with the paper's ε = 0 about one MPRL game in seven reached the 20 000-step cap
-while MPRL led, and seed 0 averaged +17.5 over episodes 26-50; one random Q-L move in a hundred
-breaks those loops (docs/results.md). A frozen MPRL (playing, not learning) keeps that ε for the same
-reason: greedy, the trained MPRL of 50 episodes looped to the step cap in 3 of 4 games against the CPU
-(+9 a game on average). ``mprl(epsilon=0)`` is the paper's greedy MPRL, and the pendulum's default.
+exactly and never end: with the paper's ε = 0 MPRL games reach the step cap while MPRL leads, and
+one random Q-L move in a hundred breaks those loops. A frozen MPRL (playing, not learning) keeps that ε
+for the same reason: greedy, a trained MPRL loops to the step cap too (docs/results.md, "Exploration",
+has both measurements with their commands). ``mprl(epsilon=0)`` is the paper's greedy MPRL, and the pendulum's default.
 
 ``crediting`` says how a Pong point reaches Q-L: ``"paper"`` (eq. 2 on the scoring step, as pure Q-L),
 ``"authors"``, the crediting of the authors' published script (every Q-L decision of a won rally +1, the

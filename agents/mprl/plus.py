@@ -1,8 +1,8 @@
 """``mprl-plus``, beyond the paper: MPRL (Algorithm 1, the same :func:`~agents.mprl.step.mprl_step`) on a
 Pong task where what Q-L learns changes the outcome.
 
-The paper's Pong MPRL does not measurably learn (docs/results.md: ``mprl`` against ``mprl(alpha=0)``,
-−0.10 [−0.44, +0.23] over 5 seeds): its Q-L acts mostly while the ball goes away, in states of absolute
+The paper's Pong MPRL does not measurably learn (docs/results.md, "Ablation": ``mprl`` against
+``mprl(alpha=0)``, with its command): its Q-L acts mostly while the ball goes away, in states of absolute
 positions where nothing it does changes the next hit, and a point's reward reaches only the step it was
 scored on. ``mprl-plus`` changes the two levers that decide this, and nothing of Algorithm 1:
 

@@ -35,7 +35,7 @@ def _interrupt(signum: int, _frame: FrameType | None) -> None:
 
 
 def raise_on_signals() -> None:
-    """From now on, SIGINT and SIGTERM raise :class:`Interrupted` in this process (a no-op outside the main
+    """After this call, SIGINT and SIGTERM raise :class:`Interrupted` in this process (a no-op outside the main
     thread, where Python cannot handle signals)."""
     if threading.current_thread() is threading.main_thread():
         for signum in SIGNALS:

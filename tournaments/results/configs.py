@@ -18,7 +18,7 @@ from arena.core.errors import UserError
 from tournaments.play.envs import check_timing
 from tournaments.play.openings import PAPER, OpeningBook
 
-SIMULTANEOUS = "simultaneous"  # the two-player timing of every run stored before runs said theirs
+SIMULTANEOUS = "simultaneous"  # the two-player timing of a run whose config leaves ``timing`` at None
 
 
 class ConfigError(UserError, ValueError):
@@ -77,8 +77,7 @@ class _Config:
         return cls(**{key: tuple(value) if isinstance(value, list) else value for key, value in data.items()})
 
     def canonical(self) -> dict[str, Any]:
-        """The dict the digest is taken of: fields left at None are left out, so a field added later with
-        a None default keeps the digests of the configs stored before it; a float is canonical (−0.0 is
+        """The dict the digest is taken of: fields left at None are left out; a float is canonical (−0.0 is
         0.0), so that one value is one run however it was written."""
         return {key: value + 0.0 if isinstance(value, float) else value
                 for key, value in self.to_dict().items() if value is not None}  # fmt: skip
@@ -93,9 +92,8 @@ class TournamentConfig(_Config):
     """A round robin, or with ``gauntlet`` (one of ``players``) a gauntlet: that player against each of the
     others. ``learn`` lets learning players learn within each of their matches; ``openings`` and
     ``sticky`` say where games start (:mod:`tournaments.play.openings`; None: the power-on position, no
-    sticky actions, as tournaments stored before openings were). ``timing`` is the two-player arena's
-    (:data:`~arena.worlds.pong.two_player.TIMINGS`; None: simultaneous, as every tournament stored before
-    the field was played)."""
+    sticky actions). ``timing`` is the two-player arena's (:data:`~arena.worlds.pong.two_player.TIMINGS`;
+    None: simultaneous)."""
 
     players: tuple[str, ...]
     games: int
@@ -123,10 +121,9 @@ class TournamentConfig(_Config):
 @dataclass(frozen=True)
 class LeagueConfig(_Config):
     """A pendulum league: every player ``episodes`` episodes in each of ``seeds`` runs. ``actuator`` is the
-    env's and every player's (:class:`arena.worlds.pendulum.env.CartPendulum`): None, the speed servo (as
-    every league stored before the field was played), or ``"authors"``, the authors' ±125 N force.
-    ``dynamics`` is the env's alone: None, the inverted dynamics (as every league stored before the field
-    was played), or ``"authors"``, the equations of the authors' code, whose θ = π hangs."""
+    env's and every player's (:class:`arena.worlds.pendulum.env.CartPendulum`): None, the speed servo, or
+    ``"authors"``, the authors' ±125 N force. ``dynamics`` is the env's alone: None, the inverted dynamics,
+    or ``"authors"``, the equations of the authors' code, whose θ = π hangs."""
 
     agents: tuple[str, ...]
     episodes: int
@@ -151,11 +148,10 @@ class TrainingConfig(_Config):
     learner plays: None, the right paddle; ``"both"``, the right and the left paddle in turn against every
     opponent but the Atari CPU. ``openings`` and ``sticky`` say where games start
     (:mod:`tournaments.play.openings`); None is the paper's protocol (the power-on position, no sticky
-    actions), as every run stored before they existed was played. ``env_process`` (with ``envs`` > 1):
-    True, the envs step in a worker process while the learner learns, the games in two halves taking
-    turns, which orders its updates and acts otherwise than one batch of all games does (other numbers
-    for the same seed); None, all in this process in one batch, as every run stored before it was
-    played. ``timing``: the two-player arena's, as :class:`TournamentConfig`'s. ``sampling``: how a pool's
+    actions). ``env_process`` (with ``envs`` > 1): True, the envs step in a worker process while the
+    learner learns, the games in two halves taking turns, which orders its updates and acts otherwise than
+    one batch of all games does (other numbers for the same seed); None, all in this process in one batch.
+    ``timing``: the two-player arena's, as :class:`TournamentConfig`'s. ``sampling``: how a pool's
     opponent is chosen, None in turn, ``"pfsp"`` by prioritized fictitious self-play over the pool and a
     population of the learner's snapshots."""
 
@@ -203,7 +199,7 @@ class TrainingConfig(_Config):
         return tuple(split_specs(self.opponent))
 
     def canonical(self) -> dict[str, Any]:
-        """One game at a time is left out, so the configs stored before ``envs`` keep their digests."""
+        """One game at a time (``envs`` = 1) is left out, as a field at None is."""
         data = super().canonical()
         if self.envs == 1:
             del data["envs"]

@@ -81,7 +81,7 @@ class CartPendulum(gym.Env[np.ndarray, int]):
 
     ``Discrete(n)``; what action i does depends on ``actuator``:
 
-    * ``actuator="speed"`` (the default; every result before the option was played with it): action i
+    * ``actuator="speed"`` (the default): action i
       commands the cart speed ``speeds[i]``, ``n_speeds`` levels evenly spaced in ±``max_speed`` (5:
       −2, −1, 0, +1, +2 m/s). The cart's motor is a velocity servo, F = ``speed_gain``·(v_commanded − ẋ)
       with ``speed_gain`` = 50 N·s/m (a time constant of about 0.02 s), so the cart reaches the commanded

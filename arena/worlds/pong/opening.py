@@ -1,7 +1,7 @@
 """How a Pong env plays an opening before a game's first observation (the openings themselves are the
 play layer's, :mod:`tournaments.play.openings`): ``{"noop_steps": K}`` is K agent steps (``frame_skip``
-frames each) in which neither paddle moves, and ``{"noop_frames": K}`` K emulator frames (the form games
-stored before no-op steps keep); ``{"moves": [[right, left], ...]}`` is one agent step per move, each
+frames each) in which neither paddle moves, and ``{"noop_frames": K}`` K emulator frames;
+``{"moves": [[right, left], ...]}`` is one agent step per move, each
 paddle's stay/up/down sent as the plain moves (never FIRE, so no ball is served early).
 
 A count of frames that is not a multiple of ``frame_skip`` shifts every later observation by a fraction of

@@ -1,8 +1,8 @@
 """What a Pong env reads of its emulator's screen each step, shared by both Pong envs.
 
 The perception reads the emulator's palette-index screen (``ale.getScreen``, into one buffer reused every
-step: about 6 µs), never the RGB frame (``getScreenRGB``: about 49 µs, more than the rest of the arena's
-step; benchmarks/throughput.py). The RGB frame is grabbed every step only when pixels may be read (the
+step), never the RGB frame (``getScreenRGB``, a new array each call and many times slower:
+docs/benchmarks.md times both). The RGB frame is grabbed every step only when pixels may be read (the
 env's ``pixels``: its observations hold the frame; or ``render_mode="rgb_array"``), and otherwise on demand
 (:meth:`EmulatorScreen._latest_frame`) while the emulator still shows that step: for ``state()``,
 ``render()``, before a state is restored and before a copy (whose new emulator has not drawn it).

@@ -1,15 +1,15 @@
 """Seeded resets that restore the emulator's start state instead of loading the ROM again.
 
-ale_py's and PettingZoo's Atari envs load the ROM on every seeded reset (``loadROM``: about 115 ms here,
-the time of 150 and more agent steps), because the ALE seeds its random generator when it loads a ROM.
+ale_py's and PettingZoo's Atari envs load the ROM on every seeded reset (``loadROM``, the time of many agent
+steps: docs/benchmarks.md, "seeded reset"), because the ALE seeds its random generator when it loads a ROM.
 That generator decides only which frames of sticky actions stick. Without sticky actions
 (``repeat_action_probability`` 0: the paper's protocol and the arena's default) it is never drawn, and
 every seed starts the very same emulator state. So :class:`StartState` keeps the full state (the one the
 env's copies carry, :mod:`arena.worlds.pong.copies`) that the first seeded reset left; a later seeded
-reset runs the ALE's own reset sequence without loading the ROM (an unseeded reset, about 6 ms: it also
+reset runs the ALE's own reset sequence without loading the ROM (an unseeded reset: it also
 sets what the ALE keeps outside its saved state, the last input events, which left over from the game
 before would change two RAM bytes of the two-player ALE's first step) and restores that state over it.
-With sticky actions every seeded reset loads the ROM, as before. ``tests/test_start_state.py`` checks
+With sticky actions every seeded reset loads the ROM. ``tests/test_start_state.py`` checks
 that the game after a restoring reset is the game after a ROM-loading one, RAM byte for RAM byte, step
 by step.
 """
