@@ -6,7 +6,7 @@ paddle's stay/up/down sent as the plain moves (never FIRE, so no ball is served 
 
 A count of frames that is not a multiple of ``frame_skip`` shifts every later observation by a fraction of
 an agent step against the game's own frame cycle; the controllers are tuned on whole steps and lose to the
-Atari CPU from some of those phases (MPC: 1–5 to 5 points after 1 or 5 frames, 5–0 after 0, 4 or 8), so the
+Atari CPU from some of those phases (docs/tournaments.md, "Why openings are whole steps"), so the
 openings a book makes are whole steps, as the DQN protocol's no-op actions are."""
 
 from __future__ import annotations

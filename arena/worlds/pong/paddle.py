@@ -6,13 +6,12 @@ near the court limits left out)::
 
     PYTHONPATH=$PWD python benchmarks/identify_paddle.py --steps 20000 --seed 0
 
-which gave k = 9.87 grid units per step (4 frames), R² = 0.878, RMS residual 3.0 units (6217 free-motion
-samples). The Atari paddle has inertia: held, it moves ≈ 4, then ≈ 10, then 11-12 units per step, and it
-coasts about half a step's motion after release, so the linear model is off by up to ~6 units (more than
-the paddle's half-height of 4) on the steps where the action changes. The inertial fit
-Δy(t+1) = a·Δy(t) + b·u(t) gives a = 0.50, b = 6.0, R² = 0.980 (steady speed b/(1−a) = 12).
-MPC keeps the paper's first-order model and copes with the inertia by re-planning every step, a
-dead-zone on its first control (:mod:`agents.mpc`) and a coasted initial height (:class:`CoastingPaddle`).
+whose fit is :data:`PADDLE_GAIN`, in grid units per step of 4 frames (docs/results.md, "Models", has
+the fit with its R², and :func:`identify_gain`'s inertial fit Δy(t+1) = a·Δy(t) + b·u(t)). The Atari
+paddle has inertia: held, it speeds up over its first steps, and it coasts after release, so the linear
+model is off by more than the paddle's half-height on the steps where the action changes. MPC keeps the
+paper's first-order model and copes with the inertia by re-planning every step, a dead-zone on its first
+control (:mod:`agents.mpc`) and a coasted initial height (:class:`CoastingPaddle`).
 
 Court limits: the perceived paddle centre (mean of the visible paddle rows) ranges over
 [PADDLE_Y_MIN, PADDLE_Y_MAX] = [0.5, 78.0] because the paddle slides partly under the walls.
