@@ -2,10 +2,10 @@
 ``arena batch``): a folder is written into only when it is new, empty, or already this kind of run's with
 this config, so that no run ever writes over files it did not make.
 
-The claim is a marker file in the folder, :data:`MARKER`, that names the kind of run and its config's
-digest. A folder without one is taken when it is empty (the temporary files of a killed write aside), or
-when the caller recognises it as the same run written before folders were marked (``adopt``); the marker is
-written then. Anything else is refused with one line saying what the folder holds.
+The claim is a marker file in the folder, :data:`MARKER`, that names the kind of run and its config's digest. A folder
+without one is taken when it is empty (the temporary files of a killed write aside), or when the caller's ``adopt``
+recognises its files as this very run; the marker is written then. Anything else is refused with one line saying what
+the folder holds.
 """
 
 from __future__ import annotations
@@ -45,10 +45,9 @@ def claim_folder(
     adopt: Callable[[Path], bool] | None = None,
     explain: Callable[[Path], str | None] | None = None,
 ) -> bool:
-    """Claim ``folder`` for a run of ``kind`` (``"train"``...) whose config has ``digest``, making it if it does
-    not exist; whether it already held this run (a resume). ``adopt`` says whether an unmarked folder that is
-    not empty holds this very run, written before folders were marked; ``explain`` may say how the run a
-    folder holds differs from this one, for the refusal."""
+    """Claim ``folder`` for a run of ``kind`` (``"train"``...) whose config has ``digest``, making it if it does not
+    exist; whether it already held this run (a resume). ``adopt`` says whether an unmarked folder that is not empty
+    holds this very run; ``explain`` may say how the run a folder holds differs from this one, for the refusal."""
     if folder.exists() and not folder.is_dir():
         raise FolderError(f"{folder} is a file, not an output folder")
     claim = _marker(folder) if folder.is_dir() else None

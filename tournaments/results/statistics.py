@@ -37,9 +37,8 @@ def mean_band(runs: np.ndarray, level: float = CONFIDENCE) -> tuple[np.ndarray, 
 
 
 def seeded_rng(seed: int) -> np.random.Generator:
-    """The generator of a run's resampling, for any seed the CLI takes: numpy refuses negative seeds
-    (``arena tournament --seed -7`` stored its matches and then could never be reported), so seed ``-n``
-    draws from the entropy ``(n, 1)``, which no seed ``0 ≤ s < 2**32`` shares; seeds ``≥ 0`` are as they were."""
+    """The generator of a run's resampling, for any seed the CLI takes: numpy refuses negative seeds, so seed
+    ``-n`` draws from the entropy ``(n, 1)``, which no seed ``0 ≤ s < 2**32`` shares; a seed ``≥ 0`` is numpy's own."""
     return np.random.default_rng(seed if seed >= 0 else [-seed, 1])
 
 
