@@ -36,7 +36,8 @@ from pathlib import Path
 
 import torch
 
-from tournaments.competitions.training import train, training_config
+from tournaments.competitions.training.config import training_config
+from tournaments.competitions.training.loop import train
 
 Rates = tuple[float, float]  # env steps per wall-clock second, per CPU second
 Variant = tuple[int, bool]  # games at once, whether their envs step in a worker process

@@ -17,7 +17,8 @@ import argparse
 import numpy as np
 
 from agents.qlearning.table import QTable
-from tournaments.competitions.training import train, training_config
+from tournaments.competitions.training.config import training_config
+from tournaments.competitions.training.loop import train
 
 
 def best_actions(q: QTable, state: tuple[int, ...]) -> frozenset[int]:

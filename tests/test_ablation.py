@@ -24,7 +24,8 @@ from arena.cli.app import app
 from arena.worlds.pong.actions import STAY
 from tournaments.competitions import experiments
 from tournaments.competitions.experiments import EXPERIMENTS
-from tournaments.competitions.training import train, training_config
+from tournaments.competitions.training.config import training_config
+from tournaments.competitions.training.loop import train
 from tournaments.play.match import play_match
 from tournaments.results.experiments import RunResult, Variant, paired_contrasts
 

@@ -13,7 +13,8 @@ from typer.testing import CliRunner
 
 from agents import registry
 from arena.cli.app import app
-from tournaments.competitions.training import TrainingError, TrainingRun, train, training_config
+from tournaments.competitions.training.config import TrainingError, training_config
+from tournaments.competitions.training.loop import TrainingRun, train
 from tournaments.play.batch import play_batch_match
 from tournaments.play.match import play_match
 from tournaments.results.configs import TrainingConfig

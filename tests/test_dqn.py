@@ -22,7 +22,8 @@ from agents.shipped import shipped_checkpoint
 from agents.tasks.pong import FRAME_SIZE, FRAME_STACK
 from arena.cli.app import app
 from arena.core.errors import UserError
-from tournaments.competitions.training import TrainingRun, train, training_config
+from tournaments.competitions.training.config import training_config
+from tournaments.competitions.training.loop import TrainingRun, train
 from tournaments.play.match import play_match
 
 SMALL = dict(learning_starts=100, batch_size=32, buffer_size=2_000, train_every=1, eps_steps=1_000)

@@ -19,7 +19,8 @@ from arena.worlds.pong.actions import STAY
 from arena.worlds.pong.ball import predict_intercept
 from arena.worlds.pong.perception import PongFeatures
 from tournaments.competitions.experiments import BASELINES, EXPERIMENTS
-from tournaments.competitions.training import train, training_config
+from tournaments.competitions.training.config import training_config
+from tournaments.competitions.training.loop import train
 from tournaments.play.match import play_match
 
 

@@ -101,7 +101,8 @@ def test_a_stored_game_replays_from_its_opening_exactly(tmp_path):
 
 def test_training_keeps_the_papers_protocol_by_default_and_takes_openings_as_an_option():
     from tournaments.competitions.experiments import TrainingJob
-    from tournaments.competitions.training import train, training_config
+    from tournaments.competitions.training.config import training_config
+    from tournaments.competitions.training.loop import train
 
     paper = training_config("ql", "tracker", episodes=2, steps=None, seed=0, points_to_win=1, max_steps=400)
     assert (paper.openings, paper.sticky) == (None, None)  # digests of runs stored before openings hold

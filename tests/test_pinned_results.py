@@ -6,7 +6,8 @@ from __future__ import annotations
 import pytest
 
 from tournaments.competitions.league import league_config, run_league
-from tournaments.competitions.training import train, training_config
+from tournaments.competitions.training.config import training_config
+from tournaments.competitions.training.loop import train
 from tournaments.play.match import play_match
 from tournaments.results.store import ResultStore
 

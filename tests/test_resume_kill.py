@@ -12,7 +12,8 @@ import time
 from pathlib import Path
 
 from tournaments.competitions.league import league_config, run_league
-from tournaments.competitions.training import train, training_config
+from tournaments.competitions.training.config import training_config
+from tournaments.competitions.training.loop import train
 from tournaments.results.store import ResultStore
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -17,19 +17,16 @@ from agents.shipped import SHIPPED, shipped, shipped_checkpoint, shipped_metadat
 from arena.cli.app import app
 from tests.test_resume_kill import ARENA, _count, _env, _kill_once_stored
 from tournaments.competitions.entrants import checkpoint_path, entrant_training, train_entrants
-from tournaments.competitions.training import (
+from tournaments.competitions.training.config import SELF, TrainingError, training_config
+from tournaments.competitions.training.evaluation import best_evaluation, evaluation_evidence
+from tournaments.competitions.training.loop import train
+from tournaments.competitions.training.pool import (
     PFSP_WINDOW,
-    SELF,
     SNAPSHOT_GAMES,
     Fixture,
-    TrainingError,
-    best_evaluation,
-    evaluation_evidence,
     pfsp_opponents,
     pfsp_weights,
     snapshot_keys,
-    train,
-    training_config,
 )
 from tournaments.results.records import CurvePoint
 from tournaments.results.store import ResultStore

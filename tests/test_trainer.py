@@ -12,7 +12,9 @@ from typer.testing import CliRunner
 
 from agents import registry
 from arena.cli.app import app
-from tournaments.competitions.training import TrainingError, train, training_config
+from tournaments.competitions.training.config import TrainingError, training_config
+from tournaments.competitions.training.loop import train
+from tournaments.results.configs import ConfigError, TrainingConfig
 from tournaments.results.store import ResultStore
 
 runner = CliRunner()
@@ -56,6 +58,14 @@ def test_the_same_seed_gives_the_same_dqn_run():
 def test_a_bad_training_config_is_refused_before_anything_runs(learner, opponent, episodes, steps, message):
     with pytest.raises((TrainingError, registry.UnknownAgentError), match=message):
         training_config(learner, opponent, episodes, steps, seed=0)
+
+
+def test_evaluations_of_no_games_are_refused_and_no_games_without_evaluations_are_not():
+    with pytest.raises(TrainingError, match="--eval-games must be at least 1 when there are evaluations, got 0"):
+        training_config("ql", "cpu", episodes=1, steps=None, seed=0, eval_every=100, eval_games=0)
+    with pytest.raises(ConfigError, match="eval_games must be at least 1 when there are evaluations"):
+        TrainingConfig("ql", "cpu", 1, None, 0, 1, 200, eval_every=100, eval_games=0)
+    assert training_config("ql", "cpu", episodes=1, steps=None, seed=0, eval_games=0).eval_games == 0
 
 
 def test_arena_train_dqn_goes_through_the_same_trainer_and_writes_the_same_outputs(tmp_path):

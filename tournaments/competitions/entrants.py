@@ -23,7 +23,8 @@ from arena.core.errors import UserError
 from arena.core.files import write_bytes
 from arena.core.seeds import derive_seed
 from tournaments.competitions.checkpoints import checkpoint_bytes
-from tournaments.competitions.training import train, training_config
+from tournaments.competitions.training.config import training_config
+from tournaments.competitions.training.loop import train
 from tournaments.play.envs import is_cpu
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.store import ResultStore

@@ -30,7 +30,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from tournaments.competitions.executors import Executor
-from tournaments.competitions.training import train
+from tournaments.competitions.training.loop import train
 from tournaments.play.envs import is_cpu
 from tournaments.play.match import NO_OPENINGS
 from tournaments.play.openings import PAPER, OpeningBook

@@ -46,7 +46,7 @@ from arena.worlds.pendulum.env import ACTUATORS
 from arena.worlds.pendulum.physics import DYNAMICS
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
 from tournaments.competitions.schedule import respelt
-from tournaments.competitions.training import learner_spec
+from tournaments.competitions.training.config import learner_spec
 from tournaments.play.envs import make_pendulum_env
 from tournaments.play.game import PlayedGame, play_game
 from tournaments.results.configs import LeagueConfig

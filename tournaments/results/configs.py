@@ -23,7 +23,13 @@ SIMULTANEOUS = "simultaneous"  # the two-player timing of a run whose config lea
 
 class ConfigError(UserError, ValueError):
     """A config whose fields do not describe a run: of the wrong type, a count out of its bounds, or a
-    timing, openings or sticky probability that names none."""
+    timing, openings or sticky probability that names none. ``field`` is the field at fault (None: the
+    fields together, or the timing, openings and sticky probability) and ``problem`` what is wrong with
+    it (``must be at least 1, got 0``), so that a command can name its own option instead."""
+
+    def __init__(self, problem: str, field: str | None = None) -> None:
+        super().__init__(problem if field is None else f"{field} {problem}")
+        self.problem, self.field = problem, field
 
 
 def _fits(value: object, hint: Any) -> bool:
@@ -56,11 +62,11 @@ class _Config:
             value = getattr(self, field.name)
             if not _fits(value, hint := hints[field.name]):
                 named = hint.__name__ if isinstance(hint, type) else str(hint)
-                raise ConfigError(f"{field.name} must be {named}, got {str(value)[:80]!r}")
+                raise ConfigError(f"must be {named}, got {str(value)[:80]!r}", field.name)
         for name, bound in self.COUNTS.items():
             value = getattr(self, name)
             if value is not None and (problem := count_problem(bound, value)) is not None:
-                raise ConfigError(f"{name} {problem}")
+                raise ConfigError(problem, name)
         try:
             if getattr(self, "timing", None) is not None:
                 check_timing(self.timing)  # type: ignore[attr-defined]
@@ -140,8 +146,8 @@ class LeagueConfig(_Config):
 class TrainingConfig(_Config):
     """A training run: ``learner`` learns against ``opponent`` until ``episodes`` games or ``steps`` env
     steps are played (whichever is given; the games in progress are finished), with a greedy evaluation
-    of ``eval_games`` games every ``eval_every`` env steps (0: none), playing ``envs`` games at once (1:
-    one after another).
+    of ``eval_games`` games every ``eval_every`` env steps (0: none; with evaluations ``eval_games`` is at
+    least 1), playing ``envs`` games at once (1: one after another).
 
     ``opponent`` is one spec, or a pool of them joined by commas (``cpu,tracker,mpc,self``: game ``i``
     plays the ``i mod n``-th, see :mod:`tournaments.competitions.training`). ``sides`` is where the
@@ -187,11 +193,12 @@ class TrainingConfig(_Config):
         if (self.episodes is None) == (self.steps is None):
             raise ConfigError(f"a training run has one budget, episodes or steps; got {self.episodes}, {self.steps}")
         if self.eval_every < 0:
-            raise ConfigError(f"eval_every must be 0 (no evaluation) or more, got {self.eval_every}")
+            raise ConfigError(f"must be 0 (no evaluation) or more, got {self.eval_every}", "eval_every")
         if not 0 <= self.eval_games <= BOUNDS["eval_games"]:
-            raise ConfigError(
-                f"eval_games must be from 0 (no evaluation) to {BOUNDS['eval_games']}, got {self.eval_games}"
-            )
+            raise ConfigError(f"must be from 0 (no evaluation) to {BOUNDS['eval_games']}, got {self.eval_games}",
+                              "eval_games")  # fmt: skip
+        if self.eval_every and not self.eval_games:
+            raise ConfigError("must be at least 1 when there are evaluations, got 0", "eval_games")
 
     @property
     def pool(self) -> tuple[str, ...]:

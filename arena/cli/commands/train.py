@@ -34,7 +34,7 @@ from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.openings import PAPER
 
 if TYPE_CHECKING:
-    from tournaments.competitions.training import TrainingRun
+    from tournaments.competitions.training.loop import TrainingRun
     from tournaments.reports.tensorboard import TensorBoardCurve
     from tournaments.results.configs import TrainingConfig
     from tournaments.results.records import CurvePoint
@@ -137,7 +137,7 @@ def train_command(
                   --eval-every 100000 --eval-games 16 --out runs/dqn-league
               arena train --resume --out runs/dqn-league
     """
-    from tournaments.competitions.training import training_config
+    from tournaments.competitions.training.config import training_config
     from tournaments.reports.tensorboard import TensorBoardCurve
     from tournaments.results.store import ResultStore
 
@@ -229,7 +229,7 @@ def _train_with_progress(
 ) -> TrainingRun:
     """Train with a progress bar; ``tally`` counts the episodes (or steps) stored, of the run's budget, for
     the line an interrupt prints."""
-    from tournaments.competitions.training import train
+    from tournaments.competitions.training.loop import train
 
     by_steps = config.steps is not None
     total = config.steps if by_steps else config.episodes
@@ -305,7 +305,7 @@ def _metadata(run: TrainingRun) -> dict[str, Any]:
     """What a checkpoint's JSON says: the command and the run's config (seed, opponents, budget), the
     budget spent, wall time, the evaluations (each opponent's mean game reward) and the arena version."""
     from arena import __version__
-    from tournaments.competitions.training import best_evaluation
+    from tournaments.competitions.training.evaluation import best_evaluation
 
     games = run.training.config.eval_games if run.training is not None else 1
     best = best_evaluation(run.evaluations, games)

@@ -1,0 +1,136 @@
+"""A training run's config, checked before anything runs: :func:`training_config` puts the players in
+canonical spelling and checks what needs the players themselves (the learner learns, every player builds,
+a batch of games has a learner that acts on a batch), and :class:`~tournaments.results.configs.TrainingConfig`
+checks every value (one budget, the counts and their bounds, the evaluations), its messages naming the
+``arena train`` option at fault.
+
+``openings`` and ``sticky`` (:mod:`tournaments.play.openings`) start game ``i`` from opening ``i`` of
+``derive_seed(seed, "openings")``; by default there are none, the paper's protocol.
+"""
+
+from __future__ import annotations
+
+from agents import registry
+from agents.spec import FRESH, AgentSpec, parse_spec, split_specs
+from arena.core.errors import UserError
+from tournaments.play.batch import BatchActing
+from tournaments.play.envs import check_timing, is_cpu
+from tournaments.play.match import NO_OPENINGS
+from tournaments.play.openings import PAPER, OpeningBook
+from tournaments.results.configs import ConfigError, TrainingConfig
+
+SELF = "self"  # in a pool, a frozen snapshot of the learner; also its checkpoint key
+PFSP = "pfsp"
+SAMPLINGS = ("cycle", PFSP)  # how a pool's opponent is chosen: in turn, or by prioritized fictitious self-play
+SIDES_CHOICES = ("right", "both")  # where the learner plays: the right paddle, or both in turn
+
+
+class TrainingError(UserError, ValueError):
+    """A training run that cannot start: a player that does not learn, a bad budget."""
+
+
+def learner_spec(spec: str) -> AgentSpec:
+    """The learner as it starts training: the spec's checkpoint, or else the untrained player
+    (``NAME@fresh``, even for a player whose bare name plays a shipped checkpoint)."""
+    parsed = parse_spec(spec)
+    return parsed if parsed.checkpoint else AgentSpec(parsed.name, parsed.params, FRESH)
+
+
+def _pool(opponent: str) -> list[str]:
+    """The opponents of a pool spec, each checked (``self`` stands for the learner's snapshot)."""
+    pool = [spec.strip() for spec in split_specs(opponent)]
+    if not pool:
+        raise TrainingError("give an opponent: a spec, cpu, or a comma-separated pool")
+    for spec in pool:
+        if spec != SELF and not is_cpu(spec):
+            registry.canonical(spec)
+    return pool
+
+
+def training_config(
+    learner: str,
+    opponent: str,
+    episodes: int | None,
+    steps: int | None,
+    seed: int,
+    points_to_win: int = 21,
+    max_steps: int = 20_000,
+    eval_every: int = 0,
+    eval_games: int = 3,
+    envs: int = 1,
+    sides: str = "right",
+    openings: str = PAPER,
+    sticky: float = 0.0,
+    env_process: bool = False,
+    timing: str = "fair",
+    sampling: str = "cycle",
+) -> TrainingConfig:
+    """A checked config, its players in canonical spelling (:func:`agents.registry.canonical`: two
+    spellings of one run are one run): the learner learns, every player builds, the config's values are
+    right (:class:`~tournaments.results.configs.TrainingConfig`, a :class:`TrainingError` naming the option
+    at fault), and with ``envs`` > 1 the learner acts on a batch against one opponent that does not learn
+    (one per game), from the power-on position; ``env_process`` (envs in a worker) needs ``envs`` > 1;
+    nothing has run yet."""
+    _check_learns(learner)
+    if sides not in SIDES_CHOICES:
+        raise TrainingError(f"--sides must be one of {', '.join(SIDES_CHOICES)}, got {sides!r}")
+    if sampling not in SAMPLINGS:
+        raise TrainingError(f"--sampling must be one of {', '.join(SAMPLINGS)}, got {sampling!r}")
+    check_timing(timing)
+    book = OpeningBook.parse(openings, sticky)
+    pool = _pool(opponent)
+    try:
+        config = TrainingConfig(
+            registry.canonical(learner), ",".join(spec if spec == SELF else registry.canonical(spec) for spec in pool),
+            episodes, steps, seed, points_to_win, max_steps, eval_every, eval_games, envs,
+            None if sides == "right" else sides,
+            None if book.kind == PAPER else str(book),
+            book.sticky or None,
+            env_process or None,
+            timing,
+            sampling if sampling == PFSP else None,
+        )  # fmt: skip
+    except ConfigError as error:
+        if error.field is None:
+            raise TrainingError(str(error)) from None
+        option = TrainingConfig.COUNTS.get(error.field, error.field).replace("_", "-")
+        raise TrainingError(f"--{option} {error.problem}") from None
+    _check_pairing(config)
+    return config
+
+
+def _check_learns(learner: str) -> None:
+    """Refuse a learner that does not learn (the Atari CPU, a fixed player)."""
+    if is_cpu(learner):
+        raise TrainingError("the Atari CPU does not learn; give a learning player as AGENT")
+    entry = registry.entry(parse_spec(learner).name)
+    if not entry.cls.learns:
+        raise TrainingError(f"{entry.name!r} does not learn; `arena play` plays it")
+
+
+def _check_pairing(config: TrainingConfig) -> None:
+    """Refuse what the players cannot play: pfsp without a pool to draw from, a worker's envs for one game,
+    and a batch of games (``envs`` > 1) but for a learner acting on a batch against one opponent that does
+    not learn, from the right, from the power-on position."""
+    pool = config.pool
+    if config.sampling == PFSP and len(pool) == 1 and pool[0] != SELF:
+        raise TrainingError("--sampling pfsp draws from a pool; give two or more opponents, or self")
+    if config.env_process and config.envs == 1:
+        raise TrainingError("--env-process steps the envs of several games at once; give --envs above 1")
+    built = registry.create(learner_spec(config.learner))
+    if config.envs == 1:
+        return
+    rival = None if is_cpu(pool[0]) or pool[0] == SELF else registry.create(pool[0])
+    if not isinstance(built, BatchActing):
+        name = registry.entry(parse_spec(config.learner).name).name
+        raise TrainingError(f"{name!r} plays one game at a time; --envs above 1 needs a learner like dqn")
+    if len(pool) > 1 or pool[0] == SELF or config.sides is not None or openings_of(config) != NO_OPENINGS \
+            or config.sampling == PFSP:  # fmt: skip
+        raise TrainingError("--envs above 1 plays one opponent from the right, without openings; use --envs 1")
+    if rival is not None and rival.learns:
+        raise TrainingError(f"{rival.name!r} learns; --envs above 1 needs an opponent that does not (cpu, tracker...)")
+
+
+def openings_of(config: TrainingConfig) -> OpeningBook:
+    """The openings and sticky actions the config's games are played with."""
+    return OpeningBook.parse(config.openings or PAPER, config.sticky or 0.0)

@@ -1,0 +1,154 @@
+"""The greedy evaluations of a training run, and the evidence that picks its best learner.
+
+With ``eval_every`` > 0, once the learner has played that many more env steps, at the end of the game that
+crosses the mark (and at the end of training), everyone plays ``eval_games`` greedy games with learning off
+(seeded ``derive_seed(seed, "eval", step)``) against each opponent but ``self`` (alternating sides with
+``sides="both"``): a curve point of kind ``eval`` each (its ``stats`` hold ``game_reward_sd``, the games'
+standard deviation). The best learner is the one chosen on evidence: the evaluation whose mean game reward
+over all its games has the highest lower 95 % confidence bound (:func:`evaluation_evidence`); it is kept as
+well as the last.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from arena.core.seeds import derive_seed
+from arena.core.sides import Side, other_side
+from tournaments.competitions.training.config import SELF
+from tournaments.competitions.training.pool import TrainingPlayers
+from tournaments.play.batch import play_batch_match
+from tournaments.play.envs import is_cpu
+from tournaments.play.match import GameResult, play_match
+from tournaments.results.configs import TrainingConfig
+from tournaments.results.records import CurvePoint
+from tournaments.results.statistics import t_half_width
+
+
+def mean_point(kind: str, episode: int, step: int, games: list[GameResult], side: Side, opponent: str,
+               stats: dict[str, float]) -> CurvePoint:  # fmt: skip
+    """A curve point of the means over ``games``, seen from ``side``."""
+    n = len(games)
+    return CurvePoint(
+        kind,
+        episode,
+        step,
+        sum(game.game_reward(side) for game in games) / n,
+        sum(game.points[side] for game in games) / n,
+        sum(game.points[other_side(side)] for game in games) / n,
+        round(sum(game.steps for game in games) / n),
+        any(game.truncated for game in games),
+        sum(game.wall_s for game in games),
+        stats,
+        opponent,
+        side,
+    )
+
+
+def next_evaluation(config: TrainingConfig, step: int) -> int:
+    """The first mark of the grid ``eval_every``, ``2·eval_every``... after ``step`` (0: no evaluations)."""
+    return (step // config.eval_every + 1) * config.eval_every if config.eval_every else 0
+
+
+def evaluate(players: TrainingPlayers, config: TrainingConfig, step: int, episode: int) -> list[CurvePoint]:
+    """The greedy evaluation after ``step`` env steps: ``eval_games`` games with learning off against each
+    opponent but ``self`` (up to ``envs`` at a time), a curve point each of their means."""
+    learning = {agent: agent.training for agent in (players.learner, *players.opponents.values())}
+    for agent in learning:
+        agent.training = False
+    seed = derive_seed(config.seed, "eval", step)
+    try:
+        return [_evaluation_point(players, config, opponent, seed, step, episode)
+                for opponent in dict.fromkeys(config.pool) if opponent != SELF]  # fmt: skip
+    finally:
+        for agent, training in learning.items():
+            agent.training = training
+
+
+def _evaluation_point(players: TrainingPlayers, config: TrainingConfig, opponent: str, seed: int, step: int,
+                      episode: int) -> CurvePoint:  # fmt: skip
+    """The curve point of the evaluation games against ``opponent``, seen from the learner (``side``
+    ``"both"`` where it played both sides)."""
+    both = config.envs == 1 and config.sides == "both" and not is_cpu(opponent)
+    games = _evaluation_games(players, config, opponent, seed, both)
+    stats = games[-1].stats.get("right", {}) | _spread(games)
+    point = mean_point("eval", episode, step, games, "right", opponent, stats)
+    return replace(point, side="both") if both else point
+
+
+def _evaluation_games(players: TrainingPlayers, config: TrainingConfig, opponent: str, seed: int,
+                      both: bool) -> list[GameResult]:  # fmt: skip
+    """The ``eval_games`` games against ``opponent``, the learner's side called right: a batch match with
+    ``envs`` > 1, a match from the right, or with ``both`` game ``j`` from the left when ``j`` is odd."""
+    if config.envs > 1:
+        return play_batch_match(
+            config.learner, opponent, config.eval_games, seed, players.learner, config.envs,
+            config.points_to_win, config.max_steps, config.arena_timing,
+        ).games  # fmt: skip
+    if both:
+        return [_evaluation_game(players, config, opponent, seed, j) for j in range(config.eval_games)]
+    agents = {"right": players.learner, **({} if is_cpu(opponent) else {"left": players.opponents[opponent]})}
+    return play_match(
+        config.learner, opponent, config.eval_games, seed, points_to_win=config.points_to_win,
+        max_steps=config.max_steps, agents=agents, timing=config.arena_timing,
+    ).games  # fmt: skip
+
+
+def _evaluation_game(players: TrainingPlayers, config: TrainingConfig, opponent: str, seed: int,
+                     j: int) -> GameResult:  # fmt: skip
+    """Evaluation game ``j`` against a player (not the CPU), from the left when ``j`` is odd, mirrored so
+    that the learner's side is called right."""
+    side: Side = "left" if j % 2 == 1 else "right"
+    agents = {side: players.learner, other_side(side): players.opponents[opponent]}
+    right, left = (config.learner, opponent) if side == "right" else (opponent, config.learner)
+    game = play_match(
+        right, left, 1, seed, points_to_win=config.points_to_win, max_steps=config.max_steps,
+        agents=agents, first_game=j, timing=config.arena_timing,
+    ).games[0]  # fmt: skip
+    return _seen_from_right(game, side)
+
+
+def _seen_from_right(game: GameResult, side: Side) -> GameResult:
+    """``game`` with the learner's side called right (a left-side game mirrored)."""
+    if side == "right":
+        return game
+    swap = {"right": "left", "left": "right"}
+    return replace(
+        game,
+        points={swap[key]: value for key, value in game.points.items()},
+        stats={swap[key]: value for key, value in game.stats.items()},
+    )
+
+
+def _spread(games: list[GameResult]) -> dict[str, float]:
+    """``game_reward_sd``: the standard deviation of the learner's game rewards over ``games`` (0 for one)."""
+    rewards = [game.game_reward("right") for game in games]
+    return {"game_reward_sd": float(np.std(rewards, ddof=1)) if len(rewards) > 1 else 0.0}
+
+
+def evaluation_evidence(points: list[CurvePoint], games: int) -> float | None:
+    """How good one evaluation (its points, ``games`` games each) shows the learner to be: the lower 95 %
+    Student-t bound of its mean game reward over all its games (None without points)."""
+    if not points:
+        return None
+    means = np.array([point.game_reward for point in points])
+    sds = np.array([point.stats["game_reward_sd"] for point in points])
+    n = games * len(points)
+    mean = float(means.mean())
+    if n < 2:
+        return mean
+    variance = (float(((games - 1) * sds**2).sum()) + games * float(((means - mean) ** 2).sum())) / (n - 1)
+    return mean - t_half_width(variance, n)
+
+
+def best_evaluation(evaluations: list[CurvePoint], games: int) -> tuple[int, float] | None:
+    """The step of the evaluation with the best evidence, and that evidence (the later of equals, the one
+    the trainer keeps); None without evaluations. An evaluation is the points of one step."""
+    by_step: dict[int, list[CurvePoint]] = {}
+    for point in evaluations:
+        by_step.setdefault(point.step, []).append(point)
+    scored = [(evaluation_evidence(points, games), step) for step, points in by_step.items()]
+    return max(((step, evidence) for evidence, step in scored if evidence is not None),
+               key=lambda item: (item[1], item[0]), default=None)  # fmt: skip
