@@ -68,6 +68,25 @@ def test_evaluations_of_no_games_are_refused_and_no_games_without_evaluations_ar
     assert training_config("ql", "cpu", episodes=1, steps=None, seed=0, eval_games=0).eval_games == 0
 
 
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--points", "0"], "--points must be at least 1, got 0"),
+        (["--max-steps", "0"], "--max-steps must be at least 1, got 0"),
+        (["--envs", "0"], "--envs must be at least 1, got 0"),
+        (["--eval-games", "10001"], "--eval-games must be from 0 (no evaluation) to 10000, got 10001"),
+        (["--eval-every", "-1"], "--eval-every must be 0 (no evaluation) or more, got -1"),
+        (["--eval-every", "10", "--eval-games", "0"], "--eval-games must be at least 1 when there are evaluations"),
+        (["--episodes", "1", "--steps", "10"], "one budget, episodes or steps"),
+    ],
+)
+def test_the_config_checks_every_training_option_and_names_it(tmp_path, options, message):
+    out = tmp_path / "new"
+    result = runner.invoke(app, ["train", "ql", *options, "--out", str(out)])
+    assert result.exit_code == 2 and message in result.output and "Traceback" not in result.output
+    assert not out.exists()
+
+
 def test_arena_train_dqn_goes_through_the_same_trainer_and_writes_the_same_outputs(tmp_path):
     out = tmp_path / "run"
     args = ["train", SMALL_DQN, "--vs", "cpu", "--steps", "150", "--points", "1", "--eval-every", "100"]
