@@ -186,7 +186,7 @@ def train(
 
 class _GameEnvs:
     """The envs of a run played one game at a time, made when first needed: one against the Atari CPU,
-    one for every other opponent."""
+    and one that every other opponent shares."""
 
     def __init__(self, config: TrainingConfig, pixels: bool) -> None:
         self.config, self.pixels = config, pixels
