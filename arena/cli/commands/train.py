@@ -70,7 +70,8 @@ EvalEveryOption = Annotated[
     int | None, typer.Option(help="Env steps between greedy evaluations; 0: none (default: the player's).")
 ]
 EvalGamesOption = Annotated[
-    int, typer.Option(help=f"Greedy games per evaluation (per opponent); 1-{BOUNDS['eval_games']}.")
+    int,
+    typer.Option(help=f"Greedy games per evaluation (per opponent), 0-{BOUNDS['eval_games']}; ≥ 1 with evaluations."),
 ]
 SidesOption = Annotated[
     str, typer.Option(help="right: the learner plays the right paddle; both: right and left in turn.")
