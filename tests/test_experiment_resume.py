@@ -5,15 +5,18 @@ games, the real SQLite file)."""
 from __future__ import annotations
 
 import csv
+import json
 import signal
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from arena.cli.app import app
 from arena.core.signals import Interrupted
 from tournaments.competitions import experiments
 from tournaments.reports.experiments import load_results
+from tournaments.results.configs import ConfigError, ExperimentConfig
 from tournaments.results.store import ResultStore
 
 runner = CliRunner()
@@ -90,3 +93,15 @@ def test_an_experiment_csv_reads_back_as_its_runs(tmp_path):
     runs = load_results(out / "fig3.csv")  # what benchmarks/experiment_summary.py pairs across CSVs
     assert sorted((run.variant.spec, run.seed) for run in runs) == [("mprl", 0), ("mprl", 1), ("ql", 0), ("ql", 1)]
     assert all(len(run.rewards) == 2 and set(run.rewards) <= {-1, 0, 1} for run in runs)  # games to 1 point
+
+
+def test_an_experiment_config_is_checked_and_its_folder_holds_it(tmp_path):
+    with pytest.raises(ConfigError, match="episodes must be at most 1000000"):
+        ExperimentConfig("fig3", episodes=10**7, points_to_win=1, max_steps=400, opponent="cpu")
+    with pytest.raises(ConfigError, match="sticky"):
+        ExperimentConfig("fig3", episodes=1, points_to_win=1, max_steps=400, opponent="cpu", sticky=2.0)
+    out = tmp_path / "exp"
+    assert runner.invoke(app, [*fig3(out, "--seeds", "1"), "--openings", "noop:5", "--sticky", "0.25"]).exit_code == 0
+    stored = ExperimentConfig.from_dict(json.loads((out / "experiment.json").read_text())["config"])
+    assert stored == ExperimentConfig("fig3", 2, 1, 400, "cpu", openings="noop:5", sticky=0.25)
+    assert json.loads((out / ".arena-run").read_text()) == {"kind": "experiment", "config": stored.digest()}

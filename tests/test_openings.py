@@ -103,6 +103,7 @@ def test_training_keeps_the_papers_protocol_by_default_and_takes_openings_as_an_
     from tournaments.competitions.experiments import TrainingJob
     from tournaments.competitions.training.config import training_config
     from tournaments.competitions.training.loop import train
+    from tournaments.results.configs import ExperimentConfig
 
     paper = training_config("ql", "tracker", episodes=2, steps=None, seed=0, points_to_win=1, max_steps=400)
     assert (paper.openings, paper.sticky) == (None, None)  # digests of runs stored before openings hold
@@ -112,5 +113,6 @@ def test_training_keeps_the_papers_protocol_by_default_and_takes_openings_as_an_
     curve = [(point.game_reward, point.steps) for point in train(opened).curve]
     assert curve == [(point.game_reward, point.steps) for point in train(opened).curve]  # reproducible
     assert curve != [(point.game_reward, point.steps) for point in train(paper).curve]
-    job = TrainingJob("ql", 0, 2, 1, 400, "tracker", "random:4", 0.25, "fair")
+    experiment = ExperimentConfig("fig3", 2, 1, 400, "tracker", openings="random:4", sticky=0.25, timing="fair")
+    job = TrainingJob(experiment.training("ql", 0))
     assert [(row["game_reward"], row["steps"]) for row in job.run().rows] == curve  # arena experiment --openings

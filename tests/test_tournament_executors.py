@@ -13,7 +13,7 @@ from tournaments.competitions.executors import BackendError, LocalExecutor, RayE
 from tournaments.competitions.experiments import TrainingJob, run_experiment
 from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import schedule
-from tournaments.results.configs import TournamentConfig
+from tournaments.results.configs import ExperimentConfig, TournamentConfig
 from tournaments.results.store import ResultStore
 
 # random(actions=7) is refused when its match builds it (a config made here skips the checks `arena tournament`
@@ -89,10 +89,13 @@ def test_ray_backend_stores_what_the_local_pool_stores(tmp_path, local_results):
     assert results(db) == local_results
 
 
+QUICK_FIG3 = ExperimentConfig("fig3", episodes=1, points_to_win=1, max_steps=400, opponent="cpu")
+
+
 def test_an_experiment_on_two_workers_gives_the_rows_of_one() -> None:
     def rows(workers: int) -> list[list[dict[str, object]]]:
         """Every run's rows without wall times, NaN (a share a player does not have) as None."""
-        experiment = run_experiment("fig3", 2, 1, 1, 400, LocalExecutor(workers), only=("ql", "mprl"))
+        experiment = run_experiment(QUICK_FIG3, 2, LocalExecutor(workers), only=("ql", "mprl"))
         assert experiment.failed == []
         return [
             [
@@ -108,7 +111,7 @@ def test_an_experiment_on_two_workers_gives_the_rows_of_one() -> None:
 
 
 def test_a_failing_learning_run_is_returned_with_its_traceback_and_the_others_finish() -> None:
-    jobs = [TrainingJob("nosuch", 0, 1, 1, 400), TrainingJob("ql", 0, 1, 1, 400)]  # no player is called nosuch
+    jobs = [TrainingJob(QUICK_FIG3.training(spec, 0)) for spec in ("nosuch", "ql")]  # no player is called nosuch
     runs = {run.spec: run for run in LocalExecutor(workers=2).run(jobs)}
     assert runs["nosuch"].rows == [] and (runs["nosuch"].error or "").startswith("Traceback")
     assert "nosuch" in (runs["nosuch"].error or "").strip().splitlines()[-1]

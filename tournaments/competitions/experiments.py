@@ -31,15 +31,10 @@ from dataclasses import dataclass, field
 
 from tournaments.competitions.executors import Executor
 from tournaments.competitions.training.loop import train
-from tournaments.play.envs import is_cpu
-from tournaments.play.match import NO_OPENINGS
-from tournaments.play.openings import PAPER, OpeningBook
-from tournaments.results.configs import TrainingConfig
+from tournaments.results.configs import ExperimentConfig, TrainingConfig
 from tournaments.results.experiments import RunResult, Variant, episode_rows
 from tournaments.results.records import CurvePoint
 from tournaments.results.store import ResultStore, StoredTraining
-
-OPPONENT = "cpu"  # the paper's opponent, the default of every experiment
 
 
 def _fig3() -> list[Variant]:
@@ -130,27 +125,18 @@ class TrainingOutcome:
 
 @dataclass(frozen=True)
 class TrainingJob:
-    """One learning run, ``episodes`` games of ``spec`` against ``opponent`` (a spec, or ``cpu``: the Atari
-    CPU) from seed ``seed``: a job of the executors (:class:`tournaments.competitions.executors.Job`)."""
+    """One learning run from scratch, the training run ``config``: a job of the executors
+    (:class:`tournaments.competitions.executors.Job`)."""
 
-    spec: str
-    seed: int
-    episodes: int
-    points_to_win: int
-    max_steps: int
-    opponent: str = OPPONENT
-    openings: str | None = None  # None: the paper's protocol (TrainingConfig.openings)
-    sticky: float | None = None
-    timing: str | None = None  # the two-player arena's (TrainingConfig.timing); None against the CPU
+    config: TrainingConfig
 
     @property
-    def config(self) -> TrainingConfig:
-        """The training run this job is: what its curve is stored under."""
-        return TrainingConfig(
-            learner=self.spec, opponent=self.opponent, episodes=self.episodes, steps=None, seed=self.seed,
-            points_to_win=self.points_to_win, max_steps=self.max_steps, eval_every=0, eval_games=0,
-            openings=self.openings, sticky=self.sticky, timing=self.timing,
-        )  # fmt: skip
+    def spec(self) -> str:
+        return self.config.learner
+
+    @property
+    def seed(self) -> int:
+        return self.config.seed
 
     @property
     def name(self) -> str:
@@ -181,56 +167,61 @@ class ExperimentResult:
     stored: int = 0
 
 
-def experiment_jobs(
-    name: str,
-    seeds: int,
-    episodes: int,
-    points_to_win: int,
-    max_steps: int,
-    only: tuple[str, ...] = (),
-    opponent: str = OPPONENT,
-    openings: OpeningBook = NO_OPENINGS,
-    timing: str = "fair",
-) -> list[TrainingJob]:
-    """The runs of experiment ``name`` (or of its variants whose spec is in ``only``) for seeds
-    0..seeds−1: one per spec and seed (variants with the same spec, a figure's shared default point, share
-    one run per seed: runs are deterministic in (spec, seed)). ``timing``: the two-player arena's, for an
-    opponent that is not the CPU."""
-    specs = dict.fromkeys(v.spec for v in EXPERIMENTS[name]() if not only or v.spec in only)
-    book = None if openings.kind == PAPER else str(openings)
-    arena_timing = None if is_cpu(opponent) else timing
-    return [
-        TrainingJob(
-            spec, seed, episodes, points_to_win, max_steps, opponent, book, openings.sticky or None, arena_timing
-        )
-        for spec in specs
-        for seed in range(seeds)
-    ]
+def _variants(config: ExperimentConfig, only: tuple[str, ...]) -> list[Variant]:
+    """The variants of ``config``'s experiment, or those whose spec is in ``only``."""
+    return [v for v in EXPERIMENTS[config.experiment]() if not only or v.spec in only]
+
+
+def experiment_jobs(config: ExperimentConfig, seeds: int, only: tuple[str, ...] = ()) -> list[TrainingJob]:
+    """The runs of ``config`` (of its variants whose spec is in ``only``) for seeds 0..seeds−1: one per spec
+    and seed (variants with the same spec, a figure's shared default point, share one run per seed: runs
+    are deterministic in (spec, seed))."""
+    specs = dict.fromkeys(variant.spec for variant in _variants(config, only))
+    return [TrainingJob(config.training(spec, seed)) for spec in specs for seed in range(seeds)]
+
+
+@dataclass(frozen=True)
+class RunCallbacks:
+    """What a caller of :func:`run_experiment` is told: how many runs were read back from the store, each
+    run played (not those read back), and each run that failed."""
+
+    on_read_back: Callable[[int], None] | None = None
+    on_run: Callable[[RunResult], None] | None = None
+    on_failure: Callable[[TrainingOutcome], None] | None = None
+
+
+NO_CALLBACKS = RunCallbacks()
+
+
+def _read_back(
+    store: ResultStore, jobs: list[TrainingJob], finished: Callable[[TrainingOutcome], object]
+) -> dict[TrainingJob, tuple[StoredTraining, int]]:
+    """Pass every run the store holds whole to ``finished``; the others, each with the store's run and
+    how many of its points are stored, to play (a run the store holds in part continues it)."""
+    trainings: dict[TrainingJob, tuple[StoredTraining, int]] = {}
+    for job in jobs:
+        training = store.start_training(job.config)
+        curve = store.curve(training)
+        if sum(point.kind == "train" for point in curve) >= job.config.episodes:
+            finished(TrainingOutcome(job.spec, job.seed, curve, sum(point.wall_s for point in curve)))
+        else:
+            trainings[job] = training, len(curve)
+    return trainings
 
 
 def run_experiment(
-    name: str,
+    config: ExperimentConfig,
     seeds: int,
-    episodes: int,
-    points_to_win: int,
-    max_steps: int,
     executor: Executor,
-    on_run: Callable[[RunResult], None] | None = None,
-    on_failure: Callable[[TrainingOutcome], None] | None = None,
     only: tuple[str, ...] = (),
-    opponent: str = OPPONENT,
-    openings: OpeningBook = NO_OPENINGS,
     store: ResultStore | None = None,
-    timing: str = "fair",
-    on_read_back: Callable[[int], None] | None = None,
+    callbacks: RunCallbacks = NO_CALLBACKS,
 ) -> ExperimentResult:
-    """Every variant of experiment ``name`` (or those whose spec is in ``only``) for seeds 0..seeds−1
-    against ``opponent``, from ``openings`` (the paper's protocol by default), on ``executor``; with a
-    ``store``, the runs it holds are read back (``on_read_back`` gets how many) and every run that finishes is
-    stored (see the module docstring). A run that raises is reported to ``on_failure`` and in the result's
-    ``failed`` (and is not stored: a rerun plays it again); the others go on. ``on_run`` gets each run played,
-    not those read back."""
-    variants = [v for v in EXPERIMENTS[name]() if not only or v.spec in only]
+    """Every variant of ``config`` (or those whose spec is in ``only``) for seeds 0..seeds−1, on
+    ``executor``; with a ``store``, the runs it holds are read back and every run that finishes is stored
+    (see the module docstring). A run that raises is reported to ``callbacks.on_failure`` and in the
+    result's ``failed`` (and is not stored: a rerun plays it again); the others go on."""
+    variants = _variants(config, only)
     result = ExperimentResult()
 
     def finished(run: TrainingOutcome) -> list[RunResult]:
@@ -242,33 +233,24 @@ def run_experiment(
         result.runs.extend(runs)
         return runs
 
-    jobs = experiment_jobs(name, seeds, episodes, points_to_win, max_steps, only, opponent, openings, timing)
-    trainings: dict[TrainingJob, tuple[StoredTraining, int]] = {}  # the store's run and its points stored
-    for job in list(jobs) if store is not None else []:
-        assert store is not None
-        training = store.start_training(job.config)
-        curve = store.curve(training)
-        if sum(point.kind == "train" for point in curve) >= job.episodes:
-            finished(TrainingOutcome(job.spec, job.seed, curve, sum(point.wall_s for point in curve)))
-            result.stored += 1
-            jobs.remove(job)
-        else:
-            trainings[job] = training, len(curve)
-    if on_read_back is not None:
-        on_read_back(result.stored)
-    by_run = {(job.spec, job.seed): job for job in jobs}
-    for run in executor.run(jobs):
+    jobs = experiment_jobs(config, seeds, only)
+    trainings = _read_back(store, jobs, finished) if store is not None else {}
+    playing = [job for job in jobs if store is None or job in trainings]
+    result.stored = len(jobs) - len(playing)
+    if callbacks.on_read_back is not None:
+        callbacks.on_read_back(result.stored)
+    for run in executor.run(playing):
         if run.error is not None:
             result.failed.append(run)
-            if on_failure is not None:
-                on_failure(run)
+            if callbacks.on_failure is not None:
+                callbacks.on_failure(run)
             continue
         if store is not None:  # a run the store held in part continues it (runs are deterministic)
-            training, stored = trainings[by_run[run.spec, run.seed]]
+            training, stored = trainings[TrainingJob(config.training(run.spec, run.seed))]
             store.record_points(training, stored, run.curve[stored:], {})
         for played in finished(run):
-            if on_run is not None:
-                on_run(played)
+            if callbacks.on_run is not None:
+                callbacks.on_run(played)
     result.runs.sort(key=lambda r: (variants.index(r.variant), r.seed))
     result.failed.sort(key=lambda r: (r.spec, r.seed))
     return result

@@ -1,7 +1,7 @@
-"""What decides the results of each kind of stored run: a round-robin tournament, a pendulum league and a
-training run. A run is stored under its config and found again by the config's digest, so rerunning the
-same command resumes it; how it is executed (workers, backend) changes only the wall time and is not part
-of a config."""
+"""What decides the results of each kind of stored run: a round-robin tournament, a pendulum league, a
+training run and an experiment. A run is stored under its config and found again by the config's digest,
+so rerunning the same command resumes it; how it is executed (workers, backend) changes only the wall time
+and is not part of a config."""
 
 from __future__ import annotations
 
@@ -211,3 +211,32 @@ class TrainingConfig(_Config):
         if self.envs == 1:
             del data["envs"]
         return data
+
+
+@dataclass(frozen=True)
+class ExperimentConfig(_Config):
+    """An experiment of :mod:`tournaments.competitions.experiments`: each of its variants learning against
+    ``opponent`` (a spec, or ``cpu``: the Atari CPU) for ``episodes`` games to ``points_to_win``, each game
+    cut at ``max_steps``, from ``openings`` and ``sticky`` (None: the paper's protocol, as
+    :class:`TrainingConfig`'s). ``timing`` is the two-player arena's, None against the CPU. Which seeds and
+    variants one command plays is not part of it: an output folder holds the runs of any seeds and
+    variants of one experiment."""
+
+    experiment: str
+    episodes: int
+    points_to_win: int
+    max_steps: int
+    opponent: str
+    openings: str | None = None
+    sticky: float | None = None
+    timing: str | None = None
+
+    COUNTS: ClassVar[dict[str, str]] = {"episodes": "episodes", "points_to_win": "points", "max_steps": "max_steps"}
+
+    def training(self, learner: str, seed: int) -> TrainingConfig:
+        """The training run of ``learner`` from ``seed`` in this experiment: what its curve is stored under."""
+        return TrainingConfig(
+            learner=learner, opponent=self.opponent, episodes=self.episodes, steps=None, seed=seed,
+            points_to_win=self.points_to_win, max_steps=self.max_steps, eval_every=0, eval_games=0,
+            openings=self.openings, sticky=self.sticky, timing=self.timing,
+        )  # fmt: skip

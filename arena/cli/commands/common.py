@@ -10,7 +10,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Annotated, Any, NoReturn
 
 import typer
 from rich.console import Console
@@ -198,3 +198,15 @@ TIMING_HELP = (
     "seats are the same game) or simultaneous (pong_v3's: both decide on the same frame; the right seat is favoured)."
 )
 STICKY_HELP = "Sticky actions: ALE's repeat_action_probability (0.25 in Machado et al. 2018; 0: deterministic)."
+
+# The options several commands share, as the type of their parameter (``points: PointsOption = 21``).
+PointsOption = Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong); 1-99.")]
+MaxStepsOption = Annotated[
+    int, typer.Option(help="Step cap that truncates a game (its score so far counts); at most 10000000.")
+]
+BackendOption = Annotated[str, typer.Option(help="Where the work runs: 'local' (process pool) or 'ray'.")]
+AddressOption = Annotated[
+    str | None, typer.Option(help="Ray cluster address (default: the one `ray start` runs here, else a local Ray).")
+]
+StickyOption = Annotated[float, typer.Option(parser=number, help=STICKY_HELP)]
+TimingOption = Annotated[str, typer.Option(help=TIMING_HELP)]

@@ -7,7 +7,6 @@ to the same executors as tournaments (``--backend local|ray``)."""
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 from pathlib import Path
@@ -20,13 +19,16 @@ from agents import registry
 from agents.spec import split_specs
 from arena.cli.commands.common import (
     FAILED_EXIT_CODE,
-    STICKY_HELP,
-    TIMING_HELP,
+    AddressOption,
+    BackendOption,
+    MaxStepsOption,
+    PointsOption,
+    StickyOption,
     Tally,
+    TimingOption,
     console,
     error_console,
     fail,
-    number,
     require_positive,
     resumable,
     user_errors,
@@ -37,41 +39,13 @@ from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.openings import PAPER, OpeningBook
 
 if TYPE_CHECKING:
-    from tournaments.competitions.experiments import TrainingOutcome
+    from tournaments.competitions.executors import Executor
+    from tournaments.competitions.experiments import ExperimentResult, TrainingOutcome
+    from tournaments.results.configs import ExperimentConfig
     from tournaments.results.experiments import Contrast, RunResult
 
 DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
-STORE, SETTINGS = "experiment.sqlite", "experiment.json"  # in --out: the runs, and what they are runs of
-
-
-def _stored_settings(folder: Path) -> dict[str, object] | None:
-    """The settings of the experiment a folder holds, None if it holds none."""
-    try:
-        stored = json.loads((folder / SETTINGS).read_text(encoding="utf-8"))["settings"]
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
-        return None
-    return stored if isinstance(stored, dict) else None
-
-
-def _open_out(out: Path, settings: dict[str, object]) -> bool:
-    """Claim ``out`` (:func:`arena.core.folders.claim_folder`) for an experiment with ``settings`` (its name,
-    episodes, points, step cap, opponent and openings: what its runs are), to start it or resume one with the
-    same settings; whether it is resumed. A folder that holds anything else is refused."""
-
-    def explain(folder: Path) -> str | None:
-        stored = _stored_settings(folder)
-        if stored is None:
-            return None
-        given = ", ".join(f"{key}={value}" for key, value in stored.items())
-        return f"{folder} holds another experiment ({given}); rerun its own command to resume it, or choose a new --out"
-
-    digest = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()
-    with user_errors():
-        resumed = claim_folder(out, "experiment", digest, lambda folder: _stored_settings(folder) == settings, explain)
-    if not (out / SETTINGS).is_file():
-        with user_errors():
-            write_json(out / SETTINGS, {"settings": settings})
-    return resumed
+STORE, CONFIG = "experiment.sqlite", "experiment.json"  # in --out: the runs, and the experiment they are runs of
 
 
 def experiment(
@@ -80,15 +54,11 @@ def experiment(
     ],
     episodes: Annotated[int, typer.Option(help="Episodes (games) per run; 1-1000000.")] = 50,
     seeds: Annotated[int, typer.Option(help="Seeds (runs) per agent variant; 1-10000.")] = 3,
-    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong); 1-99.")] = 21,
-    max_steps: Annotated[int, typer.Option(help="Step cap of one game (its score so far counts).")] = (
-        DEFAULT_MAX_STEPS
-    ),
+    points: PointsOption = 21,
+    max_steps: MaxStepsOption = DEFAULT_MAX_STEPS,
     workers: Annotated[int, typer.Option(help="Runs in parallel (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
-    backend: Annotated[str, typer.Option(help="Where runs run: 'local' (process pool) or 'ray'.")] = "local",
-    address: Annotated[
-        str | None, typer.Option(help="Ray cluster address (default: the one `ray start` runs here, else a local Ray).")
-    ] = None,
+    backend: BackendOption = "local",
+    address: AddressOption = None,
     out: Annotated[
         Path, typer.Option(help="Directory for NAME.csv, NAME.png...: created, or resumed if it holds this experiment.")
     ] = Path("runs/exp"),
@@ -97,8 +67,8 @@ def experiment(
     openings: Annotated[
         str, typer.Option(help="Where games start: none (the paper's protocol), noop[:K], random[:K].")
     ] = PAPER,
-    sticky: Annotated[float, typer.Option(parser=number, help=STICKY_HELP)] = 0.0,
-    timing: Annotated[str, typer.Option(help=TIMING_HELP)] = "fair",
+    sticky: StickyOption = 0.0,
+    timing: TimingOption = "fair",
 ) -> None:
     """Reproduce the paper's Figure 3 or 4, or run the ablation of MPRL: every variant learns against --vs
     (the paper's Atari CPU by default) for --episodes over --seeds, seed s of every variant playing the
@@ -120,20 +90,31 @@ def experiment(
     Example (quick): arena experiment fig3 --episodes 5 --seeds 2 --out runs/fig3-quick
     """
     from tournaments.competitions.executors import make_executor
-    from tournaments.competitions.experiments import BASELINES, EXPERIMENTS, run_experiment
+
+    require_positive(episodes=episodes, seeds=seeds, points=points, max_steps=max_steps, workers=workers)
+    config = _experiment_config(name, episodes, points, max_steps, vs, openings, sticky, timing)
+    selected = _selected_variants(name, only)
+    with user_errors():
+        executor = make_executor(backend, workers, address)
+    resumed = _claim_out(out, config)
+    where = f"{workers} processes" if backend == "local" else f"Ray at {address or 'a local cluster'}"
+    result = _run(config, seeds, selected, executor, out, where, resumed)
+    if result.runs:
+        _write_results(config, seeds, result.runs, out)
+    _report_failures(result.failed)
+
+
+def _experiment_config(
+    name: str, episodes: int, points: int, max_steps: int, vs: str, openings: str, sticky: float, timing: str
+) -> ExperimentConfig:
+    """The experiment the options describe; an unknown experiment, opponent, openings or timing is refused."""
+    from tournaments.competitions.experiments import EXPERIMENTS
     from tournaments.play.envs import check_timing, is_cpu
-    from tournaments.reports.experiments import contrasts_summary, write_contrasts, write_results
-    from tournaments.reports.figures.curves import learning_curves_figure
-    from tournaments.results.experiments import curve_panels, paired_contrasts
-    from tournaments.results.store import ResultStore
+    from tournaments.results.configs import ExperimentConfig
 
     if name not in EXPERIMENTS:
         fail(f"unknown experiment {name!r}; choose one of {', '.join(EXPERIMENTS)}")
-    require_positive(episodes=episodes, seeds=seeds, points=points, max_steps=max_steps, workers=workers)
-    specs = [variant.spec for variant in EXPERIMENTS[name]()]
-    with user_errors():  # --only names variants in any spelling of their specs (mprl(h_y=6.0) is mprl(h_y=6))
-        variants = {spec: registry.canonical(spec) for spec in specs}
-        wanted = {given: registry.canonical(given) for given in split_specs(only)}
+    with user_errors():
         if not split_specs(vs):
             fail("--vs: give an opponent, cpu or a spec")
         for opponent in split_specs(vs):
@@ -141,21 +122,72 @@ def experiment(
                 registry.canonical(opponent)
         book = OpeningBook.parse(openings, sticky)
         check_timing(timing)
+        return ExperimentConfig(
+            experiment=name, episodes=episodes, points_to_win=points, max_steps=max_steps, opponent=vs,
+            openings=None if book.kind == PAPER else str(book), sticky=book.sticky or None,
+            timing=None if is_cpu(vs) else timing,
+        )  # fmt: skip
+
+
+def _selected_variants(name: str, only: str) -> tuple[str, ...]:
+    """The specs of experiment ``name``'s variants that ``--only`` names, in any spelling of their specs
+    (mprl(h_y=6.0) is mprl(h_y=6)); none for all of them."""
+    from tournaments.competitions.experiments import EXPERIMENTS
+
+    specs = [variant.spec for variant in EXPERIMENTS[name]()]
+    with user_errors():
+        variants = {spec: registry.canonical(spec) for spec in specs}
+        wanted = {given: registry.canonical(given) for given in split_specs(only)}
     unknown = [given for given, spelt in wanted.items() if spelt not in variants.values()]
     if unknown:
         fail(f"--only {', '.join(unknown)}: not a variant of {name} ({', '.join(specs)})")
-    selected = tuple(dict.fromkeys(spec for spec, spelt in variants.items() if spelt in wanted.values()))
-    with user_errors():
-        executor = make_executor(backend, workers, address)
-    settings: dict[str, object] = {"experiment": name, "opponent": vs, "openings": str(book), "sticky": book.sticky,
-                                   "episodes": episodes, "points": points, "max_steps": max_steps}  # fmt: skip
-    if not is_cpu(vs):
-        settings["timing"] = timing
-    resumed = _open_out(out, settings)
-    runs = len(set(selected or specs)) * seeds  # variants with the same spec share a run
-    where = f"{workers} processes" if backend == "local" else f"Ray at {address or 'a local cluster'}"
-    console.print(f"{name}: {runs} runs of {episodes} episodes against {vs} on {where}", markup=False)
+    return tuple(dict.fromkeys(spec for spec, spelt in variants.items() if spelt in wanted.values()))
 
+
+def _stored_config(folder: Path) -> ExperimentConfig | None:
+    """The experiment a folder holds, None if it holds none."""
+    from tournaments.results.configs import ConfigError, ExperimentConfig
+
+    try:
+        return ExperimentConfig.from_dict(json.loads((folder / CONFIG).read_text(encoding="utf-8"))["config"])
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError, ConfigError):
+        return None
+
+
+def _claim_out(out: Path, config: ExperimentConfig) -> bool:
+    """Claim ``out`` (:func:`arena.core.folders.claim_folder`) for the experiment ``config``, to start it or
+    resume it; whether it is resumed. A folder that holds anything else is refused."""
+
+    def explain(folder: Path) -> str | None:
+        stored = _stored_config(folder)
+        if stored is None:
+            return None
+        given = ", ".join(f"{key}={value}" for key, value in stored.canonical().items())
+        return f"{folder} holds another experiment ({given}); rerun its own command to resume it, or choose a new --out"
+
+    with user_errors():
+        resumed = claim_folder(out, "experiment", config.digest(), explain=explain)
+        if not (out / CONFIG).is_file():
+            write_json(out / CONFIG, {"config": config.to_dict()})
+    return resumed
+
+
+def _run(
+    config: ExperimentConfig,
+    seeds: int,
+    selected: tuple[str, ...],
+    executor: Executor,
+    out: Path,
+    where: str,
+    resumed: bool,
+) -> ExperimentResult:
+    """Play the runs of ``config`` that ``out``'s store does not hold yet, a line for each as it ends."""
+    from tournaments.competitions.experiments import RunCallbacks, experiment_jobs, run_experiment
+    from tournaments.results.store import ResultStore
+
+    runs = len(experiment_jobs(config, seeds, selected))  # variants with the same spec share a run
+    what = f"{runs} runs of {config.episodes} episodes against {config.opponent}"
+    console.print(f"{config.experiment}: {what} on {where}", markup=False)
     tally, played = Tally("runs", total=runs), set()
 
     def on_run(result: RunResult) -> None:
@@ -168,48 +200,58 @@ def experiment(
     def on_failure(run: TrainingOutcome) -> None:
         console.print(f"  [red]failed[/] {run.spec} seed {run.seed} after {run.wall_s:.1f} s", highlight=False)
 
+    callbacks = RunCallbacks(lambda stored: tally.started(stored, runs), on_run, on_failure)
     with user_errors(), ResultStore(out / STORE) as store, resumable(tally, out / STORE):
-        experiment = run_experiment(
-            name,
-            seeds,
-            episodes,
-            points,
-            max_steps,
-            executor,
-            on_run,
-            on_failure,
-            selected,
-            vs,
-            book,
-            store,
-            timing,
-            on_read_back=lambda stored: tally.started(stored, runs),
-        )
-    if resumed or experiment.stored:
-        console.print(f"{experiment.stored} of {runs} runs were read back from {out / STORE}", markup=False)
-    if experiment.runs:
-        csv_path, png_path = out / f"{name}.csv", out / f"{name}.png"
-        title = f"{name}: game reward vs episode against {'the Atari CPU' if is_cpu(vs) else vs}"
-        with user_errors():
-            write_results(experiment.runs, csv_path)
-            write_bytes(png_path, learning_curves_figure(curve_panels(experiment.runs), title))
-        console.print(summary_table(experiment.runs, episodes))
-        written = [csv_path, png_path]
-        if name in BASELINES:
-            baseline = BASELINES[name]
-            contrasts = paired_contrasts(experiment.runs, baseline)
-            contrasts_path, json_path = out / f"{name}-contrasts.csv", out / f"{name}.json"
-            run = settings | {"seeds": list(range(seeds))}
-            with user_errors():
-                write_contrasts(contrasts, contrasts_path)
-                write_json(json_path, run | contrasts_summary(contrasts, baseline, episodes))
-            console.print(contrast_table(contrasts, baseline, episodes))
-            written += [contrasts_path, json_path]
-        console.print(f"wrote {', '.join(map(str, written))}", markup=False, soft_wrap=True)
-    if experiment.failed:
-        for run in experiment.failed:
+        result = run_experiment(config, seeds, executor, selected, store, callbacks)
+    if resumed or result.stored:
+        console.print(f"{result.stored} of {runs} runs were read back from {out / STORE}", markup=False)
+    return result
+
+
+def _write_results(config: ExperimentConfig, seeds: int, runs: list[RunResult], out: Path) -> None:
+    """NAME.csv and NAME.png of the runs and their summary table; for an ablation, the contrasts too."""
+    from tournaments.competitions.experiments import BASELINES
+    from tournaments.play.envs import is_cpu
+    from tournaments.reports.experiments import write_results
+    from tournaments.reports.figures.curves import learning_curves_figure
+    from tournaments.results.experiments import curve_panels
+
+    name = config.experiment
+    csv_path, png_path = out / f"{name}.csv", out / f"{name}.png"
+    title = f"{name}: game reward vs episode against {'the Atari CPU' if is_cpu(config.opponent) else config.opponent}"
+    with user_errors():
+        write_results(runs, csv_path)
+        write_bytes(png_path, learning_curves_figure(curve_panels(runs), title))
+    console.print(summary_table(runs, config.episodes))
+    written = [csv_path, png_path]
+    if name in BASELINES:
+        written += _write_contrasts(config, seeds, runs, BASELINES[name], out)
+    console.print(f"wrote {', '.join(map(str, written))}", markup=False, soft_wrap=True)
+
+
+def _write_contrasts(
+    config: ExperimentConfig, seeds: int, runs: list[RunResult], baseline: str, out: Path
+) -> list[Path]:
+    """NAME-contrasts.csv and NAME.json, each variant paired with ``baseline``, and their table."""
+    from tournaments.reports.experiments import contrasts_summary, write_contrasts
+    from tournaments.results.experiments import paired_contrasts
+
+    contrasts = paired_contrasts(runs, baseline)
+    contrasts_path, json_path = out / f"{config.experiment}-contrasts.csv", out / f"{config.experiment}.json"
+    summary = config.to_dict() | {"seeds": list(range(seeds))} | contrasts_summary(contrasts, baseline, config.episodes)
+    with user_errors():
+        write_contrasts(contrasts, contrasts_path)
+        write_json(json_path, summary)
+    console.print(contrast_table(contrasts, baseline, config.episodes))
+    return [contrasts_path, json_path]
+
+
+def _report_failures(failed: list[TrainingOutcome]) -> None:
+    """Each failed run's traceback, and exit code 1 if any failed."""
+    if failed:
+        for run in failed:
             error_console.print(f"{run.spec} seed {run.seed} failed:\n{run.error}", markup=False, highlight=False)
-        console.print(f"[red]{len(experiment.failed)} run(s) failed[/]; tracebacks above", highlight=False)
+        console.print(f"[red]{len(failed)} run(s) failed[/]; tracebacks above", highlight=False)
         raise typer.Exit(FAILED_EXIT_CODE)
 
 
