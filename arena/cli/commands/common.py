@@ -210,3 +210,7 @@ AddressOption = Annotated[
 ]
 StickyOption = Annotated[float, typer.Option(parser=number, help=STICKY_HELP)]
 TimingOption = Annotated[str, typer.Option(help=TIMING_HELP)]
+ActTimeoutOption = Annotated[
+    float,
+    typer.Option(parser=number, help="Seconds a player may take in one act(); over them its match fails. 0: no limit."),
+]

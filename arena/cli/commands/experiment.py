@@ -145,12 +145,12 @@ def _selected_variants(name: str, only: str) -> tuple[str, ...]:
 
 
 def _stored_config(folder: Path) -> ExperimentConfig | None:
-    """The experiment a folder holds, None if it holds none."""
-    from tournaments.results.configs import ConfigError, ExperimentConfig
+    """The experiment a folder holds, None if it holds none (or a file that is no experiment's config)."""
+    from tournaments.results.configs import ExperimentConfig
 
     try:
         return ExperimentConfig.from_dict(json.loads((folder / CONFIG).read_text(encoding="utf-8"))["config"])
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError, ConfigError):
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):  # a ConfigError is a ValueError
         return None
 
 

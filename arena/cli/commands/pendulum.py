@@ -68,17 +68,39 @@ def pendulum(
 
     Example: arena pendulum --agents mprl,ql,mpc --episodes 20 --seeds 3 --plots plots/ --db results.sqlite
     """
-    from arena.worlds.pendulum.env import ACTUATORS, EPISODE_STEPS
+    from arena.worlds.pendulum.env import EPISODE_STEPS
     from tournaments.competitions.league import league_config, league_store
-    from tournaments.reports.figures.league import PLOT_NAMES, write_plots
     from tournaments.reports.tables import league_table
+
+    _check_choices(actuator, dynamics)
+    max_steps = EPISODE_STEPS[actuator] if max_steps is None else max_steps
+    require_positive(episodes=episodes, seeds=seeds, max_steps=max_steps)
+    _check_files(json_path, db, plots, overwrite)
+    with user_errors():
+        config = league_config(split_specs(agents), episodes, seeds, seed, max_steps, actuator, dynamics)
+        with league_store(db) as store:
+            result = _league_with_progress(config, store, db)
+    console.print(league_table(result))
+    write_json_output(json_path, {"league": result.to_dict()})
+    if plots is not None:
+        _write_plots(result, plots)
+
+
+def _check_choices(actuator: str, dynamics: str) -> None:
+    """Refuse an actuator or dynamics the pendulum does not have."""
+    from arena.worlds.pendulum.env import ACTUATORS
 
     if actuator not in ACTUATORS:
         fail(f"--actuator is one of {', '.join(ACTUATORS)}, not {actuator!r}")
     if dynamics not in DYNAMICS:
         fail(f"--dynamics is one of {', '.join(DYNAMICS)}, not {dynamics!r}")
-    max_steps = EPISODE_STEPS[actuator] if max_steps is None else max_steps
-    require_positive(episodes=episodes, seeds=seeds, max_steps=max_steps)
+
+
+def _check_files(json_path: Path | None, db: Path | None, plots: Path | None, overwrite: bool) -> None:
+    """Make sure the outputs can be written and are distinct files (``--plots`` made if it is new); status
+    lines leave standard output to ``--json -``."""
+    from tournaments.reports.figures.league import PLOT_NAMES
+
     check_output(json_path, overwrite, stdout=True)
     plot_paths = {f"--plots' {name}": plots / name for name in PLOT_NAMES} if plots is not None else {}
     check_distinct({"--json": json_path, "--db": db, **plot_paths})
@@ -87,17 +109,16 @@ def pendulum(
         _plots_folder(plots)
         for path in plot_paths.values():
             check_output(path, overwrite)
+
+
+def _write_plots(result: LeagueResult, plots: Path) -> None:
+    """The Fig. 6 plots into ``plots``, a line for each."""
+    from tournaments.reports.figures.league import write_plots
+
     with user_errors():
-        config = league_config(split_specs(agents), episodes, seeds, seed, max_steps, actuator, dynamics)
-        with league_store(db) as store:
-            result = _league_with_progress(config, store, db)
-    console.print(league_table(result))
-    write_json_output(json_path, {"league": result.to_dict()})
-    if plots is not None:
-        with user_errors():
-            written = write_plots(result, plots)
-        for path in written:
-            console.print(f"plot written to {escape(str(path))}", highlight=False, soft_wrap=True)
+        written = write_plots(result, plots)
+    for path in written:
+        console.print(f"plot written to {escape(str(path))}", highlight=False, soft_wrap=True)
 
 
 def _plots_folder(plots: Path) -> None:

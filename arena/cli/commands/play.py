@@ -7,7 +7,7 @@ from collections.abc import Callable
 from contextlib import nullcontext
 from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
 from rich.markup import escape
@@ -17,15 +17,17 @@ from agents import registry
 from arena.cli.commands.common import (
     FAILED_EXIT_CODE,
     OPENINGS_HELP,
-    STICKY_HELP,
-    TIMING_HELP,
+    ActTimeoutOption,
+    MaxStepsOption,
+    PointsOption,
+    StickyOption,
+    TimingOption,
     check_distinct,
     check_limits,
     check_output,
     console,
     error_console,
     fail,
-    number,
     require_positive,
     reserve_stdout,
     user_errors,
@@ -49,27 +51,20 @@ def play(
         int, typer.Option(help="Games (episodes to --points) to play; with --sprt, at most; 1-100000.")
     ] = 1,
     seed: Annotated[int, typer.Option(help="Match seed; the same seed gives the same result.")] = 0,
-    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong); 1-99.")] = 21,
-    max_steps: Annotated[
-        int, typer.Option(help="Step cap that truncates a game; at most 10000000.")
-    ] = DEFAULT_MAX_STEPS,
+    points: PointsOption = 21,
+    max_steps: MaxStepsOption = DEFAULT_MAX_STEPS,
     learn: Annotated[bool, typer.Option(help="Let learning players learn during the match.")] = False,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
     video: Annotated[Path | None, typer.Option(help="Record the match to this MP4 file.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--video files.")] = False,
     openings: Annotated[str, typer.Option(help=OPENINGS_HELP)] = TOURNAMENT_OPENINGS,
-    sticky: Annotated[float, typer.Option(parser=number, help=STICKY_HELP)] = 0.0,
-    timing: Annotated[str, typer.Option(help=TIMING_HELP)] = "fair",
+    sticky: StickyOption = 0.0,
+    timing: TimingOption = "fair",
     sprt: Annotated[
         str | None,
         typer.Option(help="Stop once a sequential test decides, e.g. elo0=0,elo1=50,alpha=0.05,beta=0.05."),
     ] = None,
-    act_timeout: Annotated[
-        float,
-        typer.Option(
-            parser=number, help="Seconds a player may take in one act(); over them the match fails. 0: no limit."
-        ),
-    ] = DEFAULT_ACT_TIMEOUT_S,
+    act_timeout: ActTimeoutOption = DEFAULT_ACT_TIMEOUT_S,
     debug: Annotated[bool, typer.Option(help="Show the traceback of a player that breaks the match.")] = False,
 ) -> None:
     """Play GAMES games of Pong between two players and print the score of each.
@@ -86,37 +81,61 @@ def play(
     Examples: arena play mprl vs cpu --games 3 --seed 1 --json out.json
               arena play tracker vs random --games 100 --sprt elo0=0,elo1=50,alpha=0.05,beta=0.05
     """
-    from tournaments.play.envs import check_timing, is_cpu
-    from tournaments.reports.tables import results_table
+    from tournaments.play.envs import check_timing
 
     if vs != "vs":
         fail(f"expected 'A vs B', got {first!r} {vs!r} {second!r}")
     require_positive(games=games, points=points, max_steps=max_steps)
     limits = check_limits(act_timeout=act_timeout)
-    check_output(json_path, overwrite, stdout=True)
-    check_output(video, overwrite)
-    check_distinct({"--json": json_path, "--video": video})
-    reserve_stdout(json_path)
+    _check_files(json_path, video, overwrite)
     with user_errors():
         test = SPRT.parse(sprt) if sprt is not None else None
         book = OpeningBook.parse(openings, sticky)
         check_timing(timing)
-        first, second = registry.canonical(first), registry.canonical(second)
-        if is_cpu(first) and is_cpu(second):
-            fail("the Atari CPU cannot play itself; give one learning or scripted player")
-        if is_cpu(first):
-            console.print("[dim]the Atari CPU always plays the left paddle: sides swapped[/]")
-            first, second = second, first
+        right, left = _seats(registry.canonical(first), registry.canonical(second))
         stop = _sequential_stop(test) if test is not None else None
         try:
             match = _play_with_progress(
-                first, second, games, seed, points, max_steps, learn, video, stop, book, timing, limits["act_timeout"]
+                right, left, games, seed, points, max_steps, learn, video, stop, book, timing, limits["act_timeout"]
             )
         except PlayerError as error:
-            if debug and error.__cause__ is not None:
-                error_console.print("".join(traceback.format_exception(error.__cause__)), markup=False, highlight=False)
-            error_console.print(f"[bold red]error:[/] {escape(str(error))}", highlight=False, soft_wrap=True)
-            raise typer.Exit(FAILED_EXIT_CODE) from None
+            _player_failed(error, debug)
+    _show(match, test, json_path)
+
+
+def _check_files(json_path: Path | None, video: Path | None, overwrite: bool) -> None:
+    """Make sure the outputs can be written and are two files; status lines leave standard output to
+    ``--json -``."""
+    check_output(json_path, overwrite, stdout=True)
+    check_output(video, overwrite)
+    check_distinct({"--json": json_path, "--video": video})
+    reserve_stdout(json_path)
+
+
+def _seats(first: str, second: str) -> tuple[str, str]:
+    """The right and the left player: the Atari CPU always plays the left paddle, and never itself."""
+    from tournaments.play.envs import is_cpu
+
+    if is_cpu(first) and is_cpu(second):
+        fail("the Atari CPU cannot play itself; give one learning or scripted player")
+    if is_cpu(first):
+        console.print("[dim]the Atari CPU always plays the left paddle: sides swapped[/]")
+        return second, first
+    return first, second
+
+
+def _player_failed(error: PlayerError, debug: bool) -> NoReturn:
+    """One line naming the player that broke the match (with ``debug``, its traceback first); exit code 1."""
+    if debug and error.__cause__ is not None:
+        error_console.print("".join(traceback.format_exception(error.__cause__)), markup=False, highlight=False)
+    error_console.print(f"[bold red]error:[/] {escape(str(error))}", highlight=False, soft_wrap=True)
+    raise typer.Exit(FAILED_EXIT_CODE) from None
+
+
+def _show(match: MatchResult, test: SPRT | None, json_path: Path | None) -> None:
+    """The match's table, the test's outcome, and the ``--json`` document."""
+    from tournaments.reports.tables import results_table
+
     console.print(results_table(match))
     document: dict[str, Any] = {"match": match.to_dict()}
     if test is not None:
@@ -124,7 +143,9 @@ def play(
     write_json_output(json_path, document)
 
 
-def _sequential_stop(test: SPRT):
+def _sequential_stop(test: SPRT) -> Callable[[list[GameResult]], bool]:
+    """The stop of a match under ``test``: true once the games played so far let it decide."""
+
     def stop(played: list[GameResult]) -> bool:
         return test.decision(*wins_draws_losses([game.game_reward("right") for game in played])) is not None
 

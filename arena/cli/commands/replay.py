@@ -4,7 +4,7 @@ opening (optionally recording it) and check that it is the stored game."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
@@ -18,6 +18,10 @@ from arena.cli.commands.common import (
     console,
     user_errors,
 )
+
+if TYPE_CHECKING:
+    from tournaments.results.records import MatchRecord
+    from tournaments.results.store import StoredTournament
 
 
 def replay_command(
@@ -33,8 +37,6 @@ def replay_command(
 
     Example: arena replay league.db 3/1 --video game.mp4
     """
-    from tournaments.competitions.replay import find_game, replay
-    from tournaments.reports.video import VideoRecorder
     from tournaments.results.store import ResultStore
 
     check_output(video, overwrite)
@@ -44,23 +46,37 @@ def replay_command(
             stored_tournament = store.tournament(tournament)
             matches = store.matches(stored_tournament.id)
         if game is None:
-            table = Table(title=f"tournament {stored_tournament.id}: games")
-            for column in ("game", "right", "left", "points", "steps", "opening"):
-                table.add_column(column)
-            for number, match in enumerate(matches, start=1):
-                for index, played in enumerate(match.games, start=1):
-                    points = f"{played.points['right']}-{played.points['left']}"
-                    table.add_row(f"{number}/{index}", Text(match.right), Text(match.left), points, str(played.steps),
-                                  Text(str(played.opening or "-")))  # fmt: skip
-            console.print(table)
+            console.print(_games_table(stored_tournament.id, matches))
             return
-        stored = find_game(stored_tournament, matches, game)
-        recorder = VideoRecorder(video) if video is not None else None
-        try:
-            again = replay(stored, recorder)
-        finally:
-            if recorder is not None:
-                recorder.close()
+        _replay(stored_tournament, matches, game, video)
+
+
+def _games_table(tournament_id: int, matches: list[MatchRecord]) -> Table:
+    """Every game of a tournament, as MATCH/GAME (what ``arena replay FILE GAME`` takes)."""
+    table = Table(title=f"tournament {tournament_id}: games")
+    for column in ("game", "right", "left", "points", "steps", "opening"):
+        table.add_column(column)
+    for number, match in enumerate(matches, start=1):
+        for index, played in enumerate(match.games, start=1):
+            points = f"{played.points['right']}-{played.points['left']}"
+            table.add_row(f"{number}/{index}", Text(match.right), Text(match.left), points, str(played.steps),
+                          Text(str(played.opening or "-")))  # fmt: skip
+    return table
+
+
+def _replay(tournament: StoredTournament, matches: list[MatchRecord], game: str, video: Path | None) -> None:
+    """Play ``game`` again (recording it to ``video``) and say whether it is the stored game; exit code 1 if
+    it is not."""
+    from tournaments.competitions.replay import find_game, replay
+    from tournaments.reports.video import VideoRecorder
+
+    stored = find_game(tournament, matches, game)
+    recorder = VideoRecorder(video) if video is not None else None
+    try:
+        again = replay(stored, recorder)
+    finally:
+        if recorder is not None:
+            recorder.close()
     was = stored.game
     same = (again.points, again.steps) == (was.points, was.steps)
     console.print(

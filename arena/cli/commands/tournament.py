@@ -20,9 +20,14 @@ from arena.cli.commands.common import (
     DEFAULT_RESULTS,
     FAILED_EXIT_CODE,
     OPENINGS_HELP,
-    STICKY_HELP,
-    TIMING_HELP,
+    ActTimeoutOption,
+    AddressOption,
+    BackendOption,
+    MaxStepsOption,
+    PointsOption,
+    StickyOption,
     Tally,
+    TimingOption,
     check_distinct,
     check_limits,
     check_output,
@@ -41,8 +46,10 @@ from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
 
 if TYPE_CHECKING:
-    from tournaments.results.configs import TrainingConfig
+    from tournaments.competitions.executors import Executor
+    from tournaments.results.configs import TournamentConfig, TrainingConfig
     from tournaments.results.records import MatchRecord
+    from tournaments.results.standings import Report
     from tournaments.results.store import StoredTournament
 
 LATEST = 5  # results shown in the live view
@@ -147,23 +154,19 @@ def tournament(
     ] = 2,
     seed: Annotated[int, typer.Option(help="Tournament seed; every match's seed derives from it and the pairing.")] = 0,
     workers: Annotated[int, typer.Option(help="Matches played at once (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
-    backend: Annotated[str, typer.Option(help="Where matches run: 'local' (process pool) or 'ray'.")] = "local",
-    address: Annotated[
-        str | None, typer.Option(help="Ray cluster address (default: the one `ray start` runs here, else a local Ray).")
-    ] = None,
+    backend: BackendOption = "local",
+    address: AddressOption = None,
     learn: Annotated[
         bool, typer.Option("--learn/--frozen", help="Let learning players learn within each match (frozen: never).")
     ] = False,
-    points: Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong); 1-99.")] = 21,
-    max_steps: Annotated[
-        int, typer.Option(help="Step cap that truncates a game; at most 10000000.")
-    ] = DEFAULT_MAX_STEPS,
+    points: PointsOption = 21,
+    max_steps: MaxStepsOption = DEFAULT_MAX_STEPS,
     new: Annotated[
         bool, typer.Option(help="Play this config again as a new tournament in --db; earlier ones are kept.")
     ] = False,
     openings: Annotated[str, typer.Option(help=OPENINGS_HELP)] = TOURNAMENT_OPENINGS,
-    sticky: Annotated[float, typer.Option(parser=number, help=STICKY_HELP)] = 0.0,
-    timing: Annotated[str, typer.Option(help=TIMING_HELP)] = "fair",
+    sticky: StickyOption = 0.0,
+    timing: TimingOption = "fair",
     rating_interval: Annotated[
         int, typer.Option(help="Show the standings so far every N finished matches (0: only at the end).")
     ] = 5,
@@ -177,12 +180,7 @@ def tournament(
     train_vs: Annotated[
         str, typer.Option(help="Whom --train learns against: cpu, or pool (the other players, both sides).")
     ] = "cpu",
-    act_timeout: Annotated[
-        float,
-        typer.Option(
-            parser=number, help="Seconds a player may take in one act(); over them its match fails. 0: no limit."
-        ),
-    ] = DEFAULT_ACT_TIMEOUT_S,
+    act_timeout: ActTimeoutOption = DEFAULT_ACT_TIMEOUT_S,
     match_timeout: Annotated[
         float, typer.Option(parser=number, help="Seconds one match may take; over them it fails. 0: no limit.")
     ] = 0.0,
@@ -209,49 +207,105 @@ def tournament(
               arena tournament --gauntlet mprl --agents mpc,ql,dqn,cpu
               arena tournament --agents mprl,dqn@runs/dqn.pt,tracker,cpu --games 5 --db league.db
     """
-    from tournaments.competitions.entrants import train_entrants
     from tournaments.competitions.executors import make_executor
-    from tournaments.competitions.roundrobin import load_report, run_tournament
-    from tournaments.competitions.schedule import canonical_players
-    from tournaments.play.envs import check_timing
-    from tournaments.results.configs import TournamentConfig
+    from tournaments.competitions.roundrobin import load_report
 
     require_positive(games=games, workers=workers, points=points, max_steps=max_steps)
     limits = check_limits(act_timeout=act_timeout, match_timeout=match_timeout)
+    _check_counts(train, rating_interval)
+    _check_files(db, json_path, csv_path, overwrite)
+    with user_errors():
+        players = _players(db, agents, gauntlet, train, train_vs, seed, points, max_steps)
+        executor = make_executor(backend, workers, address)
+        config = _tournament_config(players, gauntlet, games, seed, points, max_steps, learn, openings, sticky, timing)
+        stored = _play(db, config, executor, new, rating_interval, limits)
+        report = load_report(db, stored.id)
+    _show(report, stats, json_path, csv_path, db)
+
+
+def _check_counts(train: int, rating_interval: int) -> None:
+    """Refuse a negative --train or --rating-interval (0 is none of it)."""
     if train < 0:
         fail(f"--train must be 0 (no training) or more episodes, got {train}")
     if rating_interval < 0:
         fail(f"--rating-interval must be 0 (only at the end) or more, got {rating_interval}")
+
+
+def _check_files(db: Path, json_path: Path | None, csv_path: Path | None, overwrite: bool) -> None:
+    """Make sure the outputs can be written, none of them is the results file or another output, and
+    status lines leave standard output to one that goes there."""
     check_output(json_path, overwrite, stdout=True)
     check_output(csv_path, overwrite, stdout=True)
     check_distinct({"--db": db, "--json": json_path, "--csv": csv_path})
     reserve_stdout(json_path, csv_path)
-    with user_errors():
-        players = canonical_players(([gauntlet] if gauntlet is not None else []) + split_specs(agents))
-        if train:
-            players = train_entrants(db, players, train, train_vs, seed, points, max_steps, _training_started)
-        executor = make_executor(backend, workers, address)
-        book = OpeningBook.parse(openings, sticky)
-        config = TournamentConfig(
-            players, games, seed, points, max_steps, learn, players[0] if gauntlet else None, str(book), book.sticky,
-            check_timing(timing),
-        )  # fmt: skip
-        view, tally = LiveView(db, rating_interval), Tally("matches")
 
-        def started(tournament: StoredTournament, done: int, total: int) -> None:
-            tally.started(done, total)
-            view.started(tournament, done, total)
 
-        def finished(match: MatchRecord) -> None:
-            tally.one_more()
-            view.finished(match)
+def _players(
+    db: Path, agents: str, gauntlet: str | None, train: int, train_vs: str, seed: int, points: int, max_steps: int
+) -> tuple[str, ...]:
+    """The players (the gauntlet's first), each learning player trained --train episodes first if asked."""
+    from tournaments.competitions.entrants import train_entrants
+    from tournaments.competitions.schedule import canonical_players
 
-        try:
-            with resumable(tally, db):
-                stored = run_tournament(db, config, executor, new, started, finished, **limits)
-        finally:
-            view.live.stop()
-        report = load_report(db, stored.id)
+    players = canonical_players(([gauntlet] if gauntlet is not None else []) + split_specs(agents))
+    if train:
+        players = train_entrants(db, players, train, train_vs, seed, points, max_steps, _training_started)
+    return players
+
+
+def _tournament_config(
+    players: tuple[str, ...],
+    gauntlet: str | None,
+    games: int,
+    seed: int,
+    points: int,
+    max_steps: int,
+    learn: bool,
+    openings: str,
+    sticky: float,
+    timing: str,
+) -> TournamentConfig:
+    """The tournament the options describe; unknown openings or timing is refused."""
+    from tournaments.play.envs import check_timing
+    from tournaments.results.configs import TournamentConfig
+
+    book = OpeningBook.parse(openings, sticky)
+    return TournamentConfig(
+        players, games, seed, points, max_steps, learn, players[0] if gauntlet else None, str(book), book.sticky,
+        check_timing(timing),
+    )  # fmt: skip
+
+
+def _play(
+    db: Path,
+    config: TournamentConfig,
+    executor: Executor,
+    new: bool,
+    rating_interval: int,
+    limits: dict[str, float | None],
+) -> StoredTournament:
+    """Play the matches of ``config`` that ``db`` does not hold yet, shown live as they end."""
+    from tournaments.competitions.roundrobin import run_tournament
+
+    view, tally = LiveView(db, rating_interval), Tally("matches")
+
+    def started(tournament: StoredTournament, done: int, total: int) -> None:
+        tally.started(done, total)
+        view.started(tournament, done, total)
+
+    def finished(match: MatchRecord) -> None:
+        tally.one_more()
+        view.finished(match)
+
+    try:
+        with resumable(tally, db):
+            return run_tournament(db, config, executor, new, started, finished, **limits)
+    finally:
+        view.live.stop()
+
+
+def _show(report: Report, stats: bool, json_path: Path | None, csv_path: Path | None, db: Path) -> None:
+    """The tables and the --json/--csv files; exit code 1, naming them, if any match failed."""
     print_report(report, stats)
     write_outputs(report, json_path, csv_path)
     if report.failed:
