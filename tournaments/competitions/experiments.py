@@ -194,15 +194,15 @@ NO_CALLBACKS = RunCallbacks()
 
 
 def _read_back(
-    store: ResultStore, jobs: list[TrainingJob], finished: Callable[[TrainingOutcome], object]
+    store: ResultStore, jobs: list[TrainingJob], episodes: int, finished: Callable[[TrainingOutcome], object]
 ) -> dict[TrainingJob, tuple[StoredTraining, int]]:
-    """Pass every run the store holds whole to ``finished``; the others, each with the store's run and
-    how many of its points are stored, to play (a run the store holds in part continues it)."""
+    """Pass every run the store holds whole (``episodes`` games) to ``finished``; the others, each with the
+    store's run and how many of its points are stored, to play."""
     trainings: dict[TrainingJob, tuple[StoredTraining, int]] = {}
     for job in jobs:
         training = store.start_training(job.config)
         curve = store.curve(training)
-        if sum(point.kind == "train" for point in curve) >= job.config.episodes:
+        if sum(point.kind == "train" for point in curve) >= episodes:
             finished(TrainingOutcome(job.spec, job.seed, curve, sum(point.wall_s for point in curve)))
         else:
             trainings[job] = training, len(curve)
@@ -234,7 +234,7 @@ def run_experiment(
         return runs
 
     jobs = experiment_jobs(config, seeds, only)
-    trainings = _read_back(store, jobs, finished) if store is not None else {}
+    trainings = _read_back(store, jobs, config.episodes, finished) if store is not None else {}
     playing = [job for job in jobs if store is None or job in trainings]
     result.stored = len(jobs) - len(playing)
     if callbacks.on_read_back is not None:
