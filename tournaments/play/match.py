@@ -86,6 +86,22 @@ def create_agents(right: str, left: str, learn: bool) -> dict[Side, Agent]:
     return agents
 
 
+@dataclass(frozen=True)
+class MatchHooks:
+    """What a caller is shown of a match as it is played, and how it may end it early: ``on_game`` gets each
+    game's index and result as it ends, ``on_frame`` every rendered frame (the env renders only for it),
+    ``on_step`` the right player's info after each step, and ``stop`` ends the match once it returns true
+    for the games so far (a sequential test)."""
+
+    on_game: Callable[[int, GameResult], None] | None = None
+    on_frame: FrameCallback | None = None
+    on_step: StepCallback | None = None
+    stop: Callable[[list[GameResult]], bool] | None = None
+
+
+NO_HOOKS = MatchHooks()
+
+
 def play_match(
     right: str,
     left: str,
@@ -95,11 +111,8 @@ def play_match(
     max_steps: int = DEFAULT_MAX_STEPS,
     learn: bool = False,
     agents: dict[Side, Agent] | None = None,
-    on_game: Callable[[int, GameResult], None] | None = None,
-    on_frame: FrameCallback | None = None,
-    on_step: StepCallback | None = None,
+    hooks: MatchHooks = NO_HOOKS,
     first_game: int = 0,
-    stop: Callable[[list[GameResult]], bool] | None = None,
     openings: OpeningBook = NO_OPENINGS,
     opening_seed: int | None = None,
     timing: str = "fair",
@@ -109,17 +122,18 @@ def play_match(
     """``games`` games of ``right`` against ``left``; game ``i`` is seeded with ``derive_seed(seed, i)`` and
     starts from ``openings``' opening ``i`` of ``opening_seed`` (by default ``seed``; a tournament gives
     both sides of a pairing the same one, so that each opening is a game pair), so the
-    same arguments always give the same result. Pass ``agents`` to reuse built agents, ``first_game`` to
-    go on with a match from its game of that index, and ``stop`` to end the match early once it returns
-    true for the games so far (a sequential test). ``timing``: the two-player arena's
-    (:data:`~arena.worlds.pong.two_player.TIMINGS`). ``act_timeout`` limits each call of a player's ``act()``
-    and ``match_timeout`` the whole match, in seconds (None: no limit); a player over one raises
-    :class:`~tournaments.play.game.PlayerError`."""
+    same arguments always give the same result. Pass ``agents`` to reuse built agents, ``hooks`` to watch
+    the match or end it early, and ``first_game`` to go on with a match from its game of that index.
+    ``timing``: the two-player arena's (:data:`~arena.worlds.pong.two_player.TIMINGS`). ``act_timeout``
+    limits each call of a player's ``act()`` and ``match_timeout`` the whole match, in seconds (None: no
+    limit); a player over one raises :class:`~tournaments.play.game.PlayerError`."""
     if games < 1:
         raise ValueError("games must be at least 1")
     agents = agents if agents is not None else create_agents(right, left, learn)
-    env = make_pong_env(right, left, points_to_win, max_steps, render=on_frame is not None, sticky=openings.sticky,
-                        pixels=reads_pixels(agents.values()), timing=timing)  # fmt: skip
+    env = make_pong_env(
+        right, left, points_to_win, max_steps, render=hooks.on_frame is not None, sticky=openings.sticky,
+        pixels=reads_pixels(agents.values()), timing=timing,
+    )  # fmt: skip
     openings_from = derive_seed(seed if opening_seed is None else opening_seed, "openings")
     deadline = None if match_timeout is None else time.monotonic() + match_timeout
     limits = Limits(act_timeout, deadline, match_timeout)
@@ -128,12 +142,14 @@ def play_match(
         for index in range(first_game, first_game + games):
             opening = openings.opening(openings_from, index)
             options = None if opening is None else {"opening": opening}
-            game = play_game(env, agents, derive_seed(seed, index), on_frame, on_step, options=options, limits=limits)
+            game = play_game(
+                env, agents, derive_seed(seed, index), hooks.on_frame, hooks.on_step, options=options, limits=limits
+            )
             result = GameResult.of(game, opening)
             results.append(result)
-            if on_game is not None:
-                on_game(index, result)
-            if stop is not None and stop(results):
+            if hooks.on_game is not None:
+                hooks.on_game(index, result)
+            if hooks.stop is not None and hooks.stop(results):
                 break
     finally:
         env.close()

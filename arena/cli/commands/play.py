@@ -183,7 +183,7 @@ def _play_with_progress(
     timing: str,
     act_timeout: float | None,
 ) -> MatchResult:
-    from tournaments.play.match import play_match
+    from tournaments.play.match import MatchHooks, play_match
     from tournaments.reports.video import VideoRecorder
 
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
@@ -202,18 +202,7 @@ def _play_with_progress(
 
         with recorder if recorder is not None else nullcontext():  # a video only of a match played whole
             return play_match(
-                right,
-                left,
-                games,
-                seed,
-                points_to_win=points,
-                max_steps=max_steps,
-                learn=learn,
-                on_game=on_game,
-                on_frame=recorder,
-                on_step=on_step,
-                stop=stop,
-                openings=openings,
-                timing=timing,
+                right, left, games, seed, points_to_win=points, max_steps=max_steps, learn=learn,
+                hooks=MatchHooks(on_game, recorder, on_step, stop), openings=openings, timing=timing,
                 act_timeout=act_timeout,
-            )
+            )  # fmt: skip
