@@ -22,8 +22,7 @@ the value and what is allowed; an unknown parameter a :class:`~agents.spec.SpecE
 Built-in players are listed in :data:`BUILTIN_AGENTS` under each world their class plays (imported
 lazily, so the CLI starts fast; a test checks the lists agree with the classes). Third-party players
 register through the ``arena.agents`` entry-point group: the entry point's name is the player's name
-and its object an :class:`~agents.base.Agent` subclass (a ``TaskPlayer`` or one with ``worlds``;
-``envs``, the attribute's former name, is still read)::
+and its object an :class:`~agents.base.Agent` subclass (a ``TaskPlayer`` or one with ``worlds``)::
 
     [project.entry-points."arena.agents"]
     myplayer = "mypackage.player:MyPlayer"
@@ -47,7 +46,6 @@ from agents.spec import FRESH, AgentSpec, SpecError, parse_spec
 from arena.core.errors import UserError
 
 WORLDS = ("pong", "pendulum")
-ENVS = WORLDS  # the former name, as callers still use it
 BUILTIN_AGENTS: dict[str, dict[str, str]] = {
     "pong": {
         "random": "agents.scripted.random:RandomPlayer",
@@ -158,7 +156,7 @@ def _plugins() -> dict[str, dict[str, type[Agent]]]:
     for point in entry_points(group=ENTRY_POINT_GROUP):
         try:
             cls = point.load()
-            worlds = getattr(cls, "envs", None) or cls.worlds
+            worlds = cls.worlds
         except Exception as error:
             if point.value not in _SKIPPED:  # once a process, however often the plugins are looked up
                 _SKIPPED.add(point.value)

@@ -72,20 +72,14 @@ def test_entry_point_plugins_are_found(monkeypatch):
     assert isinstance(registry.create("mirror(deadzone=1.5)"), TrackerPlayer)
 
 
-def test_entry_point_plugins_name_their_worlds_or_their_envs(monkeypatch):
+def test_entry_point_plugins_name_their_worlds(monkeypatch):
     class Balancer(TrackerPlayer):
         worlds = ("pendulum",)
 
-    class OldStyle(TrackerPlayer):
-        envs = ("pendulum",)
-
-    points = {}
-    for name, cls in (("balancer", Balancer), ("oldstyle", OldStyle)):
-        points[name] = type("Point", (), {"name": name, "load": lambda self, cls=cls: cls})()
-    monkeypatch.setattr(registry, "entry_points", lambda group: list(points.values()))
-    assert {"balancer", "oldstyle"} <= set(registry.names("pendulum"))
-    assert not {"balancer", "oldstyle"} & set(registry.names("pong"))
-    assert isinstance(registry.create("oldstyle", "pendulum"), OldStyle)
+    point = type("Point", (), {"name": "balancer", "load": lambda self: Balancer})()
+    monkeypatch.setattr(registry, "entry_points", lambda group: [point])
+    assert "balancer" in registry.names("pendulum") and "balancer" not in registry.names("pong")
+    assert isinstance(registry.create("balancer", "pendulum"), Balancer)
 
 
 @pytest.mark.parametrize("world", registry.WORLDS)

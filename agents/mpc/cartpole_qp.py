@@ -39,9 +39,7 @@ import scipy.linalg
 from scipy import sparse
 
 from arena.worlds.pendulum.env import CartPendulum
-from arena.worlds.pendulum.physics import SAFE_BAND, UPRIGHT, State
-
-UPRIGHT_STATE: State = (0.0, 0.0, math.pi, 0.0)
+from arena.worlds.pendulum.physics import SAFE_BAND, UPRIGHT
 
 
 def linearise(env: CartPendulum, eps: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import tomllib
 from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
@@ -30,7 +29,7 @@ from agents import registry
 from arena.core.errors import UserError
 from arena.core.files import remove_partials, write_bytes, write_json, write_text
 from arena.core.folders import claim_folder
-from tournaments.batch.config import BatchConfig, PendulumJob, PlayJob, TournamentJob, parse_config
+from tournaments.batch.config import BatchConfig, PendulumJob, PlayJob, TournamentJob
 from tournaments.competitions.executors import Executor, make_executor
 from tournaments.competitions.league import league_config, run_league
 from tournaments.competitions.roundrobin import load_report, run_tournament
@@ -52,7 +51,6 @@ from tournaments.results.records import MatchRecord
 from tournaments.results.store import ResultStore, StoredTournament
 
 CONFIG_COPY = "batch.toml"
-OLD_MARKER = ".arena-batch"  # the claim of a batch folder before every output folder had one (arena.core.folders)
 STORE = "results.sqlite"
 REPORT = "report.html"
 PLOTS = "plots"
@@ -75,35 +73,16 @@ def jobs_digest(config: BatchConfig) -> str:
     return hashlib.sha256(jobs.encode()).hexdigest()
 
 
-def _copied_jobs(out: Path) -> BatchConfig | None:
-    """The config a batch folder keeps (:data:`CONFIG_COPY`), None if it has none; one that cannot be read is
-    refused."""
-    copy = out / CONFIG_COPY
-    if not copy.is_file():
-        return None
-    try:
-        return parse_config(tomllib.loads(copy.read_text(encoding="utf-8")), str(copy))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
-        raise BatchOutputError(f"cannot read {copy}, the config of the results in {out}: {error}") from None
-
-
 def prepare_output(out: Path, config: BatchConfig, config_text: str) -> None:
     """Claim ``out`` for this batch's jobs (:func:`arena.core.folders.claim_folder`), or check that it holds
-    their results, and keep a copy of the config. A folder that an older version filled (its marker
-    :data:`OLD_MARKER`, or the config copy with results beside it) is taken back when its config copy has
-    these jobs. Temporary files that a killed run left (:func:`arena.core.files.remove_partials`) are
-    cleared."""
-
-    def adopt(folder: Path) -> bool:
-        older = (folder / OLD_MARKER).is_file() or _older_batch_folder(folder, config)
-        copied = _copied_jobs(folder)
-        return older and copied is not None and copied.jobs == config.jobs
+    their results, and keep a copy of the config. Temporary files that a killed run left
+    (:func:`arena.core.files.remove_partials`) are cleared."""
 
     def explain(folder: Path) -> str:
         copy = folder / CONFIG_COPY
         return f"{folder} holds the results of other jobs (see {copy}); use another --out, or rerun that config"
 
-    claim_folder(out, "batch", jobs_digest(config), adopt, explain)
+    claim_folder(out, "batch", jobs_digest(config), explain=explain)
     try:
         remove_partials(out)
         (out / PLOTS).mkdir(exist_ok=True)
@@ -111,15 +90,6 @@ def prepare_output(out: Path, config: BatchConfig, config_text: str) -> None:
             write_text(out / CONFIG_COPY, config_text)
     except OSError as error:
         raise BatchOutputError(f"cannot write to {out}: {error.strerror}") from None
-
-
-def _older_batch_folder(out: Path, config: BatchConfig) -> bool:
-    """Whether ``out`` was filled by a batch before folders were marked: the config copy and, beside it,
-    the results store, the report or a job's JSON."""
-    if not (out / CONFIG_COPY).is_file():
-        return False
-    results = [STORE, REPORT, *(f"{job.name}.json" for job in config.jobs)]
-    return any((out / name).is_file() for name in results)
 
 
 def _write_plot(out: Path, name: str, plot: Plot) -> Plot:

@@ -35,7 +35,6 @@ from __future__ import annotations
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import replace
 from pathlib import Path
 
 from agents import registry
@@ -45,7 +44,6 @@ from arena.core.seeds import derive_seed, seed_torch
 from arena.worlds.pendulum.env import ACTUATORS
 from arena.worlds.pendulum.physics import DYNAMICS
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
-from tournaments.competitions.schedule import respelt
 from tournaments.competitions.training.config import learner_spec
 from tournaments.play.envs import make_pendulum_env
 from tournaments.play.game import PlayedGame, play_game
@@ -114,17 +112,6 @@ def on_actuator(spec: AgentSpec, actuator: str | None) -> AgentSpec:
     return AgentSpec(spec.name, {**spec.params, "actuator": actuator}, spec.checkpoint)
 
 
-def _as_stored(store: ResultStore, config: LeagueConfig) -> LeagueConfig:
-    """The latest stored league config that is ``config`` but for how its players are spelt (a league
-    stored before specs were canonical), so that it is resumed as stored; else ``config``."""
-    for stored in reversed(store.leagues()):
-        if stored.config == config:
-            return config
-        if replace(stored.config, agents=respelt(stored.config.agents, "pendulum")) == config:
-            return stored.config
-    return config
-
-
 @contextmanager
 def league_store(db: Path | None) -> Iterator[ResultStore]:
     """The results file a league is stored in as it goes: ``db``, or a temporary one (kept nowhere)."""
@@ -144,7 +131,6 @@ def run_league(
 ) -> LeagueResult:
     """Play (or finish) ``config``'s league, every episode stored in ``store`` as it ends; returns the league
     as stored. See the module docstring for the seeds and the resume."""
-    config = _as_stored(store, config)
     league = store.start_league(config)
     done = store.league(league.id)
     if on_start is not None:

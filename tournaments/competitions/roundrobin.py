@@ -19,7 +19,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from tournaments.competitions.executors import Executor
-from tournaments.competitions.schedule import respelt, schedule
+from tournaments.competitions.schedule import schedule
 from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
@@ -41,13 +41,11 @@ def run_tournament(
     match_timeout: float | None = None,
 ) -> StoredTournament:
     """Play (or finish) ``config``'s tournament and store it in ``db``; ``new`` starts another
-    tournament in the file instead of resuming the latest one with the same config. A stored tournament
-    whose players are these but spelt as before specs were canonical is the same config: it is resumed with
-    its own spelling, which its matches (and their seeds) are keyed by. A match stored as an infrastructure
-    failure (its worker died) is played again. ``act_timeout`` and ``match_timeout`` limit each call of a
-    player's ``act()`` and each match, in seconds (None: no limit); they are not part of the config."""
+    tournament in the file instead of resuming the latest one with the same config. A match stored as an
+    infrastructure failure (its worker died) is played again. ``act_timeout`` and ``match_timeout`` limit each
+    call of a player's ``act()`` and each match, in seconds (None: no limit); they are not part of the config."""
     with ResultStore(db) as store:
-        tournament = store.start(config if new else _as_stored(store, config), new)
+        tournament = store.start(config, new)
         limits = {"act_timeout": act_timeout, "match_timeout": match_timeout}
         tasks = [replace(task, **limits) for task in schedule(tournament.config)]
         finished = {match.key for match in store.matches(tournament.id) if not match.infrastructure}
@@ -59,23 +57,6 @@ def run_tournament(
             if on_match is not None:
                 on_match(record)
     return tournament
-
-
-def _as_stored(store: ResultStore, config: TournamentConfig) -> TournamentConfig:
-    """The latest stored config that is ``config`` (players in canonical spelling) but for how its players
-    are spelt, or ``config`` itself when the file holds it as spelt or not at all."""
-    for stored in reversed(store.tournaments()):
-        if stored.config_hash == config.digest():
-            return config
-        gauntlet = stored.config.gauntlet
-        spelt = replace(
-            stored.config,
-            players=respelt(stored.config.players),
-            gauntlet=None if gauntlet is None else respelt((gauntlet,))[0],
-        )
-        if spelt.digest() == config.digest():
-            return stored.config
-    return config
 
 
 def load_report(db: str | Path, tournament_id: int | None = None) -> Report:

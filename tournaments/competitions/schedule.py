@@ -52,19 +52,6 @@ def canonical_players(specs: list[str]) -> tuple[str, ...]:
     return players
 
 
-def respelt(specs: tuple[str, ...], world: str = "pong") -> tuple[str, ...]:
-    """Stored player specs as they are spelt now (:func:`agents.registry.canonical`), to find the run a
-    file stored before specs were canonical (``tracker(deadzone=2.0)``, now ``tracker``); a spec that no
-    longer names a player (a plugin since removed) is kept as it was."""
-    spelt = []
-    for spec in specs:
-        try:
-            spelt.append(registry.canonical(spec, world))
-        except UserError:
-            spelt.append(spec)
-    return tuple(spelt)
-
-
 @dataclass(frozen=True)
 class MatchTask:
     """One scheduled match: everything :func:`tournaments.play.match.play_match` needs, and picklable; a

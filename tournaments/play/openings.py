@@ -36,7 +36,6 @@ from arena.core.errors import UserError
 KINDS = {"none": 0, "noop": 30, "random": 8}  # each kind's default size
 PAPER = "none"  # arena train and arena experiment: the paper's protocol
 TOURNAMENT = "noop:30"  # arena tournament and arena play: distinct games by default
-MACHADO_STICKY = 0.25
 MAX_SIZE = 1000
 
 Opening = dict[str, Any]

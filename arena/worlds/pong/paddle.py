@@ -29,7 +29,6 @@ from arena.worlds.pong.vs_cpu import PongVsCPU
 
 PADDLE_GAIN = 9.87  # k, grid units per step (identified, see the module docstring)
 PADDLE_Y_MIN, PADDLE_Y_MAX = 0.5, 78.0
-PADDLE_HALF_HEIGHT = 4.0  # 16 frame rows, 8 grid rows
 CONTROL: dict[int, int] = {STAY: 0, UP: 1, DOWN: -1}  # discrete action -> u
 FREE_MARGIN = 6.0  # samples whose paddle is this close to a limit are not free motion
 
