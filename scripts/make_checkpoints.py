@@ -216,7 +216,7 @@ LAST = 10  # the league's last episodes each shipped pendulum player is scored o
 
 def make_pendulum(runs: Path) -> None:
     """The pendulum league (resumed if killed), then each learner's checkpoint after its last episode."""
-    from tournaments.results.store import ResultStore, league_key, league_owner
+    from tournaments.results.store import ResultStore, league_key
 
     out = runs / PENDULUM
     out.mkdir(parents=True, exist_ok=True)
@@ -228,7 +228,7 @@ def make_pendulum(runs: Path) -> None:
         league = store.leagues()[-1]
         result = store.league(league.id)
         for player in result.players:
-            data = store.checkpoint(league_owner(league.id), league_key(player.spec, 0))
+            data = store.checkpoint(league.owner, league_key(player.spec, 0))
             target = CHECKPOINTS / PENDULUM_FILES[player.spec]
             last = player.runs[0][-LAST:]
             metadata = {

@@ -189,7 +189,7 @@ def test_a_tampered_tournament_config_is_one_line_and_never_used(tmp_path, store
 def test_a_tampered_training_config_is_one_line_and_never_resumed(tmp_path, stored) -> None:
     out = copied(stored["training"], tmp_path)
     tampered(out / "results.sqlite", "UPDATE training SET config = json_set(config, '$.episodes', -3)")
-    one_line(arena("train", "--resume", "--out", out), "training run 1 does not fit", "episodes must be at least 1")
+    one_line(arena("train", "--resume", "--out", out), "training 1 does not fit", "episodes must be at least 1")
 
 
 @pytest.mark.parametrize(

@@ -11,7 +11,9 @@ from typer.testing import CliRunner
 from arena.cli.app import app
 from tournaments.competitions.league import LeagueError, league_config, run_league
 from tournaments.reports.figures.league import write_plots
+from tournaments.results.database import APPLICATION_ID
 from tournaments.results.league import LeagueResult
+from tournaments.results.schema import SCHEMA_VERSION
 from tournaments.results.statistics import mean_ci95
 from tournaments.results.store import ResultStore
 
@@ -118,29 +120,22 @@ def test_league_is_stored_beside_tournaments_and_the_same_command_reads_it_back(
         assert connection.execute("SELECT count(*) FROM league_episode").fetchone()[0] == 2 * (2 * 2 * 2)
 
 
-def test_a_league_stored_whole_by_an_earlier_version_still_reads(tmp_path):
-    """Files of the version that stored a league whole at its end: no wall time or θ per episode."""
-    db = tmp_path / "old.sqlite"
+def test_a_results_file_of_another_schema_version_is_refused_before_the_league_runs(tmp_path):
+    """A results file whose header names another schema version (here 0, a file made without one) is refused
+    in one line naming it and both versions, and left as it was."""
+    db = tmp_path / "other.sqlite"
     with sqlite3.connect(db) as connection:
         connection.executescript(
-            "PRAGMA application_id = 1297109580;"
-            "CREATE TABLE league (id INTEGER PRIMARY KEY, config TEXT NOT NULL, stored_at TEXT NOT NULL,"
-            " arena_version TEXT NOT NULL);"
-            "CREATE TABLE league_episode (league_id INTEGER NOT NULL, spec TEXT NOT NULL, run INTEGER NOT NULL,"
-            " episode INTEGER NOT NULL, reward REAL NOT NULL, band_steps INTEGER NOT NULL, steps INTEGER NOT NULL,"
-            " violations INTEGER NOT NULL, falls INTEGER NOT NULL, stats TEXT NOT NULL,"
-            " PRIMARY KEY (league_id, spec, run, episode));"
+            f"PRAGMA application_id = {APPLICATION_ID};"
+            "CREATE TABLE league (id INTEGER PRIMARY KEY, config TEXT NOT NULL, stored_at TEXT NOT NULL);"
         )
-        config = {"agents": ["mpc"], "episodes": 1, "seeds": 1, "seed": 0, "max_steps": 10, "wall_s": {"mpc": 1.5}}
-        stored_at = "2026-01-01T00:00:00+00:00"
-        connection.execute("INSERT INTO league VALUES (1, ?, ?, '0.1.0')", (json.dumps(config), stored_at))
-        connection.execute("INSERT INTO league_episode VALUES (1, 'mpc', 0, 0, 10.0, 10, 10, 0, 0, '{}')")
-    with ResultStore(db, readonly=True) as store:
-        (stored,) = store.leagues()
-        result = store.league(stored.id)
-    assert result.player("mpc").wall_s == 1.5 and result.player("mpc").runs[0][0].reward == 10.0
-    with ResultStore(db) as store:  # a writable open adds what the file lacks, and it reads the same
-        assert store.league(1).player("mpc").runs == result.player("mpc").runs
+    connection.close()
+    before = db.read_bytes()
+    result = runner.invoke(app, ["pendulum", "--agents", "mpc", "--episodes", "1", "--seeds", "1", "--db", str(db)])
+    assert result.exit_code == 2, result.output
+    said = f"{db} is a results file of schema version 0; this arena reads schema version {SCHEMA_VERSION}"
+    assert said in " ".join(result.output.split()) and "Traceback" not in result.output
+    assert db.read_bytes() == before
 
 
 def test_a_file_that_is_not_a_results_store_is_refused_before_the_league_runs(tmp_path):

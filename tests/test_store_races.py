@@ -26,10 +26,7 @@ def _start(db: Path, seed: int, barrier, results, training: bool) -> None:
     barrier.wait()
     try:
         with ResultStore(db) as store:
-            if training:
-                run = store.start_training(replace(TRAINING, seed=seed))
-            else:
-                run = store.start(replace(CONFIG, seed=seed))
+            run = store.start(replace(TRAINING if training else CONFIG, seed=seed))
             results.put(("ok", run.id))
     except RunBusyError as error:
         results.put(("busy", str(error)))

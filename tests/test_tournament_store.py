@@ -14,6 +14,7 @@ from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import MatchTask, schedule
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
+from tournaments.results.schema import SCHEMA_VERSION
 from tournaments.results.store import ResultStore, StoreError
 
 CONFIG = TournamentConfig(("random", "tracker", "cpu"), games=1, seed=5, points_to_win=2, max_steps=2000, learn=False)
@@ -57,8 +58,8 @@ def test_match_round_trip(tmp_path):
     failed = MatchRecord("random(actions=7)", "cpu", 3, [], 0.25, "Traceback ...\nIndexError: boom")
     with ResultStore(tmp_path / "r.db") as store:
         tournament = store.start(CONFIG)
-        store.record(tournament.id, played)
-        store.record(tournament.id, failed)
+        store.record(tournament, played)
+        store.record(tournament, failed)
     with ResultStore(tmp_path / "r.db", readonly=True) as store:
         assert store.tournaments() == [tournament]
         assert tournament.config == CONFIG and tournament.config_hash == CONFIG.digest()
@@ -74,9 +75,9 @@ def test_a_match_cannot_be_stored_twice(tmp_path):
     record = MatchRecord("random", "cpu", 1, [], 0.0, "failed")
     with ResultStore(tmp_path / "r.db") as store:
         tournament = store.start(CONFIG)
-        store.record(tournament.id, record)
+        store.record(tournament, record)
         with pytest.raises(StoreError, match="already recorded"):
-            store.record(tournament.id, record)
+            store.record(tournament, record)
         assert len(store.matches(tournament.id)) == 1
 
 
@@ -102,7 +103,7 @@ def test_another_config_is_another_tournament_and_new_plays_one_again(tmp_path):
     record = MatchRecord("random", "cpu", 1, [], 0.0, "failed")
     with ResultStore(db) as store:
         first = store.start(CONFIG)
-        store.record(first.id, record)
+        store.record(first, record)
     other = replace(CONFIG, games=2, seed=6)
     with ResultStore(db) as store:
         second = store.start(other)
@@ -137,3 +138,30 @@ def test_files_that_are_not_results_are_refused_untouched(tmp_path):
     with pytest.raises(StoreError, match="holds no tournament"):
         ResultStore(tmp_path / "empty.db", readonly=True)
     assert not (tmp_path / "absent.db").exists()
+
+
+def user_version(db) -> int:
+    with sqlite3.connect(db) as connection:
+        version = connection.execute("PRAGMA user_version").fetchone()[0]
+    connection.close()
+    return version
+
+
+def test_a_file_says_its_schema_version_and_one_of_another_version_is_refused_untouched(tmp_path):
+    db, empty = tmp_path / "r.db", tmp_path / "empty.db"
+    with ResultStore(db) as store:
+        store.start(CONFIG)
+    empty.touch()  # an empty file given as the results file is set up as a new one
+    with ResultStore(empty) as store:
+        assert store.tournaments() == []
+    assert user_version(db) == user_version(empty) == SCHEMA_VERSION >= 1
+    with sqlite3.connect(db) as connection:
+        connection.execute(f"PRAGMA user_version = {SCHEMA_VERSION + 1}")
+    connection.close()
+    before = db.read_bytes()
+    said = f"{db} is a results file of schema version {SCHEMA_VERSION + 1}; this arena reads schema version 1"
+    for readonly in (False, True):
+        with pytest.raises(StoreError) as refused:
+            ResultStore(db, readonly=readonly)
+        assert str(refused.value) == said
+    assert db.read_bytes() == before

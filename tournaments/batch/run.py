@@ -197,7 +197,7 @@ def run_pendulum_job(job: PendulumJob, out: Path, say: Say) -> tuple[Section, in
 
     with ResultStore(out / STORE) as store:
         result = run_league(config, store, on_start=started)
-        league_id = store.start_league(result.config).id  # as stored (a league stored before specs were canonical)
+        league_id = store.start(result.config).id
     plots.mkdir(exist_ok=True)
     figures = [
         Plot(LEAGUE_CAPTIONS.get(path.name, path.name), path.read_bytes()) for path in write_plots(result, plots)

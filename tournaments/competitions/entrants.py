@@ -87,7 +87,7 @@ def train_entrants(
     with ResultStore(db) as store:
         for player, config in configs.items():
             if on_start is not None:
-                stored = store.start_training(config)
+                stored = store.start(config)
                 on_start(player, config, sum(point.kind == "train" for point in store.curve(stored)))
             run = train(config, store)
             path = checkpoint_path(db, config)

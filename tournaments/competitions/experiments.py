@@ -200,7 +200,7 @@ def _read_back(
     store's run and how many of its points are stored, to play."""
     trainings: dict[TrainingJob, tuple[StoredTraining, int]] = {}
     for job in jobs:
-        training = store.start_training(job.config)
+        training = store.start(job.config)
         curve = store.curve(training)
         if sum(point.kind == "train" for point in curve) >= episodes:
             finished(TrainingOutcome(job.spec, job.seed, curve, sum(point.wall_s for point in curve)))

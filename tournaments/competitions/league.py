@@ -16,7 +16,7 @@ The actuator: a league plays one env, the speed servo (the default) or with ``ac
 force actuator of the authors' published code (:class:`arena.worlds.pendulum.env.CartPendulum`), and
 every player is built for it: the league adds ``actuator=`` to each spec as it builds the player
 (:func:`on_actuator`), so ``mprl`` stays the player's name in the results, and the actuator is a field
-of the config (None for the speed servo, so the leagues stored before it keep their digests).
+of the config (None for the speed servo, the default of every pendulum player).
 
 The dynamics: with ``dynamics="authors"`` the env integrates the equations of the authors' code, whose
 θ = π is the hanging pole, instead of the inverted dynamics. They are the plant's alone: the players are
@@ -50,7 +50,7 @@ from tournaments.play.game import PlayedGame, play_game
 from tournaments.results.configs import LeagueConfig
 from tournaments.results.league import LeagueResult
 from tournaments.results.records import Episode
-from tournaments.results.store import ResultStore, league_key, league_owner
+from tournaments.results.store import ResultStore, StoredLeague, league_key
 
 EpisodeCallback = Callable[[str, int, int, Episode], None]  # spec, run, episode index, result
 StartCallback = Callable[[int, int], None]  # (episodes already stored, episodes in all)
@@ -131,7 +131,7 @@ def run_league(
 ) -> LeagueResult:
     """Play (or finish) ``config``'s league, every episode stored in ``store`` as it ends; returns the league
     as stored. See the module docstring for the seeds and the resume."""
-    league = store.start_league(config)
+    league = store.start(config)
     done = store.league(league.id)
     if on_start is not None:
         stored = sum(len(run) for player in done.players for run in player.runs)
@@ -141,7 +141,7 @@ def run_league(
         for spec, player in zip(config.agents, done.players, strict=True):
             for run, played in enumerate(player.runs):
                 if len(played) < config.episodes:
-                    _play_run(config, store, league.id, spec, run, len(played), env, on_episode)
+                    _play_run(config, store, league, spec, run, len(played), env, on_episode)
     finally:
         env.close()
     return store.league(league.id)
@@ -150,7 +150,7 @@ def run_league(
 def _play_run(
     config: LeagueConfig,
     store: ResultStore,
-    league_id: int,
+    league: StoredLeague,
     spec: str,
     run: int,
     first: int,
@@ -163,9 +163,9 @@ def _play_run(
     agent = registry.create(learner, world="pendulum")
     agent.training = agent.learns
     if first and agent.learns:
-        data = store.checkpoint(league_owner(league_id), league_key(spec, run))
+        data = store.checkpoint(league.owner, league_key(spec, run))
         if data is None:
-            raise LeagueError(f"league {league_id} of {store.path} has no checkpoint of {spec} in run {run + 1}")
+            raise LeagueError(f"league {league.id} of {store.path} has no checkpoint of {spec} in run {run + 1}")
         restore_checkpoint(agent, data)
     for index in range(first, config.episodes):
         theta: list[float] = []
@@ -174,6 +174,6 @@ def _play_run(
         game = play_game(env, {"right": agent}, seed, on_step=on_step, seeds={"right": derive_seed(seed, "agent")})
         episode = pendulum_episode(game)
         checkpoint = checkpoint_bytes(agent) if agent.learns else None
-        store.record_episode(league_id, spec, run, index, episode, theta if run == 0 else None, checkpoint)
+        store.record_episode(league, spec, run, index, episode, theta if run == 0 else None, checkpoint)
         if on_episode is not None:
             on_episode(spec, run, index, episode)

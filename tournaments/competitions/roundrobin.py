@@ -53,7 +53,7 @@ def run_tournament(
             on_start(tournament, len(finished), len(tasks))
         todo = sorted((task for task in tasks if task.key not in finished), key=lambda task: -task.games)
         for record in executor.run(todo):  # longest matches first: no worker idles at the end behind one
-            store.record(tournament.id, record)
+            store.record(tournament, record)
             if on_match is not None:
                 on_match(record)
     return tournament

@@ -152,6 +152,6 @@ def _league_with_progress(config: LeagueConfig, store: ResultStore, db: Path | N
 
         result = run_league(config, store, on_start, on_episode)
     if db is not None:
-        league = store.start_league(result.config)  # as stored: a league stored before specs were canonical
+        league = store.start(result.config)
         console.print(f"league {league.id} stored in {escape(str(db))}", soft_wrap=True, highlight=False)
     return result

@@ -109,7 +109,7 @@ class _RunInProgress:
 
     def __init__(self, config: TrainingConfig, store: ResultStore | None, listeners: _Listeners) -> None:
         self.config, self.store, self.listeners = config, store, listeners
-        self.training = store.start_training(config) if store is not None else None
+        self.training = store.start(config) if store is not None else None
         self.curve = store.curve(self.training) if store is not None and self.training is not None else []
         self.players = TrainingPlayers(config)
         self.best: bytes | None = None
