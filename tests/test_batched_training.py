@@ -112,22 +112,13 @@ def test_a_killed_batched_run_resumes_from_its_last_stored_game(tmp_path, env_pr
     assert run.learner.core.steps == run.steps  # the stored checkpoint's steps, then the games after the resume
 
 
-def test_a_config_without_envs_is_read_back_with_one_and_keeps_its_digest():
-    config = training_config("mprl", "cpu", episodes=2, steps=None, seed=0)
-    old = {key: value for key, value in config.to_dict().items() if key != "envs"}  # stored before the field
-    assert TrainingConfig.from_dict(old) == config and config.envs == 1
-    assert "envs" not in config.canonical()
+def test_envs_and_env_process_are_each_another_run_and_read_back_as_given():
+    config = training_config("dqn", "cpu", episodes=2, steps=None, seed=0)
     batched = training_config("dqn", "cpu", episodes=2, steps=None, seed=0, envs=4)
-    assert batched.canonical()["envs"] == 4 and TrainingConfig.from_dict(batched.to_dict()) == batched
-
-
-def test_a_config_without_env_process_is_read_back_in_this_process_and_keeps_its_digest():
-    config = training_config("dqn", "cpu", episodes=2, steps=None, seed=0, envs=4)
-    old = {key: value for key, value in config.to_dict().items() if key != "env_process"}  # stored before it
-    assert TrainingConfig.from_dict(old) == config and config.env_process is None
-    assert "env_process" not in config.canonical()
     worker = training_config("dqn", "cpu", episodes=2, steps=None, seed=0, envs=4, env_process=True)
-    assert worker.canonical()["env_process"] is True and worker.digest() != config.digest()
+    assert (config.envs, config.env_process, batched.env_process) == (1, None, None)
+    assert len({config.digest(), batched.digest(), worker.digest()}) == 3
+    assert all(TrainingConfig.from_dict(run.to_dict()) == run for run in (config, batched, worker))
     with pytest.raises(TrainingError, match="give --envs above 1"):
         training_config("dqn", "cpu", episodes=2, steps=None, seed=0, env_process=True)
 

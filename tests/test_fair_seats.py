@@ -190,9 +190,8 @@ def test_a_stored_game_replays_with_the_timing_it_was_played_with(tmp_path, timi
         assert again.exit_code == 0 and "the same game" in again.stdout, again.output
 
 
-def test_a_config_stored_without_a_timing_was_played_simultaneously_and_keeps_its_digest():
+def test_a_config_without_a_timing_plays_simultaneously_and_a_timing_is_another_run():
     config = TournamentConfig(("mpc", "tracker"), 1, 0, 5, 8000, False, None, "noop:30", 0.0)
-    stored = {key: value for key, value in config.to_dict().items() if key != "timing"}
-    assert TournamentConfig.from_dict(stored).arena_timing == "simultaneous"
-    assert TournamentConfig.from_dict(stored).digest() == config.digest()
+    assert config.timing is None and config.arena_timing == "simultaneous"
+    assert TournamentConfig.from_dict(config.to_dict()) == config
     assert replace(config, timing="fair").digest() != config.digest()

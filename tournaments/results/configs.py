@@ -18,7 +18,7 @@ from arena.core.errors import UserError
 from tournaments.play.envs import check_timing
 from tournaments.play.openings import PAPER, OpeningBook
 
-SIMULTANEOUS = "simultaneous"  # the two-player timing of a run whose config leaves ``timing`` at None
+SIMULTANEOUS = "simultaneous"  # the two-player timing of a run that names none
 
 
 class ConfigError(UserError, ValueError):
@@ -83,10 +83,9 @@ class _Config:
         return cls(**{key: tuple(value) if isinstance(value, list) else value for key, value in data.items()})
 
     def canonical(self) -> dict[str, Any]:
-        """The dict the digest is taken of: fields left at None are left out; a float is canonical (−0.0 is
-        0.0), so that one value is one run however it was written."""
-        return {key: value + 0.0 if isinstance(value, float) else value
-                for key, value in self.to_dict().items() if value is not None}  # fmt: skip
+        """The dict the digest is taken of: every field, a float canonical (−0.0 is 0.0), so that one value
+        is one run however it was written."""
+        return {key: value + 0.0 if isinstance(value, float) else value for key, value in self.to_dict().items()}
 
     def digest(self) -> str:
         """Equal digests mean the same run."""
@@ -157,9 +156,9 @@ class TrainingConfig(_Config):
     actions). ``env_process`` (with ``envs`` > 1): True, the envs step in a worker process while the
     learner learns, the games in two halves taking turns, which orders its updates and acts otherwise than
     one batch of all games does (other numbers for the same seed); None, all in this process in one batch.
-    ``timing``: the two-player arena's, as :class:`TournamentConfig`'s. ``sampling``: how a pool's
-    opponent is chosen, None in turn, ``"pfsp"`` by prioritized fictitious self-play over the pool and a
-    population of the learner's snapshots."""
+    ``timing``: the two-player arena's, as :class:`TournamentConfig`'s. ``sampling``: how a pool's opponent
+    is chosen, None in turn, ``"pfsp"`` by prioritized fictitious self-play over the pool and a population
+    of the learner's snapshots."""
 
     learner: str
     opponent: str
@@ -170,7 +169,7 @@ class TrainingConfig(_Config):
     max_steps: int
     eval_every: int
     eval_games: int
-    envs: int = 1  # added later: a stored config without it played one game at a time
+    envs: int = 1
     sides: str | None = None
     openings: str | None = None
     sticky: float | None = None
@@ -204,13 +203,6 @@ class TrainingConfig(_Config):
     def pool(self) -> tuple[str, ...]:
         """The opponents (one per game in turn, unless ``sampling`` draws them)."""
         return tuple(split_specs(self.opponent))
-
-    def canonical(self) -> dict[str, Any]:
-        """One game at a time (``envs`` = 1) is left out, as a field at None is."""
-        data = super().canonical()
-        if self.envs == 1:
-            del data["envs"]
-        return data
 
 
 @dataclass(frozen=True)

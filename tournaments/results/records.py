@@ -45,8 +45,8 @@ class CurvePoint:
     """One point of a learning curve: a training game (``kind="train"``, played while learning) or a
     greedy evaluation (``"eval"``: the means over its games, learning off). ``step`` counts the learner's
     env steps so far, ``steps`` the game's own; ``stats`` are the learner's statistics after it;
-    ``opponent`` is whom the game or evaluation was against ("": the run's one opponent)
-    and ``side`` where the learner played (``"both"``: an evaluation on both)."""
+    ``opponent`` is whom the game or evaluation was against and ``side`` where the learner played
+    (``"both"``: an evaluation on both)."""
 
     kind: str
     episode: int
