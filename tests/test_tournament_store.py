@@ -13,9 +13,10 @@ from tournaments.competitions.executors import run_job
 from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import MatchTask, schedule
 from tournaments.results.configs import TournamentConfig
+from tournaments.results.database import StoreError
 from tournaments.results.records import MatchRecord
 from tournaments.results.schema import SCHEMA_VERSION
-from tournaments.results.store import ResultStore, StoreError
+from tournaments.results.store import ResultStore
 
 CONFIG = TournamentConfig(("random", "tracker", "cpu"), games=1, seed=5, points_to_win=2, max_steps=2000, learn=False)
 

@@ -22,9 +22,10 @@ from tournaments.competitions.executors import Executor
 from tournaments.competitions.schedule import schedule
 from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
 from tournaments.results.configs import TournamentConfig
+from tournaments.results.database import StoreError
 from tournaments.results.records import MatchRecord
 from tournaments.results.standings import Report, tally
-from tournaments.results.store import ResultStore, StoredTournament, StoreError
+from tournaments.results.store import ResultStore, StoredTournament
 
 StartCallback = Callable[[StoredTournament, int, int], None]  # (tournament, matches already done, total)
 MatchCallback = Callable[[MatchRecord], None]

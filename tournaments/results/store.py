@@ -36,8 +36,6 @@ from tournaments.results.leases import Leases
 from tournaments.results.records import CurvePoint, Episode, MatchRecord
 from tournaments.results.schema import RUN_TABLES, SCHEMA, SCHEMA_VERSION
 
-__all__ = ["ResultStore", "StoreError", "StoredLeague", "StoredRun", "StoredTournament", "StoredTraining"]
-
 Config = TypeVar("Config", TournamentConfig, LeagueConfig, TrainingConfig)
 
 
