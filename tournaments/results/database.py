@@ -4,8 +4,10 @@ read-only, created whole, its format and schema version checked, and SQLite's er
 A new file is set up whole in a temporary file beside it and linked into place only if nothing is there yet,
 so that racing openers of one new file share the first one linked, and no open ever deletes a file. Its
 header names it (``PRAGMA application_id``, "MPRL") and its schema version (``PRAGMA user_version``): a file
-of another version is refused, naming both. The file is opened by SQLite alone: opening it through a second
-descriptor and closing that would drop the POSIX locks SQLite holds on it.
+of another version is refused, naming both. A file SQLite can open is opened by SQLite alone (its journal
+mode too is asked through the connection): opening it through a second descriptor and closing that would
+drop the POSIX locks SQLite holds on it. Only the header of a file it cannot open read-only is read
+directly (:func:`_in_wal_mode`).
 """
 
 from __future__ import annotations
