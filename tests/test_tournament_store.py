@@ -12,7 +12,7 @@ import pytest
 from tournaments.competitions.executors import run_job
 from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import MatchTask, schedule
-from tournaments.results.configs import TournamentConfig
+from tournaments.results.configs import LeagueConfig, TournamentConfig, TrainingConfig
 from tournaments.results.database import StoreError
 from tournaments.results.records import MatchRecord
 from tournaments.results.schema import SCHEMA_VERSION
@@ -166,3 +166,20 @@ def test_a_file_says_its_schema_version_and_one_of_another_version_is_refused_un
             ResultStore(db, readonly=readonly)
         assert str(refused.value) == said
     assert db.read_bytes() == before
+
+
+def test_one_start_for_every_kind_of_run_keys_each_by_its_config_digest(tmp_path):
+    league = LeagueConfig(("mpc",), episodes=1, seeds=1, seed=0, max_steps=50)
+    training = TrainingConfig("ql", "cpu", 1, None, 0, 1, 200, 0, 0)
+    with ResultStore(tmp_path / "r.db") as store:
+        runs = [store.start(config) for config in (CONFIG, league, training)]
+        assert [(run.kind, run.id, run.owner) for run in runs] == [
+            ("tournament", 1, "tournament/1"),
+            ("league", 1, "league/1"),
+            ("training", 1, "training/1"),
+        ]
+        assert [run.config_hash for run in runs] == [config.digest() for config in (CONFIG, league, training)]
+        assert [store.start(run.config) for run in runs] == runs  # the same config resumes its run
+        again = store.start(league, new=True)
+        assert again.id == 2 and store.leagues() == [runs[1], again] and store.start(league) == again
+        assert store.tournaments() == [runs[0]] and store.trainings() == [runs[2]]
