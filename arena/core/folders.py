@@ -3,9 +3,8 @@
 this config, so that no run ever writes over files it did not make.
 
 The claim is a marker file in the folder, :data:`MARKER`, that names the kind of run and its config's digest. A folder
-without one is taken when it is empty (the temporary files of a killed write aside), or when the caller's ``adopt``
-recognises its files as this very run; the marker is written then. Anything else is refused with one line saying what
-the folder holds.
+without one is taken when it is empty (the temporary files of a killed write aside); the marker is written then.
+Anything else is refused with one line saying what the folder holds.
 """
 
 from __future__ import annotations
@@ -42,12 +41,11 @@ def claim_folder(
     folder: Path,
     kind: str,
     digest: str,
-    adopt: Callable[[Path], bool] | None = None,
     explain: Callable[[Path], str | None] | None = None,
 ) -> bool:
     """Claim ``folder`` for a run of ``kind`` (``"train"``...) whose config has ``digest``, making it if it does not
-    exist; whether it already held this run (a resume). ``adopt`` says whether an unmarked folder that is not empty
-    holds this very run; ``explain`` may say how the run a folder holds differs from this one, for the refusal."""
+    exist; whether it already held this run (a resume). ``explain`` may say how the run a folder holds differs
+    from this one, for the refusal."""
     if folder.exists() and not folder.is_dir():
         raise FolderError(f"{folder} is a file, not an output folder")
     claim = _marker(folder) if folder.is_dir() else None
@@ -65,17 +63,16 @@ def claim_folder(
     if held and MARKER in held:  # another run claimed it since the marker was read: is it this one?
         if not (folder / MARKER).is_file():
             raise FolderError(f"{folder / MARKER} is not a claim on {folder}; use another folder")
-        return claim_folder(folder, kind, digest, adopt, explain)
-    resumed = held and adopt is not None and adopt(folder)
-    if held and not resumed:
+        return claim_folder(folder, kind, digest, explain)
+    if held:
         raise FolderError(f"{folder} is not empty and holds no {kind} to resume; use a new or empty folder")
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise FolderError(f"cannot create {folder}: {error.strerror}") from None
     if not _place_marker(folder, kind, digest):  # another run claimed it meanwhile: is it this one?
-        return claim_folder(folder, kind, digest, explain=explain)
-    return resumed
+        return claim_folder(folder, kind, digest, explain)
+    return False
 
 
 def _place_marker(folder: Path, kind: str, digest: str) -> bool:

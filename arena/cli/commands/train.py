@@ -243,7 +243,7 @@ def _training_folder(out: Path, config: TrainingConfig) -> Path:
         )
         return f"{folder} holds another training run ({changed}); choose a new --out directory"
 
-    claim_folder(out, "training run", config.digest(), lambda folder: config in held(folder), differences)
+    claim_folder(out, "training run", config.digest(), differences)
     return store
 
 
