@@ -52,7 +52,7 @@ def test_counts_have_an_upper_bound_stated_in_help(tmp_path: Path) -> None:
     one_line(arena(*train, "--episodes", 10**7), "--episodes must be at most 1000000")
     assert not (tmp_path / "run").exists()
     shown = " ".join(arena("train", "--help", env={"COLUMNS": "300"}).output.split())
-    for bound in ("1-10000000000.", "1-1000000.", "1-99.", "at most 10000000.", "1-10000."):
+    for bound in ("1-10000000000.", "1-1000000.", "1-99.", "at most 10000000.", "0-10000; ≥ 1 with evaluations."):
         assert bound in shown, bound
 
 
