@@ -1,5 +1,6 @@
-"""The shape of the code: the largest modules (lines) and the longest functions (lines from ``def`` to
-their last line, the signature and docstring included, read with ``ast``) of the project's packages.
+"""The shape of the code: the largest modules (lines), the longest functions (lines from ``def`` to
+their last line, the signature and docstring included, read with ``ast``) of the project's packages, and how
+many function parameters carry one of the game's rules (:data:`RULES`) one by one.
 
     python benchmarks/code_shape.py [--top 10] [PATH ...]
 
@@ -14,6 +15,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("arena", "agents", "tournaments")
+RULES = ("points_to_win", "points", "max_steps", "openings", "sticky")  # the rules' names in signatures
 
 
 def sources(paths: list[str]) -> list[Path]:
@@ -37,6 +39,18 @@ def functions(path: Path) -> list[tuple[int, str]]:
     return named
 
 
+def rule_parameters(path: Path) -> list[str]:
+    """The parameters of ``path``'s functions named for a game rule, as ``file:line function(parameter)``."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            arguments = node.args
+            for argument in [*arguments.posonlyargs, *arguments.args, *arguments.kwonlyargs]:
+                if argument.arg in RULES:
+                    found.append(f"{label(path)}:{node.lineno} {node.name}({argument.arg})")
+    return found
+
+
 def label(path: Path) -> str:
     return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
 
@@ -55,6 +69,8 @@ def main() -> None:
     print(f"longest functions (lines) of {len(longest)}:")
     for lines, name in longest[: args.top]:
         print(f"  {lines:5d}  {name}")
+    rules = [item for path in files for item in rule_parameters(path)]
+    print(f"parameters named for a game rule ({', '.join(RULES)}): {len(rules)}")
 
 
 if __name__ == "__main__":
