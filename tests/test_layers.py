@@ -7,8 +7,6 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("arena", "agents", "tournaments")
 # Lowest first. A module belongs to the layer of its longest matching prefix; a package's bare
@@ -68,9 +66,10 @@ def imported(module: str, path: Path) -> set[str]:
     return targets
 
 
-def upward_imports(module: str, path: Path) -> list[str]:
-    """The modules of a higher layer that ``module`` (source at ``path``) imports."""
-    own, known = layer_of(module), modules()
+def upward_imports(module: str, path: Path, known: dict[str, Path]) -> list[str]:
+    """The modules of a higher layer, among ``known`` (all of ours), that ``module`` (source at ``path``)
+    imports."""
+    own = layer_of(module)
     assert own is not None
     return [
         f"{target} ({LAYERS[layer][0]})"
@@ -84,10 +83,14 @@ def test_every_module_is_in_a_layer():
         assert layer_of(module) is not None
 
 
-@pytest.mark.parametrize("module", sorted(modules()))
-def test_imports_point_down_the_layers(module):
-    upward = upward_imports(module, modules()[module])
-    assert not upward, f"{module} ({LAYERS[layer_of(module)][0]}) imports from a higher layer: {', '.join(upward)}"
+def test_imports_point_down_the_layers():
+    known = modules()
+    offenders = [
+        f"{module} ({LAYERS[layer_of(module)][0]}) imports from a higher layer: {', '.join(upward)}"
+        for module, path in sorted(known.items())
+        if (upward := upward_imports(module, path, known))
+    ]
+    assert not offenders, "\n".join(["imports that point up the layers:", *offenders])
 
 
 def test_the_check_sees_upward_imports_of_every_form(tmp_path):
@@ -100,7 +103,7 @@ def test_the_check_sees_upward_imports_of_every_form(tmp_path):
         "def later():\n"
         "    from tournaments.results.store import ResultStore\n"
     )
-    assert upward_imports("agents.player", source) == [
+    assert upward_imports("agents.player", source, modules()) == [
         "arena.cli.app (cli)",
         "tournaments.play (playing games)",
         "tournaments.play.game (playing games)",
