@@ -1,14 +1,17 @@
-"""Shared fixtures: real emulator envs, closed after each test; one torch thread for a module's tests."""
+"""Shared fixtures: real emulator envs, closed after each test; one torch thread for a module's tests; one
+finished tournament's results file for the tests that read it. The slow tests are marked here."""
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 import torch
 
 from arena.worlds.pong.two_player import PongArena
 from arena.worlds.pong.vs_cpu import PongVsCPU
+from tests.helpers import ONE_QUICK_GAME, arena
 
 
 @pytest.fixture
@@ -35,26 +38,41 @@ def one_torch_thread() -> Iterator[None]:
     torch.set_num_threads(threads)
 
 
+@pytest.fixture(scope="session")
+def results_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A finished tournament of three players (a pair with cpu too), read by the tests that take it; a test
+    that changes it changes a copy (:func:`tests.helpers.copy_of`)."""
+    db = tmp_path_factory.mktemp("results") / "t.db"
+    result = arena("tournament", "--agents", "tracker,random,cpu", *ONE_QUICK_GAME, "--db", db)
+    assert result.exit_code == 0, result.output
+    return db
+
+
 # The tests `make test-fast` leaves out (pytest -m "not slow"): whole files, or single tests of a file whose
 # other tests are fast, that play whole games, train, or run the CLI in subprocesses. `make test` runs all.
 SLOW_FILES = frozenset(
     {
         "test_ablation.py",
+        "test_atomic_outputs.py",
+        "test_bad_values.py",
         "test_batch_run.py",
         "test_batched_training.py",
         "test_cli.py",
+        "test_canonical_specs.py",
+        "test_cli_conventions.py",
         "test_clients.py",
         "test_dqn.py",
         "test_env_conformance.py",
         "test_experiment_resume.py",
         "test_fair_seats.py",
+        "test_file_validation.py",
         "test_observation_equivalence.py",
+        "test_order_independent_statistics.py",
         "test_partials_and_replay.py",
         "test_pendulum_league.py",
         "test_pinned_results.py",
         "test_ray_cluster.py",
         "test_resume_kill.py",
-        "test_robustness.py",
         "test_store_races.py",
         "test_supervised.py",
         "test_tournament_cli.py",
@@ -81,6 +99,8 @@ SLOW_TESTS = frozenset(
         "tests/test_openings.py::test_the_same_opening_seed_gives_the_same_games",
         "tests/test_openings.py::test_training_keeps_the_papers_protocol_by_default_and_takes_openings_as_an_option",
         "tests/test_openings.py::test_without_openings_deterministic_players_replay_one_game_and_with_them_they_do_not",
+        "tests/test_output_folders.py::test_a_batch_refuses_a_folder_it_did_not_make_unless_it_is_empty",
+        "tests/test_output_folders.py::test_a_killed_batch_leaves_only_whole_files_and_its_rerun_clears_what_it_left",
         "tests/test_pendulum_actuator.py::test_arena_pendulum_plays_the_authors_actuator",
         "tests/test_pendulum_players.py::test_dqn_plays_the_pendulum_untrained_and_learns_from_real_transitions",
         "tests/test_pendulum_players.py::test_pendulum_dqn_checkpoints_fit_only_the_pendulum",

@@ -10,7 +10,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
 from agents import registry
 from agents.base import Task, Transition
@@ -22,14 +21,13 @@ from agents.qlearning.table import QTable
 from agents.tasks.pong import PongHandover
 from arena.cli.app import app
 from arena.worlds.pong.actions import STAY
+from tests.helpers import runner
 from tournaments.competitions import experiments
 from tournaments.competitions.experiments import EXPERIMENTS
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train
 from tournaments.play.match import play_match
 from tournaments.results.experiments import RunResult, Variant, paired_contrasts
-
-runner = CliRunner()
 
 
 @dataclass

@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
 from arena.cli.app import app
+from tests.helpers import runner
 from tournaments.batch.config import BatchConfigError, PlayJob, TournamentJob, load_config, parse_config
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "batch.toml"
@@ -101,7 +101,7 @@ def test_cli_refuses_a_bad_config_with_one_line_and_exit_code_2(tmp_path: Path, 
     config = tmp_path / "batch.toml"
     config.write_text(body)
     out = tmp_path / "out"
-    result = CliRunner().invoke(app, ["batch", str(config), "--out", str(out)])
+    result = runner.invoke(app, ["batch", str(config), "--out", str(out)])
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0]

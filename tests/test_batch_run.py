@@ -11,10 +11,10 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
 from arena.cli.app import app
 from arena.core.folders import FolderError
+from tests.helpers import runner
 from tournaments.batch.config import parse_config
 from tournaments.batch.run import run_batch
 from tournaments.competitions.roundrobin import load_report
@@ -129,11 +129,11 @@ def test_other_jobs_in_the_same_output_folder_are_refused(finished: Path) -> Non
 def test_cli_writes_to_out_and_an_output_file_in_the_way_is_one_line(tmp_path: Path) -> None:
     config = tmp_path / "batch.toml"
     config.write_text('[[jobs]]\nkind = "play"\nname = "p"\nplayers = ["tracker", "cpu"]\npoints = 1\n')
-    result = CliRunner().invoke(app, ["batch", str(config), "--out", str(tmp_path / "out")])
+    result = runner.invoke(app, ["batch", str(config), "--out", str(tmp_path / "out")])
     assert result.exit_code == 0, result.output
     assert (tmp_path / "out" / "p.json").is_file() and (tmp_path / "out" / "report.html").is_file()
     (tmp_path / "file").write_text("")
-    result = CliRunner().invoke(app, ["batch", str(config), "--out", str(tmp_path / "file")])
+    result = runner.invoke(app, ["batch", str(config), "--out", str(tmp_path / "file")])
     assert result.exit_code == 2 and "is a file, not an output folder" in result.stderr
 
 
@@ -195,7 +195,7 @@ def test_a_failing_match_is_reported_and_the_exit_code_is_1(tmp_path: Path, monk
         '[[jobs]]\nkind = "play"\nname = "p"\nplayers = ["tracker", "random"]\npoints = 1\n'
     )
     out = tmp_path / "out"
-    result = CliRunner().invoke(app, ["batch", str(config), "--out", str(out)])
+    result = runner.invoke(app, ["batch", str(config), "--out", str(out)])
     assert result.exit_code == 1
     assert "2 match(es) failed" in result.stdout
     assert not (out / "p.json").exists()  # a failed play job is played again by the next run

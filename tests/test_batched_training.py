@@ -9,10 +9,10 @@ import multiprocessing
 
 import pytest
 import torch
-from typer.testing import CliRunner
 
 from agents import registry
 from arena.cli.app import app
+from tests.helpers import runner
 from tournaments.competitions.training.config import TrainingError, training_config
 from tournaments.competitions.training.loop import TrainingRun, train
 from tournaments.play.batch import play_batch_match
@@ -20,7 +20,6 @@ from tournaments.play.match import play_match
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.store import ResultStore
 
-runner = CliRunner()
 # ε = 0 and no update within the run: every game is played greedily by the same (seeded) initial network
 FROZEN = "dqn(eps_start=0,eps_end=0,learning_starts=1000000,batch_size=32,buffer_size=5000)"
 SMALL = "dqn(learning_starts=100,batch_size=32,buffer_size=4000,eps_steps=1000)"

@@ -7,49 +7,32 @@ from __future__ import annotations
 import io
 import json
 import os
-import shutil
 import sqlite3
 import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
 import numpy
 import pytest
-from typer.testing import CliRunner
 
-from arena.cli.app import app
+from tests.helpers import ARENA, ROOT, arena, arena_environment, copy_of, refused
 
-ROOT = Path(__file__).resolve().parents[1]
-runner = CliRunner()
 LEAGUE = ["pendulum", "--agents", "mpc", "--episodes", 1, "--seeds", 1, "--max-steps", 20]
 PAIR = ["--agents", "random,tracker", "--games", "1", "--points", "1", "--max-steps", "200", "--workers", "1"]
 
 
-def arena(*args: object, env: dict[str, str] | None = None):
-    return runner.invoke(app, [str(arg) for arg in args], env=env)
-
-
-def one_line(result, *words: str) -> None:
-    assert result.exit_code == 2, result.output
-    assert result.stderr.count("\n") == 1 and result.stderr.startswith("error: "), result.stderr
-    assert "Traceback" not in result.output
-    for word in words:
-        assert word in result.stderr, result.stderr
-
-
 def test_counts_have_an_upper_bound_stated_in_help(tmp_path: Path) -> None:
-    one_line(arena("tournament", *PAIR, "--games", 10**12, "--db", tmp_path / "t.db"), "--games must be at most 100000")
-    one_line(arena("play", "random", "vs", "tracker", "--points", 10**5), "--points must be at most 99")
-    one_line(arena("experiment", "fig3", "--seeds", 10**6, "--out", tmp_path / "e"), "--seeds must be at most 10000")
-    one_line(
+    refused(arena("tournament", *PAIR, "--games", 10**12, "--db", tmp_path / "t.db"), "--games must be at most 100000")
+    refused(arena("play", "random", "vs", "tracker", "--points", 10**5), "--points must be at most 99")
+    refused(arena("experiment", "fig3", "--seeds", 10**6, "--out", tmp_path / "e"), "--seeds must be at most 10000")
+    refused(
         arena("tournament", *PAIR, "--act-timeout", 1e9, "--db", tmp_path / "t.db"), "up to 604800, got 1000000000.0"
     )
     assert not (tmp_path / "t.db").exists() and not (tmp_path / "e").exists()
     assert "1-100000" in arena("tournament", "--help").output
     train = ["train", "ql", "--points", 1, "--out", tmp_path / "run"]
-    one_line(arena(*train, "--steps", 10**11), "--steps must be at most 10000000000")
-    one_line(arena(*train, "--episodes", 10**7), "--episodes must be at most 1000000")
+    refused(arena(*train, "--steps", 10**11), "--steps must be at most 10000000000")
+    refused(arena(*train, "--episodes", 10**7), "--episodes must be at most 1000000")
     assert not (tmp_path / "run").exists()
     shown = " ".join(arena("train", "--help", env={"COLUMNS": "300"}).output.split())
     for bound in ("1-10000000000.", "1-1000000.", "1-99.", "at most 10000000.", "0-10000; ≥ 1 with evaluations."):
@@ -64,20 +47,20 @@ def test_counts_have_an_upper_bound_stated_in_help(tmp_path: Path) -> None:
         ("max_steps", 10**8, "jobs[0].max_steps: must be ≤ 10000000"),
     ],
 )
-def test_a_batch_config_count_above_its_bound_is_one_line(tmp_path: Path, key: str, value: int, said: str) -> None:
+def test_a_batch_config_count_above_its_bound_is_refused(tmp_path: Path, key: str, value: int, said: str) -> None:
     config = tmp_path / "batch.toml"
     config.write_text(f'[[jobs]]\nkind = "play"\nname = "p"\nplayers = ["tracker", "random"]\n{key} = {value}\n')
-    one_line(arena("batch", config, "--out", tmp_path / "out"), said)
+    refused(arena("batch", config, "--out", tmp_path / "out"), said)
     league = tmp_path / "league.toml"
     league.write_text('[[jobs]]\nkind = "pendulum"\nname = "l"\nplayers = ["mpc"]\nseeds = 10001\n')
-    one_line(arena("batch", league, "--out", tmp_path / "out"), "jobs[0].seeds: must be ≤ 10000")
+    refused(arena("batch", league, "--out", tmp_path / "out"), "jobs[0].seeds: must be ≤ 10000")
     assert not (tmp_path / "out").exists()
 
 
-def test_a_path_too_long_is_one_line(tmp_path: Path) -> None:
+def test_a_path_too_long_is_refused(tmp_path: Path) -> None:
     long = tmp_path / ("x" * 300 + ".db")
-    one_line(arena("tournament", *PAIR, "--db", long), "file name too long")
-    one_line(arena("results", long), "file name too long")
+    refused(arena("tournament", *PAIR, "--db", long), "file name too long")
+    refused(arena("results", long), "file name too long")
 
 
 @pytest.mark.parametrize(
@@ -88,24 +71,23 @@ def test_a_path_too_long_is_one_line(tmp_path: Path) -> None:
     ],
     ids=["not-utf8", "nested"],
 )
-def test_a_batch_config_that_is_no_config_is_one_line(tmp_path: Path, content: bytes, said: str) -> None:
+def test_a_batch_config_that_is_no_config_is_refused(tmp_path: Path, content: bytes, said: str) -> None:
     config = tmp_path / "batch.toml"
     config.write_bytes(content)
-    one_line(arena("batch", config, "--out", tmp_path / "out"), said)
+    refused(arena("batch", config, "--out", tmp_path / "out"), said)
 
 
 @pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero")
 def test_an_endless_batch_config_is_refused_without_reading_it_all() -> None:
-    one_line(arena("batch", "/dev/zero"), "larger than 1000000 bytes")
+    refused(arena("batch", "/dev/zero"), "larger than 1000000 bytes")
 
 
 def test_more_workers_than_cores_is_allowed_with_a_warning(tmp_path: Path) -> None:
     workers = (os.cpu_count() or 1) + 1
     args = ["--agents", "random,tracker", "--games", "1", "--points", "1", "--max-steps", "200"]
-    command = [sys.executable, "-m", "arena.cli.app", "tournament", *args, "--workers", str(workers)]
-    environment = {**os.environ, "PYTHONPATH": str(ROOT)}
-    result = subprocess.run([*command, "--db", str(tmp_path / "t.db")], capture_output=True, text=True, env=environment,
-                            cwd=ROOT, timeout=120, check=False)  # fmt: skip
+    command = [*ARENA, "tournament", *args, "--workers", str(workers)]
+    result = subprocess.run([*command, "--db", str(tmp_path / "t.db")], capture_output=True, text=True,
+                            env=arena_environment(), cwd=ROOT, timeout=120, check=False)  # fmt: skip
     assert result.returncode == 0, result.stderr
     assert f"warning: --workers {workers} is more than the {workers - 1} cores here" in result.stderr
 
@@ -124,10 +106,10 @@ def test_a_q_table_is_checked_before_any_array_is_allocated(tmp_path: Path) -> N
     numpy.lib.format.write_array_header_1_0(buffer, header)
     with zipfile.ZipFile(forged, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.writestr("states.npy", buffer.getvalue())  # the header alone: a forged file needs no data
-    one_line(arena("play", f"ql@{forged}", "vs", "random", "--points", "1"), "declares 6400000000000 bytes")
+    refused(arena("play", f"ql@{forged}", "vs", "random", "--points", "1"), "declares 6400000000000 bytes")
     text = tmp_path / "table.txt"
     text.write_text("not a table\n")
-    one_line(arena("play", f"ql@{text}", "vs", "random", "--points", "1"), "not an .npz file")
+    refused(arena("play", f"ql@{text}", "vs", "random", "--points", "1"), "not an .npz file")
     assert "allow_pickle" not in arena("play", f"ql@{text}", "vs", "random").stderr
 
 
@@ -161,12 +143,6 @@ def stored(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     return made
 
 
-def copied(source: Path, folder: Path) -> Path:
-    target = folder / source.name
-    (shutil.copytree if source.is_dir() else shutil.copy)(source, target)
-    return target
-
-
 @pytest.mark.parametrize(
     ("field", "value", "said"),
     [
@@ -178,18 +154,18 @@ def copied(source: Path, folder: Path) -> Path:
     ],
 )
 def test_a_tampered_tournament_config_is_one_line_and_never_used(tmp_path, stored, field, value, said) -> None:
-    db = copied(stored["tournament"], tmp_path)
+    db = copy_of(stored["tournament"], tmp_path)
     tampered(db, f"UPDATE tournament SET config = json_set(config, '$.{field}', json(?))", json.dumps(value))
     before = rows(db)
-    one_line(arena("results", db), str(db), "tournament 1 does not fit", said)
-    one_line(arena("tournament", *PAIR, "--db", db), str(db), said)
+    refused(arena("results", db), str(db), "tournament 1 does not fit", said)
+    refused(arena("tournament", *PAIR, "--db", db), str(db), said)
     assert rows(db) == before
 
 
 def test_a_tampered_training_config_is_one_line_and_never_resumed(tmp_path, stored) -> None:
-    out = copied(stored["training"], tmp_path)
+    out = copy_of(stored["training"], tmp_path)
     tampered(out / "results.sqlite", "UPDATE training SET config = json_set(config, '$.episodes', -3)")
-    one_line(arena("train", "--resume", "--out", out), "training 1 does not fit", "episodes must be at least 1")
+    refused(arena("train", "--resume", "--out", out), "training 1 does not fit", "episodes must be at least 1")
 
 
 @pytest.mark.parametrize(
@@ -202,8 +178,8 @@ def test_a_tampered_training_config_is_one_line_and_never_resumed(tmp_path, stor
     ],
 )
 def test_a_tampered_league_row_is_one_line_and_never_used(tmp_path, stored, statement, said) -> None:
-    db = tampered(copied(stored["league"], tmp_path), statement)
-    one_line(arena(*LEAGUE, "--db", db), str(db), said)
+    db = tampered(copy_of(stored["league"], tmp_path), statement)
+    refused(arena(*LEAGUE, "--db", db), str(db), said)
 
 
 @pytest.mark.parametrize(
@@ -218,19 +194,19 @@ def test_a_tampered_league_row_is_one_line_and_never_used(tmp_path, stored, stat
 )
 def test_a_tampered_stored_opening_is_one_line_in_replay(tmp_path, stored, opening, said) -> None:
     db = tampered(
-        copied(stored["tournament"], tmp_path),
+        copy_of(stored["tournament"], tmp_path),
         "UPDATE game SET opening = ? WHERE match_id = 1 AND game_index = 0",
         opening,
     )
-    one_line(arena("replay", db, "1/1"), str(db), "a game of match 1 has no opening", said)
-    one_line(arena("replay", db), said)
+    refused(arena("replay", db, "1/1"), str(db), "a game of match 1 has no opening", said)
+    refused(arena("replay", db), said)
 
 
 def test_a_file_where_the_checkpoints_folder_goes_is_one_line_and_nothing_is_written(tmp_path: Path) -> None:
     db, blocker = tmp_path / "t.db", tmp_path / "t.db.checkpoints"
     blocker.write_text("mine")
     args = ["--agents", "ql,random", "--games", 1, "--points", 1, "--max-steps", 200, "--workers", 1, "--db", db]
-    one_line(arena("tournament", *args, "--train", 1), str(blocker), "is in the way")
+    refused(arena("tournament", *args, "--train", 1), str(blocker), "is in the way")
     assert blocker.read_text() == "mine" and sorted(tmp_path.iterdir()) == [blocker]
 
 
@@ -238,13 +214,13 @@ def test_a_path_under_a_file_says_the_file_is_no_folder(tmp_path: Path) -> None:
     blocker = tmp_path / "afile"
     blocker.write_text("mine")
     said = f"{blocker} is a file, not a directory"
-    one_line(arena("play", "tracker", "vs", "random", "--json", blocker / "out.json"), said)
-    one_line(arena("tournament", *PAIR, "--db", blocker / "sub" / "t.db"), said)
+    refused(arena("play", "tracker", "vs", "random", "--json", blocker / "out.json"), said)
+    refused(arena("tournament", *PAIR, "--db", blocker / "sub" / "t.db"), said)
     assert blocker.read_text() == "mine"
 
 
 def test_a_file_of_ten_thousand_tournaments_names_them_on_a_short_line(tmp_path: Path, stored) -> None:
-    db = copied(stored["tournament"], tmp_path)
+    db = copy_of(stored["tournament"], tmp_path)
     with sqlite3.connect(db) as connection:
         connection.execute(
             "WITH RECURSIVE n(i) AS (SELECT 2 UNION ALL SELECT i + 1 FROM n WHERE i < 10000) INSERT INTO tournament"
@@ -261,11 +237,11 @@ def test_a_file_of_ten_thousand_tournaments_names_them_on_a_short_line(tmp_path:
 def test_a_number_too_large_for_a_float_is_said_to_be_too_large_and_shown_shortened() -> None:
     digits = "1" * 100_000
     played = arena("play", f"tracker(deadzone={digits})", "vs", "random")
-    one_line(played, f"the number {'1' * 40}…{'1' * 40} (100000 characters) is too large")
+    refused(played, f"the number {'1' * 40}…{'1' * 40} (100000 characters) is too large")
     for option in ("--sticky", "--act-timeout"):
-        refused = arena("play", "tracker", "vs", "random", option, digits)
-        assert refused.exit_code == 2 and "Traceback" not in refused.output
-        assert "is too large" in refused.stderr and "inf" not in refused.stderr and len(refused.stderr) < 2000
+        refusal = arena("play", "tracker", "vs", "random", option, digits)
+        assert refusal.exit_code == 2 and "Traceback" not in refusal.output
+        assert "is too large" in refusal.stderr and "inf" not in refusal.stderr and len(refusal.stderr) < 2000
 
 
 @pytest.mark.parametrize(
@@ -277,8 +253,8 @@ def test_a_number_too_large_for_a_float_is_said_to_be_too_large_and_shown_shorte
         ("match_timeout = '5'", "match_timeout: input should be a valid number"),
     ],
 )
-def test_a_batch_config_time_limit_out_of_its_bounds_is_one_line(tmp_path: Path, line: str, said: str) -> None:
+def test_a_batch_config_time_limit_out_of_its_bounds_is_refused(tmp_path: Path, line: str, said: str) -> None:
     config = tmp_path / "batch.toml"
     config.write_text(f'{line}\n[[jobs]]\nkind = "play"\nname = "p"\nplayers = ["tracker", "random"]\n')
-    one_line(arena("batch", config, "--out", tmp_path / "out"), said)
+    refused(arena("batch", config, "--out", tmp_path / "out"), said)
     assert not (tmp_path / "out").exists()

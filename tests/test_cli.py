@@ -8,15 +8,8 @@ import sys
 
 import cv2
 import pytest
-from typer.testing import CliRunner
 
-from arena.cli.app import app
-
-runner = CliRunner()
-
-
-def run(*args: str):
-    return runner.invoke(app, list(args))
+from tests.helpers import arena
 
 
 def test_play_against_the_cpu_writes_json_with_both_players_points(tmp_path):
@@ -52,7 +45,7 @@ def test_play_against_the_cpu_writes_json_with_both_players_points(tmp_path):
 
 def test_play_prints_a_table_of_games_and_records_video(tmp_path):
     video = tmp_path / "match.mp4"
-    result = run(
+    result = arena(
         "play", "tracker", "vs", "random", "--games", "2", "--seed", "0", "--points", "2", "--video", str(video)
     )
     assert result.exit_code == 0, result.output
@@ -63,12 +56,12 @@ def test_play_prints_a_table_of_games_and_records_video(tmp_path):
 
 
 def test_cpu_given_first_is_moved_to_the_left_paddle():
-    result = run("play", "cpu", "vs", "tracker", "--points", "1")
+    result = arena("play", "cpu", "vs", "tracker", "--points", "1")
     assert result.exit_code == 0 and "sides swapped" in result.output
 
 
 def test_agents_lists_players_and_their_parameters():
-    result = run("agents")
+    result = arena("agents")
     assert result.exit_code == 0 and "tracker" in result.output and "deadzone" in result.output
 
 
@@ -86,7 +79,7 @@ def test_agents_lists_players_and_their_parameters():
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_2(args, message):
-    result = run(*args)
+    result = arena(*args)
     assert result.exit_code == 2
     assert message in result.output
     assert "Traceback" not in result.output and len(result.output.strip().splitlines()) == 1
@@ -95,6 +88,6 @@ def test_bad_input_is_one_line_and_exit_code_2(args, message):
 def test_existing_results_are_not_overwritten(tmp_path):
     out = tmp_path / "out.json"
     out.write_text("earlier results")
-    result = run("play", "tracker", "vs", "random", "--points", "1", "--json", str(out))
+    result = arena("play", "tracker", "vs", "random", "--points", "1", "--json", str(out))
     assert result.exit_code == 2 and "--overwrite" in result.output
     assert out.read_text() == "earlier results"

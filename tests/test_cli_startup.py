@@ -5,12 +5,11 @@ when it runs (benchmarks/cli_startup.py times the start)."""
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.helpers import arena_environment
+
 # The numerical, plotting, emulator, deep-learning, cluster and config-schema libraries of the commands.
 HEAVY = ("torch", "torchrl", "tensordict", "scipy", "matplotlib", "ray", "cv2", "pydantic", "pettingzoo", "ale_py")
 
@@ -18,10 +17,7 @@ HEAVY = ("torch", "torchrl", "tensordict", "scipy", "matplotlib", "ray", "cv2", 
 def imported_after(statement: str) -> set[str]:
     """The top-level packages in ``sys.modules`` after ``statement`` runs in a fresh interpreter."""
     probe = f"{statement}; import json, sys; print(json.dumps(sorted({{name.split('.')[0] for name in sys.modules}})))"
-    path = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
-    done = subprocess.run(
-        [sys.executable, "-c", probe], env={**os.environ, "PYTHONPATH": path}, capture_output=True, text=True
-    )
+    done = subprocess.run([sys.executable, "-c", probe], env=arena_environment(), capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     return set(json.loads(done.stdout))
 

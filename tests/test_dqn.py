@@ -10,7 +10,6 @@ import torch
 from tensordict import TensorDict
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.modules import QValueActor
-from typer.testing import CliRunner
 
 from agents import registry
 from agents.base import CheckpointError
@@ -22,6 +21,7 @@ from agents.shipped import shipped_checkpoint
 from agents.tasks.pong import FRAME_SIZE, FRAME_STACK
 from arena.cli.app import app
 from arena.core.errors import UserError
+from tests.helpers import runner
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import TrainingRun, train
 from tournaments.play.match import play_match
@@ -243,7 +243,7 @@ def test_bad_parameters_are_user_errors(spec: str) -> None:
 def test_bad_checkpoint_on_the_command_line_is_one_line_and_exit_2(tmp_path) -> None:
     corrupt = tmp_path / "bad.pt"
     corrupt.write_text("garbage")
-    result = CliRunner().invoke(app, ["play", f"dqn@{corrupt}", "vs", "cpu", "--points", "1"])
+    result = runner.invoke(app, ["play", f"dqn@{corrupt}", "vs", "cpu", "--points", "1"])
     assert result.exit_code == 2
     assert "corrupt or not a torch checkpoint" in result.output
     assert "Traceback" not in result.output
@@ -252,7 +252,7 @@ def test_bad_checkpoint_on_the_command_line_is_one_line_and_exit_2(tmp_path) -> 
 def test_shipped_checkpoint_plays_from_the_command_line() -> None:
     shipped = shipped_checkpoint("pong", "dqn", "features")
     assert shipped is not None and shipped.is_file()
-    result = CliRunner().invoke(app, ["play", "dqn", "vs", "tracker", "--games", "1", "--points", "2"])
+    result = runner.invoke(app, ["play", "dqn", "vs", "tracker", "--games", "1", "--points", "2"])
     assert result.exit_code == 0, result.output
     assert "dqn (right) vs tracker (left)" in result.output
 
@@ -284,9 +284,9 @@ def test_a_loaded_checkpoint_goes_on_from_its_step_count_and_epsilon(trained: Tr
 
 def test_dqn_trains_with_the_one_train_command_and_train_dqn_is_gone(tmp_path) -> None:
     out = tmp_path / "run"
-    result = CliRunner().invoke(app, ["train", SMALL_SPEC, "--steps", "120", "--points", "1", "--out", str(out)])
+    result = runner.invoke(app, ["train", SMALL_SPEC, "--steps", "120", "--points", "1", "--out", str(out)])
     assert result.exit_code == 0, result.output
     metadata = json.loads((out / "agent.json").read_text())
     assert metadata["steps"] >= 120 and metadata["training"]["eval_every"] == 25_000  # dqn's default
     registry.create(f"dqn@{out / 'agent.ckpt'}")
-    assert CliRunner().invoke(app, ["train-dqn", "--steps", "10"]).exit_code == 2
+    assert runner.invoke(app, ["train-dqn", "--steps", "10"]).exit_code == 2

@@ -10,16 +10,15 @@ import signal
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
 from arena.cli.app import app
 from arena.core.signals import Interrupted
+from tests.helpers import runner
 from tournaments.competitions import experiments
 from tournaments.reports.experiments import load_results
 from tournaments.results.configs import ConfigError, ExperimentConfig
 from tournaments.results.store import ResultStore
 
-runner = CliRunner()
 QUICK = ["--episodes", "2", "--points", "1", "--max-steps", "400", "--workers", "1"]
 
 

@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 import torch
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test
-from typer.testing import CliRunner
 
 from agents import registry
 from arena.cli.app import app
@@ -21,6 +20,7 @@ from arena.core.seeds import derive_seed
 from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.turns import PongArenaAEC
 from arena.worlds.pong.two_player import TIMINGS, PongArena
+from tests.helpers import runner
 from tournaments.play.batch import OnePerGame, play_games
 from tournaments.play.env_batch import LocalEnvs
 from tournaments.play.envs import make_pong_env
@@ -179,14 +179,14 @@ def test_the_second_player_learns_in_turns_what_it_saw_next_in_both_loops():
 @pytest.mark.parametrize("timing", TIMINGS)
 def test_a_stored_game_replays_with_the_timing_it_was_played_with(tmp_path, timing):
     db = tmp_path / "r.db"
-    played = CliRunner().invoke(
+    played = runner.invoke(
         app, ["tournament", "--agents", "mpc,random", "--games", "1", "--points", "2", "--timing", timing, "--db", db]
     )
     assert played.exit_code == 0, played.output
     with ResultStore(db, readonly=True) as store:
         assert store.tournament().config.arena_timing == timing
     for label in ("1/1", "2/1"):
-        again = CliRunner().invoke(app, ["replay", str(db), label])
+        again = runner.invoke(app, ["replay", str(db), label])
         assert again.exit_code == 0 and "the same game" in again.stdout, again.output
 
 

@@ -4,9 +4,9 @@ statistics over distinct games and pairs, never replays; a stored game replays f
 from __future__ import annotations
 
 import pytest
-from typer.testing import CliRunner
 
 from arena.cli.app import app
+from tests.helpers import runner
 from tournaments.competitions.executors import LocalExecutor
 from tournaments.competitions.roundrobin import load_report, run_tournament
 from tournaments.play.match import GameResult, play_match
@@ -15,8 +15,6 @@ from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
 from tournaments.results.standings import tally
 from tournaments.results.store import ResultStore, StoredTournament
-
-runner = CliRunner()
 
 
 def fingerprints(book: OpeningBook, right: str = "mpc", left: str = "tracker", games: int = 5) -> list[str | None]:

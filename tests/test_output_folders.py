@@ -1,20 +1,22 @@
 """One claim on an output folder for `train`, `experiment` and `batch` (arena.core.folders): each writes only
 into a folder that is new, empty or its own run's, so none overwrites another's results; and two commands
-started at once on one run get one writer (the store's lease), the other refused before it plays."""
+started at once on one run get one writer (the store's lease), the other refused before it plays. A batch
+killed mid-run leaves only whole files, and its rerun clears what the kill left."""
 
 from __future__ import annotations
 
+import json
+import os
+import signal
 import subprocess
-import sys
+import time
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
-from arena.cli.app import app
+from arena.core.files import PARTIAL
+from tests.helpers import ARENA, ROOT, TWO_JOBS_BATCH, arena, partials, refused
 
-ROOT = Path(__file__).resolve().parents[1]
-runner = CliRunner()
 BATCH = """\
 workers = 1
 
@@ -28,24 +30,13 @@ max_steps = 300
 TRAIN = ["train", "ql", "--episodes", "1", "--points", "1", "--max-steps", "300"]
 
 
-def arena(*args: object):
-    return runner.invoke(app, [str(arg) for arg in args])
-
-
-def one_line(result, *words: str) -> None:
-    assert result.exit_code == 2, result.output
-    assert result.stderr.count("\n") == 1 and result.stderr.startswith("error: "), result.stderr
-    for word in words:
-        assert word in result.stderr, result.stderr
-
-
 def test_train_and_experiment_refuse_a_batch_folder_and_the_batch_result_stays(tmp_path: Path) -> None:
     config, out = tmp_path / "batch.toml", tmp_path / "bo"
     config.write_text(BATCH)
     assert arena("batch", config, "--out", out).exit_code == 0
     before = (out / "agent.json").read_bytes()
-    one_line(arena(*TRAIN, "--out", out), f"{out} holds a batch, not a training run")
-    one_line(arena("experiment", "fig3", "--episodes", "1", "--seeds", "1", "--out", out), "holds a batch")
+    refused(arena(*TRAIN, "--out", out), f"{out} holds a batch, not a training run")
+    refused(arena("experiment", "fig3", "--episodes", "1", "--seeds", "1", "--out", out), "holds a batch")
     assert (out / "agent.json").read_bytes() == before
     again = arena("batch", config, "--out", out)
     assert again.exit_code == 0 and "already played" in again.stdout
@@ -55,22 +46,22 @@ def test_a_batch_refuses_a_training_folder_and_a_training_run_resumes_its_own(tm
     config, out = tmp_path / "batch.toml", tmp_path / "run"
     config.write_text(BATCH)
     assert arena(*TRAIN, "--out", out).exit_code == 0
-    one_line(arena("batch", config, "--out", out), "holds a training run, not a batch")
+    refused(arena("batch", config, "--out", out), "holds a training run, not a batch")
     assert arena(*TRAIN, "--out", out).exit_code == 0  # its own run: read back
-    one_line(arena(*TRAIN[:-1], "400", "--out", out), "holds another training run (max_steps 400 here, 300 there)")
+    refused(arena(*TRAIN[:-1], "400", "--out", out), "holds another training run (max_steps 400 here, 300 there)")
 
 
 def test_two_trainings_started_at_once_on_one_folder_make_one_run(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    command = [sys.executable, "-m", "arena.cli.app", *TRAIN[:-1], "3000", "--episodes", "3", "--out", str(out)]
+    command = [*ARENA, *TRAIN[:-1], "3000", "--episodes", "3", "--out", str(out)]
     processes = [
         subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)
     ]
     said = [process.communicate(timeout=300) for process in processes]
     codes = sorted(process.returncode for process in processes)
     assert codes == [0, 2], said
-    refused = next(err for process, (_, err) in zip(processes, said, strict=True) if process.returncode == 2)
-    assert "is being written by process" in refused and "Traceback" not in refused, refused
+    refusal = next(err for process, (_, err) in zip(processes, said, strict=True) if process.returncode == 2)
+    assert "is being written by process" in refusal and "Traceback" not in refusal, refusal
     from tournaments.results.store import ResultStore
 
     with ResultStore(out / "results.sqlite", readonly=True) as store:
@@ -98,3 +89,64 @@ def test_a_claim_placed_by_another_run_between_its_reads_is_read_again(tmp_path:
     (out / folders.MARKER).unlink()
     with pytest.raises(folders.FolderError, match="holds another train"):  # another run: refused as such
         folders.claim_folder(out, "train", "d2")
+
+
+# -- a batch folder claimed by its marker --------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def batch_config(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    config = tmp_path_factory.mktemp("batch") / "batch.toml"
+    config.write_text(TWO_JOBS_BATCH)
+    return config
+
+
+def test_a_batch_refuses_a_folder_it_did_not_make_unless_it_is_empty(tmp_path: Path, batch_config: Path) -> None:
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "report.html").write_text("my own report")
+    (mine / "pair.json").write_text("my own data")
+    refused(arena("batch", batch_config, "--out", mine), str(mine), "not empty")
+    assert sorted(p.name for p in mine.iterdir()) == ["pair.json", "report.html"]
+    assert (mine / "report.html").read_text() == "my own report"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    result = arena("batch", batch_config, "--out", empty)
+    assert result.exit_code == 0, result.output
+    assert (empty / ".arena-run").is_file() and (empty / "report.html").is_file()
+    again = arena("batch", batch_config, "--out", empty)  # the marker claims it: a rerun resumes
+    assert again.exit_code == 0 and "already" in again.stdout
+    (empty / ".arena-run").rename(empty / ".arena-batch")  # as a folder of the version before has it
+    older = arena("batch", batch_config, "--out", empty)
+    assert older.exit_code == 0 and (empty / ".arena-run").is_file()
+    (empty / ".arena-run").unlink()  # as a folder of an older version has it: config copy and results
+    (empty / ".arena-batch").unlink()
+    oldest = arena("batch", batch_config, "--out", empty)
+    assert oldest.exit_code == 0 and (empty / ".arena-run").is_file()
+
+
+def test_a_killed_batch_leaves_only_whole_files_and_its_rerun_clears_what_it_left(
+    tmp_path: Path, batch_config: Path
+) -> None:
+    out = tmp_path / "out"
+    command = [*ARENA, "batch", str(batch_config), "--out", str(out)]
+    for delay in (4.0, 7.0):
+        process = subprocess.Popen(
+            command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+        )
+        time.sleep(delay)
+        os.killpg(process.pid, signal.SIGKILL)  # the batch and its workers, as a killed container would be
+        process.wait()
+        for path in out.rglob("*"):
+            if path.is_file() and PARTIAL not in path.name and not path.name.startswith("results.sqlite"):
+                assert path.stat().st_size > 0, path
+                if path.suffix == ".png":
+                    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", path
+                if path.suffix == ".json":
+                    json.loads(path.read_text())
+    (out / "plots" / f".pair-ratings.png.x{PARTIAL}.png").write_bytes(b"")  # as a kill mid-write leaves one
+    finished = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=600, check=False)
+    assert finished.returncode == 0, finished.stderr
+    assert partials(out) == []
+    for png in (out / "plots").glob("*.png"):
+        assert png.stat().st_size > 0 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

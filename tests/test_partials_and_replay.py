@@ -12,18 +12,11 @@ import time
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
 from agents import registry
-from arena.cli.app import app
 from arena.core import files
 from arena.core.files import PARTIAL
-
-runner = CliRunner()
-
-
-def partials(folder: Path) -> list[Path]:
-    return sorted(folder.rglob(f"*{PARTIAL}*"))
+from tests.helpers import arena, partials, refused
 
 
 def stale_partial(target: Path, random_part: str = "killed01") -> Path:
@@ -123,18 +116,7 @@ def test_clearing_a_folder_removes_what_killed_writers_left(tmp_path: Path) -> N
 # -- arena replay ------------------------------------------------------------------------------------------------
 
 
-def arena(*args: object):
-    return runner.invoke(app, [str(arg) for arg in args], env={"COLUMNS": "200"})
-
-
-def refused(result, *words: str) -> None:
-    """Exit code 2 and one line on stderr, ``error: ...``, naming the problem; no traceback anywhere."""
-    assert result.exit_code == 2, result.output
-    assert result.stderr.count("\n") == 1 and result.stderr.startswith("error: "), result.stderr
-    assert "Traceback" not in result.output
-    assert all(word in result.stderr for word in words), result.stderr
-
-
+WIDE = {"COLUMNS": "200"}  # a terminal wide enough for every spec and path to stay on its line
 CLOSING, RED = "tracker@[/]x.json", "tracker@[red]/t.json"  # a closing tag, and a style, in checkpoint paths
 
 
@@ -150,7 +132,7 @@ def marked_up(tmp_path_factory: pytest.TempPathFactory) -> Path:
     os.chdir(folder)
     try:
         result = arena("tournament", "--agents", f"{CLOSING},{RED}", "--games", "1", "--points", "1",
-                       "--max-steps", "2000", "--workers", "1", "--db", "t.db")  # fmt: skip
+                       "--max-steps", "2000", "--workers", "1", "--db", "t.db", env=WIDE)  # fmt: skip
     finally:
         os.chdir(previous)
     assert result.exit_code == 0, result.output
@@ -159,11 +141,11 @@ def marked_up(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_replay_shows_specs_and_paths_as_typed(marked_up: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(marked_up)
-    listing = arena("replay", "t.db")
+    listing = arena("replay", "t.db", env=WIDE)
     assert listing.exit_code == 0, listing.output
     assert CLOSING in listing.stdout and RED in listing.stdout
     video = Path("[red]") / "[bold]game.mp4"
-    again = arena("replay", "t.db", "1/1", "--video", video)
+    again = arena("replay", "t.db", "1/1", "--video", video, env=WIDE)
     assert again.exit_code == 0, again.output
     assert "the same game" in again.stdout
     assert CLOSING in again.stdout and RED in again.stdout
@@ -177,18 +159,18 @@ def test_replay_refuses_a_video_that_is_its_results_file_or_not_a_regular_file(
     monkeypatch.chdir(marked_up)
     db = Path("t.db")
     before = db.read_bytes()
-    refused(arena("replay", db, "1/1", "--video", db), "already exists")
-    refused(arena("replay", db, "1/1", "--video", db, "--overwrite"), "the results file and --video")
+    refused(arena("replay", db, "1/1", "--video", db, env=WIDE), "already exists")
+    refused(arena("replay", db, "1/1", "--video", db, "--overwrite", env=WIDE), "the results file and --video")
     link = Path("link.mp4")
     link.symlink_to(db.resolve())
-    refused(arena("replay", db, "1/1", "--video", link, "--overwrite"), "the results file and --video")
-    refused(arena("replay", db, "1/1", "--video", Path("[red]")), "is a directory")
+    refused(arena("replay", db, "1/1", "--video", link, "--overwrite", env=WIDE), "the results file and --video")
+    refused(arena("replay", db, "1/1", "--video", Path("[red]"), env=WIDE), "is a directory")
     fifo = Path("fifo.mp4")
     os.mkfifo(fifo)
     for extra in ((), ("--overwrite",)):
-        refused(arena("replay", db, "1/1", "--video", fifo, *extra), "not a regular file")
+        refused(arena("replay", db, "1/1", "--video", fifo, *extra, env=WIDE), "not a regular file")
     if Path("/dev/null").exists():
-        refused(arena("replay", db, "1/1", "--video", "/dev/null", "--overwrite"), "not a regular file")
-    refused(arena("replay", db, "1/1", "--video", "-"), "standard output")
+        refused(arena("replay", db, "1/1", "--video", "/dev/null", "--overwrite", env=WIDE), "not a regular file")
+    refused(arena("replay", db, "1/1", "--video", "-", env=WIDE), "standard output")
     assert db.read_bytes() == before and link.is_symlink() and fifo.is_fifo()
     assert partials(marked_up) == []

@@ -10,7 +10,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from typer.testing import CliRunner
 
 from agents import registry
 from agents.mpc.cartpole_qp import CartPoleQP, linearise
@@ -19,11 +18,10 @@ from agents.tasks.pendulum import PendulumHandover, PendulumInput, PendulumState
 from arena.cli.app import app
 from arena.worlds.pendulum.env import ENV_ID, CartPendulum
 from arena.worlds.pendulum.physics import AUTHORS_KICK, RAD, integrate, integrate_force, is_violation
+from tests.helpers import runner
 from tournaments.competitions.league import LeagueError, league_config, on_actuator, run_league
 from tournaments.results.configs import LeagueConfig
 from tournaments.results.store import ResultStore
-
-runner = CliRunner()
 
 
 def observation(theta: float, rate: float = 0.0, x: float = 0.0, speed: float = 0.0) -> np.ndarray:

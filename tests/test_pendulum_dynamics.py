@@ -11,7 +11,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from typer.testing import CliRunner
 
 from agents import registry
 from agents.mpc.cartpole_qp import linearise
@@ -29,11 +28,11 @@ from arena.worlds.pendulum.physics import (
     integrate,
     integrate_force,
 )
+from tests.helpers import runner
 from tournaments.competitions.league import LeagueError, league_config, run_league
 from tournaments.results.configs import LeagueConfig
 from tournaments.results.store import ResultStore
 
-runner = CliRunner()
 ZERO_SPEED = 2  # the speed servo's 0 m/s: the cart held still
 POLE_COLOUR = (30, 120, 200)  # the pole inside the safe region, as the env draws it
 

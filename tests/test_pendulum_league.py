@@ -6,9 +6,9 @@ import json
 import sqlite3
 
 import pytest
-from typer.testing import CliRunner
 
 from arena.cli.app import app
+from tests.helpers import runner
 from tournaments.competitions.league import LeagueError, league_config, run_league
 from tournaments.reports.figures.league import write_plots
 from tournaments.results.database import APPLICATION_ID
@@ -17,7 +17,6 @@ from tournaments.results.schema import SCHEMA_VERSION
 from tournaments.results.statistics import mean_ci95
 from tournaments.results.store import ResultStore
 
-runner = CliRunner()
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

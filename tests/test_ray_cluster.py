@@ -25,12 +25,12 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
 ray = pytest.importorskip("ray")
 from ray.cluster_utils import Cluster  # noqa: E402
 
 from arena.cli.app import app  # noqa: E402
+from tests.helpers import runner  # noqa: E402
 from tournaments.competitions import executors  # noqa: E402
 from tournaments.competitions.executors import PACKAGES, RayExecutor  # noqa: E402
 from tournaments.competitions.roundrobin import run_tournament  # noqa: E402
@@ -288,7 +288,7 @@ def test_the_ray_backend_without_an_address_joins_the_cluster_ray_start_runs_her
         wait_for_cpus(f"127.0.0.1:{port}", 1, head, tmp_path / "ray-start.log")
         db = tmp_path / "t.db"
         arguments = ["tournament", "--agents", f"tracker,noting(note={notes})", "--games", "1", "--points", "1"]
-        result = CliRunner().invoke(app, [*arguments, "--max-steps", "150", "--backend", "ray", "--db", str(db)])
+        result = runner.invoke(app, [*arguments, "--max-steps", "150", "--backend", "ray", "--db", str(db)])
     assert result.exit_code == 0, result.output
     assert len(stored := stored_matches(db)) == 2 and all(match.error is None for match in stored), stored
     clusters = {where["cluster"].rpartition(":")[2] for where in noted(notes)}

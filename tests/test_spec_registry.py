@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
-from typer.testing import CliRunner
 
 from agents import registry
 from agents.base import TaskPlayer
@@ -16,6 +15,7 @@ from agents.scripted.tracker import TrackerPlayer
 from agents.spec import AgentSpec, SpecError, parse_spec, split_specs
 from arena.cli.app import app
 from arena.core.errors import UserError
+from tests.helpers import runner
 
 
 def test_specs_parse_parameters_and_checkpoints():
@@ -215,7 +215,7 @@ def test_dqn_parameters_are_the_config_fields_each_default_written_once():
     ],
 )
 def test_bad_values_on_the_command_line_are_one_line_and_exit_2(args, message):
-    result = CliRunner().invoke(app, args)
+    result = runner.invoke(app, args)
     assert result.exit_code == 2, result.output
     assert message in " ".join(result.output.split()) and "Traceback" not in result.output
 

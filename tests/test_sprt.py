@@ -6,12 +6,10 @@ import json
 import math
 
 import pytest
-from typer.testing import CliRunner
 
 from arena.cli.app import app
+from tests.helpers import runner
 from tournaments.results.sprt import SPRT, SPRTError, wins_draws_losses
-
-runner = CliRunner()
 
 
 def test_llr_is_the_trinomial_gsprt_approximation():

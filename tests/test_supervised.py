@@ -7,16 +7,15 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
+from tests.helpers import ARENA, ROOT, arena_environment
 from tournaments.results.store import ResultStore
 
-ROOT = Path(__file__).resolve().parents[1]
 HOSTILE = '''
 import os
 import time
@@ -76,12 +75,11 @@ def hostile(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def command(*args: object) -> list[str]:
-    return [sys.executable, "-m", "arena.cli.app", *map(str, args)]
+    return [*ARENA, *map(str, args)]
 
 
 def environment(plugins: Path | None) -> dict[str, str]:
-    paths = [str(ROOT), *([str(plugins)] if plugins is not None else [])]
-    return {**os.environ, "PYTHONPATH": os.pathsep.join(paths), "COLUMNS": "200"}
+    return {**arena_environment(*([plugins] if plugins is not None else [])), "COLUMNS": "200"}
 
 
 def arena(*args: object, plugins: Path | None = None, timeout: float = 120) -> subprocess.CompletedProcess:

@@ -8,26 +8,12 @@ import json
 import shutil
 
 import pytest
-from typer.testing import CliRunner
 
-from arena.cli.app import app
+from tests.helpers import arena, refused
 from tournaments.results.store import ResultStore
 
-runner = CliRunner()
 AGENTS = "tracker,random,cpu"
 TINY = ["--games", "1", "--points", "2", "--seed", "4", "--workers", "2"]
-
-
-def arena(*args: str):
-    return runner.invoke(app, [str(arg) for arg in args])
-
-
-def refused(result, *words: str) -> None:
-    """The command failed as a user error should: exit code 2, one line on stderr naming the problem."""
-    assert result.exit_code == 2, result.output
-    assert result.stderr.count("\n") == 1 and result.stderr.startswith("error: "), result.stderr
-    for word in words:
-        assert word in result.stderr
 
 
 @pytest.fixture(scope="module")

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import sqlite3
 import subprocess
-import sys
 import time
 from pathlib import Path
 
+from tests.helpers import ARENA, arena_environment, count_rows
 from tournaments.competitions.executors import LocalExecutor
 from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import schedule
@@ -22,9 +21,8 @@ CONFIG = TournamentConfig(
     PLAYERS, games=1, seed=7, points_to_win=2, max_steps=20_000, learn=False, openings=TOURNAMENT, sticky=0.0,
     timing="fair",
 )
-COMMAND = [sys.executable, "-m", "arena.cli.app", "tournament", "--agents", ",".join(PLAYERS), "--games", "1",
+COMMAND = [*ARENA, "tournament", "--agents", ",".join(PLAYERS), "--games", "1",
            "--seed", "7", "--points", "2", "--workers", "2"]  # fmt: skip
-ROOT = Path(__file__).resolve().parents[1]
 TIMEOUT_S = 60
 
 
@@ -36,14 +34,6 @@ def rows(db: Path) -> list[tuple]:
             " game_reward, steps, truncated, stats FROM match LEFT JOIN game ON game.match_id = match.id"
             " ORDER BY right_spec, left_spec, game_index"
         ).fetchall()
-
-
-def finished_matches(db: Path) -> int:
-    try:
-        with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as connection:
-            return connection.execute("SELECT count(*) FROM match").fetchone()[0]
-    except sqlite3.OperationalError:  # the file or its tables do not exist yet
-        return 0
 
 
 def descendants(pid: int) -> set[int]:
@@ -64,13 +54,13 @@ def running(pid: int) -> bool:
 
 
 def test_sigkill_then_rerun_stores_what_an_uninterrupted_run_stores(tmp_path):
-    env = os.environ | {"PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+    env = arena_environment()
     db = tmp_path / "killed.db"
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
     run = subprocess.Popen([*COMMAND, "--db", str(db)], cwd=tmp_path, env=env, **quiet)
     deadline = time.monotonic() + TIMEOUT_S
     try:
-        while finished_matches(db) == 0 and run.poll() is None and time.monotonic() < deadline:
+        while count_rows(db, "match") == 0 and run.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
         workers = descendants(run.pid)
     finally:

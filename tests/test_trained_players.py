@@ -10,12 +10,11 @@ from collections import Counter
 from dataclasses import replace
 
 import pytest
-from typer.testing import CliRunner
 
 from agents import registry
 from agents.shipped import SHIPPED, shipped, shipped_checkpoint, shipped_metadata
 from arena.cli.app import app
-from tests.test_resume_kill import ARENA, _count, _env, _kill_once_stored
+from tests.helpers import ARENA, arena_environment, count_rows, kill_once_stored, runner
 from tournaments.competitions.entrants import checkpoint_path, entrant_training, train_entrants
 from tournaments.competitions.training.config import SELF, TrainingError, training_config
 from tournaments.competitions.training.evaluation import best_evaluation, evaluation_evidence
@@ -85,18 +84,18 @@ def test_train_entrants_trains_each_learner_once_and_a_rerun_reuses_it(tmp_path)
             config = entrant_training(player, players, 2, "pool", 0, 1, 400)
             assert spec == f"{player}@{checkpoint_path(db, config)}" and checkpoint_path(db, config).is_file()
             registry.create(spec)
-    points = _count(db, "curve_point")
-    assert train_entrants(db, players, 2, "pool", 0, 1, 400) == trained and _count(db, "curve_point") == points
+    points = count_rows(db, "curve_point")
+    assert train_entrants(db, players, 2, "pool", 0, 1, 400) == trained and count_rows(db, "curve_point") == points
 
 
 def test_tournament_train_resumes_its_training_after_a_sigkill(tmp_path):
     args = ["tournament", "--agents", "ql,tracker", "--train", "6", "--points", "2", "--games", "1", "--workers", "1"]
     db = tmp_path / "arena-results.sqlite"
-    survived = _kill_once_stored([*ARENA, *args], tmp_path, db, "curve_point")
+    survived = kill_once_stored([*ARENA, *args], tmp_path, db, "curve_point")
     assert 1 <= survived < 6, "the kill did not land mid-training"
     with ResultStore(db, readonly=True) as store:
         before = store.curve(store.trainings()[-1])
-    rerun = subprocess.run([*ARENA, *args], cwd=tmp_path, env=_env(), capture_output=True, text=True)
+    rerun = subprocess.run([*ARENA, *args], cwd=tmp_path, env=arena_environment(), capture_output=True, text=True)
     assert rerun.returncode == 0, rerun.stderr
     assert f"going on from episode {len(before)}" in rerun.stdout
     with ResultStore(db, readonly=True) as store:
@@ -109,7 +108,6 @@ def test_tournament_train_resumes_its_training_after_a_sigkill(tmp_path):
 
 def test_train_resume_goes_on_with_the_stored_run_and_save_every_writes_as_it_goes(tmp_path):
     out = tmp_path / "run"
-    runner = CliRunner()
     args = ["train", "ql", "--vs", "tracker", "--episodes", "4", "--points", "1", "--save-every", "2"]
     first = runner.invoke(app, [*args, "--out", str(out)])
     assert first.exit_code == 0, first.output
@@ -126,7 +124,7 @@ def test_save_every_writes_the_checkpoint_before_the_run_ends(tmp_path):
     out = tmp_path / "run"
     command = [*ARENA, "train", "ql", "--vs", "tracker", "--episodes", "50", "--points", "3", "--save-every", "1",
                "--out", str(out)]  # fmt: skip
-    _kill_once_stored(command, tmp_path, out / "results.sqlite", "curve_point")
+    kill_once_stored(command, tmp_path, out / "results.sqlite", "curve_point")
     # killed as soon as the first game was stored: its checkpoint may or may not be out yet, but any file
     # that is there is whole
     if (out / "agent.ckpt").exists():
@@ -155,7 +153,7 @@ def test_train_writes_a_curve_tensorboard_reads(tmp_path):
 
     board = tmp_path / "tb"
     args = ["train", "ql", "--vs", "tracker", "--episodes", "3", "--points", "1", "--eval-every", "1"]
-    result = CliRunner().invoke(app, [*args, "--tensorboard", str(board), "--out", str(tmp_path / "run")])
+    result = runner.invoke(app, [*args, "--tensorboard", str(board), "--out", str(tmp_path / "run")])
     assert result.exit_code == 0, result.output
     events = EventAccumulator(str(board))
     events.Reload()

@@ -8,16 +8,15 @@ import json
 
 import pytest
 import torch
-from typer.testing import CliRunner
 
 from agents import registry
 from arena.cli.app import app
+from tests.helpers import runner
 from tournaments.competitions.training.config import TrainingError, training_config
 from tournaments.competitions.training.loop import train
 from tournaments.results.configs import ConfigError, TrainingConfig
 from tournaments.results.store import ResultStore
 
-runner = CliRunner()
 SMALL_DQN = "dqn(learning_starts=100,batch_size=32,buffer_size=2000,train_every=1,eps_steps=1000)"
 
 

@@ -6,15 +6,13 @@ import csv
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
 from agents import registry
 from arena.cli.app import app
+from tests.helpers import runner
 from tournaments.competitions import experiments
 from tournaments.competitions.experiments import EXPERIMENTS
 from tournaments.results.statistics import mean_band
-
-runner = CliRunner()
 
 
 def test_train_writes_curve_png_and_a_loadable_checkpoint(tmp_path):

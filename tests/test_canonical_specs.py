@@ -1,0 +1,113 @@
+"""Specs are canonicalised before they are compared, stored or shown (two spellings of one player are one
+player; a results file in an older spelling resumes with it), and never read as Rich markup."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from agents import registry
+from agents.spec import parse_spec
+from tests.helpers import (
+    ONE_QUICK_GAME,
+    arena,
+    refused,
+)
+from tournaments.results.store import ResultStore
+
+
+def test_two_spellings_of_one_player_are_one_player() -> None:
+    for spellings in (("tracker(deadzone=2)", "tracker( deadzone=2.0 )", "tracker"),
+                      ("mprl(h_y=6)", "mprl(h_y=6.0)", "mprl( h_y = 6 , alpha=0.7)"),
+                      ("dqn@fresh", "dqn(pretrained=false)"), ("ql@fresh", "ql(pretrained=false)"),
+                      ("ql", "ql(epsilon=0)", "ql(pretrained=true)")):  # fmt: skip
+        assert len({registry.canonical(spec) for spec in spellings}) == 1, spellings
+    assert registry.canonical("dqn(lr=1e-5)") == "dqn(lr=1e-05)"
+    assert registry.canonical("mprl(alpha=0.50)", "pendulum") == "mprl(alpha=0.5)"
+    result = arena("tournament", "--agents", "tracker(deadzone=2),tracker( deadzone=2.0 ),random", *ONE_QUICK_GAME)
+    refused(result, "given more than once", "tracker(deadzone=2)", "tracker( deadzone=2.0 )")
+    refused(arena("pendulum", "--agents", "ql,ql(alpha=0.7)"), "distinct")
+
+
+def test_the_documented_spellings_are_canonical_as_they_are() -> None:
+    """Specs stored by earlier versions in their usual spelling keep it: results files and configs' digests
+    stay as they were."""
+    for spec in ("tracker", "mprl(h_y=6,r_agree=0.3,r_disagree=-0.1)", "dqn@runs/dqn/model.pt",
+                 "ql(alpha=0.5)@runs/ql/qtable.npz", "tracker(deadzone=3)", "random(actions=2)"):  # fmt: skip
+        assert registry.canonical(spec) == str(parse_spec(spec)) == spec
+
+
+def test_a_checkpoint_for_the_atari_cpu_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "cpu.json"
+    path.write_text("{}")
+    refused(arena("play", "tracker", "vs", f"cpu@{path}"), "cpu takes no checkpoint")
+    refused(arena("play", f"cpu@{path}", "vs", "tracker"), "cpu takes no checkpoint")
+    refused(arena("tournament", "--agents", f"tracker,cpu@{path}", *ONE_QUICK_GAME), "cpu takes no checkpoint")
+
+
+def test_a_tournament_stored_in_the_older_spelling_resumes_with_it(tmp_path: Path) -> None:
+    """A results file written before specs were canonical holds ``tracker(deadzone=3.0)``: the same command
+    resumes that tournament (every match is there) instead of starting another, and shows the stored name."""
+    db = tmp_path / "t.db"
+    assert arena("tournament", "--agents", "tracker(deadzone=3),random", *ONE_QUICK_GAME, "--db", db).exit_code == 0
+    with ResultStore(db, readonly=True) as store:
+        stored = store.tournament()
+    older = replace(stored.config, players=("tracker(deadzone=3.0)", "random"))
+    with sqlite3.connect(db) as connection:  # what the earlier version wrote: its own spelling everywhere
+        connection.execute(
+            "UPDATE tournament SET config = ?, config_hash = ?",
+            (json.dumps(older.to_dict(), sort_keys=True), older.digest()),
+        )
+        for column in ("right_spec", "left_spec"):
+            connection.execute(
+                f"UPDATE match SET {column} = 'tracker(deadzone=3.0)' WHERE {column} = 'tracker(deadzone=3)'"
+            )
+    again = arena("tournament", "--agents", "random,tracker(deadzone=3.0)", *ONE_QUICK_GAME, "--db", db)
+    assert again.exit_code == 0, again.output
+    assert "2 of 2 matches already played" in again.stdout and "tracker(deadzone=3.0)" in again.stdout
+    with ResultStore(db, readonly=True) as store:
+        assert len(store.tournaments()) == 1
+
+
+def test_a_league_stored_in_the_older_spelling_resumes_with_it(tmp_path: Path) -> None:
+    from tournaments.competitions.league import league_config, run_league
+    from tournaments.results.configs import LeagueConfig
+
+    db = tmp_path / "l.db"
+    with ResultStore(db) as store:  # as an earlier version stored it: the spec as typed
+        run_league(LeagueConfig(("mpc( horizon=20 )",), 1, 1, 0, 50), store)
+    again = arena("pendulum", "--agents", "mpc", "--episodes", "1", "--seeds", "1", "--max-steps", "50", "--db", db)
+    assert again.exit_code == 0, again.output
+    assert "league 1 stored" in again.stdout
+    with ResultStore(db, readonly=True) as store:
+        assert [league.config.agents for league in store.leagues()] == [("mpc( horizon=20 )",)]
+    assert league_config(["mpc( horizon=20 )"], 1, 1, 0, 50).agents == ("mpc",)
+
+
+def test_specs_are_never_read_as_rich_markup(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A checkpoint path with ``[/]`` (a closing tag) must not crash a tournament, and ``[red]`` must be shown
+    as typed, in the tables, the live lines, the report and the error messages."""
+    for folder in ("[", "[red]"):
+        (tmp_path / folder).mkdir()
+    registry.create("tracker").save(tmp_path / "[" / "]x.json")
+    registry.create("tracker").save(tmp_path / "[red]" / "t.json")
+    closing, red = f"tracker@{tmp_path}/[/]x.json", f"tracker@{tmp_path}/[red]/t.json"
+    result = arena("tournament", "--agents", f"{closing},{red}", *ONE_QUICK_GAME, "--db", tmp_path / "t.db",
+                   "--json", tmp_path / "t.json", "--stats")  # fmt: skip
+    assert result.exit_code == 0, result.output
+    lines = result.stdout.splitlines()  # one line per finished match, the specs as typed
+    assert any(f"{red} (right) vs {closing} (left)" in line for line in lines), result.stdout
+    report = json.loads((tmp_path / "t.json").read_text())
+    assert {row["player"] for row in report["standings"]} == {closing, red}
+    shown = arena("play", red, "vs", "random", "--points", "1", "--json", tmp_path / "p.json")
+    assert shown.exit_code == 0, shown.output
+    assert json.loads((tmp_path / "p.json").read_text())["match"]["right"] == red
+    monkeypatch.chdir(tmp_path)
+    shown = arena("play", "tracker@[red]/t.json", "vs", "random", "--points", "1")
+    assert shown.exit_code == 0 and "tracker@[red]/t.json (right) vs random (left)" in shown.stdout
+    refused(arena("play", "tracker@[red]/absent.json", "vs", "random"), "[red]/absent.json")
+    refused(arena("play", "[/]", "vs", "random"), "'[/]'")
