@@ -96,8 +96,10 @@ def test_specs_are_never_read_as_rich_markup(tmp_path: Path, monkeypatch: pytest
     registry.create("tracker").save(tmp_path / "[" / "]x.json")
     registry.create("tracker").save(tmp_path / "[red]" / "t.json")
     closing, red = f"tracker@{tmp_path}/[/]x.json", f"tracker@{tmp_path}/[red]/t.json"
-    result = arena("tournament", "--agents", f"{closing},{red}", *ONE_QUICK_GAME, "--db", tmp_path / "t.db",
-                   "--json", tmp_path / "t.json", "--stats")  # fmt: skip
+    # two trackers may rally to the default cap of 20000 steps: the games are seeded from the specs, whose paths
+    # differ from run to run
+    result = arena("tournament", "--agents", f"{closing},{red}", *ONE_QUICK_GAME, "--max-steps", "2000",
+                   "--db", tmp_path / "t.db", "--json", tmp_path / "t.json", "--stats")  # fmt: skip
     assert result.exit_code == 0, result.output
     lines = result.stdout.splitlines()  # one line per finished match, the specs as typed
     assert any(f"{red} (right) vs {closing} (left)" in line for line in lines), result.stdout

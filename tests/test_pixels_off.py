@@ -84,8 +84,8 @@ class PixelReader(TrackerPlayer):
 def test_the_game_loop_gives_pixels_to_a_player_that_reads_them_and_refuses_one_that_did_not_say(left):
     reader = PixelReader(declares=True)
     agents = {"right": reader} | ({} if left == "cpu" else {"left": TrackerPlayer()})
-    (game,) = play_match("tracker", left, 1, seed=0, points_to_win=1, agents=agents).games
-    assert reader.frames == game.steps > 50  # every observation it acted on
+    (game,) = play_match("tracker", left, 1, seed=0, points_to_win=1, max_steps=300, agents=agents).games
+    assert reader.frames == game.steps > 50  # every observation it acted on (two trackers rally past the cap)
     with pytest.raises(PlayerError, match="right player tracker raised PixelsOffError") as refused:
         play_match("tracker", left, 1, seed=0, points_to_win=1, agents=agents | {"right": PixelReader(False)})
     assert isinstance(refused.value.__cause__, PixelsOffError)
