@@ -1,11 +1,9 @@
 """Specs are canonicalised before they are compared, stored or shown (two spellings of one player are one
-player; a results file in an older spelling resumes with it), and never read as Rich markup."""
+player), and never read as Rich markup."""
 
 from __future__ import annotations
 
 import json
-import sqlite3
-from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -17,7 +15,6 @@ from tests.helpers import (
     arena,
     refused,
 )
-from tournaments.results.store import ResultStore
 
 
 def test_two_spellings_of_one_player_are_one_player() -> None:
@@ -49,42 +46,9 @@ def test_a_checkpoint_for_the_atari_cpu_is_refused(tmp_path: Path) -> None:
     refused(arena("tournament", "--agents", f"tracker,cpu@{path}", *ONE_QUICK_GAME), "cpu takes no checkpoint")
 
 
-def test_a_tournament_stored_in_the_older_spelling_resumes_with_it(tmp_path: Path) -> None:
-    """A results file written before specs were canonical holds ``tracker(deadzone=3.0)``: the same command
-    resumes that tournament (every match is there) instead of starting another, and shows the stored name."""
-    db = tmp_path / "t.db"
-    assert arena("tournament", "--agents", "tracker(deadzone=3),random", *ONE_QUICK_GAME, "--db", db).exit_code == 0
-    with ResultStore(db, readonly=True) as store:
-        stored = store.tournament()
-    older = replace(stored.config, players=("tracker(deadzone=3.0)", "random"))
-    with sqlite3.connect(db) as connection:  # what the earlier version wrote: its own spelling everywhere
-        connection.execute(
-            "UPDATE tournament SET config = ?, config_hash = ?",
-            (json.dumps(older.to_dict(), sort_keys=True), older.digest()),
-        )
-        for column in ("right_spec", "left_spec"):
-            connection.execute(
-                f"UPDATE match SET {column} = 'tracker(deadzone=3.0)' WHERE {column} = 'tracker(deadzone=3)'"
-            )
-    again = arena("tournament", "--agents", "random,tracker(deadzone=3.0)", *ONE_QUICK_GAME, "--db", db)
-    assert again.exit_code == 0, again.output
-    assert "2 of 2 matches already played" in again.stdout and "tracker(deadzone=3.0)" in again.stdout
-    with ResultStore(db, readonly=True) as store:
-        assert len(store.tournaments()) == 1
+def test_a_league_stores_its_players_canonical() -> None:
+    from tournaments.competitions.league import league_config
 
-
-def test_a_league_stored_in_the_older_spelling_resumes_with_it(tmp_path: Path) -> None:
-    from tournaments.competitions.league import league_config, run_league
-    from tournaments.results.configs import LeagueConfig
-
-    db = tmp_path / "l.db"
-    with ResultStore(db) as store:  # as an earlier version stored it: the spec as typed
-        run_league(LeagueConfig(("mpc( horizon=20 )",), 1, 1, 0, 50), store)
-    again = arena("pendulum", "--agents", "mpc", "--episodes", "1", "--seeds", "1", "--max-steps", "50", "--db", db)
-    assert again.exit_code == 0, again.output
-    assert "league 1 stored" in again.stdout
-    with ResultStore(db, readonly=True) as store:
-        assert [league.config.agents for league in store.leagues()] == [("mpc( horizon=20 )",)]
     assert league_config(["mpc( horizon=20 )"], 1, 1, 0, 50).agents == ("mpc",)
 
 

@@ -116,13 +116,8 @@ def test_a_batch_refuses_a_folder_it_did_not_make_unless_it_is_empty(tmp_path: P
     assert (empty / ".arena-run").is_file() and (empty / "report.html").is_file()
     again = arena("batch", batch_config, "--out", empty)  # the marker claims it: a rerun resumes
     assert again.exit_code == 0 and "already" in again.stdout
-    (empty / ".arena-run").rename(empty / ".arena-batch")  # as a folder of the version before has it
-    older = arena("batch", batch_config, "--out", empty)
-    assert older.exit_code == 0 and (empty / ".arena-run").is_file()
-    (empty / ".arena-run").unlink()  # as a folder of an older version has it: config copy and results
-    (empty / ".arena-batch").unlink()
-    oldest = arena("batch", batch_config, "--out", empty)
-    assert oldest.exit_code == 0 and (empty / ".arena-run").is_file()
+    (empty / ".arena-run").unlink()  # results that no marker claims are no batch's to resume
+    refused(arena("batch", batch_config, "--out", empty), str(empty), "not empty")
 
 
 def test_a_killed_batch_leaves_only_whole_files_and_its_rerun_clears_what_it_left(
