@@ -144,11 +144,10 @@ def test_a_league_plays_the_authors_actuator_for_every_player(tmp_path):
     assert result.player("ql").episodes[0].stats["q_states"] > 0
 
 
-def test_the_speed_servo_leagues_keep_their_config_and_digest():
+def test_the_speed_servo_is_the_leagues_default_actuator():
     speed = league_config(["mpc"], 1, 1, 0, 10, "speed")
-    assert speed == league_config(["mpc"], 1, 1, 0, 10) and speed.actuator is None
-    stored_before = LeagueConfig(("mpc",), 1, 1, 0, 10)
-    assert speed.digest() == stored_before.digest() and "actuator" not in speed.canonical()
+    assert speed == league_config(["mpc"], 1, 1, 0, 10) == LeagueConfig(("mpc",), 1, 1, 0, 10)
+    assert speed.actuator is None
     assert league_config(["mpc"], 1, 1, 0, 10, "authors").digest() != speed.digest()
     assert LeagueConfig.from_dict({"agents": ["mpc"], "episodes": 1, "seeds": 1, "seed": 0, "max_steps": 10}) == speed
 

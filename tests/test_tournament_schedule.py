@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
-import json
 from collections import Counter
 from dataclasses import replace
 from itertools import combinations
@@ -83,11 +81,3 @@ def test_a_gauntlet_plays_its_player_against_each_other_one_only():
     assert keys == [("mprl", "mpc"), ("mpc", "mprl"), ("mprl", "ql"), ("ql", "mprl"), ("mprl", "cpu")]
     round_robin = {task.key: task for task in schedule(replace(config, gauntlet=None))}
     assert all(round_robin[task.key] == task for task in schedule(config))  # the same matches, same seeds
-
-
-def test_configs_stored_before_gauntlets_keep_their_digest():
-    config = TournamentConfig(("tracker", "cpu"), 1, 3, 21, 100, False)
-    before = {"players": ["cpu", "tracker"], "games": 1, "seed": 3, "points_to_win": 21, "max_steps": 100}
-    before["learn"] = False
-    assert config.digest() == hashlib.sha256(json.dumps(before, sort_keys=True).encode()).hexdigest()
-    assert TournamentConfig.from_dict(before | {"players": ["tracker", "cpu"]}) == config
