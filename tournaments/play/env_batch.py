@@ -5,7 +5,8 @@ this process acts and learns.
 A step is sent (:meth:`EnvBatch.step_async`) apart from taking its results (:meth:`EnvBatch.step_wait`), the
 oldest first, so that the games can be split into groups that take turns: while one group's envs step in
 the worker, the learner learns from another group's last step and acts for it. A reset answers at once
-(the game's first observation is needed to act on). What every game sees does not depend on where its
+(the game's first observation is needed to act on). Envs in this process can show what they render
+(:class:`LocalEnvs`' ``on_frame``: one game's video). What every game sees does not depend on where its
 env runs: the worker builds each env with the same factory, an env is deterministic in its seed and its
 actions, and the observations, rewards and infos come back as they left the env (pickled and unpickled).
 """
@@ -21,23 +22,24 @@ from multiprocessing import get_context
 from multiprocessing.connection import Connection, wait
 from typing import Any, Protocol
 
+import numpy as np
+
 from arena.core.sides import Side
-from tournaments.play.game import final_infos, in_turns
 
 Actions = dict[Side, int]  # one env step's actions, by side
 Reset = tuple[dict[Side, Any], dict[Side, dict[str, Any]]]  # a parallel env's reset: observations, infos
 # a parallel env's step: observations, rewards, terminations, truncations, infos
 Step = tuple[dict[Side, Any], dict[Side, float], dict[Side, bool], dict[Side, bool], dict[Side, dict[str, Any]]]
 REPLY_TIMEOUT_S = 60.0  # an env step takes milliseconds; a worker silent this long is stuck, not busy
+FrameCallback = Callable[[np.ndarray], None]
 START_TIMEOUT_S = 300.0  # a fresh interpreter importing the main module and the envs' code, on a busy machine
 CLOSE_TIMEOUT_S = 5.0  # how long a worker told to close may take to finish its step and exit
 
 
 class EnvBatch(Protocol):
-    """The envs of game slots ``0..len-1``, all of one kind. Envs whose players decide in turn
-    (:func:`~tournaments.play.game.in_turns`) are played in their turn order: :meth:`reset` starts a game
-    with the first side's observation, :meth:`first_turn` plays the first side's actions, and a step sent
-    plays the second side's."""
+    """The envs of game slots ``0..len-1``, all of one kind. Envs whose players decide in turn (:func:`in_turns`)
+    are played in their turn order: :meth:`reset` starts a game with the first side's observation,
+    :meth:`first_turn` plays the first side's actions, and a step sent plays the second side's."""
 
     @property
     def turn_order(self) -> tuple[Side, Side] | None:
@@ -46,8 +48,9 @@ class EnvBatch(Protocol):
 
     def __len__(self) -> int: ...
 
-    def reset(self, slot: int, seed: int) -> Reset:
-        """Start a new game in ``slot``: the env's ``reset(seed=seed)`` (``start``, in turns)."""
+    def reset(self, slot: int, seed: int, options: dict[str, Any] | None = None) -> Reset:
+        """Start a new game in ``slot``: the env's ``reset(seed=seed, options=options)`` (``start``, in turns;
+        ``options``: an opening, :mod:`tournaments.play.openings`)."""
         ...
 
     def first_turn(self, slots: Sequence[int], actions: Sequence[int]) -> list[Any]:
@@ -66,18 +69,23 @@ class EnvBatch(Protocol):
 
 
 class LocalEnvs:
-    """Envs in this process: a step sent is stepped when its results are asked for."""
+    """Envs in this process: a step sent is stepped when its results are asked for. ``on_frame`` gets the
+    frame an env renders (it must render) after each reset and each step."""
 
-    def __init__(self, envs: Sequence[Any]) -> None:
+    def __init__(self, envs: Sequence[Any], on_frame: FrameCallback | None = None) -> None:
         self.envs = list(envs)
         self.turn_order = _turn_order(self.envs)
+        self.on_frame = on_frame
         self._sent: deque[tuple[Sequence[int], Sequence[Actions]]] = deque()
 
     def __len__(self) -> int:
         return len(self.envs)
 
-    def reset(self, slot: int, seed: int) -> Reset:
-        return _begin(self.envs[slot], seed)
+    def reset(self, slot: int, seed: int, options: dict[str, Any] | None = None) -> Reset:
+        begun = _begin(self.envs[slot], seed, options)
+        if self.on_frame is not None:
+            self.on_frame(self.envs[slot].render())
+        return begun
 
     def first_turn(self, slots: Sequence[int], actions: Sequence[int]) -> list[Any]:
         return [self.envs[slot].first_turn(action) for slot, action in zip(slots, actions, strict=True)]
@@ -87,7 +95,12 @@ class LocalEnvs:
 
     def step_wait(self) -> list[Step]:
         slots, actions = self._sent.popleft()
-        return [_step(self.envs[slot], action) for slot, action in zip(slots, actions, strict=True)]
+        second = None if self.turn_order is None else self.turn_order[1]
+        stepped = [_step(self.envs[slot], action, second) for slot, action in zip(slots, actions, strict=True)]
+        if self.on_frame is not None:
+            for slot in slots:
+                self.on_frame(self.envs[slot].render())
+        return stepped
 
     def close(self) -> None:
         for env in self.envs:
@@ -134,8 +147,8 @@ class WorkerEnvs:
     def __len__(self) -> int:
         return self._count
 
-    def reset(self, slot: int, seed: int) -> Reset:
-        return self._ask(("reset", slot, seed))
+    def reset(self, slot: int, seed: int, options: dict[str, Any] | None = None) -> Reset:
+        return self._ask(("reset", slot, seed, options))
 
     def first_turn(self, slots: Sequence[int], actions: Sequence[int]) -> list[Any]:
         return self._ask(("first_turn", list(slots), list(actions)))
@@ -226,27 +239,46 @@ def _serve(connection: Connection, make_env: Callable[[], Any], count: int) -> N
 def _answer(envs: list[Any], request: tuple[Any, ...]) -> Reset | list[Any] | list[Step]:
     kind, *args = request
     if kind == "reset":
-        slot, seed = args
-        return _begin(envs[slot], seed)
+        slot, seed, options = args
+        return _begin(envs[slot], seed, options)
     slots, actions = args
     if kind == "first_turn":
         return [envs[slot].first_turn(action) for slot, action in zip(slots, actions, strict=True)]
-    return [_step(envs[slot], action) for slot, action in zip(slots, actions, strict=True)]
+    turn_order = _turn_order(envs)
+    second = None if turn_order is None else turn_order[1]
+    return [_step(envs[slot], action, second) for slot, action in zip(slots, actions, strict=True)]
+
+
+def in_turns(env: Any) -> bool:
+    """Whether ``env``'s players decide in turn within a step (the two-player arena's fair timing:
+    :mod:`arena.worlds.pong.two_player`): it then offers ``start``, ``first_turn``, ``second_turn`` and
+    ``turn_order`` beside the parallel API."""
+    return bool(getattr(env, "staggered", False))
+
+
+def final_infos(env: Any, infos: dict[Side, dict[str, Any]]) -> dict[Side, dict[str, Any]]:
+    """A game's last infos with the game's ``fingerprint`` in each, where the env keeps one (Pong's
+    ``env.fingerprint``: a text, which the env keeps out of its infos for clients that make tensors of them)."""
+    fingerprint = getattr(env, "fingerprint", None)
+    if fingerprint is None:
+        return infos
+    return {side: {**info, "fingerprint": fingerprint} for side, info in infos.items()}
 
 
 def _turn_order(envs: Sequence[Any]) -> tuple[Side, Side] | None:
     return envs[0].turn_order if envs and in_turns(envs[0]) else None
 
 
-def _begin(env: Any, seed: int) -> Reset:
+def _begin(env: Any, seed: int, options: dict[str, Any] | None) -> Reset:
     """A new game's first observations: the first side's, in turns."""
-    return env.start(seed=seed) if in_turns(env) else env.reset(seed=seed)
+    return (env.start if in_turns(env) else env.reset)(seed=seed, options=options)
 
 
-def _step(env: Any, actions: Actions) -> Step:
-    """The step: in turns, the second side's turn; a game's last step has its :func:`final_infos`."""
+def _step(env: Any, actions: Actions, second: Side | None) -> Step:
+    """The step: in turns (``second``: the side that decides second), the second side's turn; a game's last
+    step has its :func:`final_infos`."""
     observations, rewards, terminations, truncations, infos = (
-        env.second_turn(actions[env.turn_order[1]]) if in_turns(env) else env.step(actions)
+        env.step(actions) if second is None else env.second_turn(actions[second])
     )
     if any(terminations.values()) or any(truncations.values()):
         infos = final_infos(env, infos)
