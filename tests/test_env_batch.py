@@ -16,6 +16,7 @@ from contextlib import closing
 from functools import partial
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -180,3 +181,13 @@ def test_a_worker_whose_main_process_is_killed_ends_on_its_own(tmp_path):
     while _running(worker) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not _running(worker)
+
+
+def test_a_game_starts_from_its_opening_in_a_worker_as_in_this_process():
+    opening = {"opening": {"moves": [[1, 2]] * 8}}  # both paddles moved
+    local = LocalEnvs([_make_env("tracker")()])
+    with closing(WorkerEnvs(_make_env("tracker"), 1)) as worker, closing(local):
+        here, there = local.reset(0, 5, opening)[0], worker.reset(0, 5, opening)[0]
+        power_on = local.reset(0, 5)[0]
+    assert np.array_equal(here["right"]["features"], there["right"]["features"])
+    assert not np.array_equal(here["right"]["features"], power_on["right"]["features"])

@@ -1,8 +1,14 @@
-"""The one game loop: seeded matches are reproducible and report both players' points."""
+"""The one game loop: seeded matches are reproducible and report both players' points, and a game shows its
+frames."""
 
 from __future__ import annotations
 
+import numpy as np
+
+from agents import registry
 from arena.core.seeds import derive_seed
+from tournaments.play.envs import make_pong_env
+from tournaments.play.game import play_game
 from tournaments.play.match import play_match
 
 
@@ -26,3 +32,14 @@ def test_matches_against_the_cpu_use_the_single_player_env():
 def test_derived_seeds_are_stable_and_distinct():
     assert derive_seed(1, "a", "b") == derive_seed(1, "a", "b")
     assert len({derive_seed(1, i) for i in range(1000)}) == 1000
+
+
+def test_a_game_shows_its_first_frame_and_the_frame_after_each_step():
+    """``on_frame`` gets the frame after the reset and one after each step, the last the court the game
+    ended on."""
+    env = make_pong_env("tracker", "random", points_to_win=1, render=True, pixels=False)
+    frames: list[np.ndarray] = []
+    played = play_game(env, {"right": registry.create("tracker"), "left": registry.create("random")}, 3, frames.append)
+    assert len(frames) == played.steps + 1 > 20
+    assert np.array_equal(frames[-1], env.render()) and not np.array_equal(frames[0], frames[-1])
+    env.close()
