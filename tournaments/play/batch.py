@@ -14,17 +14,26 @@ another.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from contextlib import closing
-from typing import Any, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 from agents import registry
-from agents.base import Agent, Transition
+from agents.base import Agent
 from arena.core.seeds import derive_seed
 from arena.core.sides import Side
 from tournaments.play.env_batch import EnvBatch, LocalEnvs
 from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
-from tournaments.play.game import EndedGame, GameBatch, GameCallback, GameStart, StepCallback, agent_seeds, game_loop
+from tournaments.play.game import (
+    EndedGame,
+    GameBatch,
+    GameCallback,
+    GameStart,
+    OnePerGame,
+    StepCallback,
+    agent_seeds,
+    game_loop,
+)
 from tournaments.play.match import GameResult, MatchResult
 
 # (games started so far, env steps of all games so far) -> the seed of the next game, None: start no more
@@ -36,30 +45,6 @@ class BatchActing(Protocol):
     """A player that acts in many games at once (DQN)."""
 
     def batch(self, envs: int) -> GameBatch: ...
-
-
-class OnePerGame:
-    """Players that act one game at a time, one instance per slot."""
-
-    def __init__(self, agents: Sequence[Agent]) -> None:
-        self.agents = list(agents)
-
-    @property
-    def training(self) -> bool:
-        return any(agent.training for agent in self.agents)
-
-    def reset(self, env: int, seed: int | None) -> None:
-        self.agents[env].reset(seed)
-
-    def act(self, envs: Sequence[int], observations: Sequence[Any]) -> list[int]:
-        return [self.agents[env].act(observation) for env, observation in zip(envs, observations, strict=True)]
-
-    def learn(self, envs: Sequence[int], transitions: Sequence[Transition]) -> None:
-        for env, transition in zip(envs, transitions, strict=True):
-            self.agents[env].learn(transition)
-
-    def stats(self, env: int) -> dict[str, float]:
-        return self.agents[env].stats()
 
 
 def pairing_batch(learner: Agent, opponent: str, envs: int) -> dict[Side, GameBatch]:

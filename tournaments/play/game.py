@@ -108,22 +108,40 @@ class GameBatch(Protocol):
         ...
 
 
-class _Checked:
-    """One agent playing one game as its side of the game loop, every call of its ``act()`` timed against
-    :class:`Limits`, its answer checked against the action space, and whatever goes wrong one
-    :class:`PlayerError` naming the player, its side, the step and the value."""
+class OnePerGame:
+    """Players that act one game at a time, one instance per slot."""
 
-    def __init__(self, side: Side, agent: Agent, space: Any, limits: Limits, alarmed: bool) -> None:
-        self.agent, self.space, self.limits, self.alarmed = agent, space, limits, alarmed
-        self.who = f"{side} player {agent.name}"
-        self.steps = 0  # the calls of act() so far: the game's step
+    def __init__(self, agents: Sequence[Agent]) -> None:
+        self.agents = list(agents)
 
     @property
     def training(self) -> bool:
-        return self.agent.training
+        return any(agent.training for agent in self.agents)
 
     def reset(self, env: int, seed: int | None) -> None:
-        self.agent.reset(seed)
+        self.agents[env].reset(seed)
+
+    def act(self, envs: Sequence[int], observations: Sequence[Any]) -> list[int]:
+        return [self.agents[env].act(observation) for env, observation in zip(envs, observations, strict=True)]
+
+    def learn(self, envs: Sequence[int], transitions: Sequence[Transition]) -> None:
+        for env, transition in zip(envs, transitions, strict=True):
+            self.agents[env].learn(transition)
+
+    def stats(self, env: int) -> dict[str, float]:
+        return self.agents[env].stats()
+
+
+class _Checked(OnePerGame):
+    """One agent playing one game (slot 0), every call of its ``act()`` timed against :class:`Limits`, its
+    answer checked against the action space, and whatever goes wrong one :class:`PlayerError` naming the
+    player, its side, the step and the value."""
+
+    def __init__(self, side: Side, agent: Agent, space: Any, limits: Limits, alarmed: bool) -> None:
+        super().__init__([agent])
+        self.space, self.limits, self.alarmed = space, limits, alarmed
+        self.who = f"{side} player {agent.name}"
+        self.steps = 0  # the calls of act() so far: the game's step
 
     def act(self, envs: Sequence[int], observations: Sequence[Any]) -> list[int]:
         (observation,) = observations
@@ -135,7 +153,7 @@ class _Checked:
                 assert self.limits.act_s is not None
                 signal.setitimer(signal.ITIMER_REAL, self.limits.act_s)
             try:
-                action = self.agent.act(observation)
+                action = self.agents[0].act(observation)
             finally:
                 if self.alarmed:
                     signal.setitimer(signal.ITIMER_REAL, 0)
@@ -146,13 +164,6 @@ class _Checked:
         if not self.space.contains(action):
             raise PlayerError(f"{self.who} returned {action!r} at step {step}, not an action of {self.space}")
         return [int(action)]
-
-    def learn(self, envs: Sequence[int], transitions: Sequence[Transition]) -> None:
-        for transition in transitions:
-            self.agent.learn(transition)
-
-    def stats(self, env: int) -> dict[str, float]:
-        return self.agent.stats()
 
 
 @dataclass(frozen=True)
@@ -313,8 +324,9 @@ def game_loop(
     Slot ``k``'s game starts with its env's reset and each side's reset for the slot, and ends at its own
     termination or truncation. In turns (:func:`~tournaments.play.env_batch.in_turns`) the first side acts
     for the group's games, their first turns are played, the second side acts on what they show it, and the
-    step is sent; the second side learns from a step when the next step's first turn shows it on (or when
-    the game ends). A side learns from each step of the others once its next observation is known.
+    step is sent. A side that is training learns from each step when its results come back, but the second
+    side in turns, which learns from a step when the next step's first turn shows it on (or when the game
+    ends).
 
     The slots are split into ``groups`` groups, consecutive slots each, that take turns; each turn, the
     players learn from a group's step, its ended games are replaced, and the players act for its games,
