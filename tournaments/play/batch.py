@@ -70,7 +70,7 @@ def play_games(
     """:func:`~tournaments.play.game.game_loop` in all slots of ``envs`` until ``next_seed`` (asked for each
     start) starts no more and every game has ended; the env steps played. Game ``i`` (in the order started)
     is seeded ``next_seed(i, steps played so far)``, and each side's player is reset for it with the seed
-    :func:`~tournaments.play.game.agent_seeds` gives."""
+    :func:`~tournaments.play.game.agent_seeds` gives; ``on_game``, ``on_step`` and ``groups`` are the loop's."""
 
     def next_game(begun: int, total: int) -> GameStart | None:
         seed = next_seed(begun, total)
