@@ -240,11 +240,24 @@ def create(spec: str | AgentSpec, world: str = "pong") -> Agent:
     parsed = parse_spec(spec) if isinstance(spec, str) else spec
     found = entry(parsed.name, world)
     agent = found.build(_params(found, parsed))
-    if parsed.checkpoint and parsed.checkpoint != FRESH:
-        agent.load(parsed.checkpoint)
-    elif agent.pretrained:
-        agent.load(_shipped(found, agent))
+    path = _checkpoint(found, parsed, agent)
+    if path is not None:
+        agent.load(path)
     return agent
+
+
+def checkpoint_file(spec: str | AgentSpec, world: str = "pong") -> Path | None:
+    """The file the player a spec names in ``world`` is loaded from (:func:`create`): its spec's
+    checkpoint, or the shipped one of a ``pretrained`` player; None for a player that loads none."""
+    parsed = parse_spec(spec) if isinstance(spec, str) else spec
+    found = entry(parsed.name, world)
+    return _checkpoint(found, parsed, found.build(_params(found, parsed)))
+
+
+def _checkpoint(found: AgentEntry, parsed: AgentSpec, agent: Agent) -> Path | None:
+    if parsed.checkpoint and parsed.checkpoint != FRESH:
+        return Path(parsed.checkpoint)
+    return _shipped(found, agent) if agent.pretrained else None
 
 
 def _shipped(found: AgentEntry, agent: Agent) -> Path:

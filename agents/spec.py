@@ -15,8 +15,10 @@ Examples: ``tracker``, ``mprl(h_y=6,r_agree=0.3,r_disagree=-0.1)``, ``dqn@runs/d
 
 from __future__ import annotations
 
+import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 from arena.core.errors import UserError, overflowed, shortened
 
@@ -120,3 +122,26 @@ def parse_spec(text: str) -> AgentSpec:
 def split_specs(text: str) -> list[str]:
     """Split a comma-separated list of specs, keeping commas inside parentheses."""
     return [part.strip() for part in _split_top_level(text) if part.strip()]
+
+
+def _with_checkpoint(spec: str, path: str) -> str:
+    return str(replace(parse_spec(spec), checkpoint=path))
+
+
+def checkpoint_relative_to(spec: str, folder: Path) -> str:
+    """``spec`` with its checkpoint path, named from the working folder, written relative to ``folder``
+    (the folder of the results file that stores it), so that the file means the same players whichever
+    folder a command runs in; a spec without a checkpoint file (none, or ``@fresh``) is kept as it is."""
+    checkpoint = parse_spec(spec).checkpoint
+    if checkpoint is None or checkpoint == FRESH:
+        return spec
+    return _with_checkpoint(spec, os.path.relpath(checkpoint, folder))
+
+
+def checkpoint_from(spec: str, folder: Path) -> str:
+    """``spec`` of :func:`checkpoint_relative_to` with its checkpoint path named from the working folder
+    again, to build the player."""
+    checkpoint = parse_spec(spec).checkpoint
+    if checkpoint is None or checkpoint == FRESH:
+        return spec
+    return _with_checkpoint(spec, str(folder / checkpoint))

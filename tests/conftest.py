@@ -57,6 +57,7 @@ SLOW_FILES = frozenset(
         "test_bad_values.py",
         "test_batch_run.py",
         "test_batched_training.py",
+        "test_checkpoint_keys.py",
         "test_cli.py",
         "test_canonical_specs.py",
         "test_cli_conventions.py",

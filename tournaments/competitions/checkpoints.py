@@ -1,11 +1,14 @@
 """A learner's checkpoint as bytes, for the results store: written with the agent's own ``save`` and read
-back with its own ``load``, through a private temporary file (every format a player has is a file)."""
+back with its own ``load``, through a private temporary file (every format a player has is a file); and
+the digest of the checkpoint file a player loads, which a stored tournament keeps to know its players."""
 
 from __future__ import annotations
 
+import hashlib
 import tempfile
 from pathlib import Path
 
+from agents import registry
 from agents.base import Agent
 
 _NAME = "agent.ckpt"
@@ -25,3 +28,10 @@ def restore_checkpoint(agent: Agent, data: bytes) -> None:
         path = Path(folder) / _NAME
         path.write_bytes(data)
         agent.load(path)
+
+
+def checkpoint_digest(spec: str) -> str:
+    """The SHA-256 (its first 16 hex digits) of the checkpoint file the Pong player ``spec`` loads
+    (:func:`agents.registry.checkpoint_file`), or ``""`` for a player that loads none."""
+    path = registry.checkpoint_file(spec)
+    return "" if path is None else hashlib.sha256(path.read_bytes()).hexdigest()[:16]

@@ -4,9 +4,12 @@ stored opening give the same game, step for step, e.g. to record it (``arena rep
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
+from agents.spec import checkpoint_from
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed
+from tournaments.competitions.checkpoints import checkpoint_digest
 from tournaments.competitions.schedule import opening_seed
 from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import FrameCallback, play_game
@@ -44,14 +47,23 @@ def find_game(tournament: StoredTournament, matches: list[MatchRecord], label: s
     return StoredGame(tournament, matches[m - 1], g - 1)
 
 
-def replay(stored: StoredGame, on_frame: FrameCallback | None = None) -> GameResult:
-    """Play the stored game again from its opening (after its match's earlier games, when players learned)."""
+def replay(stored: StoredGame, folder: Path, on_frame: FrameCallback | None = None) -> GameResult:
+    """Play the stored game again from its opening (after its match's earlier games, when players learned),
+    its players' checkpoint paths relative to ``folder`` (the results file's); a checkpoint whose content
+    is not the one the tournament was played with is refused."""
     config, match = stored.tournament.config, stored.match
-    agents = create_agents(match.right, match.left, config.learn)
+    right, left = checkpoint_from(match.right, folder), checkpoint_from(match.left, folder)
+    if config.checkpoints is not None:
+        played_with = dict(zip(config.players, config.checkpoints, strict=True))
+        for spec, found in ((match.right, right), (match.left, left)):
+            if checkpoint_digest(found) != played_with.get(spec):
+                raise ReplayError(f"the checkpoint of {spec} is not the one tournament {stored.tournament.id} "
+                                  "was played with: its content changed since")  # fmt: skip
+    agents = create_agents(right, left, config.learn)
     book = OpeningBook.parse(config.openings or "none", config.sticky or 0.0)
     if config.learn and stored.index:  # what the players learned in the match's earlier games
         seeds = opening_seed(config, match.right, match.left)
-        play_match(match.right, match.left, stored.index, match.seed, config.points_to_win, config.max_steps,
+        play_match(right, left, stored.index, match.seed, config.points_to_win, config.max_steps,
                    agents=agents, openings=book, opening_seed=seeds, timing=config.arena_timing)  # fmt: skip
     env = make_pong_env(
         match.right, match.left, config.points_to_win, config.max_steps, render=on_frame is not None,

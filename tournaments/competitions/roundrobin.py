@@ -18,6 +18,8 @@ from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
+from agents.spec import checkpoint_relative_to
+from tournaments.competitions.checkpoints import checkpoint_digest
 from tournaments.competitions.executors import Executor
 from tournaments.competitions.schedule import schedule
 from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
@@ -44,11 +46,15 @@ def run_tournament(
     """Play (or finish) ``config``'s tournament and store it in ``db``; ``new`` starts another
     tournament in the file instead of resuming the latest one with the same config. A match stored as an
     infrastructure failure (its worker died) is played again. ``act_timeout`` and ``match_timeout`` limit each
-    call of a player's ``act()`` and each match, in seconds (None: no limit); they are not part of the config."""
+    call of a player's ``act()`` and each match, in seconds (None: no limit); they are not part of the config.
+    ``config``'s checkpoint paths are named from the working folder; ``db`` stores it as
+    :func:`in_results_file` writes it."""
+    config = in_results_file(config, Path(db))
+
     with ResultStore(db) as store:
         tournament = store.start(config, new)
         limits = {"act_timeout": act_timeout, "match_timeout": match_timeout}
-        tasks = [replace(task, **limits) for task in schedule(tournament.config)]
+        tasks = [replace(task, **limits, folder=Path(db).parent) for task in schedule(tournament.config)]
         finished = {match.key for match in store.matches(tournament.id) if not match.infrastructure}
         if on_start is not None:
             on_start(tournament, len(finished), len(tasks))
@@ -58,6 +64,22 @@ def run_tournament(
             if on_match is not None:
                 on_match(record)
     return tournament
+
+
+def in_results_file(config: TournamentConfig, db: Path) -> TournamentConfig:
+    """``config`` as the results file ``db`` stores it: its players' checkpoint paths, named from the working
+    folder, written relative to the file's folder (so the same command resumes it from any folder, and
+    ``arena replay`` finds the checkpoints from any folder), and the content digest of each player's
+    checkpoint file (:func:`~tournaments.competitions.checkpoints.checkpoint_digest`), so that a checkpoint
+    that changed since (a player retrained in place, another shipped checkpoint) is another tournament."""
+    digests = tuple(checkpoint_digest(player) for player in config.players)
+    gauntlet = config.gauntlet
+    return replace(
+        config,
+        players=tuple(checkpoint_relative_to(player, db.parent) for player in config.players),
+        gauntlet=None if gauntlet is None else checkpoint_relative_to(gauntlet, db.parent),
+        checkpoints=digests if any(digests) else None,
+    )
 
 
 def load_report(db: str | Path, tournament_id: int | None = None) -> Report:

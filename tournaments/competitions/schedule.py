@@ -19,8 +19,10 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from itertools import combinations
+from pathlib import Path
 
 from agents import registry
+from agents.spec import checkpoint_from
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed
 from tournaments.play.envs import is_cpu
@@ -70,6 +72,7 @@ class MatchTask:
     timing: str = "fair"  # the two-player arena's (arena.worlds.pong.two_player.TIMINGS)
     act_timeout: float | None = DEFAULT_ACT_TIMEOUT_S  # seconds per call of act(); None: no limit
     match_timeout: float | None = None  # seconds for the whole match; None: no limit
+    folder: Path = Path()  # what the players' checkpoint paths are relative to: the results file's folder
 
     @property
     def key(self) -> tuple[str, str]:
@@ -88,8 +91,8 @@ class MatchTask:
         """Play the match, its players built afresh from their specs."""
         started = time.perf_counter()
         match = play_match(
-            self.right,
-            self.left,
+            checkpoint_from(self.right, self.folder),
+            checkpoint_from(self.left, self.folder),
             self.games,
             self.seed,
             points_to_win=self.points_to_win,

@@ -98,7 +98,10 @@ class TournamentConfig(_Config):
     others. ``learn`` lets learning players learn within each of their matches; ``openings`` and
     ``sticky`` say where games start (:mod:`tournaments.play.openings`; None: the power-on position, no
     sticky actions). ``timing`` is the two-player arena's (:data:`~arena.worlds.pong.two_player.TIMINGS`;
-    None: simultaneous)."""
+    None: simultaneous). ``checkpoints``: the content digest of each player's checkpoint file, in the
+    order of ``players`` (``""`` for a player that loads none; None when none loads one), so that a
+    checkpoint that changed is another tournament, not more games of the same players
+    (:func:`tournaments.competitions.roundrobin.in_results_file`)."""
 
     players: tuple[str, ...]
     games: int
@@ -110,8 +113,15 @@ class TournamentConfig(_Config):
     openings: str | None = None
     sticky: float | None = None
     timing: str | None = None
+    checkpoints: tuple[str, ...] | None = None
 
     COUNTS: ClassVar[dict[str, str]] = {"games": "games", "points_to_win": "points", "max_steps": "max_steps"}
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.checkpoints is not None and len(self.checkpoints) != len(self.players):
+            raise ConfigError(f"checkpoints must be one per player, got {len(self.checkpoints)} for "
+                              f"{len(self.players)} players")  # fmt: skip
 
     @property
     def arena_timing(self) -> str:
@@ -120,7 +130,10 @@ class TournamentConfig(_Config):
 
     def canonical(self) -> dict[str, Any]:
         """The players' order changes nothing: every match and its seed depend only on the pairing."""
-        return super().canonical() | {"players": sorted(self.players)}
+        data = super().canonical() | {"players": sorted(self.players)}
+        if self.checkpoints is not None:
+            data["checkpoints"] = [digest for _, digest in sorted(zip(self.players, self.checkpoints, strict=True))]
+        return data
 
 
 @dataclass(frozen=True)

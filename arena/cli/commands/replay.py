@@ -48,7 +48,7 @@ def replay_command(
         if game is None:
             console.print(_games_table(stored_tournament.id, matches))
             return
-        _replay(stored_tournament, matches, game, video)
+        _replay(stored_tournament, matches, game, video, db.parent)
 
 
 def _games_table(tournament_id: int, matches: list[MatchRecord]) -> Table:
@@ -64,16 +64,18 @@ def _games_table(tournament_id: int, matches: list[MatchRecord]) -> Table:
     return table
 
 
-def _replay(tournament: StoredTournament, matches: list[MatchRecord], game: str, video: Path | None) -> None:
+def _replay(
+    tournament: StoredTournament, matches: list[MatchRecord], game: str, video: Path | None, folder: Path
+) -> None:
     """Play ``game`` again (recording it to ``video``) and say whether it is the stored game; exit code 1 if
-    it is not."""
+    it is not. ``folder`` is the results file's, which the stored checkpoint paths are relative to."""
     from tournaments.competitions.replay import find_game, replay
     from tournaments.reports.video import VideoRecorder
 
     stored = find_game(tournament, matches, game)
     recorder = VideoRecorder(video) if video is not None else None
     try:
-        again = replay(stored, recorder)
+        again = replay(stored, folder, recorder)
     finally:
         if recorder is not None:
             recorder.close()
