@@ -248,9 +248,13 @@ def create(spec: str | AgentSpec, world: str = "pong") -> Agent:
 
 def checkpoint_file(spec: str | AgentSpec, world: str = "pong") -> Path | None:
     """The file the player a spec names in ``world`` is loaded from (:func:`create`): its spec's
-    checkpoint, or the shipped one of a ``pretrained`` player; None for a player that loads none."""
+    checkpoint, or the shipped one of a ``pretrained`` player; None for a player that loads none. The
+    player is built (its parameters checked) only when its spec names a checkpoint or it has a
+    ``pretrained`` parameter: which shipped file it loads depends on them."""
     parsed = parse_spec(spec) if isinstance(spec, str) else spec
     found = entry(parsed.name, world)
+    if parsed.checkpoint is None and not any(parameter.name == "pretrained" for parameter in found.parameters):
+        return None
     return _checkpoint(found, parsed, found.build(_params(found, parsed)))
 
 
