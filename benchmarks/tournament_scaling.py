@@ -1,8 +1,8 @@
 """Tournament wall time with one worker and with two, measured side by side in one run.
 
 The same small round robin (real games, a fresh results file each time) is played by
-:func:`tournaments.competitions.roundrobin.run_tournament` with ``--workers 1`` (in this process) and
-``--workers 2`` (a pool of two processes, the start of the pool included). Target: speed-up >= 1.8.
+:func:`tournaments.competitions.roundrobin.run_tournament` with ``--workers 1`` and ``--workers 2`` (a pool
+of one process and of two, the start of the pool included). Target: speed-up >= 1.8.
 On a machine that other jobs share two workers cannot get two cores, so it also prints the load
 average and the machine's own ceiling at that moment: how much faster two copies of one match run
 side by side in two processes than one alone (2.0 on two free cores).

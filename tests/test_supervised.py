@@ -18,6 +18,7 @@ from tournaments.results.store import ResultStore
 
 HOSTILE = '''
 import os
+import signal
 import time
 from pathlib import Path
 from typing import Any, ClassVar
@@ -48,6 +49,9 @@ class HostilePlayer(Agent):
         if self.mode == "spin":
             while True:
                 pass
+        if self.mode == "native":  # stuck where no alarm reaches it, as in a C call that never returns
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGALRM})
+            time.sleep(3600)
         if self.mode == "raise":
             raise ValueError("boom")
         if self.mode == "systemexit":
@@ -216,6 +220,19 @@ def test_a_match_over_its_limit_fails_with_one_line(tmp_path, hostile):
             "tournaments.play.game.PlayerError: the match ran past its limit of 1 s at step "
         ), error
         assert not infrastructure
+
+
+def test_one_worker_is_supervised_too_and_stops_a_player_stuck_where_no_alarm_reaches_it(tmp_path, hostile):
+    db = tmp_path / "t.db"
+    args = tournament(db, "random,hostile(mode=native)", "--workers", "1", "--act-timeout", "1")
+    # a limit the worker's start cannot take up on a loaded machine: the player is stuck before it is over
+    done = arena(*args, "--match-timeout", "10", plugins=hostile, timeout=150)
+    assert done.returncode == 1, done.stdout + done.stderr
+    stopped = "match {} vs {} ran past its limit of 10.0 s; its worker was stopped"
+    assert matches(db) == {
+        (right, left): (stopped.format(right, left), False)
+        for right, left in (("random", "hostile(mode=native)"), ("hostile(mode=native)", "random"))
+    }
 
 
 @pytest.mark.parametrize(

@@ -204,15 +204,14 @@ class LocalExecutor:
     """A pool of ``workers`` supervised processes on this machine, forked from a fresh server process that
     imported the jobs' code once (no threads or state of this process reach them). A worker that dies fails
     its job as an infrastructure failure and is replaced; one whose job runs past its limit is stopped and
-    replaced. With one worker the jobs run in this process, one after the other (no pool to start, a
-    debugger works, and nothing supervises them: a player that ends the process ends the run)."""
+    replaced. One worker is a pool of one process, supervised as any other: a player stuck in native code,
+    which no alarm in its own process interrupts, is stopped too."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
 
     def run(self, jobs: Sequence[Job[ResultT]]) -> Iterator[ResultT]:
-        if self.workers <= 1 or not jobs:
-            yield from map(run_job, jobs)
+        if not jobs:
             return
         context = get_context("forkserver")
         context.set_forkserver_preload(_preload(jobs))

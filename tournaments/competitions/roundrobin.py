@@ -54,7 +54,7 @@ def run_tournament(
     with ResultStore(db) as store:
         tournament = store.start(config, new)
         limits = {"act_timeout": act_timeout, "match_timeout": match_timeout}
-        tasks = [replace(task, **limits, folder=Path(db).parent) for task in schedule(tournament.config)]
+        tasks = [replace(task, **limits, folder=Path(db).absolute().parent) for task in schedule(tournament.config)]
         finished = {match.key for match in store.matches(tournament.id) if not match.infrastructure}
         if on_start is not None:
             on_start(tournament, len(finished), len(tasks))
