@@ -9,6 +9,7 @@ import signal
 import subprocess
 import time
 from collections.abc import Callable
+from contextlib import suppress
 from pathlib import Path
 
 import pytest
@@ -291,6 +292,36 @@ def test_an_interrupt_stores_what_finished_says_one_line_and_exits_with_the_sign
     done = len([error for error, _ in matches(db).values() if error is None])
     assert f"interrupted: {len(matches(db))} of 6 matches stored in {db}, rerun to resume" in out, out
     assert done == len(matches(db))
+
+
+def semaphore_holders(pid: int) -> int:
+    """How many processes under ``pid`` (its children's children too) have a named semaphore mapped."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        with suppress(OSError):
+            fields = stat.read_text().rpartition(")")[2].split()
+            children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    held, todo = 0, list(children.get(pid, []))
+    while todo:
+        child = todo.pop()
+        todo += children.get(child, [])
+        with suppress(OSError):
+            held += "/dev/shm/sem." in Path(f"/proc/{child}/maps").read_text()
+    return held
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="finds the workers' semaphores in /proc")
+def test_an_interrupt_during_dqn_matches_leaves_the_resource_tracker_nothing(tmp_path):
+    # the workers are stopped mid-match, once both have the named semaphores of their DQN's replay buffer
+    args = tournament(tmp_path / "t.db", "dqn,random", "--workers", "2", "--points", "21")
+
+    def ready(process: subprocess.Popen) -> None:
+        wait_for(process, lambda: semaphore_holders(process.pid) >= 2)
+
+    process, out, err = interrupted(args, signal.SIGINT, ready)
+    assert process.returncode == 130, out + err
+    assert "interrupted: 0 of 2 matches stored" in out, out
+    assert "resource_tracker" not in err and "leaked" not in err, err
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])

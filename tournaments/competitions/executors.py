@@ -35,18 +35,20 @@ import warnings
 from collections import deque
 from collections.abc import Iterator, Sequence
 from contextlib import suppress
-from multiprocessing import get_context
+from multiprocessing import get_context, util
 from multiprocessing.connection import Connection, wait
 from multiprocessing.context import BaseContext
 from multiprocessing.process import BaseProcess
 from pathlib import Path
-from typing import Protocol, TypeVar
+from types import FrameType
+from typing import NoReturn, Protocol, TypeVar
 
 from arena.core.errors import UserError
 
 BACKENDS = ("local", "ray")
 RAY_RETRIES = 3  # tries of a Ray task after the first whose worker or node died, before it is an infrastructure failure
 GRACE_S = 5.0  # how long past its limit a job's worker is given before it is stopped from outside
+END_NOW = signal.SIGUSR1  # the driver's word to a busy worker that the run is over (interrupted)
 PACKAGES = ("arena", "agents", "tournaments")  # the project's code, shipped to a Ray cluster's nodes
 
 ResultT = TypeVar("ResultT")
@@ -116,12 +118,14 @@ def _serve(connection: Connection, lifeline: Connection) -> None:
     job it is sent and sends back its result. After each job it collects the job's garbage: a player's
     named semaphores (torchrl's replay buffers make some in every DQN, in reference cycles) are unlinked by
     their finalizers when collected, and a worker is killed when the run ends, which runs no finalizers and
-    would leave them to the resource tracker, which warns of them as leaked."""
+    would leave them to the resource tracker, which warns of them as leaked; told to end in the middle of a
+    job (:data:`END_NOW`), it unlinks them first (:func:`_end_now`)."""
     os.environ["OMP_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, signal.SIG_IGN)
+    signal.signal(END_NOW, _end_now)
     threading.Thread(target=_exit_with_driver, args=(lifeline,), daemon=True).start()
     while True:
         try:
@@ -136,6 +140,14 @@ def _serve(connection: Connection, lifeline: Connection) -> None:
             return
         except Exception:  # a result that cannot be pickled: the job failed
             connection.send(job.failed(traceback.format_exc(), 0.0))
+
+
+def _end_now(_signum: int, _frame: FrameType | None) -> NoReturn:
+    """A worker told to end in the middle of a job: it runs the finalizers a process's exit runs, which
+    unlink the named semaphores its job's players made (a DQN's replay buffer, still in use, so not
+    collected), and is gone."""
+    util._run_finalizers(0)  # what multiprocessing runs at a process's exit, for the finalizers of priority >= 0
+    os._exit(1)
 
 
 def _exit_with_driver(lifeline: Connection) -> None:
@@ -238,7 +250,14 @@ class LocalExecutor:
                     yield result  # type: ignore[misc]
                     if todo:
                         worker.give(todo.popleft())
-        finally:
+        finally:  # interrupted, busy workers are told to end and given GRACE_S (one stuck in native code is killed)
+            busy = [worker for worker in pool if worker.job is not None and worker.process.is_alive()]
+            for worker in busy:
+                with suppress(ProcessLookupError):
+                    os.kill(worker.process.pid, END_NOW)
+            ending = time.monotonic() + GRACE_S
+            for worker in busy:
+                worker.process.join(max(0.0, ending - time.monotonic()))
             for worker in pool:
                 worker.stop()
             lifeline.close()
