@@ -57,8 +57,11 @@ def test_the_same_tournament_resumes_from_another_folder_and_replays_from_a_thir
 def test_a_checkpoint_changed_in_place_is_another_tournament_and_the_old_one_no_longer_replays(run_folder) -> None:
     tournament("ql@run/ql.ckpt,tracker", "run/t.db")
     registry.create("ql@fresh").save(run_folder / "ql.ckpt")  # retrained in place: another player, same path
-    again = tournament("ql@run/ql.ckpt,tracker", "run/t.db")
+    with pytest.warns(UserWarning) as warned:
+        again = tournament("ql@run/ql.ckpt,tracker", "run/t.db")
     assert "tournament 2 in run/t.db: 2 matches" in again
+    said = "the checkpoint of ql@ql.ckpt changed since tournament 1 was played: this is another tournament beside it"
+    assert [str(warning.message) for warning in warned] == [said]
     with ResultStore(run_folder / "t.db", readonly=True) as store:
         first, second = store.tournaments()
         assert first.config.checkpoints != second.config.checkpoints

@@ -54,9 +54,8 @@ def replay(stored: StoredGame, folder: Path, on_frame: FrameCallback | None = No
     config, match = stored.tournament.config, stored.match
     right, left = checkpoint_from(match.right, folder), checkpoint_from(match.left, folder)
     if config.checkpoints is not None:
-        played_with = dict(zip(config.players, config.checkpoints, strict=True))
         for spec, found in ((match.right, right), (match.left, left)):
-            if checkpoint_digest(found) != played_with.get(spec):
+            if checkpoint_digest(found) != config.checkpoint_of.get(spec):
                 raise ReplayError(f"the checkpoint of {spec} is not the one tournament {stored.tournament.id} "
                                   "was played with: its content changed since")  # fmt: skip
     agents = create_agents(right, left, config.learn)

@@ -14,6 +14,7 @@ in each match; what it learned is not saved and never carried into another match
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
@@ -52,6 +53,8 @@ def run_tournament(
     config = in_results_file(config, Path(db))
 
     with ResultStore(db) as store:
+        if not new:
+            _warn_of_changed_checkpoints(store, config)
         tournament = store.start(config, new)
         limits = {"act_timeout": act_timeout, "match_timeout": match_timeout}
         tasks = [replace(task, **limits, folder=Path(db).absolute().parent) for task in schedule(tournament.config)]
@@ -80,6 +83,24 @@ def in_results_file(config: TournamentConfig, db: Path) -> TournamentConfig:
         gauntlet=None if gauntlet is None else checkpoint_relative_to(gauntlet, db.parent),
         checkpoints=digests if any(digests) else None,
     )
+
+
+def _warn_of_changed_checkpoints(store: ResultStore, config: TournamentConfig) -> None:
+    """One warning when the file holds no tournament of ``config`` but one that is ``config`` but for the
+    content of its players' checkpoints: ``config`` is another tournament, and says why."""
+    unchanged = replace(config, checkpoints=None).digest()
+    for stored in reversed(store.tournaments()):
+        if stored.config_hash == config.digest():
+            return
+        if replace(stored.config, checkpoints=None).digest() == unchanged:
+            before, now = stored.config.checkpoint_of, config.checkpoint_of
+            changed = ", ".join(player for player in config.players if before.get(player) != now[player])
+            warnings.warn(
+                f"the checkpoint of {changed} changed since tournament {stored.id} was played: "
+                "this is another tournament beside it",
+                stacklevel=3,
+            )
+            return
 
 
 def load_report(db: str | Path, tournament_id: int | None = None) -> Report:

@@ -128,6 +128,11 @@ class TournamentConfig(_Config):
         """The timing its two-player games are played with."""
         return self.timing or SIMULTANEOUS
 
+    @property
+    def checkpoint_of(self) -> dict[str, str]:
+        """Each player's checkpoint digest (``""``: it loads none)."""
+        return dict(zip(self.players, self.checkpoints or ("",) * len(self.players), strict=True))
+
     def canonical(self) -> dict[str, Any]:
         """The players' order changes nothing: every match and its seed depend only on the pairing."""
         data = super().canonical() | {"players": sorted(self.players)}
