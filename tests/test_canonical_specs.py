@@ -65,10 +65,12 @@ def test_specs_are_never_read_as_rich_markup(tmp_path: Path, monkeypatch: pytest
     result = arena("tournament", "--agents", f"{closing},{red}", *ONE_QUICK_GAME, "--max-steps", "2000",
                    "--db", tmp_path / "t.db", "--json", tmp_path / "t.json", "--stats")  # fmt: skip
     assert result.exit_code == 0, result.output
-    lines = result.stdout.splitlines()  # one line per finished match, the specs as typed
-    assert any(f"{red} (right) vs {closing} (left)" in line for line in lines), result.stdout
+    # one line per finished match, the specs as stored (their paths relative to the results file)
+    stored_closing, stored_red = "tracker@[/]x.json", "tracker@[red]/t.json"
+    lines = result.stdout.splitlines()
+    assert any(f"{stored_red} (right) vs {stored_closing} (left)" in line for line in lines), result.stdout
     report = json.loads((tmp_path / "t.json").read_text())
-    assert {row["player"] for row in report["standings"]} == {closing, red}
+    assert {row["player"] for row in report["standings"]} == {stored_closing, stored_red}
     shown = arena("play", red, "vs", "random", "--points", "1", "--json", tmp_path / "p.json")
     assert shown.exit_code == 0, shown.output
     assert json.loads((tmp_path / "p.json").read_text())["match"]["right"] == red
