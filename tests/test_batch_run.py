@@ -17,6 +17,7 @@ from arena.core.folders import FolderError
 from tests.helpers import runner
 from tournaments.batch.config import parse_config
 from tournaments.batch.run import run_batch
+from tournaments.competitions.executors import LocalExecutor, run_job
 from tournaments.competitions.roundrobin import load_report
 
 CONFIG = """\
@@ -183,12 +184,14 @@ def test_the_report_renders_in_headless_chromium_with_its_tables(finished: Path)
 
 
 def test_a_failing_match_is_reported_and_the_exit_code_is_1(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """One worker plays in this process, so the patched match loop is the one that runs."""
+    """The matches are played in this process (the pool's run replaced), so the patched match loop is the
+    one that runs."""
 
     def broken_match(*_args: object, **_kwargs: object) -> None:
         raise RuntimeError("the emulator broke")
 
     monkeypatch.setattr("tournaments.competitions.schedule.play_match", broken_match)
+    monkeypatch.setattr(LocalExecutor, "run", lambda _self, jobs: map(run_job, jobs))
     config = tmp_path / "batch.toml"
     config.write_text(
         '[[jobs]]\nkind = "tournament"\nname = "t"\nplayers = ["tracker", "cpu"]\npoints = 1\n'

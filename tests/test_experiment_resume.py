@@ -15,6 +15,7 @@ from arena.cli.app import app
 from arena.core.signals import Interrupted
 from tests.helpers import runner
 from tournaments.competitions import experiments
+from tournaments.competitions.executors import LocalExecutor, run_job
 from tournaments.reports.experiments import load_results
 from tournaments.results.configs import ConfigError, ExperimentConfig
 from tournaments.results.store import ResultStore
@@ -40,11 +41,12 @@ def test_a_killed_experiment_resumes_with_the_runs_it_had_not_finished(tmp_path,
 
     def killed_at_mprl(config, *args, **kwargs):
         if config.learner == "mprl":
-            raise Interrupted(signal.SIGINT)  # Ctrl-C (one worker: the runs are played in this process, ql's first)
+            raise Interrupted(signal.SIGINT)  # Ctrl-C (the runs played in this process, one by one, ql's first)
         played.append((config.learner, config.seed))
         return real_train(config, *args, **kwargs)
 
     monkeypatch.setattr(experiments, "train", killed_at_mprl)
+    monkeypatch.setattr(LocalExecutor, "run", lambda _self, jobs: map(run_job, jobs))
     out = tmp_path / "killed"
     killed = runner.invoke(app, fig3(out, "--seeds", "2"))
     assert killed.exit_code == 130 and "interrupted: 2 of 4 runs stored" in killed.output

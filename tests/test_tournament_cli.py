@@ -10,6 +10,7 @@ import shutil
 import pytest
 
 from tests.helpers import arena, refused
+from tournaments.competitions.executors import LocalExecutor, run_job
 from tournaments.results.store import ResultStore
 
 AGENTS = "tracker,random,cpu"
@@ -87,6 +88,7 @@ def test_a_failed_match_is_named_and_the_exit_code_is_1(tmp_path, monkeypatch):
         raise RuntimeError("the emulator broke")
 
     monkeypatch.setattr("tournaments.competitions.schedule.play_match", broken)
+    monkeypatch.setattr(LocalExecutor, "run", lambda _self, jobs: map(run_job, jobs))  # the patched loop runs
     result = arena("tournament", "--agents", "tracker,random", *TINY[:4], "--workers", "1", "--db", tmp_path / "t.db")
     assert result.exit_code == 1
     printed = " ".join(result.stdout.split())
