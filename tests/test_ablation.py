@@ -23,6 +23,7 @@ from arena.cli.app import app
 from arena.worlds.pong.actions import STAY
 from tests.helpers import runner
 from tournaments.competitions import experiments
+from tournaments.competitions.executors import LocalExecutor, run_job
 from tournaments.competitions.experiments import EXPERIMENTS
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train
@@ -200,7 +201,8 @@ def test_the_ablation_command_writes_episodes_figure_contrasts_and_summary(tmp_p
         opponents.append(config.opponent)
         return real_train(config, *args, **kwargs)
 
-    monkeypatch.setattr(experiments, "train", train_and_note)  # one worker: the runs are played in this process
+    monkeypatch.setattr(experiments, "train", train_and_note)
+    monkeypatch.setattr(LocalExecutor, "run", lambda _self, jobs: map(run_job, jobs))  # in this process: the patch runs
     out = tmp_path / "ablation"
     args = ["experiment", "ablation", "--only", "mprl,mprl(alpha=0),mpc", "--seeds", "2", "--episodes", "2"]
     args += ["--points", "1", "--max-steps", "400", "--workers", "1", "--vs", "tracker", "--out", str(out)]

@@ -11,6 +11,7 @@ from agents import registry
 from arena.cli.app import app
 from tests.helpers import runner
 from tournaments.competitions import experiments
+from tournaments.competitions.executors import LocalExecutor, run_job
 from tournaments.competitions.experiments import EXPERIMENTS
 from tournaments.results.statistics import mean_band
 
@@ -80,7 +81,8 @@ def test_a_failed_run_is_reported_the_finished_ones_are_written_and_the_exit_cod
             raise RuntimeError("the emulator broke")
         return real_train(config, *args, **kwargs)
 
-    monkeypatch.setattr(experiments, "train", train)  # one worker: the runs are played in this process
+    monkeypatch.setattr(experiments, "train", train)
+    monkeypatch.setattr(LocalExecutor, "run", lambda _self, jobs: map(run_job, jobs))  # in this process: the patch runs
     args = ["experiment", "fig3", "--only", "ql,mprl", "--episodes", "1", "--seeds", "1", "--points", "1"]
     result = runner.invoke(app, [*args, "--max-steps", "400", "--workers", "1", "--out", str(tmp_path / "fig3")])
     assert result.exit_code == 1
