@@ -21,12 +21,13 @@ from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.turns import PongArenaAEC
 from arena.worlds.pong.two_player import TIMINGS, PongArena
 from tests.helpers import runner
-from tournaments.play.batch import OnePerGame, play_games
+from tournaments.play.batch import play_games
 from tournaments.play.env_batch import LocalEnvs
 from tournaments.play.envs import make_pong_env
 from tournaments.play.game import agent_seeds, play_game
 from tournaments.play.match import play_match
 from tournaments.play.openings import TOURNAMENT, OpeningBook
+from tournaments.play.players import OnePerGame
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.store import ResultStore
 

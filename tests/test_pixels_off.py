@@ -28,8 +28,8 @@ from arena.worlds.pong.observation import FeaturesOnly, PixelsOffError, observat
 from arena.worlds.pong.two_player import TIMINGS, PongArena
 from arena.worlds.pong.vs_cpu import PongVsCPU
 from tournaments.play.envs import make_pong_env, reads_pixels
-from tournaments.play.game import PlayerError
 from tournaments.play.match import play_match
+from tournaments.play.players import PlayerError
 
 
 def test_a_features_only_observation_refuses_its_pixels_with_one_clear_error():

@@ -218,7 +218,7 @@ def test_a_match_over_its_limit_fails_with_one_line(tmp_path, hostile):
         # limit to start (a loaded machine) stops itself at its first step, with the same cause
         stopped = f"match {right} vs {left} ran past its limit of 1.0 s; its worker was stopped"
         assert error == stopped or error.splitlines()[-1].startswith(
-            "tournaments.play.game.PlayerError: the match ran past its limit of 1 s at step "
+            "tournaments.play.players.PlayerError: the match ran past its limit of 1 s at step "
         ), error
         assert not infrastructure
 

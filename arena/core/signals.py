@@ -3,7 +3,7 @@ main thread, so that the command stops scheduling, its ``finally`` blocks run (w
 files removed, finished work is already stored) and it exits with 128 + the signal's number (130, 143).
 
 :class:`Interrupted` is not a :class:`KeyboardInterrupt`: a ``KeyboardInterrupt`` or ``SystemExit`` that a
-player raises is that player's failure (:mod:`tournaments.play.game`), never taken for the user's Ctrl-C.
+player raises is that player's failure (:mod:`tournaments.play.players`), never taken for the user's Ctrl-C.
 """
 
 from __future__ import annotations

@@ -51,9 +51,9 @@ from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from arena.worlds.pong.two_player import TIMINGS
 from tournaments.competitions.schedule import canonical_players
 from tournaments.play.envs import is_cpu
-from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
+from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
 
 JOB_KINDS = ("pendulum", "play", "tournament")
 JOB_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # a job's name is also the stem of its JSON file

@@ -23,7 +23,7 @@ from agents.spec import checkpoint_relative_to
 from tournaments.competitions.checkpoints import checkpoint_digest
 from tournaments.competitions.executors import Executor
 from tournaments.competitions.schedule import schedule
-from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
+from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.database import StoreError
 from tournaments.results.records import MatchRecord

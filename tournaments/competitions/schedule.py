@@ -26,9 +26,9 @@ from agents.spec import checkpoint_from
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed
 from tournaments.play.envs import is_cpu
-from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
 from tournaments.play.match import play_match
 from tournaments.play.openings import OpeningBook
+from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
 

@@ -24,17 +24,9 @@ from arena.core.seeds import derive_seed
 from arena.core.sides import Side
 from tournaments.play.env_batch import EnvBatch, LocalEnvs
 from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
-from tournaments.play.game import (
-    EndedGame,
-    GameBatch,
-    GameCallback,
-    GameStart,
-    OnePerGame,
-    StepCallback,
-    agent_seeds,
-    game_loop,
-)
+from tournaments.play.game import EndedGame, GameCallback, GameStart, StepCallback, agent_seeds, game_loop
 from tournaments.play.match import GameResult, MatchResult
+from tournaments.play.players import GameBatch, OnePerGame
 
 # (games started so far, env steps of all games so far) -> the seed of the next game, None: start no more
 NextSeed = Callable[[int, int], int | None]

@@ -14,156 +14,19 @@ the loop plays that turn order.
 
 from __future__ import annotations
 
-import signal
-import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from types import FrameType
-from typing import Any, NamedTuple, Protocol
+from typing import Any, NamedTuple
 
 from agents.base import Agent, Transition
 from arena.core.seeds import derive_seed
 from arena.core.sides import Side
 from tournaments.play.env_batch import EnvBatch, FrameCallback, LocalEnvs, Step
+from tournaments.play.players import NO_LIMITS, CheckedPlayer, GameBatch, Limits, action_space, alarm_armed
 
 StepCallback = Callable[[dict[str, Any]], None]  # called with the right player's info after each step
-DEFAULT_ACT_TIMEOUT_S = 30.0  # the time one call of act() may take in a tournament, by default
-
-
-class PlayerError(Exception):
-    """A player that broke its game: an action outside the env's action space, an exception (or ``SystemExit``,
-    ``KeyboardInterrupt``) raised by its ``act()``, or a call of ``act()`` or a match over its time limit."""
-
-
-class _ActTimeout(Exception):
-    """Raised by the alarm inside a call of ``act()`` that ran past its limit."""
-
-
-@dataclass(frozen=True)
-class Limits:
-    """How long a player may take: ``act_s`` per call of ``act()`` (measured by an alarm, so that a player
-    that never returns is stopped; only in the main thread), and a ``deadline`` on the monotonic clock for the
-    whole match (checked every step); None: no limit."""
-
-    act_s: float | None = None
-    deadline: float | None = None
-    match_s: float | None = None  # the limit the deadline was set from, for the message
-
-
-NO_LIMITS = Limits()
-
-
-def _alarm(_signum: int, _frame: FrameType | None) -> None:
-    raise _ActTimeout
-
-
-@contextmanager
-def _alarm_armed(limits: Limits) -> Iterator[bool]:
-    """SIGALRM raising :class:`_ActTimeout` while the block runs, when an act limit is set and this is the
-    main thread; whether it is."""
-    if limits.act_s is None or threading.current_thread() is not threading.main_thread():
-        yield False
-        return
-    previous = signal.signal(signal.SIGALRM, _alarm)
-    try:
-        yield True
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
-def action_space(env: Any, side: Side) -> Any:
-    """The action space of ``side``: a PettingZoo parallel env's ``action_space(side)``, or that of the env
-    an adapter wraps (``env.env``: the single-player Gymnasium env behind
-    :class:`~tournaments.play.envs.SinglePlayer`)."""
-    space = getattr(env, "action_space", None)
-    if space is None:
-        space = env.env.action_space
-    return space(side) if callable(space) else space
-
-
-class GameBatch(Protocol):
-    """One side of the games in slots ``0..envs-1``; ``envs`` (a list of slots) names the games a call is for."""
-
-    @property
-    def training(self) -> bool: ...
-
-    def reset(self, env: int, seed: int | None) -> None:
-        """A new game starts in slot ``env``."""
-        ...
-
-    def act(self, envs: Sequence[int], observations: Sequence[Any]) -> list[int]:
-        """One action for each game, on its observation."""
-        ...
-
-    def learn(self, envs: Sequence[int], transitions: Sequence[Transition]) -> None:
-        """Each game's transition from the observation it was last shown."""
-        ...
-
-    def stats(self, env: int) -> dict[str, float]:
-        """The statistics :meth:`~agents.base.Agent.stats` gives for the game in slot ``env``."""
-        ...
-
-
-class OnePerGame:
-    """Players that act one game at a time, one instance per slot."""
-
-    def __init__(self, agents: Sequence[Agent]) -> None:
-        self.agents = list(agents)
-
-    @property
-    def training(self) -> bool:
-        return any(agent.training for agent in self.agents)
-
-    def reset(self, env: int, seed: int | None) -> None:
-        self.agents[env].reset(seed)
-
-    def act(self, envs: Sequence[int], observations: Sequence[Any]) -> list[int]:
-        return [self.agents[env].act(observation) for env, observation in zip(envs, observations, strict=True)]
-
-    def learn(self, envs: Sequence[int], transitions: Sequence[Transition]) -> None:
-        for env, transition in zip(envs, transitions, strict=True):
-            self.agents[env].learn(transition)
-
-    def stats(self, env: int) -> dict[str, float]:
-        return self.agents[env].stats()
-
-
-class _Checked(OnePerGame):
-    """One agent playing one game (slot 0), every call of its ``act()`` timed against :class:`Limits`, its
-    answer checked against the action space, and whatever goes wrong one :class:`PlayerError` naming the
-    player, its side, the step and the value."""
-
-    def __init__(self, side: Side, agent: Agent, space: Any, limits: Limits, alarmed: bool) -> None:
-        super().__init__([agent])
-        self.space, self.limits, self.alarmed = space, limits, alarmed
-        self.who = f"{side} player {agent.name}"
-        self.steps = 0  # the calls of act() so far: the game's step
-
-    def act(self, envs: Sequence[int], observations: Sequence[Any]) -> list[int]:
-        (observation,) = observations
-        step, self.steps = self.steps, self.steps + 1
-        if self.limits.deadline is not None and time.monotonic() > self.limits.deadline:
-            raise PlayerError(f"the match ran past its limit of {self.limits.match_s:g} s at step {step}")
-        try:
-            if self.alarmed:
-                assert self.limits.act_s is not None
-                signal.setitimer(signal.ITIMER_REAL, self.limits.act_s)
-            try:
-                action = self.agents[0].act(observation)
-            finally:
-                if self.alarmed:
-                    signal.setitimer(signal.ITIMER_REAL, 0)
-        except _ActTimeout:
-            raise PlayerError(f"{self.who} took more than {self.limits.act_s:g} s in act() at step {step}") from None
-        except (Exception, SystemExit, KeyboardInterrupt) as error:
-            raise PlayerError(f"{self.who} raised {type(error).__name__}: {error} in act() at step {step}") from error
-        if not self.space.contains(action):
-            raise PlayerError(f"{self.who} returned {action!r} at step {step}, not an action of {self.space}")
-        return [int(action)]
 
 
 @dataclass(frozen=True)
@@ -241,13 +104,13 @@ def play_game(
     opening, :mod:`tournaments.play.openings`). ``on_frame`` gets every rendered frame (the env must render),
     ``on_step`` every step's info of the right-hand side. The env stays open.
 
-    Every action is checked (:class:`_Checked`): a player that breaks the game raises :class:`PlayerError`,
-    and so does one over ``limits``."""
+    Every action is checked (:class:`~tournaments.play.players.CheckedPlayer`): a player that breaks the game
+    raises :class:`~tournaments.play.players.PlayerError`, and so does one over ``limits``."""
     start = GameStart(seed, options, agent_seeds(seed, agents) if seeds is None else seeds)
     ended: list[EndedGame] = []
-    with _alarm_armed(limits) as alarmed:
+    with alarm_armed(limits) as alarmed:
         players = {
-            side: _Checked(side, agent, action_space(env, side), limits, alarmed) for side, agent in agents.items()
+            side: CheckedPlayer(side, agent, action_space(env, side), limits, alarmed) for side, agent in agents.items()
         }
         game_loop(LocalEnvs([env], on_frame), players, lambda begun, _: None if begun else start, ended.append, on_step)
     return ended[0].game
@@ -339,88 +202,116 @@ def game_loop(
     acting to learning from its results, split evenly among the games in it)."""
     if groups < 1:
         raise ValueError(f"groups must be at least 1, got {groups}")
-    games: dict[int, _Game] = {}
-    turns = envs.turn_order
-    total = begun = 0
-    members = [range(group * len(envs) // groups, (group + 1) * len(envs) // groups) for group in range(groups)]
-    in_flight: deque[_Sent] = deque()
+    return _Loop(envs, players, next_game, on_game, on_step, groups).run()
 
-    def start(slot: int) -> None:
-        nonlocal begun
+
+class _Loop:
+    """:func:`game_loop`'s state: the games in progress by slot, the steps sent and not yet back, and the
+    counts of games begun and env steps played."""
+
+    def __init__(
+        self,
+        envs: EnvBatch,
+        players: Mapping[Side, GameBatch],
+        next_game: NextGame,
+        on_game: GameCallback,
+        on_step: StepCallback | None,
+        groups: int,
+    ) -> None:
+        self.envs, self.players, self.next_game, self.on_game, self.on_step = envs, players, next_game, on_game, on_step
+        self.turns = envs.turn_order
+        size = len(envs)
+        self.members = [range(group * size // groups, (group + 1) * size // groups) for group in range(groups)]
+        self.games: dict[int, _Game] = {}
+        self.in_flight: deque[_Sent] = deque()
+        self.total = self.begun = 0
+
+    def run(self) -> int:
+        for slot in range(len(self.envs)):
+            self.start(slot)
+        for group in range(len(self.members)):
+            self.send(group)
+        while self.in_flight:
+            self.receive(self.in_flight.popleft())
+        return self.total
+
+    def start(self, slot: int) -> None:
+        """The next game, if any, starts in ``slot``."""
         started = time.perf_counter()
-        game = next_game(begun, total)
+        game = self.next_game(self.begun, self.total)
         if game is None:
             return
-        observations, infos = envs.reset(slot, game.seed, game.options)
+        observations, infos = self.envs.reset(slot, game.seed, game.options)
         for side, agent_seed in game.agent_seeds.items():
-            players[side].reset(slot, agent_seed)
-        games[slot] = _Game(begun, observations, infos, dict.fromkeys(players, 0.0), time.perf_counter() - started)
-        begun += 1
+            self.players[side].reset(slot, agent_seed)
+        returns = dict.fromkeys(self.players, 0.0)
+        self.games[slot] = _Game(self.begun, observations, infos, returns, time.perf_counter() - started)
+        self.begun += 1
 
-    def act(side: Side, slots: list[int]) -> list[int]:
-        return players[side].act(slots, [games[slot].observations[side] for slot in slots])
+    def act(self, side: Side, slots: list[int]) -> list[int]:
+        return self.players[side].act(slots, [self.games[slot].observations[side] for slot in slots])
 
-    def send(group: int) -> None:
+    def send(self, group: int) -> None:
         """The players act for the group's games in progress (in turns: the first side, whose turns are
         played, then the second), and their env step is sent (none: nothing)."""
         started = time.perf_counter()
-        slots = [slot for slot in members[group] if slot in games]
+        games, players = self.games, self.players
+        slots = [slot for slot in self.members[group] if slot in games]
         if not slots:
             return
-        if turns is None:
-            actions = {side: act(side, slots) for side in players}
+        if self.turns is None:
+            actions = {side: self.act(side, slots) for side in players}
         else:
-            first, second = turns
-            actions = {first: act(first, slots)}
-            for slot, observation in zip(slots, envs.first_turn(slots, actions[first]), strict=True):
+            first, second = self.turns
+            actions = {first: self.act(first, slots)}
+            for slot, observation in zip(slots, self.envs.first_turn(slots, actions[first]), strict=True):
                 games[slot].observations[second] = observation
             seen = [slot for slot in slots if games[slot].waiting is not None]
             if seen:
-                transitions = [_seen_on(games[slot], games[slot].observations[second]) for slot in seen]
-                players[second].learn(seen, transitions)
-            actions[second] = act(second, slots)
-        envs.step_async(slots, [{side: actions[side][k] for side in players} for k in range(len(slots))])
-        in_flight.append(_Sent(group, slots, actions, time.perf_counter() - started))
+                players[second].learn(seen, [_seen_on(games[slot], games[slot].observations[second]) for slot in seen])
+            actions[second] = self.act(second, slots)
+        self.envs.step_async(slots, [{side: actions[side][k] for side in players} for k in range(len(slots))])
+        self.in_flight.append(_Sent(group, slots, actions, time.perf_counter() - started))
 
-    for slot in range(len(envs)):
-        start(slot)
-    for group in range(groups):
-        send(group)
-    while in_flight:
-        group, slots, actions, act_s = in_flight.popleft()
+    def receive(self, sent: _Sent) -> None:
+        """A group's step comes back: the players learn from it, its games count it, the ended ones are
+        replaced and handed on, and the group's next step is sent."""
+        group, slots, actions, act_s = sent
         started = time.perf_counter()
-        stepped = envs.step_wait()
-        total += len(slots)
+        stepped = self.envs.step_wait()
+        self.total += len(slots)
         over = [any(terminated.values()) or any(truncated.values()) for _, _, terminated, truncated, _ in stepped]
-        for side, player in players.items():
-            if not player.training:
-                continue
-            if turns is not None and side == turns[1]:
-                seen = zip(slots, actions[side], stepped, over, strict=True)
-                _wait_to_see_on(player, side, [(games[slot], slot, a, step, end) for slot, a, step, end in seen])
-                continue
-            moves = zip(slots, actions[side], stepped, strict=True)
-            player.learn(slots, [_transition(side, games[slot], action, step) for slot, action, step in moves])
+        self.learn(slots, actions, stepped, over)
         share = (act_s + time.perf_counter() - started) / len(slots)
         ended = []
         for slot, (observations, rewards, _, _, infos), game_over in zip(slots, stepped, over, strict=True):
-            game = games[slot]
+            game = self.games[slot]
             game.observations, game.infos = observations, infos
             game.steps += 1
             game.wall_s += share
-            for side in players:
+            for side in self.players:
                 game.returns[side] += float(rewards[side])
-            if on_step is not None:
-                on_step(infos["right"])
+            if self.on_step is not None:
+                self.on_step(infos["right"])
             if game_over:
-                game.stats = {side: player.stats(slot) for side, player in players.items()}
+                game.stats = {side: player.stats(slot) for side, player in self.players.items()}
                 ended.append(slot)
         for slot in ended:
-            game = games.pop(slot)
-            start(slot)
-            played = PlayedGame(
-                game.steps, game.returns, {side: game.infos[side] for side in players}, game.stats, game.wall_s
-            )
-            on_game(EndedGame(game.index, played, total, last=not games))
-        send(group)
-    return total
+            game = self.games.pop(slot)
+            self.start(slot)
+            infos = {side: game.infos[side] for side in self.players}
+            played = PlayedGame(game.steps, game.returns, infos, game.stats, game.wall_s)
+            self.on_game(EndedGame(game.index, played, self.total, last=not self.games))
+        self.send(group)
+
+    def learn(self, slots: list[int], actions: dict[Side, list[int]], stepped: list[Step], over: list[bool]) -> None:
+        """Every side that is training learns from the step (the second side in turns once it sees on)."""
+        for side, player in self.players.items():
+            if not player.training:
+                continue
+            if self.turns is not None and side == self.turns[1]:
+                seen = zip(slots, actions[side], stepped, over, strict=True)
+                _wait_to_see_on(player, side, [(self.games[slot], slot, a, step, end) for slot, a, step, end in seen])
+                continue
+            moves = zip(slots, actions[side], stepped, strict=True)
+            player.learn(slots, [_transition(side, self.games[slot], action, step) for slot, action, step in moves])

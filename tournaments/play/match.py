@@ -18,8 +18,9 @@ from arena.core.seeds import derive_seed
 from arena.core.sides import SIDES, Side, other_side
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
-from tournaments.play.game import FrameCallback, Limits, PlayedGame, StepCallback, play_game
+from tournaments.play.game import FrameCallback, PlayedGame, StepCallback, play_game
 from tournaments.play.openings import Opening, OpeningBook
+from tournaments.play.players import Limits
 
 NO_OPENINGS = OpeningBook()  # the paper's protocol: every game from the power-on position, no sticky actions
 
@@ -126,7 +127,7 @@ def play_match(
     the match or end it early, and ``first_game`` to go on with a match from its game of that index.
     ``timing``: the two-player arena's (:data:`~arena.worlds.pong.two_player.TIMINGS`). ``act_timeout``
     limits each call of a player's ``act()`` and ``match_timeout`` the whole match, in seconds (None: no
-    limit); a player over one raises :class:`~tournaments.play.game.PlayerError`."""
+    limit); a player over one raises :class:`~tournaments.play.players.PlayerError`."""
     if games < 1:
         raise ValueError("games must be at least 1")
     agents = agents if agents is not None else create_agents(right, left, learn)

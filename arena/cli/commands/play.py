@@ -34,9 +34,9 @@ from arena.cli.commands.common import (
     write_json_output,
 )
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S, PlayerError
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
+from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S, PlayerError
 from tournaments.results.sprt import SPRT, wins_draws_losses
 
 if TYPE_CHECKING:

@@ -41,9 +41,9 @@ from arena.cli.commands.common import (
 )
 from arena.cli.commands.results import STATS_HELP, print_report, write_outputs
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.play.game import DEFAULT_ACT_TIMEOUT_S
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.openings import OpeningBook
+from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
 
 if TYPE_CHECKING:
     from tournaments.competitions.executors import Executor
