@@ -31,8 +31,8 @@ from ray.cluster_utils import Cluster  # noqa: E402
 
 from arena.cli.app import app  # noqa: E402
 from tests.helpers import runner  # noqa: E402
-from tournaments.competitions import executors  # noqa: E402
-from tournaments.competitions.executors import PACKAGES, RayExecutor  # noqa: E402
+from tournaments.competitions import ray_backend  # noqa: E402
+from tournaments.competitions.ray_backend import PACKAGES, RayExecutor  # noqa: E402
 from tournaments.competitions.roundrobin import run_tournament  # noqa: E402
 from tournaments.results.configs import TournamentConfig  # noqa: E402
 from tournaments.results.records import MatchRecord  # noqa: E402
@@ -261,7 +261,7 @@ def test_a_node_without_the_project_plays_every_match_with_the_shipped_code(
         with ray_start(python, *node_options, env=env, cwd=tmp_path) as node:
             wait_for_cpus(cluster.address, 1, node, tmp_path / "ray-start.log")
             with monkeypatch.context() as patch:
-                patch.setattr(executors, "shipped_code", lambda: {})
+                patch.setattr(ray_backend, "shipped_code", lambda: {})
                 run_tournament(db, config, RayExecutor(1, cluster.address))
             failed = stored_matches(db)
             assert len(failed) == 2 and all(match.infrastructure for match in failed), [m.error for m in failed]

@@ -9,8 +9,9 @@ import socket
 
 import pytest
 
-from tournaments.competitions.executors import BackendError, LocalExecutor, RayExecutor, make_executor
+from tournaments.competitions.executors import BackendError, LocalExecutor, make_executor
 from tournaments.competitions.experiments import TrainingJob, run_experiment
+from tournaments.competitions.ray_backend import RayExecutor
 from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import schedule
 from tournaments.results.configs import ExperimentConfig, TournamentConfig

@@ -1,4 +1,5 @@
-"""Where jobs run: a local pool of supervised worker processes (the default) or a Ray cluster.
+"""Where jobs run: a local pool of supervised worker processes (the default) or a Ray cluster
+(:mod:`tournaments.competitions.ray_backend`).
 
 A job (:class:`Job`) is any picklable piece of work with a result: a scheduled match
 (:class:`~tournaments.competitions.schedule.MatchTask`, whose result is its
@@ -26,7 +27,6 @@ import gc
 import importlib.util
 import os
 import signal
-import socket
 import sys
 import threading
 import time
@@ -39,17 +39,14 @@ from multiprocessing import get_context, util
 from multiprocessing.connection import Connection, wait
 from multiprocessing.context import BaseContext
 from multiprocessing.process import BaseProcess
-from pathlib import Path
 from types import FrameType
 from typing import NoReturn, Protocol, TypeVar
 
 from arena.core.errors import UserError
 
 BACKENDS = ("local", "ray")
-RAY_RETRIES = 3  # tries of a Ray task after the first whose worker or node died, before it is an infrastructure failure
 GRACE_S = 5.0  # how long past its limit a job's worker is given before it is stopped from outside
 END_NOW = signal.SIGUSR1  # the driver's word to a busy worker that the run is over (interrupted)
-PACKAGES = ("arena", "agents", "tournaments")  # the project's code, shipped to a Ray cluster's nodes
 
 ResultT = TypeVar("ResultT")
 ResultT_co = TypeVar("ResultT_co", covariant=True)
@@ -264,91 +261,6 @@ class LocalExecutor:
             driver_end.close()
 
 
-def _running_cluster() -> str | None:
-    """The address of the Ray cluster this machine runs (``ray start``, ``RAY_ADDRESS``), if any: where
-    ``ray.init()`` without an address would connect, found by the lookup ``ray.init()`` itself makes. Ray has no
-    public call for it, and ``address="auto"`` is not the same lookup: it also joins any Ray instance it finds
-    running here, another driver's own included."""
-    from ray._private import services
-
-    try:
-        return services.canonicalize_bootstrap_address(None, None)
-    except ConnectionError:
-        return None
-
-
-def shipped_code() -> dict[str, object]:
-    """The ``runtime_env`` that gives every node of a cluster this project's code: its packages as
-    ``py_modules`` (uploaded once per version, cached by Ray), without byte code."""
-    root = Path(__file__).resolve().parents[2]
-    return {"py_modules": [str(root / package) for package in PACKAGES], "excludes": ["__pycache__", "*.pyc"]}
-
-
-class RayExecutor:
-    """Each job a Ray task (one CPU each) on the cluster at ``address`` (``auto``: the one this machine
-    belongs to), on the running local cluster when none is given and one runs (``ray start``), or else on a
-    local Ray started here with ``workers`` CPUs. A cluster that was not started here gets the project's code
-    with its tasks (:func:`shipped_code`), so a node needs only the project's dependencies. A task whose
-    worker or node dies is retried :data:`RAY_RETRIES` times; after that it is an infrastructure failure."""
-
-    def __init__(self, workers: int, address: str | None = None) -> None:
-        self.workers, self.address = workers, address
-
-    def run(self, jobs: Sequence[Job[ResultT]]) -> Iterator[ResultT]:
-        if not jobs:
-            return
-        import ray
-
-        started_here = not ray.is_initialized()
-        if started_here:
-            address = self.address or _running_cluster()
-            try:
-                if address is None:
-                    ray.init(
-                        num_cpus=self.workers, include_dashboard=False, log_to_driver=False, logging_level="WARNING"
-                    )
-                else:
-                    ray.init(address=address, runtime_env=shipped_code(), log_to_driver=False, logging_level="WARNING")
-            except (ConnectionError, RuntimeError, ValueError) as error:
-                raise BackendError(f"cannot start or reach Ray at {address or 'a local cluster'}: {error}") from error
-        pending: dict[object, Job[ResultT]] = {}
-        try:
-            remote_run = ray.remote(num_cpus=1, max_retries=RAY_RETRIES, retry_exceptions=False)(run_job)
-            pending = {remote_run.remote(job): job for job in jobs}
-            while pending:
-                done, _ = ray.wait(list(pending), num_returns=1)
-                job = pending.pop(done[0])
-                try:
-                    result = ray.get(done[0])
-                except (
-                    ray.exceptions.RayError
-                ) as error:  # its worker or node died, or cannot run it (run_job: the rest)
-                    cause = str(error).strip().splitlines()[-1] if str(error).strip() else ""
-                    message = f"{type(error).__name__} during {job.name} after {RAY_RETRIES + 1} tries: {cause}"
-                    result = job.failed(message, 0.0, infrastructure=True)
-                yield result
-        finally:
-            for reference in pending:  # interrupted: nothing runs on for a driver that is gone
-                with suppress(Exception):
-                    ray.cancel(reference, force=True)
-            if started_here:
-                ray.shutdown()
-
-
-def check_ray_address(address: str, timeout_s: float = 5.0) -> None:
-    """Fail in seconds on an address no Ray head listens at: ``ray.init`` retries one for minutes.
-    ``auto`` (a cluster this machine already belongs to) is left to Ray."""
-    if address == "auto":
-        return
-    host, _, port = address.removeprefix("ray://").rpartition(":")
-    if not host or not port.isdigit():
-        raise BackendError(f"--address must be HOST:PORT, ray://HOST:PORT or auto, got {address!r}")
-    try:
-        socket.create_connection((host, int(port)), timeout=timeout_s).close()
-    except OSError as error:
-        raise BackendError(f"cannot reach Ray at {address}: {error}") from error
-
-
 def make_executor(backend: str, workers: int, address: str | None = None) -> Executor:
     """The executor for ``--backend``; ``address`` only means something to Ray, and is checked here. More
     local workers than cores is allowed, with a warning (each is a process and an emulator)."""
@@ -363,6 +275,8 @@ def make_executor(backend: str, workers: int, address: str | None = None) -> Exe
     if backend == "ray":
         if importlib.util.find_spec("ray") is None:
             raise BackendError("the ray backend needs Ray: pip install 'mprl-arena[ray]'")
+        from tournaments.competitions.ray_backend import RayExecutor, check_ray_address
+
         if address is not None:
             check_ray_address(address)
         return RayExecutor(workers, address)
