@@ -1,4 +1,13 @@
-"""The two-player emulator's per-frame calls without the Python wrapper's per-call conversions.
+"""The two-player emulator: its ALE loaded with the ROM once per seed, and its per-frame calls without the
+Python wrapper's per-call conversions.
+
+:class:`TwoPlayerPong` is the emulator core of ``pettingzoo.atari.pong_v3`` (``ParallelAtariEnv``: the ALE,
+Pong's classic two-player mode, its minimal action set, its seeding and resets) without the ROM loads whose
+state is thrown away: ``ParallelAtariEnv.__init__`` loads the ROM, seeds (loading it again) and the first
+seeded reset loads it a third time, each load rebuilding the whole emulator from the ALE's settings. Here
+the ROM is loaded by the first reset, with that reset's seed, so an env and its first game load it once and
+the emulator then is the one ``pong_v3``'s first reset with the same seed starts (``tests/test_pong.py``
+compares their RAM frame by frame, ``tests/test_rom_loads.py``).
 
 PettingZoo's two-player ALE (``multi_agent_ale_py``) is a C library behind a ctypes wrapper whose ``act``
 turns its argument into a numpy array, asks the emulator how many players it has, allocates a reward array
@@ -11,12 +20,68 @@ calls make it do (``tests/test_pong.py`` plays one game both ways).
 from __future__ import annotations
 
 import ctypes
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
+from gymnasium.utils import seeding
 from multi_agent_ale_py.ale_python_interface import ALEInterface, ale_lib
+from pettingzoo.atari.pong.pong import avaliable_2p_versions
 
 MovePair = tuple[int, int]  # (right, left) indices into Pong's minimal action set
+CLASSIC_MODE = avaliable_2p_versions["classic"]  # pong_v3's two-player game
+
+
+class TwoPlayerPong:
+    """The two-player ALE of ``pong_v3`` on the ROM at ``rom_path``, which the first :meth:`reset` loads
+    (:meth:`load`); the ALE's settings (``repeat_action_probability``) are read when it loads the ROM."""
+
+    def __init__(self, rom_path: str) -> None:
+        ALEInterface.setLoggerMode(ALEInterface.Logger.Error)
+        self.ale = ALEInterface()
+        self.ale.setFloat("repeat_action_probability", 0.0)
+        self.rom_path = rom_path
+        self.loaded = False
+        self.action_mapping = np.zeros(0, np.intc)  # the minimal action set, once loaded
+
+    def load(self, seed: int | None) -> None:
+        """Load the ROM with its random generator seeded by ``seed`` (None: a random seed), in Pong's classic
+        two-player mode, as ``ParallelAtariEnv`` seeds."""
+        _, seed = seeding.np_random(seed)
+        self.ale.setInt("random_seed", seed)
+        self.ale.loadROM(self.rom_path)
+        self.ale.setMode(CLASSIC_MODE)
+        self.action_mapping = self.ale.getMinimalActionSet()
+        self.loaded = True
+
+    def reset(self, seed: int | None = None) -> None:
+        """A new game, on the ROM loaded again with ``seed`` if given (and on the first reset)."""
+        if seed is not None or not self.loaded:
+            self.load(seed)
+        self.ale.reset_game()
+
+    def clone_state(self) -> np.ndarray:
+        """The emulator's state without its random generator (``ParallelAtariEnv.clone_state``)."""
+        return self._encoded(self.ale.cloneState())
+
+    def restore_state(self, state: np.ndarray) -> None:
+        self._restore(state, self.ale.restoreState)
+
+    def clone_full_state(self) -> np.ndarray:
+        """The emulator's state with its random generator (``ParallelAtariEnv.clone_full_state``)."""
+        return self._encoded(self.ale.cloneSystemState())
+
+    def restore_full_state(self, state: np.ndarray) -> None:
+        self._restore(state, self.ale.restoreSystemState)
+
+    def _encoded(self, state: int) -> np.ndarray:
+        encoded = self.ale.encodeState(state)
+        self.ale.deleteState(state)
+        return encoded
+
+    def _restore(self, encoded: np.ndarray, restore: Callable[[int], None]) -> None:
+        state = self.ale.decodeState(encoded)
+        restore(state)
+        self.ale.deleteState(state)
 
 
 class FrameCalls:

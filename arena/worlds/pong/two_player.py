@@ -35,13 +35,12 @@ import ale_py
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
-from pettingzoo.atari import pong_v3
 
 from arena.core.seeds import derive_seed
 from arena.core.sides import SIDES, Side
 from arena.worlds.pong.actions import ACTION_NAMES, PLAIN_ACTIONS, STAY, emulator_action
 from arena.worlds.pong.copies import PRIMING_FRAMES, EmulatorCopies
-from arena.worlds.pong.emulator import FrameCalls
+from arena.worlds.pong.emulator import FrameCalls, TwoPlayerPong
 from arena.worlds.pong.observation import FRAME_SHAPE, Observation, holds_frame, observation, observation_space
 from arena.worlds.pong.opening import opening_frames
 from arena.worlds.pong.perception import PongPerception
@@ -148,35 +147,50 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
         self.state_space = spaces.Box(0, 255, FRAME_SHAPE, dtype=np.uint8)
 
     def _start_emulator(self, saved: Any | None = None) -> None:
-        """pong_v3's two-player emulator core (ROM, two-player mode, action set); at ``saved`` if given
-        (:class:`~arena.worlds.pong.copies.EmulatorCopies`).
+        """pong_v3's two-player emulator core (:class:`~arena.worlds.pong.emulator.TwoPlayerPong`), whose
+        first reset loads the ROM; at ``saved`` if given (:class:`~arena.worlds.pong.copies.EmulatorCopies`;
+        None also for a copy of an arena never reset).
 
         The arena acts on its ALE directly and grabs one screen per agent step, not one per emulator frame;
         pong_v3's public parallel_env adds AEC round-trip wrappers that cost more than the whole perception
         (benchmarks/throughput.py). The ALE reads ``repeat_action_probability`` when a seed loads the ROM,
         so the arena's sticky actions start with the next seeded reset, and a copy of an arena that had one
         loads the ROM with them before it restores the state."""
-        self._pong = pong_v3.raw_env(auto_rom_install_path=ROMS_DIR, max_cycles=2**62).unwrapped
+        self._pong = TwoPlayerPong(os.path.join(ROMS_DIR, "pong.bin"))
         self.ale = self._pong.ale
-        minimal = range(len(self._pong.action_mapping))  # every pair of moves, mapped once, not every step
-        self._ale_actions = {(a, b): self._pong.action_mapping[[a, b]] for a in minimal for b in minimal}
-        self._frames = FrameCalls(self.ale, self._ale_actions)
+        self._frames: FrameCalls | None = None  # once the ROM is loaded (_start_frames)
         if self._rom_sticky:
             self.ale.setFloat("repeat_action_probability", self._rom_sticky)
             self._pong.reset(seed=0)  # loads the ROM with them; the restored state replaces everything else
-            if saved is not None:  # the moves a frame that sticks repeats (arena.worlds.pong.copies)
-                moves = self._pong.action_mapping[list(self._moves)]
-                for _ in range(PRIMING_FRAMES):
-                    self.ale.act(moves)
+            self._start_frames()
+            moves = self._pong.action_mapping[list(self._moves)]  # the moves a frame that sticks repeats
+            for _ in range(PRIMING_FRAMES):  # (arena.worlds.pong.copies)
+                self.ale.act(moves)
+        elif saved is not None:
+            self._pong.load(None)
+            self._start_frames()
         self.ale.setFloat("repeat_action_probability", self.repeat_action_probability)
         if saved is not None:
             self._pong.restore_full_state(saved)
 
+    def _start_frames(self) -> None:
+        """The emulator actions of every pair of moves, mapped once, not every step, and the frame calls on
+        them: the loaded ROM's minimal action set."""
+        minimal = range(len(self._pong.action_mapping))
+        self._ale_actions = {(a, b): self._pong.action_mapping[[a, b]] for a in minimal for b in minimal}
+        self._frames = FrameCalls(self.ale, self._ale_actions)
+
     def _save_emulator(self) -> Any:
-        return self._pong.clone_full_state()
+        return self._pong.clone_full_state() if self._pong.loaded else None
 
     def _read_screen(self, buffer: np.ndarray) -> None:
-        self._frames.screen(buffer)
+        self._emulator_frames().screen(buffer)
+
+    def _emulator_frames(self) -> FrameCalls:
+        """The frame calls of the loaded ROM; the ROM is loaded by the first reset."""
+        if self._frames is None:
+            raise RuntimeError("the arena is played once reset")
+        return self._frames
 
     def observation_space(self, agent: Side) -> spaces.Space:
         return self._space
@@ -196,10 +210,16 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
     def start(self, seed: int | None = None, options: dict | None = None):
         """:meth:`reset` for play in turns: the observation of the player who decides first, and every
         player's info; the second player's observation comes from :meth:`first_turn`."""
+        if seed is None and not self._pong.loaded:  # the ROM of an unseeded first game, without sticky actions
+            self.ale.setFloat("repeat_action_probability", self._rom_sticky)
+            self._pong.load(None)
+            self.ale.setFloat("repeat_action_probability", self.repeat_action_probability)
         sticky = bool(self._rom_sticky or self.repeat_action_probability)
         self._start_state.reset(
             seed, sticky, lambda seed: self._pong.reset(seed=seed), self._save_emulator, self._pong.restore_full_state
         )
+        if self._frames is None:
+            self._start_frames()
         if seed is not None:  # the ROM the game runs on has the sticky actions of the settings
             self._rom_sticky = self.repeat_action_probability
         self.perception.reset(seed)
@@ -267,7 +287,7 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
     def _play_frames(self, count: int) -> None:
         """``count`` emulator frames with the current moves, what pong_v3's step does per frame without its
         frame grab; Pong ends on the frame whose point makes 21, so no other frame can end the game."""
-        act, moves = self._frames.act, self._moves
+        act, moves = self._emulator_frames().act, self._moves
         for _ in range(count):
             reward = act(moves)  # the right player's
             if reward:
@@ -298,7 +318,7 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
 
     def _look_left(self) -> None:
         """What the left player sees of the emulator's screen now (fair timing)."""
-        self._frames.screen(self._left_screen)
+        self._emulator_frames().screen(self._left_screen)
         self._left_perception.update_screen(self._left_screen)
         self._left_frame = self.ale.getScreenRGB() if self.pixels else None
 
@@ -310,7 +330,7 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
         turns (each is reproducible from its seed)."""
         self._latest_frame()
         saved = self.ale.cloneState()
-        self._frames.act(self._moves)
+        self._emulator_frames().act(self._moves)
         self._look_left()
         self.ale.restoreState(saved)
 
@@ -365,4 +385,4 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
         self._pong.restore_state(emulator)
 
     def close(self) -> None:
-        self._pong.close()
+        """Nothing to close: the emulator draws no window."""
