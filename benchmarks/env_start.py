@@ -1,0 +1,75 @@
+"""Start of a Pong env: the CPU time of creating the two-player arena and its first seeded reset (which
+loads the ROM: :class:`~arena.worlds.pong.emulator.TwoPlayerPong`), measured in a fresh process after its
+imports, and the wall time of ``arena play tracker vs random --games 1 --points 1`` as a fresh process.
+With ``--compare`` the same run against other checkouts too (``PYTHONPATH`` set to each), interleaved
+round by round, so that checkouts measured on a loaded machine see the same load. The median and the
+minimum of each.
+
+    .venv/bin/python benchmarks/env_start.py [--repeats 5] [--compare /tmp/old-checkout]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV_START = """
+import time
+from arena.worlds.pong.two_player import PongArena
+started = time.process_time()
+PongArena(obs_type="features").reset(seed=0)
+print(time.process_time() - started)
+"""
+PLAY = ["play", "tracker", "vs", "random", "--games", "1", "--points", "1"]
+
+
+def environment(root: Path) -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": str(root), "OMP_NUM_THREADS": "1"}
+
+
+def env_start_seconds(root: Path) -> float:
+    """The CPU seconds of one env's creation and first seeded reset, in a fresh process on ``root``'s code."""
+    command = [sys.executable, "-c", ENV_START]
+    done = subprocess.run(command, env=environment(root), check=True, capture_output=True, text=True)
+    return float(done.stdout.split()[-1])
+
+
+def play_seconds(root: Path) -> float:
+    """The wall time of one ``arena play`` of :data:`PLAY` on ``root``'s code; it must succeed."""
+    started = time.perf_counter()
+    command = [sys.executable, "-m", "arena.cli.app", *PLAY]
+    subprocess.run(command, env=environment(root), check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - started
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeats", type=int, default=5, help="runs of each measurement (interleaved rounds)")
+    parser.add_argument("--compare", type=Path, nargs="*", default=[], help="other checkouts to time beside this one")
+    args = parser.parse_args()
+    roots = [ROOT, *(path.resolve() for path in args.compare)]
+    measures = {
+        "env + first seeded reset, CPU s": env_start_seconds,
+        "arena " + " ".join(PLAY) + ", wall s": play_seconds,
+    }
+    times: dict[tuple[str, Path], list[float]] = {(name, root): [] for name in measures for root in roots}
+    for _ in range(args.repeats):
+        for name, measure in measures.items():
+            for root in roots:
+                times[name, root].append(measure(root))
+    print(f"{args.repeats} runs each (median / min)")
+    width = max(map(len, measures))
+    print(f"{'':<{width}}  " + "  ".join(f"{root!s:>24}" for root in roots))
+    for name in measures:
+        cells = [f"{statistics.median(times[name, root]):.3f} / {min(times[name, root]):.3f}" for root in roots]
+        print(f"{name:<{width}}  " + "  ".join(f"{cell:>24}" for cell in cells))
+
+
+if __name__ == "__main__":
+    main()
