@@ -1,7 +1,8 @@
 """Seeded reset time of the Pong envs: the env's reset, which restores the emulator's start state
 (:mod:`arena.worlds.pong.start_state`), against its emulator wrapper's own seeded reset (ale_py's
 ``AtariEnv.reset`` against the CPU, pong_v3's two-player emulator core for two players:
-:class:`~arena.worlds.pong.emulator.TwoPlayerPong`), which loads the ROM. Interleaved, side by side in one run; the median of each.
+:class:`~arena.worlds.pong.emulator.TwoPlayerPong`), which loads the ROM. Interleaved, side by side in one
+run; the median of each.
 
     .venv/bin/python benchmarks/reset_time.py [--resets 20]
 """

@@ -51,6 +51,15 @@ def test_an_unseeded_first_reset_loads_the_rom_once(monkeypatch: pytest.MonkeyPa
     assert len(loads) == 1
 
 
+def test_an_env_never_reset_refuses_play_instead_of_crashing() -> None:
+    arena = PongArena(obs_type="features")
+    for play in (arena.clone_state, lambda: arena.step({"right": 0, "left": 0})):
+        with pytest.raises(RuntimeError, match="once reset"):
+            play()
+    state = arena.state()  # the blank frame of an env never reset, as the arena's screen starts
+    assert not state.any()
+
+
 @pytest.mark.parametrize("repeat_action_probability", [0.0, 0.25])
 def test_the_first_game_is_pong_v3s_game_from_the_same_seed(repeat_action_probability: float) -> None:
     moves = np.random.default_rng(0).integers(0, 6, (FRAMES, 2))

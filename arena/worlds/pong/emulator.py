@@ -59,26 +59,34 @@ class TwoPlayerPong:
             self.load(seed)
         self.ale.reset_game()
 
+    def check_loaded(self) -> None:
+        """Raise unless the ROM is loaded: the C++ emulator crashes the process when played without one."""
+        if not self.loaded:
+            raise RuntimeError("the env is played once reset (its first reset loads the ROM)")
+
     def clone_state(self) -> np.ndarray:
         """The emulator's state without its random generator (``ParallelAtariEnv.clone_state``)."""
-        return self._encoded(self.ale.cloneState())
+        return self._encoded(self.ale.cloneState)
 
     def restore_state(self, state: np.ndarray) -> None:
         self._restore(state, self.ale.restoreState)
 
     def clone_full_state(self) -> np.ndarray:
         """The emulator's state with its random generator (``ParallelAtariEnv.clone_full_state``)."""
-        return self._encoded(self.ale.cloneSystemState())
+        return self._encoded(self.ale.cloneSystemState)
 
     def restore_full_state(self, state: np.ndarray) -> None:
         self._restore(state, self.ale.restoreSystemState)
 
-    def _encoded(self, state: int) -> np.ndarray:
+    def _encoded(self, clone: Callable[[], int]) -> np.ndarray:
+        self.check_loaded()
+        state = clone()
         encoded = self.ale.encodeState(state)
         self.ale.deleteState(state)
         return encoded
 
     def _restore(self, encoded: np.ndarray, restore: Callable[[int], None]) -> None:
+        self.check_loaded()
         state = self.ale.decodeState(encoded)
         restore(state)
         self.ale.deleteState(state)

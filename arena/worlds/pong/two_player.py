@@ -187,9 +187,9 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
         self._emulator_frames().screen(buffer)
 
     def _emulator_frames(self) -> FrameCalls:
-        """The frame calls of the loaded ROM; the ROM is loaded by the first reset."""
-        if self._frames is None:
-            raise RuntimeError("the arena is played once reset")
+        """The frame calls of the loaded ROM (the first reset loads it)."""
+        self._pong.check_loaded()
+        assert self._frames is not None  # started with the ROM (start, _start_emulator)
         return self._frames
 
     def observation_space(self, agent: Side) -> spaces.Space:
