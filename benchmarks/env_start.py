@@ -29,22 +29,22 @@ print(time.process_time() - started)
 PLAY = ["play", "tracker", "vs", "random", "--games", "1", "--points", "1"]
 
 
-def environment(root: Path) -> dict[str, str]:
-    return {**os.environ, "PYTHONPATH": str(root), "OMP_NUM_THREADS": "1"}
+def run(command: list[str], root: Path) -> str:
+    """Run ``command`` in ``root`` with its code first on the path (a command's folder is first on its
+    path); it must succeed. Its output."""
+    env = {**os.environ, "PYTHONPATH": str(root), "OMP_NUM_THREADS": "1"}
+    return subprocess.run(command, cwd=root, env=env, check=True, capture_output=True, text=True).stdout
 
 
 def env_start_seconds(root: Path) -> float:
     """The CPU seconds of one env's creation and first seeded reset, in a fresh process on ``root``'s code."""
-    command = [sys.executable, "-c", ENV_START]
-    done = subprocess.run(command, env=environment(root), check=True, capture_output=True, text=True)
-    return float(done.stdout.split()[-1])
+    return float(run([sys.executable, "-c", ENV_START], root).split()[-1])
 
 
 def play_seconds(root: Path) -> float:
     """The wall time of one ``arena play`` of :data:`PLAY` on ``root``'s code; it must succeed."""
     started = time.perf_counter()
-    command = [sys.executable, "-m", "arena.cli.app", *PLAY]
-    subprocess.run(command, env=environment(root), check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    run([sys.executable, "-m", "arena.cli.app", *PLAY], root)
     return time.perf_counter() - started
 
 
