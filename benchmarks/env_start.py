@@ -1,6 +1,7 @@
 """Start of a Pong env: the CPU time of creating the two-player arena and its first seeded reset (which
 loads the ROM: :class:`~arena.worlds.pong.emulator.TwoPlayerPong`), measured in a fresh process after its
-imports, and the wall time of ``arena play tracker vs random --games 1 --points 1`` as a fresh process.
+imports, and the wall and CPU time (user and system) of ``arena play tracker vs random --games 1 --points 1``
+as a fresh process.
 With ``--compare`` the same run against other checkouts too (``PYTHONPATH`` set to each), interleaved
 round by round, so that checkouts measured on a loaded machine see the same load. The median and the
 minimum of each.
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -41,11 +43,13 @@ def env_start_seconds(root: Path) -> float:
     return float(run([sys.executable, "-c", ENV_START], root).split()[-1])
 
 
-def play_seconds(root: Path) -> float:
-    """The wall time of one ``arena play`` of :data:`PLAY` on ``root``'s code; it must succeed."""
-    started = time.perf_counter()
+def play_seconds(root: Path) -> tuple[float, float]:
+    """The wall time and the CPU time (user and system) of one ``arena play`` of :data:`PLAY` on
+    ``root``'s code."""
+    before, started = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
     run([sys.executable, "-m", "arena.cli.app", *PLAY], root)
-    return time.perf_counter() - started
+    wall, after = time.perf_counter() - started, resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
 
 
 def main() -> None:
@@ -54,15 +58,16 @@ def main() -> None:
     parser.add_argument("--compare", type=Path, nargs="*", default=[], help="other checkouts to time beside this one")
     args = parser.parse_args()
     roots = [ROOT, *(path.resolve() for path in args.compare)]
-    measures = {
-        "env + first seeded reset, CPU s": env_start_seconds,
-        "arena " + " ".join(PLAY) + ", wall s": play_seconds,
-    }
+    start, play = "env + first seeded reset, CPU s", "arena " + " ".join(PLAY)
+    measures = [start, f"{play}, wall s", f"{play}, CPU s"]
     times: dict[tuple[str, Path], list[float]] = {(name, root): [] for name in measures for root in roots}
     for _ in range(args.repeats):
-        for name, measure in measures.items():
-            for root in roots:
-                times[name, root].append(measure(root))
+        for root in roots:
+            times[start, root].append(env_start_seconds(root))
+        for root in roots:
+            wall, cpu = play_seconds(root)
+            times[f"{play}, wall s", root].append(wall)
+            times[f"{play}, CPU s", root].append(cpu)
     print(f"{args.repeats} runs each (median / min)")
     width = max(map(len, measures))
     print(f"{'':<{width}}  " + "  ".join(f"{root!s:>24}" for root in roots))
