@@ -145,3 +145,10 @@ def checkpoint_from(spec: str, folder: Path) -> str:
     if checkpoint is None or checkpoint == FRESH:
         return spec
     return _with_checkpoint(spec, str(folder / checkpoint))
+
+
+def learner_spec(spec: str) -> AgentSpec:
+    """The learner as it starts learning: the spec's checkpoint, or else the untrained player
+    (``NAME@fresh``, even for a player whose bare name plays a shipped checkpoint)."""
+    parsed = parse_spec(spec)
+    return parsed if parsed.checkpoint else AgentSpec(parsed.name, parsed.params, FRESH)

@@ -15,6 +15,7 @@ from agents import registry
 from agents.shipped import SHIPPED, shipped, shipped_checkpoint, shipped_metadata
 from arena.cli.app import app
 from tests.helpers import ARENA, arena_environment, count_rows, kill_once_stored, runner
+from tournaments.competitions.checkpoints import in_results_file
 from tournaments.competitions.entrants import checkpoint_path, entrant_training, train_entrants
 from tournaments.competitions.training.config import SELF, TrainingError, training_config
 from tournaments.competitions.training.evaluation import best_evaluation, evaluation_evidence
@@ -81,7 +82,7 @@ def test_train_entrants_trains_each_learner_once_and_a_rerun_reuses_it(tmp_path)
     assert trained[1] == "mpc" and [spec.split("@")[0] for spec in trained] == list(players)
     for player, spec in zip(players, trained, strict=True):
         if player != "mpc":
-            config = entrant_training(player, players, 2, "pool", 0, 1, 400)
+            config = in_results_file(entrant_training(player, players, 2, "pool", 0, 1, 400), db)
             assert spec == f"{player}@{checkpoint_path(db, config)}" and checkpoint_path(db, config).is_file()
             registry.create(spec)
     points = count_rows(db, "curve_point")

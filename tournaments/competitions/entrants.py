@@ -9,7 +9,8 @@ in turn and from both sides (``vs="pool"``), seeded with ``derive_seed(seed, "tr
 training run is stored in the tournament's results file as it goes, so a rerun reuses a finished run and a
 killed one resumes from its last stored game. The trained learner then enters the tournament as
 ``NAME@FILE``, its checkpoint written (atomically) to ``<results file>.checkpoints/<digest>.ckpt``; the
-file's name is the training config's digest, so rerunning the command plays the same tournament.
+file's name is the digest of the training config as the results file stores it, so rerunning the command
+plays the same tournament.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from agents.spec import AgentSpec, parse_spec
 from arena.core.errors import UserError
 from arena.core.files import write_bytes
 from arena.core.seeds import derive_seed
-from tournaments.competitions.checkpoints import checkpoint_bytes
+from tournaments.competitions.checkpoints import checkpoint_bytes, in_results_file
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train
 from tournaments.play.envs import is_cpu
@@ -58,7 +59,7 @@ def checkpoint_folder(db: Path) -> Path:
 
 
 def checkpoint_path(db: Path, config: TrainingConfig) -> Path:
-    """Where a trained entrant's checkpoint is written."""
+    """Where a trained entrant's checkpoint is written, ``config`` its training as ``db`` stores it."""
     return checkpoint_folder(db) / f"{config.digest()[:16]}.ckpt"
 
 
@@ -86,11 +87,12 @@ def train_entrants(
     trained = {}
     with ResultStore(db) as store:
         for player, config in configs.items():
+            kept = in_results_file(config, db)
             if on_start is not None:
-                stored = store.start(config)
+                stored = store.start(kept)
                 on_start(player, config, sum(point.kind == "train" for point in store.curve(stored)))
             run = train(config, store)
-            path = checkpoint_path(db, config)
+            path = checkpoint_path(db, kept)
             path.parent.mkdir(exist_ok=True)
             write_bytes(path, checkpoint_bytes(run.learner))
             parsed = parse_spec(player)

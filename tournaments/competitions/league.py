@@ -38,13 +38,17 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from agents import registry
-from agents.spec import AgentSpec, parse_spec
+from agents.spec import AgentSpec, checkpoint_from, learner_spec, parse_spec
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed, seed_torch
 from arena.worlds.pendulum.env import ACTUATORS
 from arena.worlds.pendulum.physics import DYNAMICS
-from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
-from tournaments.competitions.training.config import learner_spec
+from tournaments.competitions.checkpoints import (
+    checkpoint_bytes,
+    in_results_file,
+    restore_checkpoint,
+    warn_of_changed_checkpoints,
+)
 from tournaments.play.envs import make_pendulum_env
 from tournaments.play.game import PlayedGame, play_game
 from tournaments.results.configs import LeagueConfig
@@ -130,7 +134,12 @@ def run_league(
     on_episode: EpisodeCallback | None = None,
 ) -> LeagueResult:
     """Play (or finish) ``config``'s league, every episode stored in ``store`` as it ends; returns the league
-    as stored. See the module docstring for the seeds and the resume."""
+    as stored. See the module docstring for the seeds and the resume. ``config``'s checkpoint paths are
+    named from the working folder; ``store`` keeps it as
+    :func:`~tournaments.competitions.checkpoints.in_results_file` writes it, with one warning where it holds
+    the league but for its players' checkpoint contents."""
+    config = in_results_file(config, store.path)
+    warn_of_changed_checkpoints(store.leagues(), config)
     league = store.start(config)
     done = store.league(league.id)
     if on_start is not None:
@@ -159,7 +168,8 @@ def _play_run(
 ) -> None:
     """Episodes ``first`` .. of one run of one player, from its checkpoint after episode ``first - 1``."""
     seed_torch(derive_seed(config.seed, "pendulum", run))  # the players are built: torch is imported if used
-    learner = on_actuator(learner_spec(spec), config.actuator)  # learns from scratch, as in arena train
+    loaded = checkpoint_from(spec, store.path.absolute().parent)
+    learner = on_actuator(learner_spec(loaded), config.actuator)  # learns from scratch, as in arena train
     agent = registry.create(learner, world="pendulum")
     agent.training = agent.learns
     if first and agent.learns:

@@ -14,13 +14,11 @@ in each match; what it learned is not saved and never carried into another match
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
-from agents.spec import checkpoint_relative_to
-from tournaments.competitions.checkpoints import checkpoint_digest
+from tournaments.competitions.checkpoints import in_results_file, warn_of_changed_checkpoints
 from tournaments.competitions.executors import Executor
 from tournaments.competitions.schedule import schedule
 from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
@@ -49,12 +47,12 @@ def run_tournament(
     infrastructure failure (its worker died) is played again. ``act_timeout`` and ``match_timeout`` limit each
     call of a player's ``act()`` and each match, in seconds (None: no limit); they are not part of the config.
     ``config``'s checkpoint paths are named from the working folder; ``db`` stores it as
-    :func:`in_results_file` writes it."""
+    :func:`~tournaments.competitions.checkpoints.in_results_file` writes it."""
     config = in_results_file(config, Path(db))
 
     with ResultStore(db) as store:
         if not new:
-            _warn_of_changed_checkpoints(store, config)
+            warn_of_changed_checkpoints(store.tournaments(), config)
         tournament = store.start(config, new)
         limits = {"act_timeout": act_timeout, "match_timeout": match_timeout}
         tasks = [replace(task, **limits, folder=Path(db).absolute().parent) for task in schedule(tournament.config)]
@@ -67,40 +65,6 @@ def run_tournament(
             if on_match is not None:
                 on_match(record)
     return tournament
-
-
-def in_results_file(config: TournamentConfig, db: Path) -> TournamentConfig:
-    """``config`` as the results file ``db`` stores it: its players' checkpoint paths, named from the working
-    folder, written relative to the file's folder (so the same command resumes it from any folder, and
-    ``arena replay`` finds the checkpoints from any folder), and the content digest of each player's
-    checkpoint file (:func:`~tournaments.competitions.checkpoints.checkpoint_digest`), so that a checkpoint
-    that changed since (a player retrained in place, another shipped checkpoint) is another tournament."""
-    digests = tuple(checkpoint_digest(player) for player in config.players)
-    gauntlet = config.gauntlet
-    return replace(
-        config,
-        players=tuple(checkpoint_relative_to(player, db.parent) for player in config.players),
-        gauntlet=None if gauntlet is None else checkpoint_relative_to(gauntlet, db.parent),
-        checkpoints=digests if any(digests) else None,
-    )
-
-
-def _warn_of_changed_checkpoints(store: ResultStore, config: TournamentConfig) -> None:
-    """One warning when the file holds no tournament of ``config`` but one that is ``config`` but for the
-    content of its players' checkpoints: ``config`` is another tournament, and says why."""
-    unchanged = replace(config, checkpoints=None).digest()
-    for stored in reversed(store.tournaments()):
-        if stored.config_hash == config.digest():
-            return
-        if replace(stored.config, checkpoints=None).digest() == unchanged:
-            before, now = stored.config.checkpoint_of, config.checkpoint_of
-            changed = ", ".join(player for player in config.players if before.get(player) != now[player])
-            warnings.warn(
-                f"the checkpoint of {changed} changed since tournament {stored.id} was played: "
-                "this is another tournament beside it",
-                stacklevel=3,
-            )
-            return
 
 
 def load_report(db: str | Path, tournament_id: int | None = None) -> Report:

@@ -12,13 +12,14 @@ import types
 from dataclasses import asdict, dataclass, fields
 from typing import Any, ClassVar, Self, Union, get_args, get_origin, get_type_hints
 
-from agents.spec import split_specs
+from agents.spec import learner_spec, split_specs
 from arena.core.bounds import BOUNDS, count_problem
 from arena.core.errors import UserError
-from tournaments.play.envs import check_timing
+from tournaments.play.envs import check_timing, is_cpu
 from tournaments.play.openings import PAPER, OpeningBook
 
 SIMULTANEOUS = "simultaneous"  # the two-player timing of a run that names none
+SELF = "self"  # in a training pool, a frozen snapshot of the learner; also its checkpoint key
 
 
 class ConfigError(UserError, ValueError):
@@ -52,9 +53,20 @@ class _Config:
     (:class:`ConfigError`), whether a command builds it or a results file holds it: every field of its
     annotated type, each of its ``COUNTS`` (field: the name of its bound in :data:`~arena.core.bounds.BOUNDS`)
     from 1 to its bound, and the timing, openings and sticky probability, where it has them, ones that
-    exist."""
+    exist.
+
+    Its players: ``SPECS`` are the fields that name them in ``WORLD`` (a spec, a comma-separated pool of
+    them, or a tuple of them; None: none), ``LEARNERS`` those of them whose players learn from their spec's
+    checkpoint or else untrained (:func:`~agents.spec.learner_spec`). A config with players has a
+    ``checkpoints`` field: the content digest of each of :attr:`specs`' checkpoint file, in their order
+    (``""`` for a player that loads none; None when none loads one), so that a checkpoint that changed is
+    another run, not more games of the same players
+    (:func:`tournaments.competitions.checkpoints.in_results_file`)."""
 
     COUNTS: ClassVar[dict[str, str]] = {}
+    SPECS: ClassVar[tuple[str, ...]] = ()
+    LEARNERS: ClassVar[tuple[str, ...]] = ()
+    WORLD: ClassVar[str] = "pong"
 
     def __post_init__(self) -> None:
         hints = get_type_hints(type(self))
@@ -74,6 +86,31 @@ class _Config:
                 OpeningBook.parse(self.openings or PAPER, self.sticky or 0.0)  # type: ignore[attr-defined]
         except ValueError as error:
             raise ConfigError(str(error).removeprefix("--")) from None
+        checkpoints = getattr(self, "checkpoints", None)
+        if checkpoints is not None and len(checkpoints) != len(self.specs):
+            raise ConfigError(f"checkpoints must be one per player, got {len(checkpoints)} for "
+                              f"{len(self.specs)} players")  # fmt: skip
+
+    def loads(self) -> dict[str, str]:
+        """Each player its ``SPECS`` fields name (each once, in their order), and the spec of the player it
+        loads: a learner's :func:`~agents.spec.learner_spec`."""
+        loaded: dict[str, str] = {}
+        for name in self.SPECS:
+            value = getattr(self, name)
+            for spec in () if value is None else split_specs(value) if isinstance(value, str) else value:
+                loaded.setdefault(spec, str(learner_spec(spec)) if name in self.LEARNERS else spec)
+        return loaded
+
+    @property
+    def specs(self) -> tuple[str, ...]:
+        """Its players' specs, the ones ``checkpoints`` is of."""
+        return tuple(self.loads())
+
+    @property
+    def checkpoint_of(self) -> dict[str, str]:
+        """Each player's checkpoint digest (``""``: it loads none)."""
+        digests = getattr(self, "checkpoints", None) or ("",) * len(self.specs)
+        return dict(zip(self.specs, digests, strict=True))
 
     def to_dict(self) -> dict[str, Any]:
         return {key: list(value) if isinstance(value, tuple) else value for key, value in asdict(self).items()}
@@ -84,8 +121,11 @@ class _Config:
 
     def canonical(self) -> dict[str, Any]:
         """The dict the digest is taken of: every field, a float canonical (−0.0 is 0.0), so that one value
-        is one run however it was written."""
-        return {key: value + 0.0 if isinstance(value, float) else value for key, value in self.to_dict().items()}
+        is one run however it was written; the checkpoint digests in the order of their players' specs."""
+        data = {key: value + 0.0 if isinstance(value, float) else value for key, value in self.to_dict().items()}
+        if data.get("checkpoints") is not None:
+            data["checkpoints"] = [digest for _, digest in sorted(self.checkpoint_of.items())]
+        return data
 
     def digest(self) -> str:
         """Equal digests mean the same run."""
@@ -98,10 +138,7 @@ class TournamentConfig(_Config):
     others. ``learn`` lets learning players learn within each of their matches; ``openings`` and
     ``sticky`` say where games start (:mod:`tournaments.play.openings`; None: the power-on position, no
     sticky actions). ``timing`` is the two-player arena's (:data:`~arena.worlds.pong.two_player.TIMINGS`;
-    None: simultaneous). ``checkpoints``: the content digest of each player's checkpoint file, in the
-    order of ``players`` (``""`` for a player that loads none; None when none loads one), so that a
-    checkpoint that changed is another tournament, not more games of the same players
-    (:func:`tournaments.competitions.roundrobin.in_results_file`)."""
+    None: simultaneous). ``checkpoints``: its players' checkpoint digests, in the order of ``players``."""
 
     players: tuple[str, ...]
     games: int
@@ -116,29 +153,16 @@ class TournamentConfig(_Config):
     checkpoints: tuple[str, ...] | None = None
 
     COUNTS: ClassVar[dict[str, str]] = {"games": "games", "points_to_win": "points", "max_steps": "max_steps"}
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.checkpoints is not None and len(self.checkpoints) != len(self.players):
-            raise ConfigError(f"checkpoints must be one per player, got {len(self.checkpoints)} for "
-                              f"{len(self.players)} players")  # fmt: skip
+    SPECS: ClassVar[tuple[str, ...]] = ("players", "gauntlet")
 
     @property
     def arena_timing(self) -> str:
         """The timing its two-player games are played with."""
         return self.timing or SIMULTANEOUS
 
-    @property
-    def checkpoint_of(self) -> dict[str, str]:
-        """Each player's checkpoint digest (``""``: it loads none)."""
-        return dict(zip(self.players, self.checkpoints or ("",) * len(self.players), strict=True))
-
     def canonical(self) -> dict[str, Any]:
         """The players' order changes nothing: every match and its seed depend only on the pairing."""
-        data = super().canonical() | {"players": sorted(self.players)}
-        if self.checkpoints is not None:
-            data["checkpoints"] = [digest for _, digest in sorted(zip(self.players, self.checkpoints, strict=True))]
-        return data
+        return super().canonical() | {"players": sorted(self.players)}
 
 
 @dataclass(frozen=True)
@@ -146,7 +170,8 @@ class LeagueConfig(_Config):
     """A pendulum league: every player ``episodes`` episodes in each of ``seeds`` runs. ``actuator`` is the
     env's and every player's (:class:`arena.worlds.pendulum.env.CartPendulum`): None, the speed servo, or
     ``"authors"``, the authors' ±125 N force. ``dynamics`` is the env's alone: None, the inverted dynamics,
-    or ``"authors"``, the equations of the authors' code, whose θ = π hangs."""
+    or ``"authors"``, the equations of the authors' code, whose θ = π hangs. ``checkpoints``: its players'
+    checkpoint digests, in the order of ``agents``."""
 
     agents: tuple[str, ...]
     episodes: int
@@ -155,8 +180,12 @@ class LeagueConfig(_Config):
     max_steps: int
     actuator: str | None = None
     dynamics: str | None = None
+    checkpoints: tuple[str, ...] | None = None
 
     COUNTS: ClassVar[dict[str, str]] = {"episodes": "episodes", "seeds": "seeds", "max_steps": "max_steps"}
+    SPECS: ClassVar[tuple[str, ...]] = ("agents",)
+    LEARNERS: ClassVar[tuple[str, ...]] = ("agents",)
+    WORLD: ClassVar[str] = "pendulum"
 
 
 @dataclass(frozen=True)
@@ -176,7 +205,8 @@ class TrainingConfig(_Config):
     one batch of all games does (other numbers for the same seed); None, all in this process in one batch.
     ``timing``: the two-player arena's, as :class:`TournamentConfig`'s. ``sampling``: how a pool's opponent
     is chosen, None in turn, ``"pfsp"`` by prioritized fictitious self-play over the pool and a population
-    of the learner's snapshots."""
+    of the learner's snapshots. ``checkpoints``: its players' checkpoint digests, the learner's first, then
+    the pool's but ``self`` and the Atari CPU."""
 
     learner: str
     opponent: str
@@ -194,11 +224,14 @@ class TrainingConfig(_Config):
     env_process: bool | None = None
     timing: str | None = None
     sampling: str | None = None
+    checkpoints: tuple[str, ...] | None = None
 
     COUNTS: ClassVar[dict[str, str]] = {
         "episodes": "episodes", "steps": "steps", "points_to_win": "points", "max_steps": "max_steps",
         "envs": "envs",
     }  # fmt: skip
+    SPECS: ClassVar[tuple[str, ...]] = ("learner", "opponent")
+    LEARNERS: ClassVar[tuple[str, ...]] = ("learner",)
 
     @property
     def arena_timing(self) -> str:
@@ -221,6 +254,10 @@ class TrainingConfig(_Config):
     def pool(self) -> tuple[str, ...]:
         """The opponents (one per game in turn, unless ``sampling`` draws them)."""
         return tuple(split_specs(self.opponent))
+
+    def loads(self) -> dict[str, str]:
+        """Its players but ``self`` (the learner's snapshot) and the Atari CPU, which load no checkpoint."""
+        return {spec: loaded for spec, loaded in super().loads().items() if spec != SELF and not is_cpu(spec)}
 
 
 @dataclass(frozen=True)

@@ -185,11 +185,12 @@ def _train_in(
     """The run trained (or resumed, or read back) in OUT's results file, once OUT is claimed for it, with
     ``threads`` torch threads, the outputs written every ``save_every`` episodes and the curve to
     ``tensorboard`` (where given)."""
+    from tournaments.competitions.checkpoints import in_results_file
     from tournaments.reports.tensorboard import TensorBoardCurve
     from tournaments.results.store import ResultStore
 
     _set_torch_threads(threads)
-    store_path = _training_folder(out, config)
+    store_path = _training_folder(out, in_results_file(config, out / STORE))
     tally = Tally("steps" if config.steps is not None else "episodes")
     with resumable(tally, store_path), ResultStore(store_path) as store, ExitStack() as logs:
         board = logs.enter_context(TensorBoardCurve(tensorboard)) if tensorboard is not None else None
@@ -199,7 +200,9 @@ def _train_in(
 
 
 def _stored_config(out: Path, agent: str | None) -> TrainingConfig:
-    """The config of the run ``--resume`` goes on with: the latest in OUT's results file."""
+    """The config of the run ``--resume`` goes on with: the latest in OUT's results file, its checkpoint
+    paths named from the working folder."""
+    from tournaments.competitions.checkpoints import from_results_file
     from tournaments.results.store import ResultStore
 
     if agent is not None:
@@ -211,7 +214,7 @@ def _stored_config(out: Path, agent: str | None) -> TrainingConfig:
         held = existing.trainings()
     if not held:
         fail(f"nothing to resume: {store} holds no training run")
-    return held[-1].config
+    return from_results_file(held[-1].config, store)
 
 
 def _set_torch_threads(threads: int) -> None:
@@ -222,7 +225,9 @@ def _set_torch_threads(threads: int) -> None:
 
 def _training_folder(out: Path, config: TrainingConfig) -> Path:
     """OUT's results file, once OUT is claimed for this run (:func:`arena.core.folders.claim_folder`): a new or
-    empty folder, or one that holds this very run."""
+    empty folder, or one that holds this very run; ``config`` as that file stores it. A run that OUT holds
+    but for its players' checkpoint contents is another run, refused as any other."""
+    from tournaments.competitions.checkpoints import changed_checkpoints
     from tournaments.results.store import ResultStore
 
     store = out / STORE
@@ -237,6 +242,10 @@ def _training_folder(out: Path, config: TrainingConfig) -> Path:
         configs = held(folder)
         if not configs:
             return None
+        changed = changed_checkpoints(configs[-1], config)
+        if changed is not None:
+            return (f"the checkpoint of {changed} changed since the training run in {folder} was trained: this is "
+                    "another training run; choose a new --out directory")  # fmt: skip
         there, here = configs[-1].to_dict(), config.to_dict()
         changed = "; ".join(
             f"{key} {here[key]} here, {there.get(key)} there" for key in here if here[key] != there.get(key)

@@ -5,12 +5,14 @@ OUT's files (:func:`write_outputs`): the learner's checkpoint, the best-evaluate
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rich.markup import escape
 from rich.progress import Progress
 
+from agents.spec import parse_spec
 from arena.cli.commands.common import Tally, console
 from arena.core.files import write_bytes, write_json, write_text
 
@@ -92,8 +94,10 @@ def write_outputs(out: Path, run: TrainingRun, quiet: bool = False) -> None:
     console.print(f"mean game reward {mean:+.2f} over {len(trained)} episodes; stats after the last: {stats}")
     names = (CHECKPOINT, BEST_CHECKPOINT, CURVE_CSV, CURVE_PNG, METADATA)
     files = ", ".join(name for name in names if (out / name).exists())
-    learner = run.training.config.learner if run.training is not None else "AGENT"
-    console.print(f"wrote {files} in {out} (load with {learner}@{out / CHECKPOINT})", soft_wrap=True)
+    trained_spec = f"AGENT@{out / CHECKPOINT}" if run.training is None else str(
+        replace(parse_spec(run.training.config.learner), checkpoint=str(out / CHECKPOINT))
+    )
+    console.print(f"wrote {files} in {out} (load with {trained_spec})", soft_wrap=True)
 
 
 def metadata(run: TrainingRun) -> dict[str, Any]:

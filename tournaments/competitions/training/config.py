@@ -11,15 +11,14 @@ checks every value (one budget, the counts and their bounds, the evaluations), i
 from __future__ import annotations
 
 from agents import registry
-from agents.spec import FRESH, AgentSpec, parse_spec, split_specs
+from agents.spec import learner_spec, parse_spec, split_specs
 from arena.core.errors import UserError
 from tournaments.play.batch import BatchActing
 from tournaments.play.envs import check_timing, is_cpu
 from tournaments.play.match import NO_OPENINGS
 from tournaments.play.openings import PAPER, OpeningBook
-from tournaments.results.configs import ConfigError, TrainingConfig
+from tournaments.results.configs import SELF, ConfigError, TrainingConfig
 
-SELF = "self"  # in a pool, a frozen snapshot of the learner; also its checkpoint key
 PFSP = "pfsp"
 SAMPLINGS = ("cycle", PFSP)  # how a pool's opponent is chosen: in turn, or by prioritized fictitious self-play
 SIDES_CHOICES = ("right", "both")  # where the learner plays: the right paddle, or both in turn
@@ -27,13 +26,6 @@ SIDES_CHOICES = ("right", "both")  # where the learner plays: the right paddle, 
 
 class TrainingError(UserError, ValueError):
     """A training run that cannot start: a player that does not learn, a bad budget."""
-
-
-def learner_spec(spec: str) -> AgentSpec:
-    """The learner as it starts training: the spec's checkpoint, or else the untrained player
-    (``NAME@fresh``, even for a player whose bare name plays a shipped checkpoint)."""
-    parsed = parse_spec(spec)
-    return parsed if parsed.checkpoint else AgentSpec(parsed.name, parsed.params, FRESH)
 
 
 def _pool(opponent: str) -> list[str]:

@@ -15,14 +15,14 @@ from dataclasses import replace
 
 import numpy as np
 
+from agents.spec import checkpoint_from
 from arena.core.seeds import derive_seed
 from arena.core.sides import Side, other_side
-from tournaments.competitions.training.config import SELF
 from tournaments.competitions.training.pool import TrainingPlayers
 from tournaments.play.batch import play_batch_match
 from tournaments.play.envs import is_cpu
 from tournaments.play.match import GameResult, play_match
-from tournaments.results.configs import TrainingConfig
+from tournaments.results.configs import SELF, TrainingConfig
 from tournaments.results.records import CurvePoint
 from tournaments.results.statistics import t_half_width
 
@@ -84,7 +84,8 @@ def _evaluation_games(players: TrainingPlayers, config: TrainingConfig, opponent
     ``envs`` > 1, a match from the right, or with ``both`` game ``j`` from the left when ``j`` is odd."""
     if config.envs > 1:
         return play_batch_match(
-            config.learner, opponent, config.eval_games, seed, players.learner, config.envs,
+            config.learner, checkpoint_from(opponent, players.folder), config.eval_games, seed, players.learner,
+            config.envs,
             config.points_to_win, config.max_steps, config.arena_timing,
         ).games  # fmt: skip
     if both:

@@ -31,12 +31,14 @@ from collections.abc import Callable
 from contextlib import closing
 from dataclasses import dataclass
 from functools import partial
+from pathlib import Path
 from typing import Any
 
 from agents.base import Agent
+from agents.spec import checkpoint_from
 from arena.core.seeds import derive_seed
 from arena.core.sides import Side
-from tournaments.competitions.checkpoints import checkpoint_bytes
+from tournaments.competitions.checkpoints import checkpoint_bytes, in_results_file, warn_of_changed_checkpoints
 from tournaments.competitions.training.config import openings_of
 from tournaments.competitions.training.evaluation import (
     best_evaluation,
@@ -111,7 +113,7 @@ class _RunInProgress:
         self.config, self.store, self.listeners = config, store, listeners
         self.training = store.start(config) if store is not None else None
         self.curve = store.curve(self.training) if store is not None and self.training is not None else []
-        self.players = TrainingPlayers(config)
+        self.players = TrainingPlayers(config, Path() if store is None else store.path.absolute().parent)
         self.best: bytes | None = None
         self.episode = sum(point.kind == "train" for point in self.curve)
         if store is not None and self.training is not None and self.curve:
@@ -171,7 +173,12 @@ def train(
     """Run (or resume, or read back) ``config``'s training in ``store`` (None: keep nothing but the returned
     run); see :mod:`tournaments.competitions.training` and this module. ``on_start`` gets the curve already
     stored, ``on_point`` every new point, ``on_step`` every step's info, and ``on_checkpoint`` the run so
-    far after every ``save_every``-th training game (0: never)."""
+    far after every ``save_every``-th training game (0: never). ``config``'s checkpoint paths are named
+    from the working folder; ``store`` keeps it as :func:`~tournaments.competitions.checkpoints.in_results_file`
+    writes it, with one warning where it holds the run but for its players' checkpoint contents."""
+    if store is not None:
+        config = in_results_file(config, store.path)
+        warn_of_changed_checkpoints(store.trainings(), config)
     run = _RunInProgress(config, store, _Listeners(on_point, on_checkpoint, save_every))
     if on_start is not None:
         on_start(run.curve)
@@ -252,6 +259,6 @@ def _play_batched(run: _RunInProgress, pixels: bool, on_step: StepCallback | Non
     envs: EnvBatch = (
         WorkerEnvs(make_env, config.envs) if config.env_process else LocalEnvs([make_env() for _ in range(config.envs)])
     )
-    players = pairing_batch(run.players.learner, config.opponent, config.envs)
+    players = pairing_batch(run.players.learner, checkpoint_from(config.opponent, run.players.folder), config.envs)
     with closing(envs):
         play_games(envs, players, next_seed, on_game, on_step, ENV_PROCESS_GROUPS if config.env_process else 1)

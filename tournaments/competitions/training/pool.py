@@ -24,17 +24,19 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from agents import registry
 from agents.base import Agent
+from agents.spec import checkpoint_from, learner_spec
 from arena.core.seeds import derive_seed, seed_torch
 from arena.core.sides import Side, other_side
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
-from tournaments.competitions.training.config import PFSP, SELF, learner_spec
+from tournaments.competitions.training.config import PFSP
 from tournaments.play.envs import is_cpu
-from tournaments.results.configs import TrainingConfig
+from tournaments.results.configs import SELF, TrainingConfig
 from tournaments.results.records import CurvePoint
 
 SNAPSHOT_GAMES = 20  # the learner's snapshot (``self``) is retaken before every this many-th game
@@ -108,10 +110,12 @@ def pfsp_weights(opponents: list[str], curve: list[CurvePoint]) -> np.ndarray:
 class TrainingPlayers:
     """The learner and its opponents, built once: ``opponents`` by spec (none for the Atari CPU), ``self``
     the learner's snapshot; with pfsp, ``snapshots`` the population's checkpoints by key (``self:G``),
-    each played by an agent of its own."""
+    each played by an agent of its own. ``folder`` is the one the config's checkpoint paths are named from
+    (:func:`~agents.spec.checkpoint_from`): its results file's, or the working folder's."""
 
-    def __init__(self, config: TrainingConfig) -> None:
-        self.spec = learner_spec(config.learner)
+    def __init__(self, config: TrainingConfig, folder: Path) -> None:
+        self.folder = folder
+        self.spec = learner_spec(checkpoint_from(config.learner, folder))
         registry.entry(self.spec.name)  # imports the player's module (and torch, for a network) before seeding
         seed_torch(config.seed)
         self.pfsp = config.sampling == PFSP
@@ -121,7 +125,7 @@ class TrainingPlayers:
         self.opponents: dict[str, Agent] = {}
         for opponent in dict.fromkeys(config.pool):
             if not is_cpu(opponent) and not (self.pfsp and opponent == SELF):
-                agent = registry.create(self.spec if opponent == SELF else opponent)
+                agent = registry.create(self.spec if opponent == SELF else checkpoint_from(opponent, folder))
                 agent.training = self.single and agent.learns  # the paper's runs: both learn if they can
                 self.opponents[opponent] = agent
         self.takes_snapshots = SELF in config.pool
