@@ -184,3 +184,26 @@ def test_a_checkpoint_changed_in_place_is_another_league(pendulum_folder) -> Non
     assert "league 2 stored in run/l.db" in again
     said = "the checkpoint of ql@ql.ckpt changed since league 1 was played: this is another league beside it"
     assert [str(warning.message) for warning in warned] == [said]
+
+
+def experiment(opponent: str, out: str) -> Result:
+    args = ["experiment", "fig3", "--only", "ql", "--vs", opponent, "--episodes", "1", "--seeds", "1", "--points", "1",
+            "--workers", "1", "--out", out]  # fmt: skip
+    return runner.invoke(app, args)
+
+
+def test_an_experiment_against_a_checkpoint_resumes_from_another_folder_and_refuses_it_changed(
+    run_folder, monkeypatch
+) -> None:
+    assert experiment("ql@run/ql.ckpt", "run/exp").exit_code == 0
+    monkeypatch.chdir(run_folder)
+    again = experiment("ql@ql.ckpt", "exp")
+    assert again.exit_code == 0, again.output
+    assert "1 of 1 runs were read back from exp/experiment.sqlite" in again.output
+    registry.create("ql@fresh").save(run_folder / "ql.ckpt")
+    refused = experiment("ql@ql.ckpt", "exp")
+    assert refused.exit_code == 2
+    assert refused.output.strip().splitlines() == [
+        "error: the checkpoint of ql@../ql.ckpt changed since the experiment in exp was played: this is another "
+        "experiment; choose a new --out"
+    ]

@@ -29,6 +29,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from tournaments.competitions.checkpoints import in_results_file
 from tournaments.competitions.executors import Executor
 from tournaments.competitions.training.loop import train
 from tournaments.results.configs import ExperimentConfig, TrainingConfig
@@ -200,7 +201,7 @@ def _read_back(
     store's run and how many of its points are stored, to play."""
     trainings: dict[TrainingJob, tuple[StoredTraining, int]] = {}
     for job in jobs:
-        training = store.start(job.config)
+        training = store.start(in_results_file(job.config, store.path))
         curve = store.curve(training)
         if sum(point.kind == "train" for point in curve) >= episodes:
             finished(TrainingOutcome(job.spec, job.seed, curve, sum(point.wall_s for point in curve)))

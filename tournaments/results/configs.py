@@ -267,7 +267,7 @@ class ExperimentConfig(_Config):
     cut at ``max_steps``, from ``openings`` and ``sticky`` (None: the paper's protocol, as
     :class:`TrainingConfig`'s). ``timing`` is the two-player arena's, None against the CPU. Which seeds and
     variants one command plays is not part of it: an output folder holds the runs of any seeds and
-    variants of one experiment."""
+    variants of one experiment. ``checkpoints``: its opponent's checkpoint digest."""
 
     experiment: str
     episodes: int
@@ -277,11 +277,19 @@ class ExperimentConfig(_Config):
     openings: str | None = None
     sticky: float | None = None
     timing: str | None = None
+    checkpoints: tuple[str, ...] | None = None
 
     COUNTS: ClassVar[dict[str, str]] = {"episodes": "episodes", "points_to_win": "points", "max_steps": "max_steps"}
+    SPECS: ClassVar[tuple[str, ...]] = ("opponent",)
+
+    def loads(self) -> dict[str, str]:
+        """Its opponent but the Atari CPU, which loads no checkpoint."""
+        return {spec: loaded for spec, loaded in super().loads().items() if not is_cpu(spec)}
 
     def training(self, learner: str, seed: int) -> TrainingConfig:
-        """The training run of ``learner`` from ``seed`` in this experiment: what its curve is stored under."""
+        """The training run of ``learner`` from ``seed`` in this experiment, its checkpoint paths named as
+        this config names them (its results file stores it as
+        :func:`~tournaments.competitions.checkpoints.in_results_file` writes it)."""
         return TrainingConfig(
             learner=learner, opponent=self.opponent, episodes=self.episodes, steps=None, seed=seed,
             points_to_win=self.points_to_win, max_steps=self.max_steps, eval_every=0, eval_games=0,

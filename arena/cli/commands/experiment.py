@@ -89,6 +89,7 @@ def experiment(
 
     Example (quick): arena experiment fig3 --episodes 5 --seeds 2 --out runs/fig3-quick
     """
+    from tournaments.competitions.checkpoints import in_results_file
     from tournaments.competitions.executors import make_executor
 
     require_positive(episodes=episodes, seeds=seeds, points=points, max_steps=max_steps, workers=workers)
@@ -96,7 +97,8 @@ def experiment(
     selected = _selected_variants(name, only)
     with user_errors():
         executor = make_executor(backend, workers, address)
-    resumed = _claim_out(out, config)
+        kept = in_results_file(config, out / STORE)
+    resumed = _claim_out(out, kept)
     where = f"{workers} processes" if backend == "local" else f"Ray at {address or 'a local cluster'}"
     result = _run(config, seeds, selected, executor, out, where, resumed)
     if result.runs:
@@ -156,12 +158,18 @@ def _stored_config(folder: Path) -> ExperimentConfig | None:
 
 def _claim_out(out: Path, config: ExperimentConfig) -> bool:
     """Claim ``out`` (:func:`arena.core.folders.claim_folder`) for the experiment ``config``, to start it or
-    resume it; whether it is resumed. A folder that holds anything else is refused."""
+    resume it; whether it is resumed. A folder that holds anything else is refused, the experiment but for
+    its opponent's checkpoint content too."""
+    from tournaments.competitions.checkpoints import changed_checkpoints
 
     def explain(folder: Path) -> str | None:
         stored = _stored_config(folder)
         if stored is None:
             return None
+        changed = changed_checkpoints(stored, config)
+        if changed is not None:
+            return (f"the checkpoint of {changed} changed since the experiment in {folder} was played: this is "
+                    "another experiment; choose a new --out")  # fmt: skip
         given = ", ".join(f"{key}={value}" for key, value in stored.canonical().items())
         return f"{folder} holds another experiment ({given}); rerun its own command to resume it, or choose a new --out"
 
