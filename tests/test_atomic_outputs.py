@@ -15,6 +15,7 @@ import os
 import random
 import signal
 import stat
+import subprocess
 import time
 from pathlib import Path
 
@@ -96,6 +97,16 @@ def test_a_full_disk_when_training_writes_its_outputs_is_one_line(tmp_path, monk
     assert (out / "agent.ckpt").is_file()
 
 
+def refused_for_a_full_disk(completed: subprocess.CompletedProcess) -> list[str]:
+    """What a full-disk script printed after its command's ``rc=`` line, once that command is checked to have
+    failed with one "disk full writing" line and exit code 2."""
+    status = completed.stderr.splitlines()
+    rc_line = next(index for index, line in enumerate(status) if line.startswith("rc="))
+    assert status[rc_line] == "rc=2", completed.stderr
+    refused_process(replace_stderr(completed, "\n".join(status[:rc_line]) + "\n"), "disk full writing")
+    return status[rc_line + 1 :]
+
+
 def test_a_really_full_filesystem_is_one_line_and_loses_nothing(tmp_path: Path) -> None:
     """A 256 KiB tmpfs filled to the last byte: the JSON of a match cannot be written, and the earlier one
     is still there, whole, with no temporary file beside it."""
@@ -111,12 +122,9 @@ cat {folder}/out.json >&2
 ls -a {folder} >&2
 """
     completed = in_mount_namespace(script)
-    status = completed.stderr.splitlines()
-    rc_line = next(index for index, line in enumerate(status) if line.startswith("rc="))
-    assert status[rc_line] == "rc=2", completed.stderr
-    refused_process(replace_stderr(completed, "\n".join(status[:rc_line]) + "\n"), "disk full writing")
-    assert status[rc_line + 1] == "earlier results"
-    assert not any(PARTIAL in line for line in status[rc_line + 2 :]), completed.stderr
+    after = refused_for_a_full_disk(completed)
+    assert after[0] == "earlier results"
+    assert not any(PARTIAL in line for line in after[1:]), completed.stderr
 
 
 def test_a_results_file_on_a_full_filesystem_is_one_line_and_leaves_no_empty_file(tmp_path: Path) -> None:
@@ -130,11 +138,7 @@ echo "rc=$?" >&2
 ls -a {folder} >&2
 """
     completed = in_mount_namespace(script)
-    status = completed.stderr.splitlines()
-    rc_line = next(index for index, line in enumerate(status) if line.startswith("rc="))
-    assert status[rc_line] == "rc=2", completed.stderr
-    refused_process(replace_stderr(completed, "\n".join(status[:rc_line]) + "\n"), "disk full writing")
-    assert sorted(status[rc_line + 1 :]) == [".", "..", "filler"], completed.stderr
+    assert sorted(refused_for_a_full_disk(completed)) == [".", "..", "filler"], completed.stderr
 
 
 def test_only_a_regular_file_is_ever_replaced(tmp_path: Path) -> None:
