@@ -60,6 +60,13 @@ DQN_CPU = Recipe(
 )  # fmt: skip
 FIXED = ("mpc", "mprl", "tracker", "cpu")  # the fixed players every league keeps in its pool
 LEAGUE = (",".join((*FIXED, "self")), "--sides", "both", "--sampling", "pfsp")
+# mprl-plus learns in the same league in two stages, 40 games and then 60 more from the first stage's
+# Q-table, on another seed.
+MPRL_PLUS_LEAGUE = Recipe(
+    "pong_mprl_plus_league", ".ckpt", "mprl-plus",
+    ("mprl-plus", "--vs", *LEAGUE, "--episodes", "40", "--seed", "0", "--eval-every", "0"),
+    "agent.ckpt", FIXED, ships=False,
+)  # fmt: skip
 RECIPES = (
     Recipe(
         "pong_mprl", ".ckpt", "mprl",
@@ -67,10 +74,11 @@ RECIPES = (
          "--eval-every", "0"),
         "agent.ckpt", ("mpc", "tracker", "cpu"),
     ),
+    MPRL_PLUS_LEAGUE,
     Recipe(
         "pong_mprl_plus", ".ckpt", "mprl-plus",
-        ("mprl-plus", "--vs", *LEAGUE, "--episodes", "40", "--seed", "0", "--eval-every", "0"),
-        "agent.ckpt", FIXED,
+        ("mprl-plus", "--vs", *LEAGUE, "--episodes", "60", "--seed", "1", "--eval-every", "0"),
+        "agent.ckpt", FIXED, start_from=MPRL_PLUS_LEAGUE,
     ),
     Recipe(
         "pong_ql", ".ckpt", "ql",
