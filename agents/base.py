@@ -111,6 +111,11 @@ class Agent(ABC):
         except (KeyError, TypeError, ValueError) as error:  # a state of the right shape, wrong content
             raise CheckpointError(f"{path} does not fit a {self.name} agent: {error}") from error
 
+    def start_from(self, path: str | Path) -> None:
+        """Load a checkpoint as where this agent starts (a spec's ``NAME@FILE``), not as a stopped run to
+        go on with: :meth:`load`, unless the agent's learning has a schedule of its own to start (DQN's ε)."""
+        self.load(path)
+
 
 class Task:
     """The world-specific part of a :class:`TaskPlayer`: what its algorithm needs to know about one world.

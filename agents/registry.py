@@ -242,7 +242,7 @@ def create(spec: str | AgentSpec, world: str = "pong") -> Agent:
     agent = found.build(_params(found, parsed))
     path = _checkpoint(found, parsed, agent)
     if path is not None:
-        agent.load(path)
+        agent.start_from(path)
     return agent
 
 

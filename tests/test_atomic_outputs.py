@@ -236,7 +236,7 @@ CHECKPOINTS = {  # what is saved (built before any fork: a forked child only wri
     "q-table": (_qtable, lambda table, path: table.save(path, agent="ql"), _read_qtable),
     "dqn": (
         lambda version: (torch.full((1_000_000,), float(version)), version),
-        lambda saved, path: save_checkpoint(path, {"mode": "features"}, {"w": saved[0]}, saved[1]),
+        lambda saved, path: save_checkpoint(path, {"mode": "features"}, {"w": saved[0]}, saved[1], 0),
         _read_dqn,
     ),
 }

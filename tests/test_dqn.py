@@ -274,12 +274,38 @@ def test_pixels_mode_stacks_four_grey_frames_and_learns() -> None:
         registry.create("dqn(mode=pixels)").reset()
 
 
-def test_a_loaded_checkpoint_goes_on_from_its_step_count_and_epsilon(trained: TrainingRun, tmp_path) -> None:
+def test_a_restored_checkpoint_goes_on_from_its_step_count_and_epsilon(trained: TrainingRun, tmp_path) -> None:
     path = tmp_path / "dqn.pt"
     trained.learner.save(path)
-    loaded = registry.create(f"{SMALL_SPEC}@{path}")
-    assert loaded.core.steps == trained.learner.core.steps
-    assert loaded.epsilon == pytest.approx(trained.learner.epsilon, abs=1e-4)  # float32 sums vs one product
+    restored = registry.create(f"{SMALL_SPEC}@fresh")
+    restored.load(path)
+    assert restored.core.steps == trained.learner.core.steps
+    assert restored.epsilon == pytest.approx(trained.learner.epsilon, abs=1e-4)  # float32 sums vs one product
+
+
+def test_a_training_run_from_a_checkpoint_anneals_its_own_epsilon_and_a_resumed_one_goes_on(
+    trained: TrainingRun, tmp_path
+) -> None:
+    """A stage from a trained file explores from its own eps_start, not from where the file's steps left ε;
+    a stopped stage restored from its stored checkpoint goes on with the stage's ε."""
+    first = tmp_path / "first.pt"
+    trained.learner.save(first)
+    spec = SMALL_SPEC.replace("eps_steps=1000", "eps_start=0.3,eps_steps=1000")
+    start = registry.create(f"{spec}@{first}")
+    start.training = True
+    assert start.epsilon == pytest.approx(0.3)
+    stage = train(training_config(f"{spec}@{first}", "cpu", None, 100, seed=4, points_to_win=2, eval_every=0,
+                                  eval_games=0))  # fmt: skip
+    core = stage.learner.core
+    assert core.schedule_from == trained.learner.core.steps and core.steps - core.schedule_from >= 100
+    assert stage.learner.epsilon == pytest.approx(0.3 - 0.28 * (core.steps - core.schedule_from) / 1000, abs=1e-4)
+    stored = tmp_path / "stage.pt"
+    stage.learner.save(stored)
+    resumed = registry.create(f"{spec}@{first}")
+    resumed.training = True
+    resumed.load(stored)
+    assert resumed.core.steps == core.steps
+    assert resumed.epsilon == pytest.approx(stage.learner.epsilon, abs=1e-4)
 
 
 def test_dqn_trains_with_the_one_train_command_and_train_dqn_is_gone(tmp_path) -> None:

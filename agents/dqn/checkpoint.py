@@ -1,9 +1,10 @@
 """DQN checkpoint files: Q-network weights with the config they fit, and the checkpoints that ship.
 
 A checkpoint is a ``torch.save`` dict ``{"format": "mprl-arena-dqn", "version": 1, "arena_version",
-"config", "steps", "q_network"}``; ``config`` is what a player must match to load the weights:
-``{"mode", "hidden", "history", "world"}`` (a checkpoint without ``world`` holds a Pong network).
-``q_network`` holds the Q-network's weights under the keys of a TorchRL
+"config", "steps", "schedule_from", "q_network"}``: ``steps`` the env steps it learned from,
+``schedule_from`` the step count its ε schedule started at (absent: ``steps``); ``config`` is what a
+player must match to load the weights: ``{"mode", "hidden", "history", "world"}`` (a checkpoint without
+``world`` holds a Pong network). ``q_network`` holds the Q-network's weights under the keys of a TorchRL
 :class:`~torchrl.modules.QValueActor`'s state dict: the network's own keys after ``WEIGHTS_PREFIX``.
 """
 
@@ -30,7 +31,9 @@ def describe(config: object) -> str:
     return ", ".join(f"{key}={value}" for key, value in config.items())
 
 
-def save_checkpoint(path: str | Path, config: dict[str, Any], q_network: dict[str, Any], steps: int) -> None:
+def save_checkpoint(
+    path: str | Path, config: dict[str, Any], q_network: dict[str, Any], steps: int, schedule_from: int
+) -> None:
     """Write Q-network weights (the network's state dict) with their config and the version, atomically
     (a kill mid-save leaves the previous checkpoint, never a truncated one)."""
     payload = {
@@ -39,6 +42,7 @@ def save_checkpoint(path: str | Path, config: dict[str, Any], q_network: dict[st
         "arena_version": __version__,
         "config": config,
         "steps": steps,
+        "schedule_from": schedule_from,
         "q_network": {WEIGHTS_PREFIX + key: value.detach().cpu() for key, value in q_network.items()},
     }
     with atomic_writer(path) as file:
@@ -70,7 +74,7 @@ def read_checkpoint(path: str | Path, device: torch.device) -> dict[str, Any]:
 def _check_contents(path: str | Path, payload: dict[str, Any]) -> None:
     """Refuse a payload of the right format whose parts are not what :func:`save_checkpoint` writes
     (:class:`CheckpointError`), so that a forged or damaged file fails when it is opened."""
-    config, weights, steps = payload.get("config"), payload.get("q_network"), payload.get("steps", 0)
+    config, weights, steps = payload.get("config"), payload.get("q_network"), payload.setdefault("steps", 0)
     if not isinstance(config, dict) or not all(isinstance(key, str) for key in config):
         raise CheckpointError(f"{path} is corrupt: its config is not a dict")
     if not isinstance(weights, dict) or not weights:
@@ -82,3 +86,6 @@ def _check_contents(path: str | Path, payload: dict[str, Any]) -> None:
             raise CheckpointError(f"{path} is corrupt: q_network entry {key!r} holds NaN or infinite weights")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
         raise CheckpointError(f"{path} is corrupt: steps={steps!r} is not a non-negative int")
+    schedule_from = payload.setdefault("schedule_from", steps)
+    if isinstance(schedule_from, bool) or not isinstance(schedule_from, int) or not 0 <= schedule_from <= steps:
+        raise CheckpointError(f"{path} is corrupt: schedule_from={schedule_from!r} is not a step count up to {steps}")

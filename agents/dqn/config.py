@@ -53,8 +53,8 @@ class DQNConfig:
 
     # exploration
     eps_start: Probability = 1.0
-    """exploration rate at the first step"""
+    """exploration rate at the first step of a training run (from scratch or from a checkpoint)"""
     eps_end: Probability = 0.02
     """exploration rate once annealed"""
     eps_steps: Annotated[int, Range(1, 100_000_000)] = 100_000
-    """env steps over which epsilon anneals linearly from eps_start to eps_end"""
+    """env steps of a training run over which epsilon anneals linearly from eps_start to eps_end"""

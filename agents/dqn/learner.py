@@ -7,6 +7,11 @@ hand it the network inputs to act on and the transitions to store. It counts env
 games, so ε anneals and updates fall due (one minibatch of ``batch_size`` every ``train_every`` env steps,
 after ``learning_starts``) as if the same steps had come one after another.
 
+ε's schedule belongs to a training run: it anneals from ``eps_start`` over the env steps taken since
+``schedule_from``, the step count the run started at. A learner started from a checkpoint
+(:meth:`DQNLearner.start_from`: ``dqn(eps_start=0.3)@FILE``) starts a schedule at that file's steps; one
+restored from a checkpoint (:meth:`DQNLearner.load`: a stopped run resumed) goes on with the file's.
+
 The network and the replay buffer are TorchRL's (:mod:`agents.dqn.network`,
 :class:`~torchrl.data.TensorDictReplayBuffer` on a :class:`~torchrl.data.LazyTensorStorage`); acting,
 annealing, the loss and the target's update are plain tensor operations with the numbers and random
@@ -81,7 +86,7 @@ class DQNLearner:
         self._eps_end = torch.as_tensor(config.eps_end, device=self.device)
         self.eps = torch.as_tensor(config.eps_start, dtype=torch.float32, device=self.device)
         self._eps_decrement = (self._eps_start - self._eps_end) / config.eps_steps
-        self.steps = self.updates = 0
+        self.steps = self.updates = self.schedule_from = 0
         self._last_loss: torch.Tensor | None = None
 
     # -- acting --------------------------------------------------------------------------------------
@@ -197,7 +202,7 @@ class DQNLearner:
 
     def save(self, path: str | Path) -> None:
         """A checkpoint file (:mod:`agents.dqn.checkpoint`) of the Q-network's weights and the step count."""
-        save_checkpoint(path, self.config, self.network.state_dict(), self.steps)
+        save_checkpoint(path, self.config, self.network.state_dict(), self.steps, self.schedule_from)
 
     def load(self, path: str | Path) -> None:
         """Load a checkpoint written by :meth:`save` into both networks and go on from its step count;
@@ -217,11 +222,18 @@ class DQNLearner:
         except (KeyError, RuntimeError) as error:
             raise CheckpointError(f"{path}: its weights do not fit dqn({describe(self.network_config)})") from error
         torch._foreach_copy_(self._target_data, self._online_data)  # the target starts as the loaded network
-        self._continue_from(int(payload.get("steps", 0)))
+        self._continue_from(payload["steps"], payload["schedule_from"])
 
-    def _continue_from(self, steps: int) -> None:
-        """Go on learning from ``steps`` env steps (a loaded checkpoint's): ε where that many steps of
-        annealing left it (a replay buffer is not saved: updates wait until it holds a minibatch again)."""
-        annealed = self._eps_start - (self._eps_start - self._eps_end) * steps / self.settings.eps_steps
+    def start_from(self, path: str | Path) -> None:
+        """Load a checkpoint as :meth:`load` does, as the start of a training run: ε's schedule starts at
+        ``eps_start`` from its step count."""
+        self.load(path)
+        self._continue_from(self.steps, self.steps)
+
+    def _continue_from(self, steps: int, schedule_from: int) -> None:
+        """Go on learning from ``steps`` env steps (a replay buffer is not saved: updates wait until it
+        holds a minibatch again), ε where annealing since ``schedule_from`` left it."""
+        fraction = (steps - schedule_from) / self.settings.eps_steps
+        annealed = self._eps_start - (self._eps_start - self._eps_end) * fraction
         self.eps.copy_(torch.maximum(self._eps_end, torch.as_tensor(annealed, dtype=self.eps.dtype)))
-        self.steps = steps
+        self.steps, self.schedule_from = steps, schedule_from

@@ -124,3 +124,9 @@ class DQNPlayer(TaskPlayer):
         missing, corrupt or made for another world, mode or network size."""
         self.core.load(path)
         self._weights_from = str(path)
+
+    def start_from(self, path: str | Path) -> None:
+        """Load a checkpoint as the start of this player's learning: its ε schedule starts again at
+        ``eps_start`` (:meth:`~agents.dqn.learner.DQNLearner.start_from`)."""
+        self.core.start_from(path)
+        self._weights_from = str(path)
