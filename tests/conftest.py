@@ -3,19 +3,26 @@ finished tournament's results file for the tests that read it. The slow tests ar
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 import torch
 
-from arena.worlds.pong.two_player import PongArena
-from arena.worlds.pong.vs_cpu import PongVsCPU
-from tests.helpers import ONE_QUICK_GAME, arena
+
+def pytest_configure(config: pytest.Config) -> None:
+    """pytest-xdist's workers start with ``COLUMNS=80`` in their environment, and a Rich console fixes its
+    width to ``COLUMNS`` when it is made: the CLI's consoles, made once at import, would ignore the width a
+    test gives its command. Without it they read ``COLUMNS`` at each print, as in a plain run. (The CLI is
+    first imported after this, by the test modules; this file's fixtures import it when they run.)"""
+    os.environ.pop("COLUMNS", None)
 
 
 @pytest.fixture
 def arena_env():
+    from arena.worlds.pong.two_player import PongArena
+
     env = PongArena(obs_type="dict")
     yield env
     env.close()
@@ -23,6 +30,8 @@ def arena_env():
 
 @pytest.fixture
 def cpu_env():
+    from arena.worlds.pong.vs_cpu import PongVsCPU
+
     env = PongVsCPU(obs_type="dict")
     yield env
     env.close()
@@ -42,6 +51,8 @@ def one_torch_thread() -> Iterator[None]:
 def results_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A finished tournament of three players (a pair with cpu too), read by the tests that take it; a test
     that changes it changes a copy (:func:`tests.helpers.copy_of`)."""
+    from tests.helpers import ONE_QUICK_GAME, arena
+
     db = tmp_path_factory.mktemp("results") / "t.db"
     result = arena("tournament", "--agents", "tracker,random,cpu", *ONE_QUICK_GAME, "--db", db)
     assert result.exit_code == 0, result.output

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from arena.core.files import PARTIAL
-from tests.helpers import ARENA, ROOT, TWO_JOBS_BATCH, arena, partials, refused
+from tests.helpers import ARENA, KILL_TIMEOUT_S, ROOT, TWO_JOBS_BATCH, arena, count_rows, partials, refused
 
 BATCH = """\
 workers = 1
@@ -51,21 +51,25 @@ def test_a_batch_refuses_a_training_folder_and_a_training_run_resumes_its_own(tm
     refused(arena(*TRAIN[:-1], "400", "--out", out), "holds another training run (max_steps 400 here, 300 there)")
 
 
-def test_two_trainings_started_at_once_on_one_folder_make_one_run(tmp_path: Path) -> None:
+def test_a_second_training_on_a_folder_being_written_is_refused_and_the_folder_holds_one_run(tmp_path: Path) -> None:
+    """The same command started again while the first one writes its folder: the second is refused in one line
+    naming the first one's process, on a machine of any speed (it starts once the first has stored its run)."""
     out = tmp_path / "run"
-    command = [*ARENA, *TRAIN[:-1], "3000", "--episodes", "3", "--out", str(out)]
-    processes = [
-        subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)
-    ]
-    said = [process.communicate(timeout=300) for process in processes]
-    codes = sorted(process.returncode for process in processes)
-    assert codes == [0, 2], said
-    refusal = next(err for process, (_, err) in zip(processes, said, strict=True) if process.returncode == 2)
-    assert "is being written by process" in refusal and "Traceback" not in refusal, refusal
-    from tournaments.results.store import ResultStore
-
-    with ResultStore(out / "results.sqlite", readonly=True) as store:
-        assert len(store.trainings()) == 1
+    command = [*ARENA, *TRAIN[:-1], "3000", "--episodes", "10000", "--out", str(out)]
+    first = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + KILL_TIMEOUT_S
+        while count_rows(out / "results.sqlite", "curve_point") == 0 and first.poll() is None:
+            assert time.monotonic() < deadline, "the first training stored no game"
+            time.sleep(0.02)
+        second = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    finally:
+        first.send_signal(signal.SIGINT)
+        _, first_err = first.communicate(timeout=300)
+    assert second.returncode == 2, second.stderr
+    assert f"is being written by process {first.pid}" in second.stderr and "Traceback" not in second.stderr
+    assert first.returncode == 130, first_err
+    assert count_rows(out / "results.sqlite", "training") == 1
 
 
 def test_a_claim_placed_by_another_run_between_its_reads_is_read_again(tmp_path: Path, monkeypatch) -> None:
