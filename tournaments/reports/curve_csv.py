@@ -21,13 +21,13 @@ def _cell(value: object) -> object:
     return value
 
 
-def curve_csv(points: list[CurvePoint]) -> str:
+def curve_csv(curve: list[CurvePoint]) -> str:
     """The CSV text of a learning curve."""
-    stat_names = sorted({name for point in points for name in point.stats})
+    stat_names = sorted({name for point in curve for name in point.stats})
     buffer = io.StringIO()
     writer = csv.writer(buffer)
     writer.writerow([*COLUMNS, *stat_names])
-    for point in points:
+    for point in curve:
         row = [_cell(getattr(point, column)) for column in COLUMNS]
         writer.writerow(row + [_cell(float(point.stats.get(name, float("nan")))) for name in stat_names])
     return buffer.getvalue()

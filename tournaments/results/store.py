@@ -300,10 +300,10 @@ class ResultStore:
 
     @guarded
     def record_points(
-        self, training: StoredTraining, first: int, points: list[CurvePoint], checkpoints: dict[str, bytes]
+        self, training: StoredTraining, first: int, curve: list[CurvePoint], checkpoints: dict[str, bytes]
     ) -> None:
-        """Commit points ``first``, ``first + 1``... of a learning curve and the checkpoints taken right after
-        them (by key: a learner's side, ``best``...), in one transaction."""
+        """Commit ``curve``, points ``first``, ``first + 1``... of a learning curve, and the checkpoints taken
+        right after them (by key: a learner's side, ``best``...), in one transaction."""
         with self._db:
             self._db.executemany(
                 "INSERT INTO curve_point (training_id, point, kind, episode, step, game_reward, points,"
@@ -313,7 +313,7 @@ class ResultStore:
                     (training.id, index, point.kind, point.episode, point.step, point.game_reward, point.points,
                      point.opponent_points, point.steps, point.truncated, point.wall_s, _json(point.stats),
                      point.opponent, point.side)
-                    for index, point in enumerate(points, start=first)
+                    for index, point in enumerate(curve, start=first)
                 ],
             )  # fmt: skip
             self._put_checkpoints(training.owner, checkpoints)

@@ -54,14 +54,14 @@ KINDS = (("train", ".", "training game (epsilon-greedy)"), ("eval", "o-", "greed
 
 
 def training_curve_figure(
-    points: Sequence[TrainingPoint], x: Literal["step", "episode"] = "step", title: str = "learning curve"
+    curve: Sequence[TrainingPoint], x: Literal["step", "episode"] = "step", title: str = "learning curve"
 ) -> bytes:
     """The game reward of every training game and every evaluation of one run, against the env steps
     (``x="step"``) or the training games (``x="episode"``) so far."""
     figure = new_figure(8, 4.5)
     axes = figure.subplots()
     for kind, style, label in KINDS:
-        chosen = [point for point in points if point.kind == kind]
+        chosen = [point for point in curve if point.kind == kind]
         axes.plot([getattr(p, x) for p in chosen], [p.game_reward for p in chosen], style, label=label, alpha=0.7)
     axes.set(xlabel="env steps" if x == "step" else "episode", ylabel=GAME_REWARD, title=title)
     axes.axhline(0, color="grey", linewidth=0.5)
