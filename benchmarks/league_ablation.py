@@ -30,7 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from tournaments.play.match import play_match
-from tournaments.play.openings import TOURNAMENT, OpeningBook
+from tournaments.play.openings import TOURNAMENT
+from tournaments.play.rules import GameRules
 from tournaments.results.records import CurvePoint
 from tournaments.results.statistics import mean_ci95
 from tournaments.results.store import ResultStore
@@ -52,7 +53,7 @@ class Games:
 
         torch.set_num_threads(1)
         right, left = (self.player, self.opponent) if self.side == "right" else (self.opponent, self.player)
-        match = play_match(right, left, self.games, self.seed, openings=OpeningBook.parse(TOURNAMENT))
+        match = play_match(right, left, self.games, self.seed, GameRules(openings=TOURNAMENT))
         return [game.game_reward(self.side) for game in match.games]
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from agents.mpc.player import MPCPlayer
 from agents.tasks.pong import PongControl
 from tournaments.play.match import play_match
+from tournaments.play.rules import GameRules
 
 
 class TimedMPC(MPCPlayer):
@@ -43,7 +44,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     agent = TimedMPC()
-    play_match("mpc", "cpu", 1, args.seed, points_to_win=args.points, max_steps=args.max_steps, agents={"right": agent})
+    play_match("mpc", "cpu", 1, args.seed, GameRules(args.points, args.max_steps), agents={"right": agent})
     print(
         f"{len(agent.seconds)} consecutive decisions ({agent.task.qp.solves} QP solves, "
         f"{agent.task.qp.failures} failed)"

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 from agents.spec import split_specs
 from tournaments.play.match import play_match
-from tournaments.play.openings import TOURNAMENT, OpeningBook
+from tournaments.play.openings import TOURNAMENT
+from tournaments.play.rules import GameRules
 from tournaments.results.statistics import mean_ci95
 
 
@@ -45,10 +46,8 @@ class Match:
         import torch  # the learned players' networks: one thread per process
 
         torch.set_num_threads(1)
-        match = play_match(
-            self.right, self.left, self.games, self.seed, points_to_win=self.points, max_steps=self.max_steps,
-            openings=OpeningBook.parse(self.openings), timing=self.timing,
-        )  # fmt: skip
+        rules = GameRules(self.points, self.max_steps, self.openings, timing=self.timing)
+        match = play_match(self.right, self.left, self.games, self.seed, rules)
         return [game.game_reward("right") for game in match.games]
 
 

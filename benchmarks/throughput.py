@@ -1,10 +1,10 @@
 """Arena throughput against the raw emulator it wraps, measured side by side in one run.
 
 * **arena**: `PongArena` with its default (fair) timing, the paper's perception, egocentric observations
-  for both sides and the scripted ``tracker`` on both sides, made as every command makes its env
-  (:func:`~tournaments.play.envs.make_pong_env` given :func:`~tournaments.play.envs.reads_pixels` of the
-  players) and played through the same game loop, in the arena's turn order. The tracker reads only the
-  features, so that env has no pixels: the perception reads the emulator's palette-index screen
+  for both sides and the scripted ``tracker`` on both sides, made with the keyword arguments every command's
+  env gets (:func:`~tournaments.play.envs.make_pong_env`, given :func:`~tournaments.play.envs.reads_pixels` of
+  the players) but no points limit, and played through the same game loop, in the arena's turn order. The
+  tracker reads only the features, so that env has no pixels: the perception reads the emulator's palette-index screen
   (``getScreen`` into a buffer it reuses, once for each player's view) and the RGB frame is never grabbed;
 * **arena, pixels on**: the same game in the env a player reading pixels gets (the RGB frame grabbed for
   each player's view as well, the left player's mirror still built only if read);
@@ -48,7 +48,7 @@ from agents.scripted.tracker import TrackerPlayer
 from arena.worlds.pong.actions import PLAIN_ACTIONS, STAY, emulator_action
 from arena.worlds.pong.emulator import FrameCalls
 from arena.worlds.pong.two_player import ROMS_DIR, PongArena
-from tournaments.play.envs import make_pong_env, reads_pixels
+from tournaments.play.envs import reads_pixels
 from tournaments.play.game import play_game
 
 FRAME_SKIP = 4
@@ -106,7 +106,7 @@ def arena(
     right, left, right_moves, left_moves = [], [], [], []
     agents = {"right": RecordingTracker(right, right_moves), "left": RecordingTracker(left, left_moves)}
     pixels = reads_pixels(agents.values()) if pixels is None else pixels
-    env = make_pong_env("tracker", "tracker", points_to_win=10**9, max_steps=steps, pixels=pixels, timing=timing)
+    env = PongArena(obs_type="dict", points_to_win=10**9, max_cycles=steps, pixels=pixels, timing=timing)
     clock = Clock()
     done = play_game(ParallelStep(env) if parallel else env, agents, seed=0).steps
     rates = clock.rates(done)

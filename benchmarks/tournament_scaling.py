@@ -24,6 +24,7 @@ from agents.spec import split_specs
 from tournaments.competitions.executors import LocalExecutor, run_job
 from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import MatchTask, canonical_players, schedule
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
 
 # Six players, 25 matches: with only a handful of matches the longest one bounds the two-worker time and the
@@ -58,7 +59,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=2, help="rounds (interleaved; the best of each is kept)")
     args = parser.parse_args()
     players = canonical_players(split_specs(args.agents))
-    config = TournamentConfig(players, args.games, seed=0, points_to_win=args.points, max_steps=20_000, learn=False)
+    rules = GameRules(args.points, 20_000, timing="simultaneous")
+    config = TournamentConfig(players, args.games, seed=0, rules=rules, learn=False)
     tasks = schedule(config)
     print(f"{len(tasks)} matches, {sum(t.games for t in tasks)} games to {args.points}; {os.cpu_count()} CPUs")
     print(f"load average before: {os.getloadavg()[0]:.2f}")

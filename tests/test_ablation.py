@@ -28,6 +28,7 @@ from tournaments.competitions.experiments import EXPERIMENTS
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train
 from tournaments.play.match import play_match
+from tournaments.play.rules import GameRules
 from tournaments.results.experiments import RunResult, Variant, paired_contrasts
 
 
@@ -52,13 +53,13 @@ def table(q: QTable) -> dict[tuple[int, ...], list[float]]:
 
 @pytest.mark.parametrize("crediting", ["paper", "authors"])
 def test_alpha_0_leaves_a_learned_q_table_exactly_as_it_was(tmp_path, crediting):
-    learned = train(training_config("mprl", "cpu", episodes=1, steps=None, seed=0, points_to_win=2)).learner
+    learned = train(training_config("mprl", "cpu", episodes=1, steps=None, seed=0, rules=GameRules(2))).learner
     path = tmp_path / "mprl.npz"
     learned.save(path)
     before = table(learned.q)
     assert before  # the table starts non-empty
     spec = f"mprl(alpha=0,crediting={crediting})@{path}"
-    run = train(training_config(spec, "cpu", episodes=2, steps=None, seed=1, points_to_win=2))
+    run = train(training_config(spec, "cpu", episodes=2, steps=None, seed=1, rules=GameRules(2)))
     assert run.learner.q.alpha == 0 and run.learner.training
     assert table(run.learner.q) == before
     assert run.curve[-1].stats["q_states"] == len(before)
@@ -66,7 +67,7 @@ def test_alpha_0_leaves_a_learned_q_table_exactly_as_it_was(tmp_path, crediting)
 
 def test_alpha_0_plays_the_same_games_whatever_the_crediting():
     def curve(spec: str) -> list[tuple[float, int]]:
-        run = train(training_config(spec, "cpu", episodes=2, steps=None, seed=3, points_to_win=2))
+        run = train(training_config(spec, "cpu", episodes=2, steps=None, seed=3, rules=GameRules(2)))
         return [(point.game_reward, point.steps) for point in run.curve]
 
     assert curve("mprl(alpha=0)") == curve("mprl(alpha=0,crediting=authors)")
@@ -94,7 +95,7 @@ def test_alpha_0_with_epsilon_0_is_mpc_on_the_handover_and_stay_elsewhere():
         reference.reset()
 
     player.act, player.reset = checked_act, checked_reset
-    play_match("mprl(alpha=0,epsilon=0)", "cpu", 1, 0, points_to_win=2, agents={"right": player})
+    play_match("mprl(alpha=0,epsilon=0)", "cpu", 1, 0, rules=GameRules(2), agents={"right": player})
     assert mismatches == []
     assert STAY in actions and len(set(actions)) == 3  # both: MPC moved the paddle, and it stayed
 

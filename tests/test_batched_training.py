@@ -17,6 +17,7 @@ from tournaments.competitions.training.config import TrainingError, training_con
 from tournaments.competitions.training.loop import TrainingRun, train
 from tournaments.play.batch import play_batch_match
 from tournaments.play.match import play_match
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.store import ResultStore
 
@@ -45,7 +46,7 @@ def test_a_batch_of_games_plays_the_games_one_at_a_time_would(opponent):
     """Same seeds, same fixed greedy policy: the same games (points, steps) and the very same transitions
     (each game with its own frame stack), whether the games run one after another or three at once."""
     runs = [
-        train(training_config(FROZEN, opponent, episodes=5, steps=None, seed=4, points_to_win=1, envs=envs))
+        train(training_config(FROZEN, opponent, episodes=5, steps=None, seed=4, rules=GameRules(1), envs=envs))
         for envs in (1, 3)
     ]
     one, batched = ([(p.game_reward, p.steps) for p in run.curve] for run in runs)
@@ -60,8 +61,8 @@ def test_a_batched_greedy_match_plays_the_games_of_the_match(opponent):
     learner = registry.create("dqn")
     learner.training = False
     agents = {"right": learner} | ({} if opponent == "cpu" else {"left": registry.create(opponent)})
-    single = play_match("dqn", opponent, 3, seed=7, points_to_win=2, agents=agents)
-    batched = play_batch_match("dqn", opponent, 3, 7, learner, envs=2, points_to_win=2, max_steps=20_000)
+    single = play_match("dqn", opponent, 3, seed=7, rules=GameRules(2), agents=agents)
+    batched = play_batch_match("dqn", opponent, 3, 7, learner, envs=2, rules=GameRules(2, 20_000))
     assert [(g.points, g.steps) for g in batched.games] == [(g.points, g.steps) for g in single.games]
 
 
@@ -69,7 +70,16 @@ def test_a_batched_greedy_match_plays_the_games_of_the_match(opponent):
 def test_batched_training_curve_is_one_point_per_game_in_order_with_the_same_update_ratio(tmp_path, env_process):
     """In this process or with the envs in a worker (two halves taking turns): the same bookkeeping."""
     config = training_config(
-        SMALL, "cpu", None, 500, seed=2, points_to_win=1, eval_every=200, eval_games=2, envs=4, env_process=env_process
+        SMALL,
+        "cpu",
+        None,
+        500,
+        seed=2,
+        rules=GameRules(1),
+        eval_every=200,
+        eval_games=2,
+        envs=4,
+        env_process=env_process,
     )
     with ResultStore(tmp_path / "run.db") as store:
         run = train(config, store)
@@ -94,7 +104,7 @@ def test_batched_training_curve_is_one_point_per_game_in_order_with_the_same_upd
 @pytest.mark.parametrize("env_process", [False, True])
 def test_a_killed_batched_run_resumes_from_its_last_stored_game(tmp_path, env_process):
     config = training_config(
-        SMALL, "cpu", episodes=6, steps=None, seed=1, points_to_win=1, envs=2, env_process=env_process
+        SMALL, "cpu", episodes=6, steps=None, seed=1, rules=GameRules(1), envs=2, env_process=env_process
     )
 
     def kill_after_three(point):

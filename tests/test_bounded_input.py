@@ -147,10 +147,12 @@ def stored(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     ("field", "value", "said"),
     [
         ("games", -3, "games must be at least 1, got -3"),
-        ("points_to_win", 10**5, "points_to_win must be at most 99"),
+        ("rules.points_to_win", 10**5, "points_to_win must be at most 99"),
         ("games", "two", "games must be int, got 'two'"),
-        ("sticky", 2.5, "sticky must be a probability in [0, 1), got 2.5"),
-        ("timing", "sideways", "timing must be one of"),
+        ("rules.sticky", 2.5, "sticky must be a probability in [0, 1), got 2.5"),
+        ("rules.timing", "sideways", "timing must be one of"),
+        ("rules", "noop:30", "rules must be GameRules, got 'noop:30'"),
+        ("rules.colour", "green", "rules must be a dict of points_to_win, max_steps, openings, sticky, timing"),
     ],
 )
 def test_a_tampered_tournament_config_is_one_line_and_never_used(tmp_path, stored, field, value, said) -> None:

@@ -19,6 +19,7 @@ from arena.cli.app import app
 from tournaments.competitions.checkpoints import checkpoint_digest, in_results_file
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train as train_run
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.store import ResultStore, league_key
 
@@ -84,13 +85,13 @@ def test_another_shipped_checkpoint_is_another_tournament(tmp_path, monkeypatch)
     shipped = tmp_path / "pong_ql.ckpt"
     shutil.copyfile(SHIPPED_QL, shipped)
     monkeypatch.setattr(registry, "_shipped", lambda found, agent: shipped)
-    config = TournamentConfig(("ql", "tracker"), 1, 0, 1, 1000, False)
+    config = TournamentConfig(("ql", "tracker"), 1, 0, GameRules(1, 1000), False)
     before = in_results_file(config, tmp_path / "t.db")
     registry.create("ql@fresh").save(shipped)
     after = in_results_file(config, tmp_path / "t.db")
     assert before.players == after.players == ("ql", "tracker")
     assert before.digest() != after.digest()
-    no_checkpoints = TournamentConfig(("mpc", "tracker"), 1, 0, 1, 1000, False)
+    no_checkpoints = TournamentConfig(("mpc", "tracker"), 1, 0, GameRules(1, 1000), False)
     assert in_results_file(no_checkpoints, tmp_path / "t.db") == no_checkpoints  # its digest as it was
 
 

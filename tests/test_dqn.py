@@ -25,6 +25,7 @@ from tests.helpers import runner
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import TrainingRun, train
 from tournaments.play.match import play_match
+from tournaments.play.rules import GameRules
 
 SMALL = dict(learning_starts=100, batch_size=32, buffer_size=2_000, train_every=1, eps_steps=1_000)
 SMALL_SPEC = "dqn(" + ",".join(f"{key}={value}" for key, value in SMALL.items()) + ")"
@@ -37,7 +38,7 @@ pytestmark = pytest.mark.usefixtures("one_torch_thread")
 def trained() -> TrainingRun:
     """A few hundred real steps against the Atari CPU (2-point games), evaluated once at the end, through
     the one trainer every learner uses."""
-    config = training_config(SMALL_SPEC, "cpu", None, 300, seed=3, points_to_win=2, eval_every=10_000, eval_games=1)
+    config = training_config(SMALL_SPEC, "cpu", None, 300, seed=3, rules=GameRules(2), eval_every=10_000, eval_games=1)
     return train(config)
 
 
@@ -258,7 +259,7 @@ def test_shipped_checkpoint_plays_from_the_command_line() -> None:
 
 
 def test_dqn_plays_the_left_side_of_the_two_player_arena() -> None:
-    match = play_match("tracker", "dqn", games=1, seed=0, points_to_win=1)
+    match = play_match("tracker", "dqn", games=1, seed=0, rules=GameRules(1))
     assert max(match.games[0].points.values()) == 1
 
 
@@ -266,7 +267,7 @@ def test_pixels_mode_stacks_four_grey_frames_and_learns() -> None:
     agent = registry.create(
         "dqn(mode=pixels, pretrained=false, learning_starts=40, batch_size=4, buffer_size=100, train_every=1)"
     )
-    play_match("dqn(mode=pixels)", "cpu", games=1, seed=0, points_to_win=1, agents={"right": agent})
+    play_match("dqn(mode=pixels)", "cpu", games=1, seed=0, rules=GameRules(1), agents={"right": agent})
     assert agent.core.buffer[0]["observation"].shape == (FRAME_STACK, FRAME_SIZE, FRAME_SIZE)
     assert agent.core.buffer[0]["observation"].dtype == torch.uint8
     assert agent.core.updates == agent.core.steps - 40 + 1 > 0

@@ -25,6 +25,7 @@ from arena.core.seeds import derive_seed, seed_torch
 from tournaments.play.batch import EndedGame, pairing_batch, play_games
 from tournaments.play.env_batch import EnvBatch, EnvWorkerError, LocalEnvs, WorkerEnvs
 from tournaments.play.envs import make_pong_env
+from tournaments.play.rules import DEFAULT_RULES, GameRules
 
 # untrained (seeded) networks; FROZEN: ε = 0 and no update within the run, every game played greedily
 FROZEN = "dqn(eps_start=0,eps_end=0,learning_starts=1000000,batch_size=32,buffer_size=5000)@fresh"
@@ -41,8 +42,8 @@ def no_worker_left() -> Iterator[None]:
     assert multiprocessing.active_children() == []
 
 
-def _make_env(opponent: str, points_to_win: int = 1):
-    return partial(make_pong_env, "dqn", opponent, points_to_win, 20_000, pixels=False)
+def _make_env(opponent: str, points: int = 1):
+    return partial(make_pong_env, "dqn", opponent, GameRules(points, 20_000), pixels=False)
 
 
 def _play(envs: EnvBatch, spec: str, opponent: str, steps: int, groups: int, seed: int = 0):
@@ -107,7 +108,7 @@ def test_an_env_that_raises_in_the_worker_raises_here_with_its_traceback():
 
 def test_envs_that_cannot_be_built_raise_from_the_constructor():
     with pytest.raises(EnvWorkerError, match="the Atari CPU always plays the left paddle"):
-        WorkerEnvs(partial(make_pong_env, "cpu", "tracker"), 1)
+        WorkerEnvs(partial(make_pong_env, "cpu", "tracker", DEFAULT_RULES), 1)
 
 
 def test_a_killed_worker_is_an_error_not_a_hang():
@@ -152,8 +153,9 @@ from functools import partial
 import time
 from tournaments.play.env_batch import WorkerEnvs
 from tournaments.play.envs import make_pong_env
+from tournaments.play.rules import DEFAULT_RULES
 if __name__ == "__main__":
-    envs = WorkerEnvs(partial(make_pong_env, "dqn", "cpu", pixels=False), 1)
+    envs = WorkerEnvs(partial(make_pong_env, "dqn", "cpu", DEFAULT_RULES, pixels=False), 1)
     print(envs.pid, flush=True)
     time.sleep(600)
 """

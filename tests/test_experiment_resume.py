@@ -16,8 +16,9 @@ from arena.core.signals import Interrupted
 from tests.helpers import runner
 from tournaments.competitions import experiments
 from tournaments.competitions.executors import LocalExecutor, run_job
+from tournaments.play.rules import ConfigError, GameRules
 from tournaments.reports.experiments import load_results
-from tournaments.results.configs import ConfigError, ExperimentConfig
+from tournaments.results.configs import ExperimentConfig
 from tournaments.results.store import ResultStore
 
 QUICK = ["--episodes", "2", "--points", "1", "--max-steps", "400", "--workers", "1"]
@@ -98,11 +99,11 @@ def test_an_experiment_csv_reads_back_as_its_runs(tmp_path):
 
 def test_an_experiment_config_is_checked_and_its_folder_holds_it(tmp_path):
     with pytest.raises(ConfigError, match="episodes must be at most 1000000"):
-        ExperimentConfig("fig3", episodes=10**7, points_to_win=1, max_steps=400, opponent="cpu")
+        ExperimentConfig("fig3", episodes=10**7, rules=GameRules(1, 400), opponent="cpu")
     with pytest.raises(ConfigError, match="sticky"):
-        ExperimentConfig("fig3", episodes=1, points_to_win=1, max_steps=400, opponent="cpu", sticky=2.0)
+        ExperimentConfig("fig3", episodes=1, rules=GameRules(1, 400, sticky=2.0), opponent="cpu")
     out = tmp_path / "exp"
     assert runner.invoke(app, [*fig3(out, "--seeds", "1"), "--openings", "noop:5", "--sticky", "0.25"]).exit_code == 0
     stored = ExperimentConfig.from_dict(json.loads((out / "experiment.json").read_text())["config"])
-    assert stored == ExperimentConfig("fig3", 2, 1, 400, "cpu", openings="noop:5", sticky=0.25)
+    assert stored == ExperimentConfig("fig3", 2, GameRules(1, 400, "noop:5", 0.25), "cpu")
     assert json.loads((out / ".arena-run").read_text()) == {"kind": "experiment", "config": stored.digest()}

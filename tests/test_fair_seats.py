@@ -28,6 +28,7 @@ from tournaments.play.game import agent_seeds, play_game
 from tournaments.play.match import play_match
 from tournaments.play.openings import TOURNAMENT, OpeningBook
 from tournaments.play.players import OnePerGame
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.store import ResultStore
 
@@ -96,7 +97,7 @@ def test_the_game_loop_the_aec_env_and_the_parallel_step_play_one_game(timing):
         options = None if opening is None else {"opening": opening}
         games = []
         for view in (lambda env: env, ParallelOnly):
-            env = make_pong_env("mpc", "random", points_to_win=3, max_steps=3000, pixels=False, timing=timing)
+            env = make_pong_env("mpc", "random", GameRules(3, 3000, timing=timing), pixels=False)
             agents = {"right": registry.create("mpc"), "left": registry.create("random")}
             played = play_game(view(env), agents, seed, options=options)
             games.append((played.rewards["right"], played.steps, played.infos["right"]["fingerprint"]))
@@ -134,8 +135,7 @@ def test_the_left_player_sees_the_court_a_frame_after_the_right_player_decides()
 
 
 def _right_seat_rewards(timing: str) -> list[int]:
-    match = play_match("tracker", "tracker", 4, 17, points_to_win=3, max_steps=3000,
-                       openings=OpeningBook.parse(TOURNAMENT), timing=timing)  # fmt: skip
+    match = play_match("tracker", "tracker", 4, 17, GameRules(3, 3000, TOURNAMENT, timing=timing))
     return [game.game_reward("right") for game in match.games]
 
 
@@ -161,10 +161,10 @@ def test_the_second_player_learns_in_turns_what_it_saw_next_in_both_loops():
         return agent
 
     one = recorder()
-    env = make_pong_env("mpc", RECORDER, points_to_win=2, max_steps=3000, pixels=False)
+    env = make_pong_env("mpc", RECORDER, rules=GameRules(2, 3000), pixels=False)
     played = play_game(env, {"right": registry.create("mpc"), "left": one}, seed)
     batched = recorder()
-    envs = LocalEnvs([make_pong_env("mpc", RECORDER, points_to_win=2, max_steps=3000, pixels=False)])
+    envs = LocalEnvs([make_pong_env("mpc", RECORDER, rules=GameRules(2, 3000), pixels=False)])
     players = {"right": OnePerGame([registry.create("mpc")]), "left": OnePerGame([batched])}
     play_games(envs, players, lambda begun, _: seed if begun == 0 else None, lambda ended: None)
     buffers = {"one": one.core.buffer, "batched": batched.core.buffer}
@@ -185,14 +185,14 @@ def test_a_stored_game_replays_with_the_timing_it_was_played_with(tmp_path, timi
     )
     assert played.exit_code == 0, played.output
     with ResultStore(db, readonly=True) as store:
-        assert store.tournament().config.arena_timing == timing
+        assert store.tournament().config.rules.timing == timing
     for label in ("1/1", "2/1"):
         again = runner.invoke(app, ["replay", str(db), label])
         assert again.exit_code == 0 and "the same game" in again.stdout, again.output
 
 
-def test_a_config_without_a_timing_plays_simultaneously_and_a_timing_is_another_run():
-    config = TournamentConfig(("mpc", "tracker"), 1, 0, 5, 8000, False, None, "noop:30", 0.0)
-    assert config.timing is None and config.arena_timing == "simultaneous"
+def test_a_config_names_its_timing_and_another_timing_is_another_run():
+    config = TournamentConfig(("mpc", "tracker"), 1, 0, GameRules(5, 8000, "noop:30", timing="simultaneous"), False)
+    assert config.to_dict()["rules"]["timing"] == "simultaneous"
     assert TournamentConfig.from_dict(config.to_dict()) == config
-    assert replace(config, timing="fair").digest() != config.digest()
+    assert replace(config, rules=replace(config.rules, timing="fair")).digest() != config.digest()

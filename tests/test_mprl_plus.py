@@ -22,6 +22,7 @@ from tournaments.competitions.experiments import BASELINES, EXPERIMENTS
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train
 from tournaments.play.match import play_match
+from tournaments.play.rules import GameRules
 
 
 def test_mprl_plus_is_registered_with_its_task_and_crediting_and_mprl_keeps_the_papers():
@@ -101,7 +102,7 @@ def test_the_hit_zone_is_handed_over_as_documented_on_real_games():
 
     probe = Probe(PongHitZone(), epsilon=0.01, ties="stay", crediting="hits")
     probe.training = False
-    play_match("mprl-plus", "cpu", 1, 0, points_to_win=3, agents={"right": probe})
+    play_match("mprl-plus", "cpu", 1, 0, rules=GameRules(3), agents={"right": probe})
     assert min(seen.values()) > 20, seen
 
 
@@ -110,9 +111,9 @@ def table(q: QTable) -> dict:
 
 
 def test_alpha_0_freezes_mprl_plus_and_a_short_seeded_run_learns_where_staying_lost():
-    frozen = train(training_config("mprl-plus(alpha=0)", "cpu", episodes=1, steps=None, seed=0, points_to_win=5))
+    frozen = train(training_config("mprl-plus(alpha=0)", "cpu", episodes=1, steps=None, seed=0, rules=GameRules(5)))
     assert table(frozen.learner.q) == {}
-    run = train(training_config("mprl-plus", "cpu", episodes=2, steps=None, seed=0, points_to_win=5))
+    run = train(training_config("mprl-plus", "cpu", episodes=2, steps=None, seed=0, rules=GameRules(5)))
     q, task = run.learner.q, run.learner.task
     decided = [s for s in q.states() if s != task.NO_BALL and 1 <= s[1] <= task.last_steps]
     assert decided, "no hit-zone decision was credited"
@@ -140,7 +141,7 @@ def test_the_plus_experiment_pairs_mprl_plus_with_itself_unlearning_and_with_the
 def test_a_player_that_learns_nothing_saves_and_loads_its_empty_table(tmp_path, spec):
     """With α = 0 r̄/r̲ write nothing, so no state is flagged as shaped: its checkpoint (which keeps the
     flagged states beside the table) saves and loads."""
-    run = train(training_config(f"{spec}@fresh", "cpu", episodes=1, steps=None, seed=0, points_to_win=2))
+    run = train(training_config(f"{spec}@fresh", "cpu", episodes=1, steps=None, seed=0, rules=GameRules(2)))
     assert len(run.learner.q) == 0 and run.learner.flagged_states() == set()
     run.learner.save(tmp_path / "frozen.ckpt")
     loaded = registry.create(f"{spec}@{tmp_path / 'frozen.ckpt'}")

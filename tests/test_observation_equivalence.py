@@ -36,6 +36,7 @@ from arena.worlds.pong.two_player import PongArena
 from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import agent_seeds
 from tournaments.play.match import create_agents
+from tournaments.play.rules import GameRules
 
 DIGESTS = Path(__file__).parent / "data" / "observation_digests.json"
 SEED, STEPS = 11, 2500
@@ -232,7 +233,7 @@ def test_palette_detection_marks_the_red_channels_pixels_and_gives_its_features_
     whole screen, and the features (velocity noise included) and the full scans are the same."""
     agents = create_agents(right, left, learn=False)
     # both sides see one frame (the fair timing's left player sees another: tests/test_fair_seats.py)
-    env = make_pong_env(right, left, pixels=reads_pixels(agents.values()), timing="simultaneous")
+    env = make_pong_env(right, left, GameRules(timing="simultaneous"), pixels=reads_pixels(agents.values()))
     inner = getattr(env, "env", env)  # the CPU's env is behind the game loop's single-player adapter
     assert not inner.pixels
     marks = [(BALL_INDICES, BALL_VALUE)] + [(PADDLE_INDICES[side], PADDLE_VALUE[side]) for side in SIDES]

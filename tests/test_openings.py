@@ -11,16 +11,20 @@ from tournaments.competitions.executors import LocalExecutor
 from tournaments.competitions.roundrobin import load_report, run_tournament
 from tournaments.play.match import GameResult, play_match
 from tournaments.play.openings import OpeningBook, OpeningError
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
 from tournaments.results.standings import tally
 from tournaments.results.store import ResultStore, StoredTournament
 
 
-def fingerprints(book: OpeningBook, right: str = "mpc", left: str = "tracker", games: int = 5) -> list[str | None]:
-    """The games' fingerprints, simultaneously timed: there these two players score within a few hundred steps
-    (on the fair timing they rally for thousands), and openings do the same under either timing."""
-    match = play_match(right, left, games, 0, points_to_win=2, openings=book, timing="simultaneous")
+def fingerprints(openings: str = "none", sticky: float = 0.0, games: int = 5) -> list[str | None]:
+    """The games' fingerprints of mpc against tracker, simultaneously timed: there these two players score
+    within a few hundred steps (on the fair timing they rally for thousands), and openings do the same under
+    either timing."""
+    match = play_match(
+        "mpc", "tracker", games, 0, GameRules(2, openings=openings, sticky=sticky, timing="simultaneous")
+    )
     return [game.fingerprint for game in match.games]
 
 
@@ -41,19 +45,20 @@ def test_noop_starts_give_a_match_distinct_frame_counts_reproducibly():
 
 
 def test_without_openings_deterministic_players_replay_one_game_and_with_them_they_do_not():
-    replays = fingerprints(OpeningBook())
+    replays = fingerprints()
     assert len(set(replays)) < len(replays)  # the paper's protocol: the same game again
-    assert len(set(fingerprints(OpeningBook.parse("noop:30")))) == 5
-    assert len(set(fingerprints(OpeningBook.parse("none", sticky=0.25)))) == 5
+    assert len(set(fingerprints("noop:30"))) == 5
+    assert len(set(fingerprints("none", 0.25))) == 5
 
 
 def test_the_same_opening_seed_gives_the_same_games():
-    book = OpeningBook.parse("noop:30", sticky=0.25)
-    assert fingerprints(book) == fingerprints(book)
+    assert fingerprints("noop:30", 0.25) == fingerprints("noop:30", 0.25)
 
 
 def test_a_tournament_plays_game_pairs_and_counts_distinct_games(tmp_path):
-    config = TournamentConfig(("mpc", "tracker", "random"), 5, 0, 2, 2000, False, None, "noop:30", 0.0)
+    config = TournamentConfig(
+        ("mpc", "tracker", "random"), 5, 0, GameRules(2, 2000, "noop:30", 0.0, "simultaneous"), False
+    )
     db = tmp_path / "t.db"
     run_tournament(db, config, LocalExecutor(workers=1))
     report = load_report(db)
@@ -72,7 +77,7 @@ def _game(right: int, left: int, fingerprint: str) -> GameResult:
 
 
 def test_replays_do_not_narrow_a_confidence_interval():
-    config = TournamentConfig(("a", "b"), 4, 0, 2, 100, False)
+    config = TournamentConfig(("a", "b"), 4, 0, GameRules(2, 100, timing="simultaneous"), False)
     tournament = StoredTournament(1, config, config.digest(), "2026-01-01T00:00:00+00:00", "test")
     games = [_game(2, 0, "w1"), _game(0, 2, "l1"), _game(2, 1, "w2"), _game(1, 2, "l2")]
     once = [MatchRecord("a", "b", 1, games, 1.0)]
@@ -103,14 +108,13 @@ def test_training_keeps_the_papers_protocol_by_default_and_takes_openings_as_an_
     from tournaments.competitions.training.loop import train
     from tournaments.results.configs import ExperimentConfig
 
-    paper = training_config("ql", "tracker", episodes=2, steps=None, seed=0, points_to_win=1, max_steps=400)
-    assert (paper.openings, paper.sticky) == (None, None)  # digests of runs stored before openings hold
-    opened = training_config("ql", "tracker", episodes=2, steps=None, seed=0, points_to_win=1, max_steps=400,
-                             openings="random:4", sticky=0.25)  # fmt: skip
-    assert (opened.openings, opened.sticky) == ("random:4", 0.25) and opened.digest() != paper.digest()
+    paper = training_config("ql", "tracker", episodes=2, steps=None, seed=0, rules=GameRules(1, 400))
+    assert (paper.rules.openings, paper.rules.sticky) == ("none", 0.0)
+    opened = training_config("ql", "tracker", episodes=2, steps=None, seed=0, rules=GameRules(1, 400, "random:4", 0.25))
+    assert (opened.rules.openings, opened.rules.sticky) == ("random:4", 0.25) and opened.digest() != paper.digest()
     curve = [(point.game_reward, point.steps) for point in train(opened).curve]
     assert curve == [(point.game_reward, point.steps) for point in train(opened).curve]  # reproducible
     assert curve != [(point.game_reward, point.steps) for point in train(paper).curve]
-    experiment = ExperimentConfig("fig3", 2, 1, 400, "tracker", openings="random:4", sticky=0.25, timing="fair")
+    experiment = ExperimentConfig("fig3", 2, GameRules(1, 400, "random:4", 0.25, "fair"), "tracker")
     job = TrainingJob(experiment.training("ql", 0))
     assert [(row["game_reward"], row["steps"]) for row in job.run().rows] == curve  # arena experiment --openings

@@ -9,6 +9,7 @@ from tournaments.competitions.league import league_config, run_league
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train
 from tournaments.play.match import play_match
+from tournaments.play.rules import GameRules
 from tournaments.results.store import ResultStore
 
 
@@ -29,7 +30,7 @@ from tournaments.results.store import ResultStore
     ],
 )
 def test_a_match_plays_the_pinned_game(right, left, seed, points, timing, expected):
-    (game,) = play_match(right, left, 1, seed, points_to_win=points, timing=timing).games
+    (game,) = play_match(right, left, 1, seed, rules=GameRules(points, timing=timing)).games
     assert ((game.points["right"], game.points["left"]), game.steps) == expected
 
 

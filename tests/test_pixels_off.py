@@ -30,6 +30,7 @@ from arena.worlds.pong.vs_cpu import PongVsCPU
 from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.match import play_match
 from tournaments.play.players import PlayerError
+from tournaments.play.rules import DEFAULT_RULES, GameRules
 
 
 def test_a_features_only_observation_refuses_its_pixels_with_one_clear_error():
@@ -84,12 +85,12 @@ class PixelReader(TrackerPlayer):
 def test_the_game_loop_gives_pixels_to_a_player_that_reads_them_and_refuses_one_that_did_not_say(left):
     reader = PixelReader(declares=True)
     agents = {"right": reader} | ({} if left == "cpu" else {"left": TrackerPlayer()})
-    (game,) = play_match("tracker", left, 1, seed=0, points_to_win=1, max_steps=300, agents=agents).games
+    (game,) = play_match("tracker", left, 1, seed=0, rules=GameRules(1, 300), agents=agents).games
     assert reader.frames == game.steps > 50  # every observation it acted on (two trackers rally past the cap)
     with pytest.raises(PlayerError, match="right player tracker raised PixelsOffError") as refused:
-        play_match("tracker", left, 1, seed=0, points_to_win=1, agents=agents | {"right": PixelReader(False)})
+        play_match("tracker", left, 1, seed=0, rules=GameRules(1), agents=agents | {"right": PixelReader(False)})
     assert isinstance(refused.value.__cause__, PixelsOffError)
-    env = make_pong_env("tracker", left, pixels=reads_pixels(agents.values()))
+    env = make_pong_env("tracker", left, DEFAULT_RULES, pixels=reads_pixels(agents.values()))
     assert getattr(env, "env", env).pixels
     env.close()
 

@@ -34,6 +34,7 @@ from tests.helpers import runner  # noqa: E402
 from tournaments.competitions import ray_backend  # noqa: E402
 from tournaments.competitions.ray_backend import PACKAGES, RayExecutor  # noqa: E402
 from tournaments.competitions.roundrobin import run_tournament  # noqa: E402
+from tournaments.play.rules import GameRules  # noqa: E402
 from tournaments.results.configs import TournamentConfig  # noqa: E402
 from tournaments.results.records import MatchRecord  # noqa: E402
 from tournaments.results.store import ResultStore  # noqa: E402
@@ -219,7 +220,7 @@ def test_tasks_land_on_both_nodes_with_the_shipped_code_and_a_killed_node_loses_
 ):
     cluster, second = cluster
     players = ("random", "tracker", f"noting(note={notes},pause=3)")
-    config = TournamentConfig(players, games=1, seed=0, points_to_win=1, max_steps=150, learn=False)
+    config = TournamentConfig(players, games=1, seed=0, rules=GameRules(1, 150, timing="simultaneous"), learn=False)
     db = tmp_path / "t.db"
     outcome: list[object] = []
     runner = threading.Thread(
@@ -252,7 +253,7 @@ def test_a_node_without_the_project_plays_every_match_with_the_shipped_code(
     assert b"No module named 'tournaments'" in probe.stderr, probe.stderr
     monkeypatch.chdir(tmp_path)  # the driver's folder, which Ray puts on its workers' path, holds no project
     players = ("tracker", f"noting(note={notes})")
-    config = TournamentConfig(players, games=1, seed=0, points_to_win=1, max_steps=150, learn=False)
+    config = TournamentConfig(players, games=1, seed=0, rules=GameRules(1, 150, timing="simultaneous"), learn=False)
     db = tmp_path / "t.db"
     cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 0, "include_dashboard": False})
     head = cluster.head_node.node_id

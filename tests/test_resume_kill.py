@@ -9,6 +9,7 @@ from tests.helpers import ARENA, arena_environment, kill_once_stored
 from tournaments.competitions.league import league_config, run_league
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train
+from tournaments.play.rules import GameRules
 from tournaments.results.store import ResultStore
 
 
@@ -57,7 +58,7 @@ def test_a_killed_training_run_resumes_and_ends_as_an_uninterrupted_one(tmp_path
     assert resumed.returncode == 0, resumed.stderr
     assert "resuming" in resumed.stdout
 
-    reference = train(training_config("mprl", "cpu", episodes=4, steps=None, seed=0, points_to_win=3))
+    reference = train(training_config("mprl", "cpu", episodes=4, steps=None, seed=0, rules=GameRules(3)))
     with ResultStore(out / "results.sqlite", readonly=True) as store:
         (training,) = store.trainings()
         curve = store.curve(training)

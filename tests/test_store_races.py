@@ -9,14 +9,17 @@ from pathlib import Path
 
 import pytest
 
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig, TrainingConfig
 from tournaments.results.leases import RunBusyError
 from tournaments.results.store import ResultStore
 
-CONFIG = TournamentConfig(("random", "tracker"), games=1, seed=0, points_to_win=1, max_steps=200, learn=False)
+CONFIG = TournamentConfig(
+    ("random", "tracker"), games=1, seed=0, rules=GameRules(1, 200, timing="simultaneous"), learn=False
+)
 TRAINING = TrainingConfig(
-    learner="ql", opponent="cpu", episodes=1, steps=None, seed=0, points_to_win=1, max_steps=200, eval_every=0,
-    eval_games=0,
+    learner="ql", opponent="cpu", episodes=1, steps=None, seed=0, rules=GameRules(1, 200, timing="simultaneous"),
+    eval_every=0, eval_games=0,
 )  # fmt: skip
 TRIALS = 20
 CONTEXT = multiprocessing.get_context("fork")  # the processes start at once: a race, not a queue

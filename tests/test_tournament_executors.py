@@ -14,13 +14,18 @@ from tournaments.competitions.experiments import TrainingJob, run_experiment
 from tournaments.competitions.ray_backend import RayExecutor
 from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import schedule
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import ExperimentConfig, TournamentConfig
 from tournaments.results.store import ResultStore
 
 # random(actions=7) is refused when its match builds it (a config made here skips the checks `arena tournament`
 # makes before anything runs), so each of its matches fails inside a worker.
 CONFIG = TournamentConfig(
-    ("random(actions=7)", "tracker", "cpu"), games=1, seed=2, points_to_win=2, max_steps=2000, learn=False
+    ("random(actions=7)", "tracker", "cpu"),
+    games=1,
+    seed=2,
+    rules=GameRules(2, 2000, timing="simultaneous"),
+    learn=False,
 )
 
 
@@ -90,7 +95,7 @@ def test_ray_backend_stores_what_the_local_pool_stores(tmp_path, local_results):
     assert results(db) == local_results
 
 
-QUICK_FIG3 = ExperimentConfig("fig3", episodes=1, points_to_win=1, max_steps=400, opponent="cpu")
+QUICK_FIG3 = ExperimentConfig("fig3", episodes=1, rules=GameRules(1, 400), opponent="cpu")
 
 
 def test_an_experiment_on_two_workers_gives_the_rows_of_one() -> None:

@@ -13,13 +13,13 @@ from tournaments.competitions.executors import LocalExecutor
 from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import schedule
 from tournaments.play.openings import TOURNAMENT
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
 
 PLAYERS = ("random", "tracker", "cpu")
 # what the command below plays: its default openings, no sticky actions
 CONFIG = TournamentConfig(
-    PLAYERS, games=1, seed=7, points_to_win=2, max_steps=20_000, learn=False, openings=TOURNAMENT, sticky=0.0,
-    timing="fair",
+    PLAYERS, games=1, seed=7, rules=GameRules(2, 20_000, TOURNAMENT, 0.0, "fair"), learn=False
 )
 COMMAND = [*ARENA, "tournament", "--agents", ",".join(PLAYERS), "--games", "1",
            "--seed", "7", "--points", "2", "--workers", "2"]  # fmt: skip

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from tournaments.play.match import GameResult
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.ratings import ELO_PER_LOGIT, Outcome, bradley_terry
 from tournaments.results.records import MatchRecord
@@ -64,7 +65,9 @@ def game(right: int, left: int, truncated: bool = False) -> GameResult:
 
 
 def test_standings_and_head_to_head_from_stored_matches():
-    config = TournamentConfig(("a", "b", "cpu"), games=2, seed=0, points_to_win=2, max_steps=100, learn=False)
+    config = TournamentConfig(
+        ("a", "b", "cpu"), games=2, seed=0, rules=GameRules(2, 100, timing="simultaneous"), learn=False
+    )
     tournament = StoredTournament(1, config, config.digest(), "2026-01-01T00:00:00+00:00", "test")
     matches = [
         MatchRecord("a", "b", 1, [game(2, 0), game(1, 1, truncated=True)], 1.0),

@@ -12,10 +12,11 @@ from agents.registry import UnknownAgentError
 from agents.spec import SpecError
 from arena.core.seeds import derive_seed
 from tournaments.competitions.schedule import PlayerListError, canonical_players, schedule
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
 
 PLAYERS = ("random", "tracker", "tracker(deadzone=4.0)", "cpu")
-CONFIG = TournamentConfig(PLAYERS, games=3, seed=11, points_to_win=2, max_steps=500, learn=False)
+CONFIG = TournamentConfig(PLAYERS, games=3, seed=11, rules=GameRules(2, 500, timing="simultaneous"), learn=False)
 
 
 def test_every_pair_meets_on_both_sides_with_n_games_and_cpu_always_left():
@@ -40,7 +41,7 @@ def test_match_seeds_derive_from_tournament_seed_and_pairing_only():
     tasks = schedule(CONFIG)
     for task in tasks:
         assert task.seed == derive_seed(CONFIG.seed, task.right, task.left)
-        assert (task.points_to_win, task.max_steps, task.learn) == (2, 500, False)
+        assert (task.rules, task.learn) == (GameRules(2, 500, timing="simultaneous"), False)
     assert len({task.seed for task in tasks}) == len(tasks)
     assert schedule(CONFIG) == tasks
     reordered = {task.key: task.seed for task in schedule(replace(CONFIG, players=PLAYERS[::-1]))}
@@ -56,8 +57,11 @@ def test_config_digest_is_stable_and_sees_every_field():
         replace(CONFIG, players=PLAYERS[:3]),
         replace(CONFIG, games=4),
         replace(CONFIG, seed=0),
-        replace(CONFIG, points_to_win=3),
-        replace(CONFIG, max_steps=501),
+        replace(CONFIG, rules=replace(CONFIG.rules, points_to_win=3)),
+        replace(CONFIG, rules=replace(CONFIG.rules, max_steps=501)),
+        replace(CONFIG, rules=replace(CONFIG.rules, openings="noop:30")),
+        replace(CONFIG, rules=replace(CONFIG.rules, sticky=0.25)),
+        replace(CONFIG, rules=replace(CONFIG.rules, timing="fair")),
         replace(CONFIG, learn=True),
     ]
     assert len({CONFIG.digest(), *(config.digest() for config in changed)}) == 1 + len(changed)
@@ -76,7 +80,7 @@ def test_players_are_canonical_and_checked():
 
 
 def test_a_gauntlet_plays_its_player_against_each_other_one_only():
-    config = TournamentConfig(("mprl", "mpc", "ql", "cpu"), 2, 0, 21, 100, False, gauntlet="mprl")
+    config = TournamentConfig(("mprl", "mpc", "ql", "cpu"), 2, 0, GameRules(21, 100), False, gauntlet="mprl")
     keys = [task.key for task in schedule(config)]
     assert keys == [("mprl", "mpc"), ("mpc", "mprl"), ("mprl", "ql"), ("ql", "mprl"), ("mprl", "cpu")]
     round_robin = {task.key: task for task in schedule(replace(config, gauntlet=None))}

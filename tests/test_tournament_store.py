@@ -12,13 +12,16 @@ import pytest
 from tournaments.competitions.executors import run_job
 from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import MatchTask, schedule
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import LeagueConfig, TournamentConfig, TrainingConfig
 from tournaments.results.database import StoreError
 from tournaments.results.records import MatchRecord
 from tournaments.results.schema import SCHEMA_VERSION
 from tournaments.results.store import ResultStore
 
-CONFIG = TournamentConfig(("random", "tracker", "cpu"), games=1, seed=5, points_to_win=2, max_steps=2000, learn=False)
+CONFIG = TournamentConfig(
+    ("random", "tracker", "cpu"), games=1, seed=5, rules=GameRules(2, 2000, timing="simultaneous"), learn=False
+)
 
 
 class InProcess:
@@ -160,7 +163,10 @@ def test_a_file_says_its_schema_version_and_one_of_another_version_is_refused_un
         connection.execute(f"PRAGMA user_version = {SCHEMA_VERSION + 1}")
     connection.close()
     before = db.read_bytes()
-    said = f"{db} is a results file of schema version {SCHEMA_VERSION + 1}; this arena reads schema version 1"
+    said = (
+        f"{db} is a results file of schema version {SCHEMA_VERSION + 1}; "
+        f"this arena reads schema version {SCHEMA_VERSION}"
+    )
     for readonly in (False, True):
         with pytest.raises(StoreError) as refused:
             ResultStore(db, readonly=readonly)
@@ -170,7 +176,7 @@ def test_a_file_says_its_schema_version_and_one_of_another_version_is_refused_un
 
 def test_one_start_for_every_kind_of_run_keys_each_by_its_config_digest(tmp_path):
     league = LeagueConfig(("mpc",), episodes=1, seeds=1, seed=0, max_steps=50)
-    training = TrainingConfig("ql", "cpu", 1, None, 0, 1, 200, 0, 0)
+    training = TrainingConfig("ql", "cpu", 1, None, 0, GameRules(1, 200, timing="simultaneous"), 0, 0)
     with ResultStore(tmp_path / "r.db") as store:
         runs = [store.start(config) for config in (CONFIG, league, training)]
         assert [(run.kind, run.id, run.owner) for run in runs] == [

@@ -28,6 +28,7 @@ from tournaments.competitions.training.pool import (
     pfsp_weights,
     snapshot_keys,
 )
+from tournaments.play.rules import GameRules
 from tournaments.results.records import CurvePoint
 from tournaments.results.store import ResultStore
 
@@ -46,7 +47,7 @@ def test_a_pool_gives_each_game_its_opponent_and_side_in_turn():
 
 def test_pool_training_stores_each_point_with_its_opponent_and_side_and_evaluates_each_opponent(tmp_path):
     config = training_config(
-        "ql", POOL, episodes=8, steps=None, seed=0, points_to_win=1, max_steps=400, eval_every=1, eval_games=2,
+        "ql", POOL, episodes=8, steps=None, seed=0, rules=GameRules(1, 400), eval_every=1, eval_games=2,
         sides="both",
     )  # fmt: skip
     with ResultStore(tmp_path / "run.db") as store:
@@ -62,7 +63,7 @@ def test_pool_training_stores_each_point_with_its_opponent_and_side_and_evaluate
 
 
 def test_the_self_snapshot_is_the_learner_as_it_was_every_snapshot_games():
-    config = training_config("ql", "self", episodes=SNAPSHOT_GAMES + 1, steps=None, seed=0, points_to_win=1,
+    config = training_config("ql", "self", episodes=SNAPSHOT_GAMES + 1, steps=None, seed=0, rules=GameRules(1),
                              max_steps=300)  # fmt: skip
     run = train(config)
     assert run.episodes == SNAPSHOT_GAMES + 1 and all(p.opponent == SELF for p in run.curve)
@@ -78,15 +79,18 @@ def test_a_pool_refuses_an_unknown_player_and_a_batch():
 def test_train_entrants_trains_each_learner_once_and_a_rerun_reuses_it(tmp_path):
     db = tmp_path / "arena-results.sqlite"
     players = ("mprl", "mpc", "ql")
-    trained = train_entrants(db, players, 2, "pool", 0, 1, 400)
+    trained = train_entrants(db, players, 2, "pool", 0, GameRules(1, 400))
     assert trained[1] == "mpc" and [spec.split("@")[0] for spec in trained] == list(players)
     for player, spec in zip(players, trained, strict=True):
         if player != "mpc":
-            config = in_results_file(entrant_training(player, players, 2, "pool", 0, 1, 400), db)
+            config = in_results_file(entrant_training(player, players, 2, "pool", 0, GameRules(1, 400)), db)
             assert spec == f"{player}@{checkpoint_path(db, config)}" and checkpoint_path(db, config).is_file()
             registry.create(spec)
     points = count_rows(db, "curve_point")
-    assert train_entrants(db, players, 2, "pool", 0, 1, 400) == trained and count_rows(db, "curve_point") == points
+    assert (
+        train_entrants(db, players, 2, "pool", 0, GameRules(1, 400)) == trained
+        and count_rows(db, "curve_point") == points
+    )
 
 
 def test_tournament_train_resumes_its_training_after_a_sigkill(tmp_path):
@@ -200,7 +204,7 @@ def test_pfsp_plays_a_population_of_the_learners_last_snapshots_from_both_seats(
 
 def test_a_pfsp_run_stopped_and_resumed_plays_the_games_of_one_uninterrupted_run(tmp_path):
     config = training_config(
-        "ql", "tracker,self", episodes=SNAPSHOT_GAMES + 4, steps=None, seed=3, points_to_win=1, max_steps=300,
+        "ql", "tracker,self", episodes=SNAPSHOT_GAMES + 4, steps=None, seed=3, rules=GameRules(1, 300),
         sides="both", sampling="pfsp", eval_every=2000, eval_games=2,
     )  # fmt: skip
     with ResultStore(tmp_path / "whole.db") as store:

@@ -14,14 +14,15 @@ from arena.cli.app import app
 from tests.helpers import runner
 from tournaments.competitions.training.config import TrainingError, training_config
 from tournaments.competitions.training.loop import train
-from tournaments.results.configs import ConfigError, TrainingConfig
+from tournaments.play.rules import ConfigError, GameRules
+from tournaments.results.configs import TrainingConfig
 from tournaments.results.store import ResultStore
 
 SMALL_DQN = "dqn(learning_starts=100,batch_size=32,buffer_size=2000,train_every=1,eps_steps=1000)"
 
 
 def test_a_step_budget_ends_with_the_game_that_crosses_it_and_evaluates_on_a_grid(tmp_path):
-    config = training_config(SMALL_DQN, "cpu", episodes=None, steps=300, seed=3, points_to_win=2, eval_every=150)
+    config = training_config(SMALL_DQN, "cpu", episodes=None, steps=300, seed=3, rules=GameRules(2), eval_every=150)
     with ResultStore(tmp_path / "run.db") as store:
         run = train(config, store)
         stored = store.curve(store.trainings()[0])
@@ -37,7 +38,7 @@ def test_a_step_budget_ends_with_the_game_that_crosses_it_and_evaluates_on_a_gri
 
 
 def test_the_same_seed_gives_the_same_dqn_run():
-    config = training_config(SMALL_DQN, "cpu", episodes=2, steps=None, seed=5, points_to_win=1)
+    config = training_config(SMALL_DQN, "cpu", episodes=2, steps=None, seed=5, rules=GameRules(1))
     first, second = train(config), train(config)
     assert [(p.game_reward, p.steps) for p in first.curve] == [(p.game_reward, p.steps) for p in second.curve]
     networks = (run.learner.core.network.state_dict().values() for run in (first, second))
@@ -63,7 +64,7 @@ def test_evaluations_of_no_games_are_refused_and_no_games_without_evaluations_ar
     with pytest.raises(TrainingError, match="--eval-games must be at least 1 when there are evaluations, got 0"):
         training_config("ql", "cpu", episodes=1, steps=None, seed=0, eval_every=100, eval_games=0)
     with pytest.raises(ConfigError, match="eval_games must be at least 1 when there are evaluations"):
-        TrainingConfig("ql", "cpu", 1, None, 0, 1, 200, eval_every=100, eval_games=0)
+        TrainingConfig("ql", "cpu", 1, None, 0, GameRules(1, 200, timing="simultaneous"), eval_every=100, eval_games=0)
     assert training_config("ql", "cpu", episodes=1, steps=None, seed=0, eval_games=0).eval_games == 0
 
 

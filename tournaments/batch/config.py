@@ -39,9 +39,18 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Self
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from agents import registry
 from arena.core.bounds import BOUNDS, MAX_TIMEOUT_S
@@ -52,11 +61,12 @@ from arena.worlds.pong.two_player import TIMINGS
 from tournaments.competitions.schedule import canonical_players
 from tournaments.play.envs import is_cpu
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
-from tournaments.play.openings import OpeningBook
 from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
+from tournaments.play.rules import ConfigError, GameRules
 
 JOB_KINDS = ("pendulum", "play", "tournament")
 JOB_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # a job's name is also the stem of its JSON file
+RULE_KEYS = {"points_to_win": "points"}  # a rule whose key in a job's table is not its GameRules field's name
 
 
 class BatchConfigError(UserError, ValueError):
@@ -84,23 +94,33 @@ class _Named(_Strict):
     name: Annotated[str, Field(pattern=JOB_NAME_PATTERN)]
 
 
-def check_openings(text: str) -> str:
-    """An openings option as ``arena tournament --openings`` takes it (tournaments.play.openings)."""
-    try:
-        return str(OpeningBook.parse(text))
-    except UserError as error:
-        raise ValueError(str(error).replace("--openings", "openings")) from None
-
-
 class _Job(_Named):
+    """A job of Pong games: its table's ``points``, ``max_steps``, ``openings``, ``sticky`` and ``timing``
+    keys (as ``arena tournament``'s options) are its :attr:`rules`, one
+    :class:`~tournaments.play.rules.GameRules`."""
+
     games: Annotated[int, Field(ge=1, le=BOUNDS["games"])] = 1
     seed: int = 0
     points: Annotated[int, Field(ge=1, le=BOUNDS["points"])] = 21
     max_steps: Annotated[int, Field(ge=1, le=BOUNDS["max_steps"])] = DEFAULT_MAX_STEPS
     learn: bool = False
-    openings: Annotated[str, AfterValidator(check_openings)] = TOURNAMENT_OPENINGS
+    openings: str = TOURNAMENT_OPENINGS
     sticky: Annotated[float, Field(ge=0, lt=1)] = 0.0
     timing: Literal[TIMINGS] = "fair"  # the two-player arena's (arena.worlds.pong.two_player)
+    _rules: GameRules = PrivateAttr()
+
+    @model_validator(mode="after")
+    def _game_rules(self) -> Self:
+        try:
+            self._rules = GameRules(self.points, self.max_steps, self.openings, self.sticky, self.timing)
+        except ConfigError as error:
+            raise ValueError(f"{RULE_KEYS.get(error.field or '', error.field)} {error.problem}") from None
+        return self
+
+    @property
+    def rules(self) -> GameRules:
+        """How its games are played."""
+        return self._rules
 
 
 class PlayJob(_Job):

@@ -114,10 +114,7 @@ def run_tournament_job(
     """A round robin in the batch's store: resumed if the store has this tournament, started if not; its
     matches within ``limits`` (:attr:`~tournaments.batch.config.BatchConfig.limits`)."""
     db = out / STORE
-    config = TournamentConfig(
-        canonical_players(job.players), job.games, job.seed, job.points, job.max_steps, job.learn, None, job.openings,
-        job.sticky, job.timing,
-    )  # fmt: skip
+    config = TournamentConfig(canonical_players(job.players), job.games, job.seed, job.rules, job.learn)
 
     def started(tournament: StoredTournament, done: int, total: int) -> None:
         state = f"resumed: {done} of {total} matches already in {STORE}" if done else f"{total} matches"
@@ -162,10 +159,7 @@ def run_play_job(
         match = _read_match(path)
         say(f"{job.name}: resumed: already played ({path})")
     else:
-        task = MatchTask(
-            right, left, job.games, job.seed, job.points, job.max_steps, job.learn, job.openings, job.sticky,
-            timing=job.timing, **limits,
-        )  # fmt: skip
+        task = MatchTask(right, left, job.games, job.seed, job.rules, job.learn, **limits)
         (record,) = executor.run([task])
         say(f"{job.name}: {_match_line(record)}")
         if record.error is not None:

@@ -27,6 +27,7 @@ from tournaments.competitions.checkpoints import checkpoint_bytes, in_results_fi
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train
 from tournaments.play.envs import is_cpu
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.store import ResultStore
 
@@ -40,17 +41,18 @@ def learners(players: tuple[str, ...]) -> list[str]:
 
 
 def entrant_training(player: str, players: tuple[str, ...], episodes: int, vs: str, seed: int,
-                     points_to_win: int, max_steps: int) -> TrainingConfig:  # fmt: skip
-    """The checked training config of one learning player before the tournament."""
+                     rules: GameRules) -> TrainingConfig:  # fmt: skip
+    """The checked training config of one learning player before the tournament: its games to the points
+    and step cap of the tournament's ``rules``, otherwise by the default rules (the paper's openings, no
+    sticky actions, the fair timing)."""
     if vs not in TRAIN_VS:
         raise UserError(f"--train-vs must be one of {', '.join(TRAIN_VS)}, got {vs!r}")
     if vs == "cpu":
         opponent, sides = "cpu", "right"
     else:
         opponent, sides = ",".join(other for other in players if other != player), "both"
-    return training_config(
-        player, opponent, episodes, None, derive_seed(seed, "train", player), points_to_win, max_steps, sides=sides
-    )
+    own = GameRules(rules.points_to_win, rules.max_steps)
+    return training_config(player, opponent, episodes, None, derive_seed(seed, "train", player), own, sides=sides)
 
 
 def checkpoint_folder(db: Path) -> Path:
@@ -69,15 +71,15 @@ def train_entrants(
     episodes: int,
     vs: str,
     seed: int,
-    points_to_win: int,
-    max_steps: int,
+    rules: GameRules,
     on_start: TrainedCallback | None = None,
 ) -> tuple[str, ...]:
-    """Train every learning player of ``players`` (see the module docstring) in ``db`` and return the
+    """Train every learning player of ``players`` (see the module docstring) by the tournament's ``rules``
+    (:func:`entrant_training`) in ``db`` and return the
     players with each learner replaced by its trained checkpoint's spec. Anything but a folder where the
     checkpoints go is refused before anything is trained or written."""
     configs = {
-        player: entrant_training(player, players, episodes, vs, seed, points_to_win, max_steps)
+        player: entrant_training(player, players, episodes, vs, seed, rules)
         for player in learners(players)
     }
     folder = checkpoint_folder(db)

@@ -14,7 +14,6 @@ from tournaments.competitions.schedule import opening_seed
 from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import FrameCallback, play_game
 from tournaments.play.match import GameResult, create_agents, play_match
-from tournaments.play.openings import OpeningBook
 from tournaments.results.records import MatchRecord
 from tournaments.results.store import StoredTournament
 
@@ -59,15 +58,12 @@ def replay(stored: StoredGame, folder: Path, on_frame: FrameCallback | None = No
                 raise ReplayError(f"the checkpoint of {spec} is not the one tournament {stored.tournament.id} "
                                   "was played with: its content changed since")  # fmt: skip
     agents = create_agents(right, left, config.learn)
-    book = OpeningBook.parse(config.openings or "none", config.sticky or 0.0)
     if config.learn and stored.index:  # what the players learned in the match's earlier games
         seeds = opening_seed(config, match.right, match.left)
-        play_match(right, left, stored.index, match.seed, config.points_to_win, config.max_steps,
-                   agents=agents, openings=book, opening_seed=seeds, timing=config.arena_timing)  # fmt: skip
+        play_match(right, left, stored.index, match.seed, config.rules, agents=agents, opening_seed=seeds)
     env = make_pong_env(
-        match.right, match.left, config.points_to_win, config.max_steps, render=on_frame is not None,
-        sticky=book.sticky, pixels=reads_pixels(agents.values()), timing=config.arena_timing,
-    )  # fmt: skip
+        match.right, match.left, config.rules, render=on_frame is not None, pixels=reads_pixels(agents.values())
+    )
     opening = stored.game.opening
     try:
         played = play_game(

@@ -27,8 +27,8 @@ from arena.core.errors import UserError
 from arena.core.seeds import derive_seed
 from tournaments.play.envs import is_cpu
 from tournaments.play.match import play_match
-from tournaments.play.openings import OpeningBook
 from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
+from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
 
@@ -63,13 +63,9 @@ class MatchTask:
     left: str
     games: int
     seed: int
-    points_to_win: int
-    max_steps: int
+    rules: GameRules
     learn: bool
-    openings: str = "none"  # an OpeningBook's text (tournaments.play.openings)
-    sticky: float = 0.0
     opening_seed: int | None = None  # shared by both sides of a pairing: its game pairs
-    timing: str = "fair"  # the two-player arena's (arena.worlds.pong.two_player.TIMINGS)
     act_timeout: float | None = DEFAULT_ACT_TIMEOUT_S  # seconds per call of act(); None: no limit
     match_timeout: float | None = None  # seconds for the whole match; None: no limit
     folder: Path = Path()  # what the players' checkpoint paths are relative to: the results file's folder
@@ -95,12 +91,9 @@ class MatchTask:
             checkpoint_from(self.left, self.folder),
             self.games,
             self.seed,
-            points_to_win=self.points_to_win,
-            max_steps=self.max_steps,
+            rules=self.rules,
             learn=self.learn,
-            openings=OpeningBook.parse(self.openings, self.sticky),
             opening_seed=self.opening_seed,
-            timing=self.timing,
             act_timeout=self.act_timeout,
             match_timeout=self.match_timeout,
         )
@@ -127,14 +120,9 @@ def pairs(config: TournamentConfig) -> list[tuple[str, str]]:
 def schedule(config: TournamentConfig) -> list[MatchTask]:
     """The tournament's matches, pair by pair in the order the players were given."""
 
-    openings, sticky = config.openings or "none", config.sticky or 0.0
-
     def task(right: str, left: str, games: int) -> MatchTask:
         seed = derive_seed(config.seed, right, left)
-        return MatchTask(
-            right, left, games, seed, config.points_to_win, config.max_steps, config.learn, openings, sticky,
-            opening_seed(config, right, left), config.arena_timing,
-        )  # fmt: skip
+        return MatchTask(right, left, games, seed, config.rules, config.learn, opening_seed(config, right, left))
 
     tasks: list[MatchTask] = []
     for first, second in pairs(config):

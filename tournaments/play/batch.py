@@ -27,6 +27,7 @@ from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
 from tournaments.play.game import EndedGame, GameCallback, GameStart, StepCallback, agent_seeds, game_loop
 from tournaments.play.match import GameResult, MatchResult
 from tournaments.play.players import GameBatch, OnePerGame
+from tournaments.play.rules import GameRules
 
 # (games started so far, env steps of all games so far) -> the seed of the next game, None: start no more
 NextSeed = Callable[[int, int], int | None]
@@ -78,22 +79,16 @@ def play_batch_match(
     seed: int,
     agent: Agent,
     envs: int,
-    points_to_win: int,
-    max_steps: int,
-    timing: str = "fair",
+    rules: GameRules,
 ) -> MatchResult:
     """:func:`~tournaments.play.match.play_match`'s ``games`` games of ``agent`` (playing ``right``) against
-    ``left``, seeded the same (game ``i``: ``derive_seed(seed, i)``), played ``envs`` at a time; the games
-    come back in the order of their index."""
+    ``left`` by ``rules``, seeded the same (game ``i``: ``derive_seed(seed, i)``), played ``envs`` at a time,
+    each from the power-on position (the rules' openings are not played); the games come back in the order
+    of their index."""
     players = pairing_batch(agent, left, min(envs, games))
     opponents = players["left"].agents if isinstance(players.get("left"), OnePerGame) else []
     pixels = reads_pixels([agent, *opponents])
-    pongs = LocalEnvs(
-        [
-            make_pong_env(right, left, points_to_win, max_steps, pixels=pixels, timing=timing)
-            for _ in range(min(envs, games))
-        ]
-    )
+    pongs = LocalEnvs([make_pong_env(right, left, rules, pixels=pixels) for _ in range(min(envs, games))])
     results: dict[int, GameResult] = {}
 
     def on_game(ended: EndedGame) -> None:

@@ -12,13 +12,12 @@ import numpy as np
 
 from agents.base import Agent
 from agents.spec import parse_spec
-from arena.core.errors import UserError
 from arena.core.sides import Side
 from arena.worlds.pendulum.env import CartPendulum
 from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEPS
-from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from arena.worlds.pong.two_player import TIMINGS, PongArena
+from arena.worlds.pong.two_player import PongArena
 from arena.worlds.pong.vs_cpu import PongVsCPU
+from tournaments.play.rules import GameRules
 
 
 class SinglePlayer:
@@ -47,17 +46,6 @@ class SinglePlayer:
         self.env.close()
 
 
-class TimingError(UserError, ValueError):
-    """A two-player timing that is none of :data:`~arena.worlds.pong.two_player.TIMINGS`."""
-
-
-def check_timing(timing: str) -> str:
-    """``timing``, if it names one of the two-player arena's timings."""
-    if timing not in TIMINGS:
-        raise TimingError(f"--timing must be one of {', '.join(TIMINGS)}, got {timing!r}")
-    return timing
-
-
 def is_cpu(spec: str) -> bool:
     """Whether a spec names the Atari's built-in opponent."""
     return parse_spec(spec).name == "cpu"
@@ -69,34 +57,26 @@ def reads_pixels(agents: Iterable[Agent]) -> bool:
     return any(agent.reads_pixels for agent in agents)
 
 
-def make_pong_env(
-    right: str,
-    left: str,
-    points_to_win: int = 21,
-    max_steps: int = DEFAULT_MAX_STEPS,
-    render: bool = False,
-    sticky: float = 0.0,
-    pixels: bool = True,
-    timing: str = "fair",
-) -> Any:
-    """The env for a Pong pairing: Pong against the Atari CPU when the left side is ``cpu``, else the
-    two-player arena with ``timing`` (:data:`~arena.worlds.pong.two_player.TIMINGS`). The CPU only ever
-    plays the left paddle. Its observations are the dicts the players read (``obs_type="dict"``).
-    ``sticky``: ALE's repeat-action probability; ``pixels``: whether observations hold the frames,
+def make_pong_env(right: str, left: str, rules: GameRules, render: bool = False, pixels: bool = True) -> Any:
+    """The env for a Pong pairing played by ``rules``: Pong against the Atari CPU when the left side is
+    ``cpu``, else the two-player arena with the rules' timing. The CPU only ever plays the left paddle. Its
+    observations are the dicts the players read (``obs_type="dict"``). The rules' sticky probability is
+    ALE's repeat-action probability and their step cap the env's; their openings are the game loop's to
+    play (:mod:`tournaments.play.openings`). ``pixels``: whether observations hold the frames,
     :func:`reads_pixels` of the players that will play in it (without them the env never grabs the RGB frame
     unless it renders, and its step costs a fraction)."""
     if is_cpu(right):
         raise ValueError("the Atari CPU always plays the left paddle")
     kwargs: dict[str, Any] = dict(
         obs_type="dict",
-        points_to_win=points_to_win,
+        points_to_win=rules.points_to_win,
         render_mode="rgb_array" if render else None,
-        repeat_action_probability=sticky,
+        repeat_action_probability=rules.sticky,
         pixels=pixels,
     )
     if is_cpu(left):
-        return SinglePlayer(PongVsCPU(**kwargs, max_steps=max_steps))
-    return PongArena(**kwargs, max_cycles=max_steps, timing=timing)
+        return SinglePlayer(PongVsCPU(**kwargs, max_steps=rules.max_steps))
+    return PongArena(**kwargs, max_cycles=rules.max_steps, timing=rules.timing)
 
 
 def make_pendulum_env(

@@ -1,8 +1,9 @@
 """Pong games and matches between any two players (or one player and the Atari CPU), over the one game
 loop (:func:`tournaments.play.game.play_game`).
 
-A *game* is one episode to ``points_to_win`` (the paper's episode); a *match* is a series of games between
-the same two agents, which keep what they learned from game to game when ``learn`` is on.
+A *game* is one episode to the points of its rules (:class:`~tournaments.play.rules.GameRules`; the paper's
+episode); a *match* is a series of games between the same two agents, which keep what they learned from
+game to game when ``learn`` is on.
 """
 
 from __future__ import annotations
@@ -16,13 +17,11 @@ from agents import registry
 from agents.base import Agent
 from arena.core.seeds import derive_seed
 from arena.core.sides import SIDES, Side, other_side
-from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
 from tournaments.play.game import FrameCallback, PlayedGame, StepCallback, play_game
-from tournaments.play.openings import Opening, OpeningBook
+from tournaments.play.openings import Opening
 from tournaments.play.players import Limits
-
-NO_OPENINGS = OpeningBook()  # the paper's protocol: every game from the power-on position, no sticky actions
+from tournaments.play.rules import DEFAULT_RULES, GameRules
 
 
 @dataclass
@@ -108,40 +107,33 @@ def play_match(
     left: str,
     games: int,
     seed: int,
-    points_to_win: int = 21,
-    max_steps: int = DEFAULT_MAX_STEPS,
+    rules: GameRules = DEFAULT_RULES,
     learn: bool = False,
     agents: dict[Side, Agent] | None = None,
     hooks: MatchHooks = NO_HOOKS,
     first_game: int = 0,
-    openings: OpeningBook = NO_OPENINGS,
     opening_seed: int | None = None,
-    timing: str = "fair",
     act_timeout: float | None = None,
     match_timeout: float | None = None,
 ) -> MatchResult:
-    """``games`` games of ``right`` against ``left``; game ``i`` is seeded with ``derive_seed(seed, i)`` and
-    starts from ``openings``' opening ``i`` of ``opening_seed`` (by default ``seed``; a tournament gives
-    both sides of a pairing the same one, so that each opening is a game pair), so the
-    same arguments always give the same result. Pass ``agents`` to reuse built agents, ``hooks`` to watch
-    the match or end it early, and ``first_game`` to go on with a match from its game of that index.
-    ``timing``: the two-player arena's (:data:`~arena.worlds.pong.two_player.TIMINGS`). ``act_timeout``
+    """``games`` games of ``right`` against ``left`` by ``rules``; game ``i`` is seeded with
+    ``derive_seed(seed, i)`` and starts from the rules' opening ``i`` of ``opening_seed`` (by default
+    ``seed``; a tournament gives both sides of a pairing the same one, so that each opening is a game pair),
+    so the same arguments always give the same result. Pass ``agents`` to reuse built agents, ``hooks`` to watch
+    the match or end it early, and ``first_game`` to go on with a match from its game of that index. ``act_timeout``
     limits each call of a player's ``act()`` and ``match_timeout`` the whole match, in seconds (None: no
     limit); a player over one raises :class:`~tournaments.play.players.PlayerError`."""
     if games < 1:
         raise ValueError("games must be at least 1")
     agents = agents if agents is not None else create_agents(right, left, learn)
-    env = make_pong_env(
-        right, left, points_to_win, max_steps, render=hooks.on_frame is not None, sticky=openings.sticky,
-        pixels=reads_pixels(agents.values()), timing=timing,
-    )  # fmt: skip
+    env = make_pong_env(right, left, rules, render=hooks.on_frame is not None, pixels=reads_pixels(agents.values()))
     openings_from = derive_seed(seed if opening_seed is None else opening_seed, "openings")
     deadline = None if match_timeout is None else time.monotonic() + match_timeout
     limits = Limits(act_timeout, deadline, match_timeout)
     results: list[GameResult] = []
     try:
         for index in range(first_game, first_game + games):
-            opening = openings.opening(openings_from, index)
+            opening = rules.book.opening(openings_from, index)
             options = None if opening is None else {"opening": opening}
             game = play_game(
                 env, agents, derive_seed(seed, index), hooks.on_frame, hooks.on_step, options=options, limits=limits

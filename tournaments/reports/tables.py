@@ -38,7 +38,7 @@ def standings_table(report: Report) -> Table:
         title=Text(
             f"{'gauntlet of ' + config.gauntlet + ', ' if config.gauntlet else ''}"
             f"tournament {report.tournament.id}: {len(report.matches)}/{report.scheduled} matches, "
-        f"{config.games} games a side, {config.points_to_win} points, seed {config.seed}, "
+        f"{config.games} games a side, {config.rules.points_to_win} points, seed {config.seed}, "
         f"{'learning' if config.learn else 'frozen'} players"
         ),
         caption="rating: Bradley–Terry, Elo scale, mean 0; points: for-against; reward: mean game reward "
@@ -110,7 +110,7 @@ def head_to_head_table(report: Report) -> Table:
 def pairings_table(report: Report) -> Table:
     """Per pairing: games played, how many were distinct (not replays of another), and with openings the
     pentanomial counts of its game pairs from the first player's view."""
-    paired = report.tournament.config.openings not in (None, "none")
+    paired = report.tournament.config.rules.has_openings
     table = Table(
         title="evidence per pairing",
         caption="distinct: games that are not replays of another; pairs: both sides of one opening, scored "

@@ -7,53 +7,23 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
-import types
-from dataclasses import asdict, dataclass, fields
-from typing import Any, ClassVar, Self, Union, get_args, get_origin, get_type_hints
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar, Self, get_type_hints
 
 from agents.spec import learner_spec, split_specs
 from arena.core.bounds import BOUNDS, count_problem
-from arena.core.errors import UserError
-from tournaments.play.envs import check_timing, is_cpu
-from tournaments.play.openings import PAPER, OpeningBook
+from tournaments.play.envs import is_cpu
+from tournaments.play.rules import ConfigError, GameRules, fits
 
-SIMULTANEOUS = "simultaneous"  # the two-player timing of a run that names none
 SELF = "self"  # in a training pool, a frozen snapshot of the learner; also its checkpoint key
-
-
-class ConfigError(UserError, ValueError):
-    """A config whose fields do not describe a run: of the wrong type, a count out of its bounds, or a
-    timing, openings or sticky probability that names none. ``field`` is the field at fault (None: the
-    fields together, or the timing, openings and sticky probability) and ``problem`` what is wrong with
-    it (``must be at least 1, got 0``), so that a command can name its own option instead."""
-
-    def __init__(self, problem: str, field: str | None = None) -> None:
-        super().__init__(problem if field is None else f"{field} {problem}")
-        self.problem, self.field = problem, field
-
-
-def _fits(value: object, hint: Any) -> bool:
-    """Whether ``value`` is of the type a field is annotated with (a bool is no int, a float is finite)."""
-    if get_origin(hint) in (Union, types.UnionType):
-        return any(_fits(value, arg) for arg in get_args(hint))
-    if get_origin(hint) is tuple:
-        return isinstance(value, tuple) and all(_fits(item, get_args(hint)[0]) for item in value)
-    if hint is type(None):
-        return value is None
-    if hint is float:
-        return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    if hint is int:
-        return isinstance(value, int) and not isinstance(value, bool)
-    return isinstance(value, hint)
 
 
 class _Config:
     """A frozen dataclass config: its dict, and the SHA-256 of its canonical JSON. Made, it is checked
-    (:class:`ConfigError`), whether a command builds it or a results file holds it: every field of its
-    annotated type, each of its ``COUNTS`` (field: the name of its bound in :data:`~arena.core.bounds.BOUNDS`)
-    from 1 to its bound, and the timing, openings and sticky probability, where it has them, ones that
-    exist.
+    (:class:`~tournaments.play.rules.ConfigError`), whether a command builds it or a results file holds it:
+    every field of its annotated type, and each of its ``COUNTS`` (field: the name of its bound in
+    :data:`~arena.core.bounds.BOUNDS`) from 1 to its bound; the game's rules, where it has them, are one
+    :class:`~tournaments.play.rules.GameRules` field, ``rules``, which checked itself when it was made.
 
     Its players: ``SPECS`` are the fields that name them in ``WORLD`` (a spec, a comma-separated pool of
     them, or a tuple of them; None: none), ``LEARNERS`` those of them whose players learn from their spec's
@@ -72,20 +42,13 @@ class _Config:
         hints = get_type_hints(type(self))
         for field in fields(self):  # type: ignore[arg-type]
             value = getattr(self, field.name)
-            if not _fits(value, hint := hints[field.name]):
+            if not fits(value, hint := hints[field.name]):
                 named = hint.__name__ if isinstance(hint, type) else str(hint)
                 raise ConfigError(f"must be {named}, got {str(value)[:80]!r}", field.name)
         for name, bound in self.COUNTS.items():
             value = getattr(self, name)
             if value is not None and (problem := count_problem(bound, value)) is not None:
                 raise ConfigError(problem, name)
-        try:
-            if getattr(self, "timing", None) is not None:
-                check_timing(self.timing)  # type: ignore[attr-defined]
-            if hasattr(self, "openings"):
-                OpeningBook.parse(self.openings or PAPER, self.sticky or 0.0)  # type: ignore[attr-defined]
-        except ValueError as error:
-            raise ConfigError(str(error).removeprefix("--")) from None
         checkpoints = getattr(self, "checkpoints", None)
         if checkpoints is not None and len(checkpoints) != len(self.specs):
             raise ConfigError(f"checkpoints must be one per player, got {len(checkpoints)} for "
@@ -113,16 +76,18 @@ class _Config:
         return dict(zip(self.specs, digests, strict=True))
 
     def to_dict(self) -> dict[str, Any]:
-        return {key: list(value) if isinstance(value, tuple) else value for key, value in asdict(self).items()}
+        """Every field, the rules as their own dict (:meth:`~tournaments.play.rules.GameRules.to_dict`)."""
+        return {field.name: _plain(getattr(self, field.name)) for field in fields(self)}  # type: ignore[arg-type]
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Self:
-        return cls(**{key: tuple(value) if isinstance(value, list) else value for key, value in data.items()})
+        return cls(**{key: _value(key, value) for key, value in data.items()})
 
     def canonical(self) -> dict[str, Any]:
-        """The dict the digest is taken of: every field, a float canonical (−0.0 is 0.0), so that one value
-        is one run however it was written; the checkpoint digests in the order of their players' specs."""
-        data = {key: value + 0.0 if isinstance(value, float) else value for key, value in self.to_dict().items()}
+        """The dict the digest is taken of: every field, a float canonical (−0.0 is 0.0) however deep in it,
+        so that one value is one run however it was written; the checkpoint digests in the order of their
+        players' specs."""
+        data = _canonical(self.to_dict())
         if data.get("checkpoints") is not None:
             data["checkpoints"] = [digest for _, digest in sorted(self.checkpoint_of.items())]
         return data
@@ -132,33 +97,43 @@ class _Config:
         return hashlib.sha256(json.dumps(self.canonical(), sort_keys=True).encode()).hexdigest()
 
 
+def _plain(value: object) -> object:
+    """A field's value as its dict holds it: a tuple as a list, the rules as their dict."""
+    if isinstance(value, GameRules):
+        return value.to_dict()
+    return list(value) if isinstance(value, tuple) else value
+
+
+def _value(key: str, value: object) -> object:
+    """A field's value from its dict: a list as a tuple, the ``rules`` dict as the rules."""
+    if key == "rules" and isinstance(value, dict):
+        return GameRules.from_dict(value)
+    return tuple(value) if isinstance(value, list) else value
+
+
+def _canonical(value: Any) -> Any:
+    """``value`` with every float in it canonical (−0.0 is 0.0), within dicts too."""
+    if isinstance(value, dict):
+        return {key: _canonical(item) for key, item in value.items()}
+    return value + 0.0 if isinstance(value, float) else value
+
+
 @dataclass(frozen=True)
 class TournamentConfig(_Config):
     """A round robin, or with ``gauntlet`` (one of ``players``) a gauntlet: that player against each of the
-    others. ``learn`` lets learning players learn within each of their matches; ``openings`` and
-    ``sticky`` say where games start (:mod:`tournaments.play.openings`; None: the power-on position, no
-    sticky actions). ``timing`` is the two-player arena's (:data:`~arena.worlds.pong.two_player.TIMINGS`;
-    None: simultaneous). ``checkpoints``: its players' checkpoint digests, in the order of ``players``."""
+    others, every game by ``rules``. ``learn`` lets learning players learn within each of their matches.
+    ``checkpoints``: its players' checkpoint digests, in the order of ``players``."""
 
     players: tuple[str, ...]
     games: int
     seed: int
-    points_to_win: int
-    max_steps: int
+    rules: GameRules
     learn: bool
     gauntlet: str | None = None
-    openings: str | None = None
-    sticky: float | None = None
-    timing: str | None = None
     checkpoints: tuple[str, ...] | None = None
 
-    COUNTS: ClassVar[dict[str, str]] = {"games": "games", "points_to_win": "points", "max_steps": "max_steps"}
+    COUNTS: ClassVar[dict[str, str]] = {"games": "games"}
     SPECS: ClassVar[tuple[str, ...]] = ("players", "gauntlet")
-
-    @property
-    def arena_timing(self) -> str:
-        """The timing its two-player games are played with."""
-        return self.timing or SIMULTANEOUS
 
     def canonical(self) -> dict[str, Any]:
         """The players' order changes nothing: every match and its seed depend only on the pairing."""
@@ -196,14 +171,12 @@ class TrainingConfig(_Config):
     least 1), playing ``envs`` games at once (1: one after another).
 
     ``opponent`` is one spec, or a pool of them joined by commas (``cpu,tracker,mpc,self``: game ``i``
-    plays the ``i mod n``-th, see :mod:`tournaments.competitions.training`). ``sides`` is where the
-    learner plays: None, the right paddle; ``"both"``, the right and the left paddle in turn against every
-    opponent but the Atari CPU. ``openings`` and ``sticky`` say where games start
-    (:mod:`tournaments.play.openings`); None is the paper's protocol (the power-on position, no sticky
-    actions). ``env_process`` (with ``envs`` > 1): True, the envs step in a worker process while the
-    learner learns, the games in two halves taking turns, which orders its updates and acts otherwise than
-    one batch of all games does (other numbers for the same seed); None, all in this process in one batch.
-    ``timing``: the two-player arena's, as :class:`TournamentConfig`'s. ``sampling``: how a pool's opponent
+    plays the ``i mod n``-th, see :mod:`tournaments.competitions.training`), every game by ``rules``.
+    ``sides`` is where the learner plays: None, the right paddle; ``"both"``, the right and the left paddle
+    in turn against every opponent but the Atari CPU. ``env_process`` (with ``envs`` > 1): True, the envs
+    step in a worker process while the learner learns, the games in two halves taking turns, which orders
+    its updates and acts otherwise than one batch of all games does (other numbers for the same seed);
+    None, all in this process in one batch. ``sampling``: how a pool's opponent
     is chosen, None in turn, ``"pfsp"`` by prioritized fictitious self-play over the pool and a population
     of the learner's snapshots. ``checkpoints``: its players' checkpoint digests, the learner's first, then
     the pool's but ``self`` and the Atari CPU."""
@@ -213,30 +186,18 @@ class TrainingConfig(_Config):
     episodes: int | None
     steps: int | None
     seed: int
-    points_to_win: int
-    max_steps: int
+    rules: GameRules
     eval_every: int
     eval_games: int
     envs: int = 1
     sides: str | None = None
-    openings: str | None = None
-    sticky: float | None = None
     env_process: bool | None = None
-    timing: str | None = None
     sampling: str | None = None
     checkpoints: tuple[str, ...] | None = None
 
-    COUNTS: ClassVar[dict[str, str]] = {
-        "episodes": "episodes", "steps": "steps", "points_to_win": "points", "max_steps": "max_steps",
-        "envs": "envs",
-    }  # fmt: skip
+    COUNTS: ClassVar[dict[str, str]] = {"episodes": "episodes", "steps": "steps", "envs": "envs"}
     SPECS: ClassVar[tuple[str, ...]] = ("learner", "opponent")
     LEARNERS: ClassVar[tuple[str, ...]] = ("learner",)
-
-    @property
-    def arena_timing(self) -> str:
-        """The timing its two-player games are played with."""
-        return self.timing or SIMULTANEOUS
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -263,23 +224,17 @@ class TrainingConfig(_Config):
 @dataclass(frozen=True)
 class ExperimentConfig(_Config):
     """An experiment of :mod:`tournaments.competitions.experiments`: each of its variants learning against
-    ``opponent`` (a spec, or ``cpu``: the Atari CPU) for ``episodes`` games to ``points_to_win``, each game
-    cut at ``max_steps``, from ``openings`` and ``sticky`` (None: the paper's protocol, as
-    :class:`TrainingConfig`'s). ``timing`` is the two-player arena's, None against the CPU. Which seeds and
+    ``opponent`` (a spec, or ``cpu``: the Atari CPU) for ``episodes`` games by ``rules``. Which seeds and
     variants one command plays is not part of it: an output folder holds the runs of any seeds and
     variants of one experiment. ``checkpoints``: its opponent's checkpoint digest."""
 
     experiment: str
     episodes: int
-    points_to_win: int
-    max_steps: int
+    rules: GameRules
     opponent: str
-    openings: str | None = None
-    sticky: float | None = None
-    timing: str | None = None
     checkpoints: tuple[str, ...] | None = None
 
-    COUNTS: ClassVar[dict[str, str]] = {"episodes": "episodes", "points_to_win": "points", "max_steps": "max_steps"}
+    COUNTS: ClassVar[dict[str, str]] = {"episodes": "episodes"}
     SPECS: ClassVar[tuple[str, ...]] = ("opponent",)
 
     def loads(self) -> dict[str, str]:
@@ -291,7 +246,6 @@ class ExperimentConfig(_Config):
         this config names them (its results file stores it as
         :func:`~tournaments.competitions.checkpoints.in_results_file` writes it)."""
         return TrainingConfig(
-            learner=learner, opponent=self.opponent, episodes=self.episodes, steps=None, seed=seed,
-            points_to_win=self.points_to_win, max_steps=self.max_steps, eval_every=0, eval_games=0,
-            openings=self.openings, sticky=self.sticky, timing=self.timing,
+            learner=learner, opponent=self.opponent, episodes=self.episodes, steps=None, seed=seed, rules=self.rules,
+            eval_every=0, eval_games=0,
         )  # fmt: skip

@@ -128,7 +128,7 @@ def tally(tournament: StoredTournament, matches: list[MatchRecord], scheduled: i
     totals = {player: Tally() for player in players}
     pairs = {(a, b): Tally() for a in players for b in players if a != b}
     stats: dict[str, list[dict[str, float]]] = {player: [] for player in players}
-    paired = tournament.config.openings not in (None, "none")
+    paired = tournament.config.rules.has_openings
     units = evidence_units(matches, paired)
     outcomes = [_outcome(right, left, game) for unit in units for right, left, game in unit]
     unit_ids = [number for number, unit in enumerate(units) for _ in unit]

@@ -4,22 +4,28 @@ from __future__ import annotations
 
 import errno
 import functools
+import inspect
 import os
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, NoReturn
+from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 
-from arena.core.bounds import count_problem, timeout_problem
+from arena.core.bounds import BOUNDS, count_problem, timeout_problem
 from arena.core.errors import UserError, overflowed, shortened
 from arena.core.files import check_replaceable, folder_problem, json_document, write_json
 from arena.core.signals import Interrupted
+from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
+from tournaments.play.openings import PAPER
+
+if TYPE_CHECKING:
+    from tournaments.play.rules import GameRules
 
 console = Console()
 error_console = Console(stderr=True)
@@ -198,18 +204,67 @@ TIMING_HELP = (
     "seats are the same game) or simultaneous (pong_v3's: both decide on the same frame; the right seat is favoured)."
 )
 STICKY_HELP = "Sticky actions: ALE's repeat_action_probability (0.25 in Machado et al. 2018; 0: deterministic)."
+RULES_PANEL = "Game rules"
+# The options of the game's rules (tournaments.play.rules.GameRules): option parameter -> GameRules field.
+RULE_FIELDS = {"points": "points_to_win", "max_steps": "max_steps", "openings": "openings", "sticky": "sticky",
+               "timing": "timing"}  # fmt: skip
 
-# The options several commands share, as the type of their parameter (``points: PointsOption = 21``).
-PointsOption = Annotated[int, typer.Option(help="Points that win a game (21 in Atari Pong); 1-99.")]
-MaxStepsOption = Annotated[
-    int, typer.Option(help="Step cap that truncates a game (its score so far counts); at most 10000000.")
-]
+
+def game_rules(options: dict[str, Any]) -> GameRules:
+    """The game's rules the options (by their parameters' names, :data:`RULE_FIELDS`) give, as one value;
+    one that is wrong is refused in one line naming its option (``--points must be at least 1, got 0``)."""
+    from tournaments.play.rules import ConfigError, GameRules
+
+    try:
+        return GameRules(**{RULE_FIELDS[name]: value for name, value in options.items()})
+    except ConfigError as error:
+        option = {field: name for name, field in RULE_FIELDS.items()}.get(error.field or "", error.field or "")
+        fail(f"--{option.replace('_', '-')} {error.problem}")
+
+
+def rule_options(default_openings: str = PAPER) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """A decorator: the command's ``rules: GameRules`` parameter given as the options ``--points``,
+    ``--max-steps``, ``--openings`` (by default ``default_openings``), ``--sticky`` and ``--timing`` in the
+    ``Game rules`` panel of its ``--help``, and handed to the command as one value (:func:`game_rules`). Typer
+    reads the options from the wrapper's ``__signature__``, where they stand in for ``rules``."""
+    options = {
+        "points": (Annotated[int, typer.Option(help=f"Points that win a game (21 in Atari Pong); 1-{BOUNDS['points']}.",
+                                               rich_help_panel=RULES_PANEL)], 21),
+        "max_steps": (Annotated[int, typer.Option(
+            help=f"Step cap that truncates a game (its score so far counts); at most {BOUNDS['max_steps']}.",
+            rich_help_panel=RULES_PANEL)], DEFAULT_MAX_STEPS),
+        "openings": (Annotated[str, typer.Option(help=OPENINGS_HELP, rich_help_panel=RULES_PANEL)], default_openings),
+        "sticky": (Annotated[float, typer.Option(parser=number, help=STICKY_HELP, rich_help_panel=RULES_PANEL)], 0.0),
+        "timing": (Annotated[str, typer.Option(help=TIMING_HELP, rich_help_panel=RULES_PANEL)], "fair"),
+    }  # fmt: skip
+
+    def decorate(command: Callable[..., Any]) -> Callable[..., Any]:
+        signature = inspect.signature(command)
+        added = [
+            inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=default, annotation=annotation)
+            for name, (annotation, default) in options.items()
+        ]
+        kept = [parameter for parameter in signature.parameters.values() if parameter.name != "rules"]
+
+        @functools.wraps(command)
+        def run(*args: Any, **kwargs: Any) -> Any:
+            given = {name: kwargs.pop(name) for name in options}
+            return command(*args, rules=game_rules(given), **kwargs)
+
+        run.__signature__ = signature.replace(parameters=[*kept, *added])  # type: ignore[attr-defined]
+        run.__annotations__ = {key: value for key, value in command.__annotations__.items() if key != "rules"} | {
+            name: annotation for name, (annotation, _) in options.items()
+        }
+        return run
+
+    return decorate
+
+
+# The options several commands share, as the type of their parameter (``backend: BackendOption = "local"``).
 BackendOption = Annotated[str, typer.Option(help="Where the work runs: 'local' (process pool) or 'ray'.")]
 AddressOption = Annotated[
     str | None, typer.Option(help="Ray cluster address (default: the one `ray start` runs here, else a local Ray).")
 ]
-StickyOption = Annotated[float, typer.Option(parser=number, help=STICKY_HELP)]
-TimingOption = Annotated[str, typer.Option(help=TIMING_HELP)]
 ActTimeoutOption = Annotated[
     float,
     typer.Option(parser=number, help="Seconds a player may take in one act(); over them its match fails. 0: no limit."),

@@ -21,26 +21,22 @@ from arena.cli.commands.common import (
     FAILED_EXIT_CODE,
     AddressOption,
     BackendOption,
-    MaxStepsOption,
-    PointsOption,
-    StickyOption,
     Tally,
-    TimingOption,
     console,
     error_console,
     fail,
     require_positive,
     resumable,
+    rule_options,
     user_errors,
 )
 from arena.core.files import write_bytes, write_json
 from arena.core.folders import claim_folder
-from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.play.openings import PAPER, OpeningBook
 
 if TYPE_CHECKING:
     from tournaments.competitions.executors import Executor
     from tournaments.competitions.experiments import ExperimentResult, TrainingOutcome
+    from tournaments.play.rules import GameRules
     from tournaments.results.configs import ExperimentConfig
     from tournaments.results.experiments import Contrast, RunResult
 
@@ -48,14 +44,13 @@ DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
 STORE, CONFIG = "experiment.sqlite", "experiment.json"  # in --out: the runs, and the experiment they are runs of
 
 
+@rule_options()
 def experiment(
     name: Annotated[
         str, typer.Argument(help="Which experiment: fig3 (MPC, Q-L, MPRL), fig4 (MPRL sweeps), ablation, plus.")
     ],
     episodes: Annotated[int, typer.Option(help="Episodes (games) per run; 1-1000000.")] = 50,
     seeds: Annotated[int, typer.Option(help="Seeds (runs) per agent variant; 1-10000.")] = 3,
-    points: PointsOption = 21,
-    max_steps: MaxStepsOption = DEFAULT_MAX_STEPS,
     workers: Annotated[int, typer.Option(help="Runs in parallel (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
     backend: BackendOption = "local",
     address: AddressOption = None,
@@ -64,11 +59,8 @@ def experiment(
     ] = Path("runs/exp"),
     only: Annotated[str, typer.Option(help="Comma-separated specs: run only these variants (e.g. mprl).")] = "",
     vs: Annotated[str, typer.Option(help="The opponent every variant learns against: cpu or a spec.")] = "cpu",
-    openings: Annotated[
-        str, typer.Option(help="Where games start: none (the paper's protocol), noop[:K], random[:K].")
-    ] = PAPER,
-    sticky: StickyOption = 0.0,
-    timing: TimingOption = "fair",
+    *,
+    rules: GameRules,
 ) -> None:
     """Reproduce the paper's Figure 3 or 4, or run the ablation of MPRL: every variant learns against --vs
     (the paper's Atari CPU by default) for --episodes over --seeds, seed s of every variant playing the
@@ -92,8 +84,8 @@ def experiment(
     from tournaments.competitions.checkpoints import in_results_file
     from tournaments.competitions.executors import make_executor
 
-    require_positive(episodes=episodes, seeds=seeds, points=points, max_steps=max_steps, workers=workers)
-    config = _experiment_config(name, episodes, points, max_steps, vs, openings, sticky, timing)
+    require_positive(episodes=episodes, seeds=seeds, workers=workers)
+    config = _experiment_config(name, episodes, vs, rules)
     selected = _selected_variants(name, only)
     with user_errors():
         executor = make_executor(backend, workers, address)
@@ -106,12 +98,15 @@ def experiment(
     _report_failures(result.failed)
 
 
-def _experiment_config(
-    name: str, episodes: int, points: int, max_steps: int, vs: str, openings: str, sticky: float, timing: str
-) -> ExperimentConfig:
-    """The experiment the options describe; an unknown experiment, opponent, openings or timing is refused."""
+def _experiment_config(name: str, episodes: int, vs: str, rules: GameRules) -> ExperimentConfig:
+    """The experiment the options describe, its games by ``rules`` (against the Atari CPU, with the default
+    timing: a game with one player has none to follow, and ``--timing`` makes it no other experiment); an
+    unknown experiment or opponent is refused."""
+    from dataclasses import replace
+
     from tournaments.competitions.experiments import EXPERIMENTS
-    from tournaments.play.envs import check_timing, is_cpu
+    from tournaments.play.envs import is_cpu
+    from tournaments.play.rules import FAIR
     from tournaments.results.configs import ExperimentConfig
 
     if name not in EXPERIMENTS:
@@ -122,13 +117,9 @@ def _experiment_config(
         for opponent in split_specs(vs):
             if not is_cpu(opponent):
                 registry.canonical(opponent)
-        book = OpeningBook.parse(openings, sticky)
-        check_timing(timing)
         return ExperimentConfig(
-            experiment=name, episodes=episodes, points_to_win=points, max_steps=max_steps, opponent=vs,
-            openings=None if book.kind == PAPER else str(book), sticky=book.sticky or None,
-            timing=None if is_cpu(vs) else timing,
-        )  # fmt: skip
+            experiment=name, episodes=episodes, rules=replace(rules, timing=FAIR) if is_cpu(vs) else rules, opponent=vs
+        )
 
 
 def _selected_variants(name: str, only: str) -> tuple[str, ...]:

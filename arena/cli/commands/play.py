@@ -16,12 +16,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from agents import registry
 from arena.cli.commands.common import (
     FAILED_EXIT_CODE,
-    OPENINGS_HELP,
     ActTimeoutOption,
-    MaxStepsOption,
-    PointsOption,
-    StickyOption,
-    TimingOption,
     check_distinct,
     check_limits,
     check_output,
@@ -30,19 +25,20 @@ from arena.cli.commands.common import (
     fail,
     require_positive,
     reserve_stdout,
+    rule_options,
     user_errors,
     write_json_output,
 )
-from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
-from tournaments.play.openings import OpeningBook
 from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S, PlayerError
 from tournaments.results.sprt import SPRT, wins_draws_losses
 
 if TYPE_CHECKING:
     from tournaments.play.match import GameResult, MatchResult
+    from tournaments.play.rules import GameRules
 
 
+@rule_options(default_openings=TOURNAMENT_OPENINGS)
 def play(
     first: Annotated[str, typer.Argument(help="Player spec for the right (green) paddle, e.g. mprl(h_y=6).")],
     vs: Annotated[str, typer.Argument(metavar="vs", help="The word 'vs'.")],
@@ -51,21 +47,18 @@ def play(
         int, typer.Option(help="Games (episodes to --points) to play; with --sprt, at most; 1-100000.")
     ] = 1,
     seed: Annotated[int, typer.Option(help="Match seed; the same seed gives the same result.")] = 0,
-    points: PointsOption = 21,
-    max_steps: MaxStepsOption = DEFAULT_MAX_STEPS,
     learn: Annotated[bool, typer.Option(help="Let learning players learn during the match.")] = False,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
     video: Annotated[Path | None, typer.Option(help="Record the match to this MP4 file.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--video files.")] = False,
-    openings: Annotated[str, typer.Option(help=OPENINGS_HELP)] = TOURNAMENT_OPENINGS,
-    sticky: StickyOption = 0.0,
-    timing: TimingOption = "fair",
     sprt: Annotated[
         str | None,
         typer.Option(help="Stop once a sequential test decides, e.g. elo0=0,elo1=50,alpha=0.05,beta=0.05."),
     ] = None,
     act_timeout: ActTimeoutOption = DEFAULT_ACT_TIMEOUT_S,
     debug: Annotated[bool, typer.Option(help="Show the traceback of a player that breaks the match.")] = False,
+    *,
+    rules: GameRules,
 ) -> None:
     """Play GAMES games of Pong between two players and print the score of each.
 
@@ -81,23 +74,17 @@ def play(
     Examples: arena play mprl vs cpu --games 3 --seed 1 --json out.json
               arena play tracker vs random --games 100 --sprt elo0=0,elo1=50,alpha=0.05,beta=0.05
     """
-    from tournaments.play.envs import check_timing
-
     if vs != "vs":
         fail(f"expected 'A vs B', got {first!r} {vs!r} {second!r}")
-    require_positive(games=games, points=points, max_steps=max_steps)
+    require_positive(games=games)
     limits = check_limits(act_timeout=act_timeout)
     _check_files(json_path, video, overwrite)
     with user_errors():
         test = SPRT.parse(sprt) if sprt is not None else None
-        book = OpeningBook.parse(openings, sticky)
-        check_timing(timing)
         right, left = _seats(registry.canonical(first), registry.canonical(second))
         stop = _sequential_stop(test) if test is not None else None
         try:
-            match = _play_with_progress(
-                right, left, games, seed, points, max_steps, learn, video, stop, book, timing, limits["act_timeout"]
-            )
+            match = _play_with_progress(right, left, games, seed, rules, learn, video, stop, limits["act_timeout"])
         except PlayerError as error:
             _player_failed(error, debug)
     _show(match, test, json_path)
@@ -174,13 +161,10 @@ def _play_with_progress(
     left: str,
     games: int,
     seed: int,
-    points: int,
-    max_steps: int,
+    rules: GameRules,
     learn: bool,
     video: Path | None,
     stop: Callable[[list[GameResult]], bool] | None,
-    openings: OpeningBook,
-    timing: str,
     act_timeout: float | None,
 ) -> MatchResult:
     from tournaments.play.match import MatchHooks, play_match
@@ -202,7 +186,6 @@ def _play_with_progress(
 
         with recorder if recorder is not None else nullcontext():  # a video only of a match played whole
             return play_match(
-                right, left, games, seed, points_to_win=points, max_steps=max_steps, learn=learn,
-                hooks=MatchHooks(on_game, recorder, on_step, stop), openings=openings, timing=timing,
+                right, left, games, seed, rules, learn=learn, hooks=MatchHooks(on_game, recorder, on_step, stop),
                 act_timeout=act_timeout,
-            )  # fmt: skip
+            )

@@ -19,15 +19,10 @@ from agents.spec import split_specs
 from arena.cli.commands.common import (
     DEFAULT_RESULTS,
     FAILED_EXIT_CODE,
-    OPENINGS_HELP,
     ActTimeoutOption,
     AddressOption,
     BackendOption,
-    MaxStepsOption,
-    PointsOption,
-    StickyOption,
     Tally,
-    TimingOption,
     check_distinct,
     check_limits,
     check_output,
@@ -37,16 +32,16 @@ from arena.cli.commands.common import (
     require_positive,
     reserve_stdout,
     resumable,
+    rule_options,
     user_errors,
 )
 from arena.cli.commands.results import STATS_HELP, print_report, write_outputs
-from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
-from tournaments.play.openings import OpeningBook
 from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
 
 if TYPE_CHECKING:
     from tournaments.competitions.executors import Executor
+    from tournaments.play.rules import GameRules
     from tournaments.results.configs import TournamentConfig, TrainingConfig
     from tournaments.results.records import MatchRecord
     from tournaments.results.standings import Report
@@ -141,6 +136,7 @@ def _training_started(player: str, config: TrainingConfig, stored: int) -> None:
     console.print(message, soft_wrap=True, highlight=False, markup=False)
 
 
+@rule_options(default_openings=TOURNAMENT_OPENINGS)
 def tournament(
     agents: Annotated[str, typer.Option(help="Comma-separated player specs, e.g. 'mprl,dqn@runs/dqn.pt,tracker,cpu'.")],
     gauntlet: Annotated[
@@ -159,14 +155,9 @@ def tournament(
     learn: Annotated[
         bool, typer.Option("--learn/--frozen", help="Let learning players learn within each match (frozen: never).")
     ] = False,
-    points: PointsOption = 21,
-    max_steps: MaxStepsOption = DEFAULT_MAX_STEPS,
     new: Annotated[
         bool, typer.Option(help="Play this config again as a new tournament in --db; earlier ones are kept.")
     ] = False,
-    openings: Annotated[str, typer.Option(help=OPENINGS_HELP)] = TOURNAMENT_OPENINGS,
-    sticky: StickyOption = 0.0,
-    timing: TimingOption = "fair",
     rating_interval: Annotated[
         int, typer.Option(help="Show the standings so far every N finished matches (0: only at the end).")
     ] = 5,
@@ -184,6 +175,8 @@ def tournament(
     match_timeout: Annotated[
         float, typer.Option(parser=number, help="Seconds one match may take; over them it fails. 0: no limit.")
     ] = 0.0,
+    *,
+    rules: GameRules,
 ) -> None:
     """Play a round robin: every pair of players meets in GAMES games on each side, each match stored when it ends.
 
@@ -209,15 +202,16 @@ def tournament(
     """
     from tournaments.competitions.executors import make_executor
     from tournaments.competitions.roundrobin import load_report
+    from tournaments.results.configs import TournamentConfig
 
-    require_positive(games=games, workers=workers, points=points, max_steps=max_steps)
+    require_positive(games=games, workers=workers)
     limits = check_limits(act_timeout=act_timeout, match_timeout=match_timeout)
     _check_counts(train, rating_interval)
     _check_files(db, json_path, csv_path, overwrite)
     with user_errors():
-        players = _players(db, agents, gauntlet, train, train_vs, seed, points, max_steps)
+        players = _players(db, agents, gauntlet, train, train_vs, seed, rules)
         executor = make_executor(backend, workers, address)
-        config = _tournament_config(players, gauntlet, games, seed, points, max_steps, learn, openings, sticky, timing)
+        config = TournamentConfig(players, games, seed, rules, learn, players[0] if gauntlet else None)
         stored = _play(db, config, executor, new, rating_interval, limits)
         report = load_report(db, stored.id)
     _show(report, stats, json_path, csv_path, db)
@@ -241,7 +235,7 @@ def _check_files(db: Path, json_path: Path | None, csv_path: Path | None, overwr
 
 
 def _players(
-    db: Path, agents: str, gauntlet: str | None, train: int, train_vs: str, seed: int, points: int, max_steps: int
+    db: Path, agents: str, gauntlet: str | None, train: int, train_vs: str, seed: int, rules: GameRules
 ) -> tuple[str, ...]:
     """The players (the gauntlet's first), each learning player trained --train episodes first if asked."""
     from tournaments.competitions.entrants import train_entrants
@@ -249,31 +243,8 @@ def _players(
 
     players = canonical_players(([gauntlet] if gauntlet is not None else []) + split_specs(agents))
     if train:
-        players = train_entrants(db, players, train, train_vs, seed, points, max_steps, _training_started)
+        players = train_entrants(db, players, train, train_vs, seed, rules, _training_started)
     return players
-
-
-def _tournament_config(
-    players: tuple[str, ...],
-    gauntlet: str | None,
-    games: int,
-    seed: int,
-    points: int,
-    max_steps: int,
-    learn: bool,
-    openings: str,
-    sticky: float,
-    timing: str,
-) -> TournamentConfig:
-    """The tournament the options describe; unknown openings or timing is refused."""
-    from tournaments.play.envs import check_timing
-    from tournaments.results.configs import TournamentConfig
-
-    book = OpeningBook.parse(openings, sticky)
-    return TournamentConfig(
-        players, games, seed, points, max_steps, learn, players[0] if gauntlet else None, str(book), book.sticky,
-        check_timing(timing),
-    )  # fmt: skip
 
 
 def _play(

@@ -17,24 +17,21 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from agents import registry
 from agents.spec import parse_spec
 from arena.cli.commands.common import (
-    STICKY_HELP,
-    TIMING_HELP,
     Tally,
     console,
     fail,
-    number,
     require_positive,
     resumable,
+    rule_options,
     user_errors,
 )
 from arena.cli.commands.train_outputs import ShownProgress, write_outputs
 from arena.core.bounds import BOUNDS
 from arena.core.folders import claim_folder
-from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
-from tournaments.play.openings import PAPER
 
 if TYPE_CHECKING:
     from tournaments.competitions.training.loop import TrainingRun
+    from tournaments.play.rules import GameRules
     from tournaments.reports.tensorboard import TensorBoardCurve
     from tournaments.results.configs import TrainingConfig
     from tournaments.results.store import ResultStore
@@ -64,8 +61,6 @@ StepsOption = Annotated[
     typer.Option(help=f"Env steps to learn over instead of episodes (default for dqn: 500000); 1-{BOUNDS['steps']}."),
 ]
 SeedOption = Annotated[int, typer.Option(help="Seed; the same seed gives the same run.")]
-PointsOption = Annotated[int, typer.Option(help=f"Points that win a game (21 in Atari Pong); 1-{BOUNDS['points']}.")]
-MaxStepsOption = Annotated[int, typer.Option(help=f"Step cap that truncates a game; at most {BOUNDS['max_steps']}.")]
 EvalEveryOption = Annotated[
     int | None, typer.Option(help="Env steps between greedy evaluations; 0: none (default: the player's).")
 ]
@@ -83,11 +78,6 @@ SamplingOption = Annotated[
         "by how hard each is for the learner, self a population of its last snapshots)."
     ),
 ]
-OpeningsOption = Annotated[
-    str, typer.Option(help="Where games start: none (the paper's protocol), noop[:K] or random[:K].")
-]
-StickyOption = Annotated[float, typer.Option(parser=number, help=STICKY_HELP)]
-TimingOption = Annotated[str, typer.Option(help=TIMING_HELP)]
 ThreadsOption = Annotated[int, typer.Option(help="Torch CPU threads for players built on torch (1 is fastest).")]
 EnvsOption = Annotated[
     int, typer.Option(help="Games played at once, the learner acting in all in one call (dqn); 1: one by one.")
@@ -115,21 +105,17 @@ OutOption = Annotated[
 ]
 
 
+@rule_options()
 def train_command(
     agent: AgentArgument = None,
     vs: VsOption = "cpu",
     episodes: EpisodesOption = None,
     steps: StepsOption = None,
     seed: SeedOption = 0,
-    points: PointsOption = 21,
-    max_steps: MaxStepsOption = DEFAULT_MAX_STEPS,
     eval_every: EvalEveryOption = None,
     eval_games: EvalGamesOption = 3,
     sides: SidesOption = "right",
     sampling: SamplingOption = "cycle",
-    openings: OpeningsOption = PAPER,
-    sticky: StickyOption = 0.0,
-    timing: TimingOption = "fair",
     threads: ThreadsOption = 1,
     envs: EnvsOption = 1,
     env_process: EnvProcessOption = False,
@@ -137,6 +123,8 @@ def train_command(
     tensorboard: TensorBoardOption = None,
     resume: ResumeOption = False,
     out: OutOption = Path("runs/train"),
+    *,
+    rules: GameRules,
 ) -> None:
     """Let AGENT learn online against --vs; write its checkpoint, the learning curve and their metadata to OUT.
 
@@ -160,8 +148,8 @@ def train_command(
             config = _stored_config(out, agent)
         else:
             learner, episodes, steps, every = _with_player_defaults(agent, episodes, steps, eval_every)
-            config = training_config(learner, vs, episodes, steps, seed, points, max_steps, every, eval_games, envs,
-                                     sides, openings, sticky, env_process, timing, sampling)  # fmt: skip
+            config = training_config(learner, vs, episodes, steps, seed, rules, every, eval_games, envs, sides,
+                                     env_process, sampling)  # fmt: skip
         run = _train_in(out, config, threads, save_every, tensorboard)
     write_outputs(out, run)
 
@@ -246,7 +234,7 @@ def _training_folder(out: Path, config: TrainingConfig) -> Path:
         if changed is not None:
             return (f"the checkpoint of {changed} changed since the training run in {folder} was trained: this is "
                     "another training run; choose a new --out directory")  # fmt: skip
-        there, here = configs[-1].to_dict(), config.to_dict()
+        there, here = _flat(configs[-1].to_dict()), _flat(config.to_dict())
         changed = "; ".join(
             f"{key} {here[key]} here, {there.get(key)} there" for key in here if here[key] != there.get(key)
         )
@@ -254,6 +242,12 @@ def _training_folder(out: Path, config: TrainingConfig) -> Path:
 
     claim_folder(out, "training run", config.digest(), differences)
     return store
+
+
+def _flat(data: dict[str, object]) -> dict[str, object]:
+    """A config's dict with its rules' fields beside the others (``max_steps``, not ``rules``)."""
+    return {key: value for name, item in data.items()
+            for key, value in (item.items() if isinstance(item, dict) else [(name, item)])}  # fmt: skip
 
 
 def _train_with_progress(

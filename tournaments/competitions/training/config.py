@@ -4,7 +4,7 @@ a batch of games has a learner that acts on a batch), and :class:`~tournaments.r
 checks every value (one budget, the counts and their bounds, the evaluations), its messages naming the
 ``arena train`` option at fault.
 
-``openings`` and ``sticky`` (:mod:`tournaments.play.openings`) start game ``i`` from opening ``i`` of
+The rules' openings (:mod:`tournaments.play.openings`) start game ``i`` from opening ``i`` of
 ``derive_seed(seed, "openings")``; by default there are none, the paper's protocol.
 """
 
@@ -14,10 +14,9 @@ from agents import registry
 from agents.spec import learner_spec, parse_spec, split_specs
 from arena.core.errors import UserError
 from tournaments.play.batch import BatchActing
-from tournaments.play.envs import check_timing, is_cpu
-from tournaments.play.match import NO_OPENINGS
-from tournaments.play.openings import PAPER, OpeningBook
-from tournaments.results.configs import SELF, ConfigError, TrainingConfig
+from tournaments.play.envs import is_cpu
+from tournaments.play.rules import DEFAULT_RULES, ConfigError, GameRules
+from tournaments.results.configs import SELF, TrainingConfig
 
 PFSP = "pfsp"
 SAMPLINGS = ("cycle", PFSP)  # how a pool's opponent is chosen: in turn, or by prioritized fictitious self-play
@@ -45,19 +44,15 @@ def training_config(
     episodes: int | None,
     steps: int | None,
     seed: int,
-    points_to_win: int = 21,
-    max_steps: int = 20_000,
+    rules: GameRules = DEFAULT_RULES,
     eval_every: int = 0,
     eval_games: int = 3,
     envs: int = 1,
     sides: str = "right",
-    openings: str = PAPER,
-    sticky: float = 0.0,
     env_process: bool = False,
-    timing: str = "fair",
     sampling: str = "cycle",
 ) -> TrainingConfig:
-    """A checked config, its players in canonical spelling (:func:`agents.registry.canonical`: two
+    """A checked config of games by ``rules``, its players in canonical spelling (:func:`agents.registry.canonical`: two
     spellings of one run are one run): the learner learns, every player builds, the config's values are
     right (:class:`~tournaments.results.configs.TrainingConfig`, a :class:`TrainingError` naming the option
     at fault), and with ``envs`` > 1 the learner acts on a batch against one opponent that does not learn
@@ -68,18 +63,13 @@ def training_config(
         raise TrainingError(f"--sides must be one of {', '.join(SIDES_CHOICES)}, got {sides!r}")
     if sampling not in SAMPLINGS:
         raise TrainingError(f"--sampling must be one of {', '.join(SAMPLINGS)}, got {sampling!r}")
-    check_timing(timing)
-    book = OpeningBook.parse(openings, sticky)
     pool = _pool(opponent)
     try:
         config = TrainingConfig(
             registry.canonical(learner), ",".join(spec if spec == SELF else registry.canonical(spec) for spec in pool),
-            episodes, steps, seed, points_to_win, max_steps, eval_every, eval_games, envs,
+            episodes, steps, seed, rules, eval_every, eval_games, envs,
             None if sides == "right" else sides,
-            None if book.kind == PAPER else str(book),
-            book.sticky or None,
             env_process or None,
-            timing,
             sampling if sampling == PFSP else None,
         )  # fmt: skip
     except ConfigError as error:
@@ -116,13 +106,9 @@ def _check_pairing(config: TrainingConfig) -> None:
     if not isinstance(built, BatchActing):
         name = registry.entry(parse_spec(config.learner).name).name
         raise TrainingError(f"{name!r} plays one game at a time; --envs above 1 needs a learner like dqn")
-    if len(pool) > 1 or pool[0] == SELF or config.sides is not None or openings_of(config) != NO_OPENINGS \
-            or config.sampling == PFSP:  # fmt: skip
+    if len(pool) > 1 or pool[0] == SELF or config.sides is not None \
+            or config.rules != config.rules.from_power_on or config.sampling == PFSP:  # fmt: skip
         raise TrainingError("--envs above 1 plays one opponent from the right, without openings; use --envs 1")
     if rival is not None and rival.learns:
         raise TrainingError(f"{rival.name!r} learns; --envs above 1 needs an opponent that does not (cpu, tracker...)")
 
-
-def openings_of(config: TrainingConfig) -> OpeningBook:
-    """The openings and sticky actions the config's games are played with."""
-    return OpeningBook.parse(config.openings or PAPER, config.sticky or 0.0)

@@ -80,21 +80,21 @@ def _evaluation_point(players: TrainingPlayers, config: TrainingConfig, opponent
 
 def _evaluation_games(players: TrainingPlayers, config: TrainingConfig, opponent: str, seed: int,
                       both: bool) -> list[GameResult]:  # fmt: skip
-    """The ``eval_games`` games against ``opponent``, the learner's side called right: a batch match with
-    ``envs`` > 1, a match from the right, or with ``both`` game ``j`` from the left when ``j`` is odd."""
+    """The ``eval_games`` games against ``opponent`` by the run's rules from the power-on position without
+    sticky actions (:attr:`~tournaments.play.rules.GameRules.from_power_on`), the learner's side called
+    right: a batch match with ``envs`` > 1, a match from the right, or with ``both`` game ``j`` from the left
+    when ``j`` is odd."""
     if config.envs > 1:
         return play_batch_match(
             config.learner, checkpoint_from(opponent, players.folder), config.eval_games, seed, players.learner,
-            config.envs,
-            config.points_to_win, config.max_steps, config.arena_timing,
+            config.envs, config.rules.from_power_on,
         ).games  # fmt: skip
     if both:
         return [_evaluation_game(players, config, opponent, seed, j) for j in range(config.eval_games)]
     agents = {"right": players.learner, **({} if is_cpu(opponent) else {"left": players.opponents[opponent]})}
     return play_match(
-        config.learner, opponent, config.eval_games, seed, points_to_win=config.points_to_win,
-        max_steps=config.max_steps, agents=agents, timing=config.arena_timing,
-    ).games  # fmt: skip
+        config.learner, opponent, config.eval_games, seed, config.rules.from_power_on, agents=agents
+    ).games
 
 
 def _evaluation_game(players: TrainingPlayers, config: TrainingConfig, opponent: str, seed: int,
@@ -105,9 +105,8 @@ def _evaluation_game(players: TrainingPlayers, config: TrainingConfig, opponent:
     agents = {side: players.learner, other_side(side): players.opponents[opponent]}
     right, left = (config.learner, opponent) if side == "right" else (opponent, config.learner)
     game = play_match(
-        right, left, 1, seed, points_to_win=config.points_to_win, max_steps=config.max_steps,
-        agents=agents, first_game=j, timing=config.arena_timing,
-    ).games[0]  # fmt: skip
+        right, left, 1, seed, config.rules.from_power_on, agents=agents, first_game=j
+    ).games[0]
     return _seen_from_right(game, side)
 
 
@@ -129,14 +128,14 @@ def _spread(games: list[GameResult]) -> dict[str, float]:
     return {"game_reward_sd": float(np.std(rewards, ddof=1)) if len(rewards) > 1 else 0.0}
 
 
-def evaluation_evidence(points: list[CurvePoint], games: int) -> float | None:
-    """How good one evaluation (its points, ``games`` games each) shows the learner to be: the lower 95 %
-    Student-t bound of its mean game reward over all its games (None without points)."""
-    if not points:
+def evaluation_evidence(curve: list[CurvePoint], games: int) -> float | None:
+    """How good one evaluation (its curve points, ``games`` games each) shows the learner to be: the lower
+    95 % Student-t bound of its mean game reward over all its games (None without points)."""
+    if not curve:
         return None
-    means = np.array([point.game_reward for point in points])
-    sds = np.array([point.stats["game_reward_sd"] for point in points])
-    n = games * len(points)
+    means = np.array([point.game_reward for point in curve])
+    sds = np.array([point.stats["game_reward_sd"] for point in curve])
+    n = games * len(curve)
     mean = float(means.mean())
     if n < 2:
         return mean

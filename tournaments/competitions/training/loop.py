@@ -39,7 +39,6 @@ from agents.spec import checkpoint_from
 from arena.core.seeds import derive_seed
 from arena.core.sides import Side
 from tournaments.competitions.checkpoints import checkpoint_bytes, in_results_file, warn_of_changed_checkpoints
-from tournaments.competitions.training.config import openings_of
 from tournaments.competitions.training.evaluation import (
     best_evaluation,
     evaluate,
@@ -151,11 +150,11 @@ class _RunInProgress:
         self.curve.extend(points)
         self._tell(points)
 
-    def _tell(self, points: list[CurvePoint]) -> None:
-        """The callbacks of the points just recorded, and of the run so far when a save is due."""
+    def _tell(self, curve: list[CurvePoint]) -> None:
+        """The callbacks of the curve points just recorded, and of the run so far when a save is due."""
         listeners = self.listeners
         if listeners.on_point is not None:
-            for point in points:
+            for point in curve:
                 listeners.on_point(point)
         if listeners.on_checkpoint is not None and listeners.save_every and self.episode % listeners.save_every == 0:
             listeners.on_checkpoint(self.so_far())
@@ -197,16 +196,15 @@ class _GameEnvs:
 
     def __init__(self, config: TrainingConfig, pixels: bool) -> None:
         self.config, self.pixels = config, pixels
-        self.sticky = openings_of(config).sticky
         self.envs: dict[bool, Any] = {}  # by whether the opponent is the CPU
 
     def against(self, opponent: str) -> Any:
         cpu = plays_cpu(opponent)
         if cpu not in self.envs:
             config = self.config
-            self.envs[cpu] = make_pong_env(config.learner, "cpu" if cpu else config.learner, config.points_to_win,
-                                           config.max_steps, sticky=self.sticky, pixels=self.pixels,
-                                           timing=config.arena_timing)  # fmt: skip
+            self.envs[cpu] = make_pong_env(
+                config.learner, "cpu" if cpu else config.learner, config.rules, pixels=self.pixels
+            )
         return self.envs[cpu]
 
     def close(self) -> None:
@@ -217,11 +215,10 @@ class _GameEnvs:
 def _play_one_by_one(run: _RunInProgress, envs: _GameEnvs, on_step: StepCallback | None) -> None:
     """The run's games from where it stands, one after another, until its budget is spent."""
     config = run.config
-    book = openings_of(config)
     openings_from = derive_seed(config.seed, "openings")
     while _budget_left(config, run.episode, run.step):
         fixture = Fixture.of(config, run.episode, run.curve)
-        opening = book.opening(openings_from, run.episode)
+        opening = config.rules.book.opening(openings_from, run.episode)
         played = play_game(
             envs.against(fixture.opponent), run.players.game(fixture), derive_seed(config.seed, run.episode),
             on_step=on_step, options=None if opening is None else {"opening": opening},
@@ -252,10 +249,7 @@ def _play_batched(run: _RunInProgress, pixels: bool, on_step: StepCallback | Non
         fixture = Fixture(episode + ended.index, config.opponent, "right")
         run.finish(GameResult.of(ended.game), step + ended.steps, ended.last, fixture)
 
-    make_env = partial(
-        make_pong_env, config.learner, config.opponent, config.points_to_win, config.max_steps, pixels=pixels,
-        timing=config.arena_timing,
-    )  # fmt: skip
+    make_env = partial(make_pong_env, config.learner, config.opponent, config.rules, pixels=pixels)
     envs: EnvBatch = (
         WorkerEnvs(make_env, config.envs) if config.env_process else LocalEnvs([make_env() for _ in range(config.envs)])
     )
