@@ -133,7 +133,7 @@ def test_a_checkpoint_changed_in_place_is_another_training_run(run_folder, tmp_p
         "error: the checkpoint of ql@../ql.ckpt changed since the training run in run/out was trained: this is "
         "another training run; choose a new --out directory"
     ]
-    config = training_config("ql@run/ql.ckpt", "tracker", 1, None, 0, 1)
+    config = training_config("ql@run/ql.ckpt", "tracker", 1, None, 0, GameRules(1))
     with ResultStore(tmp_path / "t.db") as store:
         trained = train_run(config, store)
         shutil.copyfile(SHIPPED_QL, run_folder / "ql.ckpt")

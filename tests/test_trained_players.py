@@ -63,8 +63,7 @@ def test_pool_training_stores_each_point_with_its_opponent_and_side_and_evaluate
 
 
 def test_the_self_snapshot_is_the_learner_as_it_was_every_snapshot_games():
-    config = training_config("ql", "self", episodes=SNAPSHOT_GAMES + 1, steps=None, seed=0, rules=GameRules(1),
-                             max_steps=300)  # fmt: skip
+    config = training_config("ql", "self", episodes=SNAPSHOT_GAMES + 1, steps=None, seed=0, rules=GameRules(1, 300))
     run = train(config)
     assert run.episodes == SNAPSHOT_GAMES + 1 and all(p.opponent == SELF for p in run.curve)
 

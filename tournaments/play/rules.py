@@ -70,7 +70,7 @@ class GameRules:
 
     def __post_init__(self) -> None:
         hints = get_type_hints(type(self))
-        for name in ("points_to_win", "max_steps", "openings", "sticky", "timing"):
+        for name in (item.name for item in fields(self) if item.init):
             value = getattr(self, name)
             if not fits(value, hints[name]):
                 raise ConfigError(f"must be {hints[name].__name__}, got {str(value)[:80]!r}", name)
