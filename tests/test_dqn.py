@@ -295,7 +295,7 @@ def test_a_training_run_from_a_checkpoint_anneals_its_own_epsilon_and_a_resumed_
     start = registry.create(f"{spec}@{first}")
     start.training = True
     assert start.epsilon == pytest.approx(0.3)
-    stage = train(training_config(f"{spec}@{first}", "cpu", None, 100, seed=4, points_to_win=2, eval_every=0,
+    stage = train(training_config(f"{spec}@{first}", "cpu", None, 100, seed=4, rules=GameRules(2), eval_every=0,
                                   eval_games=0))  # fmt: skip
     core = stage.learner.core
     assert core.schedule_from == trained.learner.core.steps and core.steps - core.schedule_from >= 100
