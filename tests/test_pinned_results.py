@@ -46,9 +46,7 @@ def test_a_league_plays_the_pinned_episodes(tmp_path):
     """arena pendulum --agents mprl,ql,mpc --episodes 2 --seeds 1 --seed 0"""
     with ResultStore(tmp_path / "league.db") as store:
         result = run_league(league_config(["mprl", "ql", "mpc"], 2, 1, 0, 1000), store)
-    episodes = {
-        p.spec: [(e.reward, e.band_steps, e.violations, e.falls) for e in p.runs[0]] for p in result.players
-    }
+    episodes = {p.spec: [(e.reward, e.band_steps, e.violations, e.falls) for e in p.runs[0]] for p in result.players}
     assert episodes == {
         "mprl": [(146.0, 573, 155, 6), (766.0, 883, 46, 2)],
         "ql": [(180.0, 590, 104, 7), (796.0, 898, 28, 2)],

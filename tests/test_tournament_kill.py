@@ -18,9 +18,7 @@ from tournaments.results.configs import TournamentConfig
 
 PLAYERS = ("random", "tracker", "cpu")
 # what the command below plays: its default openings, no sticky actions
-CONFIG = TournamentConfig(
-    PLAYERS, games=1, seed=7, rules=GameRules(2, 20_000, TOURNAMENT, 0.0, "fair"), learn=False
-)
+CONFIG = TournamentConfig(PLAYERS, games=1, seed=7, rules=GameRules(2, 20_000, TOURNAMENT, 0.0, "fair"), learn=False)
 COMMAND = [*ARENA, "tournament", "--agents", ",".join(PLAYERS), "--games", "1",
            "--seed", "7", "--points", "2", "--workers", "2"]  # fmt: skip
 TIMEOUT_S = 60

@@ -78,10 +78,7 @@ def train_entrants(
     (:func:`entrant_training`) in ``db`` and return the
     players with each learner replaced by its trained checkpoint's spec. Anything but a folder where the
     checkpoints go is refused before anything is trained or written."""
-    configs = {
-        player: entrant_training(player, players, episodes, vs, seed, rules)
-        for player in learners(players)
-    }
+    configs = {player: entrant_training(player, players, episodes, vs, seed, rules) for player in learners(players)}
     folder = checkpoint_folder(db)
     if configs and (folder.exists() or folder.is_symlink()) and not folder.is_dir():
         raise UserError(f"{folder} is in the way: --train writes the trained players' checkpoints into a folder of "

@@ -38,8 +38,8 @@ def standings_table(report: Report) -> Table:
         title=Text(
             f"{'gauntlet of ' + config.gauntlet + ', ' if config.gauntlet else ''}"
             f"tournament {report.tournament.id}: {len(report.matches)}/{report.scheduled} matches, "
-        f"{config.games} games a side, {config.rules.points_to_win} points, seed {config.seed}, "
-        f"{'learning' if config.learn else 'frozen'} players"
+            f"{config.games} games a side, {config.rules.points_to_win} points, seed {config.seed}, "
+            f"{'learning' if config.learn else 'frozen'} players"
         ),
         caption="rating: Bradley–Terry, Elo scale, mean 0; points: for-against; reward: mean game reward "
         "(own minus opponent points); CI: 95 % bootstrap over distinct games (game pairs with openings)",
@@ -114,7 +114,9 @@ def pairings_table(report: Report) -> Table:
     table = Table(
         title="evidence per pairing",
         caption="distinct: games that are not replays of another; pairs: both sides of one opening, scored "
-        "0 / ½ / 1 / 1½ / 2 for the first player" if paired else "distinct: games that are not replays of another",
+        "0 / ½ / 1 / 1½ / 2 for the first player"
+        if paired
+        else "distinct: games that are not replays of another",
         box=box.SIMPLE_HEAD,
     )
     for column in ("pairing", "games", "distinct"):

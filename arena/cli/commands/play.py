@@ -185,7 +185,5 @@ def _play_with_progress(
             progress.advance(task)
 
         with recorder if recorder is not None else nullcontext():  # a video only of a match played whole
-            return play_match(
-                right, left, games, seed, rules, learn=learn, hooks=MatchHooks(on_game, recorder, on_step, stop),
-                act_timeout=act_timeout,
-            )
+            hooks = MatchHooks(on_game, recorder, on_step, stop)
+            return play_match(right, left, games, seed, rules, learn=learn, hooks=hooks, act_timeout=act_timeout)

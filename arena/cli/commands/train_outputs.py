@@ -94,8 +94,10 @@ def write_outputs(out: Path, run: TrainingRun, quiet: bool = False) -> None:
     console.print(f"mean game reward {mean:+.2f} over {len(trained)} episodes; stats after the last: {stats}")
     names = (CHECKPOINT, BEST_CHECKPOINT, CURVE_CSV, CURVE_PNG, METADATA)
     files = ", ".join(name for name in names if (out / name).exists())
-    trained_spec = f"AGENT@{out / CHECKPOINT}" if run.training is None else str(
-        replace(parse_spec(run.training.config.learner), checkpoint=str(out / CHECKPOINT))
+    trained_spec = (
+        f"AGENT@{out / CHECKPOINT}"
+        if run.training is None
+        else str(replace(parse_spec(run.training.config.learner), checkpoint=str(out / CHECKPOINT)))
     )
     console.print(f"wrote {files} in {out} (load with {trained_spec})", soft_wrap=True)
 

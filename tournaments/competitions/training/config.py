@@ -111,4 +111,3 @@ def _check_pairing(config: TrainingConfig) -> None:
         raise TrainingError("--envs above 1 plays one opponent from the right, without openings; use --envs 1")
     if rival is not None and rival.learns:
         raise TrainingError(f"{rival.name!r} learns; --envs above 1 needs an opponent that does not (cpu, tracker...)")
-

@@ -104,9 +104,7 @@ def _evaluation_game(players: TrainingPlayers, config: TrainingConfig, opponent:
     side: Side = "left" if j % 2 == 1 else "right"
     agents = {side: players.learner, other_side(side): players.opponents[opponent]}
     right, left = (config.learner, opponent) if side == "right" else (opponent, config.learner)
-    game = play_match(
-        right, left, 1, seed, config.rules.from_power_on, agents=agents, first_game=j
-    ).games[0]
+    game = play_match(right, left, 1, seed, config.rules.from_power_on, agents=agents, first_game=j).games[0]
     return _seen_from_right(game, side)
 
 
