@@ -222,11 +222,40 @@ def game_rules(options: dict[str, Any]) -> GameRules:
         fail(f"--{option.replace('_', '-')} {error.problem}")
 
 
+def option_group(
+    parameter: str, options: dict[str, tuple[Any, Any]], make: Callable[[dict[str, Any]], Any]
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """A decorator: the command's keyword-only ``parameter`` given as the options ``options`` (each option
+    parameter's name: its annotation and default), and handed to the command as one value, ``make`` of the
+    options' values by name. Typer reads the options from the wrapper's ``__signature__``, where they stand in
+    for ``parameter``."""
+
+    def decorate(command: Callable[..., Any]) -> Callable[..., Any]:
+        signature = inspect.signature(command)
+        added = [
+            inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=default, annotation=annotation)
+            for name, (annotation, default) in options.items()
+        ]
+        kept = [option for option in signature.parameters.values() if option.name != parameter]
+
+        @functools.wraps(command)
+        def run(*args: Any, **kwargs: Any) -> Any:
+            given = {name: kwargs.pop(name) for name in options}
+            return command(*args, **{parameter: make(given)}, **kwargs)
+
+        run.__signature__ = signature.replace(parameters=[*kept, *added])  # type: ignore[attr-defined]
+        run.__annotations__ = {key: value for key, value in command.__annotations__.items() if key != parameter} | {
+            name: annotation for name, (annotation, _) in options.items()
+        }
+        return run
+
+    return decorate
+
+
 def rule_options(default_openings: str = PAPER) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
-    """A decorator: the command's ``rules: GameRules`` parameter given as the options ``--points``,
-    ``--max-steps``, ``--openings`` (by default ``default_openings``), ``--sticky`` and ``--timing`` in the
-    ``Game rules`` panel of its ``--help``, and handed to the command as one value (:func:`game_rules`). Typer
-    reads the options from the wrapper's ``__signature__``, where they stand in for ``rules``."""
+    """The command's ``rules: GameRules`` parameter given as the options ``--points``, ``--max-steps``,
+    ``--openings`` (by default ``default_openings``), ``--sticky`` and ``--timing`` in the ``Game rules``
+    panel of its ``--help`` (:func:`option_group`, :func:`game_rules`)."""
     options = {
         "points": (Annotated[int, typer.Option(help=f"Points that win a game (21 in Atari Pong); 1-{BOUNDS['points']}.",
                                                rich_help_panel=RULES_PANEL)], 21),
@@ -237,27 +266,7 @@ def rule_options(default_openings: str = PAPER) -> Callable[[Callable[..., Any]]
         "sticky": (Annotated[float, typer.Option(parser=number, help=STICKY_HELP, rich_help_panel=RULES_PANEL)], 0.0),
         "timing": (Annotated[str, typer.Option(help=TIMING_HELP, rich_help_panel=RULES_PANEL)], "fair"),
     }  # fmt: skip
-
-    def decorate(command: Callable[..., Any]) -> Callable[..., Any]:
-        signature = inspect.signature(command)
-        added = [
-            inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=default, annotation=annotation)
-            for name, (annotation, default) in options.items()
-        ]
-        kept = [parameter for parameter in signature.parameters.values() if parameter.name != "rules"]
-
-        @functools.wraps(command)
-        def run(*args: Any, **kwargs: Any) -> Any:
-            given = {name: kwargs.pop(name) for name in options}
-            return command(*args, rules=game_rules(given), **kwargs)
-
-        run.__signature__ = signature.replace(parameters=[*kept, *added])  # type: ignore[attr-defined]
-        run.__annotations__ = {key: value for key, value in command.__annotations__.items() if key != "rules"} | {
-            name: annotation for name, (annotation, _) in options.items()
-        }
-        return run
-
-    return decorate
+    return option_group("rules", options, game_rules)
 
 
 # The options several commands share, as the type of their parameter (``backend: BackendOption = "local"``).

@@ -5,8 +5,10 @@ from __future__ import annotations
 import csv
 import io
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.markup import escape
@@ -17,6 +19,7 @@ from arena.cli.commands.common import (
     check_distinct,
     check_output,
     console,
+    option_group,
     reserve_stdout,
     user_errors,
     write_json_output,
@@ -69,15 +72,54 @@ def write_outputs(report: Report, json_path: Path | None, csv_path: Path | None)
         console.print(f"standings written to {escape(str(csv_path))}", soft_wrap=True, highlight=False)
 
 
+@dataclass(frozen=True)
+class ReportOutputs:
+    """What a command shows and writes of a tournament's report beside its tables: each player's statistics
+    per game with ``stats``, the whole report as JSON to ``json_path`` and the standings as CSV to
+    ``csv_path`` (:data:`~arena.cli.commands.common.STDOUT`: standard output), replacing files only with
+    ``overwrite``."""
+
+    json_path: Path | None
+    csv_path: Path | None
+    overwrite: bool
+    stats: bool
+
+    def check(self, results_file: Path, named: str) -> None:
+        """Refuse outputs that cannot be written, or that are the results file (``named``: its option or
+        name) or each other; status lines then leave standard output to an output that goes there."""
+        check_output(self.json_path, self.overwrite, stdout=True)
+        check_output(self.csv_path, self.overwrite, stdout=True)
+        check_distinct({named: results_file, "--json": self.json_path, "--csv": self.csv_path})
+        reserve_stdout(self.json_path, self.csv_path)
+
+    def print(self, report: Report) -> None:
+        print_report(report, self.stats)
+
+    def write(self, report: Report) -> None:
+        write_outputs(report, self.json_path, self.csv_path)
+
+
+def report_options(command: Callable[..., Any]) -> Callable[..., Any]:
+    """The command's ``outputs: ReportOutputs`` parameter given as the options ``--json``, ``--csv``,
+    ``--overwrite`` and ``--stats`` (:func:`~arena.cli.commands.common.option_group`)."""
+    options = {
+        "json_path": (Annotated[Path | None, typer.Option("--json", help="Write the whole report as JSON here.")],
+                      None),
+        "csv_path": (Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")], None),
+        "overwrite": (Annotated[bool, typer.Option(help="Replace existing --json/--csv files.")], False),
+        "stats": (Annotated[bool, typer.Option(help=STATS_HELP)], False),
+    }  # fmt: skip
+    return option_group("outputs", options, lambda given: ReportOutputs(**given))(command)
+
+
+@report_options
 def results(
     db: Annotated[
         Path, typer.Argument(help="Results file written by `arena tournament` (default: arena-results.sqlite here).")
     ] = DEFAULT_RESULTS,
     tournament: Annotated[int | None, typer.Option(help="Which tournament of the file (default: the latest).")] = None,
-    json_path: Annotated[Path | None, typer.Option("--json", help="Write the whole report as JSON here.")] = None,
-    csv_path: Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")] = None,
-    overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--csv files.")] = False,
-    stats: Annotated[bool, typer.Option(help=STATS_HELP)] = False,
+    *,
+    outputs: ReportOutputs,
 ) -> None:
     """Show a stored tournament's standings and head-to-head table again (the file is only read).
 
@@ -86,17 +128,14 @@ def results(
     from tournaments.competitions.roundrobin import load_report
     from tournaments.results.store import ResultStore
 
-    check_output(json_path, overwrite, stdout=True)
-    check_output(csv_path, overwrite, stdout=True)
-    check_distinct({"the results file": db, "--json": json_path, "--csv": csv_path})
-    reserve_stdout(json_path, csv_path)
+    outputs.check(db, "the results file")
     with user_errors():
         report = load_report(db, tournament)
         with ResultStore(db, readonly=True) as store:
             held = [str(stored.id) for stored in store.tournaments()]
-    print_report(report, stats)
+    outputs.print(report)
     if len(held) > 1:
         console.print(
             f"{db} holds tournaments {listed(held)}; --tournament N shows another", soft_wrap=True, markup=False
         )
-    write_outputs(report, json_path, csv_path)
+    outputs.write(report)

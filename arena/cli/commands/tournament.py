@@ -23,19 +23,16 @@ from arena.cli.commands.common import (
     AddressOption,
     BackendOption,
     Tally,
-    check_distinct,
     check_limits,
-    check_output,
     console,
     fail,
     number,
     require_positive,
-    reserve_stdout,
     resumable,
     rule_options,
     user_errors,
 )
-from arena.cli.commands.results import STATS_HELP, print_report, write_outputs
+from arena.cli.commands.results import ReportOutputs, report_options
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
 
@@ -137,6 +134,7 @@ def _training_started(player: str, config: TrainingConfig, stored: int) -> None:
 
 
 @rule_options(default_openings=TOURNAMENT_OPENINGS)
+@report_options
 def tournament(
     agents: Annotated[str, typer.Option(help="Comma-separated player specs, e.g. 'mprl,dqn@runs/dqn.pt,tracker,cpu'.")],
     gauntlet: Annotated[
@@ -161,10 +159,6 @@ def tournament(
     rating_interval: Annotated[
         int, typer.Option(help="Show the standings so far every N finished matches (0: only at the end).")
     ] = 5,
-    json_path: Annotated[Path | None, typer.Option("--json", help="Write the whole report as JSON here.")] = None,
-    csv_path: Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")] = None,
-    overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--csv files.")] = False,
-    stats: Annotated[bool, typer.Option(help=STATS_HELP)] = False,
     train: Annotated[
         int, typer.Option(help="First let every learning player learn this many episodes (stored, resumable); 0: none.")
     ] = 0,
@@ -177,6 +171,7 @@ def tournament(
     ] = 0.0,
     *,
     rules: GameRules,
+    outputs: ReportOutputs,
 ) -> None:
     """Play a round robin: every pair of players meets in GAMES games on each side, each match stored when it ends.
 
@@ -207,14 +202,14 @@ def tournament(
     require_positive(games=games, workers=workers)
     limits = check_limits(act_timeout=act_timeout, match_timeout=match_timeout)
     _check_counts(train, rating_interval)
-    _check_files(db, json_path, csv_path, overwrite)
+    outputs.check(db, "--db")
     with user_errors():
         players = _players(db, agents, gauntlet, train, train_vs, seed, rules)
         executor = make_executor(backend, workers, address)
         config = TournamentConfig(players, games, seed, rules, learn, players[0] if gauntlet else None)
         stored = _play(db, config, executor, new, rating_interval, limits)
         report = load_report(db, stored.id)
-    _show(report, stats, json_path, csv_path, db)
+    _show(report, outputs, db)
 
 
 def _check_counts(train: int, rating_interval: int) -> None:
@@ -223,15 +218,6 @@ def _check_counts(train: int, rating_interval: int) -> None:
         fail(f"--train must be 0 (no training) or more episodes, got {train}")
     if rating_interval < 0:
         fail(f"--rating-interval must be 0 (only at the end) or more, got {rating_interval}")
-
-
-def _check_files(db: Path, json_path: Path | None, csv_path: Path | None, overwrite: bool) -> None:
-    """Make sure the outputs can be written, none of them is the results file or another output, and
-    status lines leave standard output to one that goes there."""
-    check_output(json_path, overwrite, stdout=True)
-    check_output(csv_path, overwrite, stdout=True)
-    check_distinct({"--db": db, "--json": json_path, "--csv": csv_path})
-    reserve_stdout(json_path, csv_path)
 
 
 def _players(
@@ -275,10 +261,10 @@ def _play(
         view.live.stop()
 
 
-def _show(report: Report, stats: bool, json_path: Path | None, csv_path: Path | None, db: Path) -> None:
+def _show(report: Report, outputs: ReportOutputs, db: Path) -> None:
     """The tables and the --json/--csv files; exit code 1, naming them, if any match failed."""
-    print_report(report, stats)
-    write_outputs(report, json_path, csv_path)
+    outputs.print(report)
+    outputs.write(report)
     if report.failed:
         console.print(
             f"[red]{len(report.failed)} match(es) failed[/]: tracebacks in {escape(str(db))}, table match",
