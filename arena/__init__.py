@@ -19,7 +19,7 @@ except PackageNotFoundError:  # running from a source tree that was never instal
 # Scoreboard DEFAULT_MAX_STEPS, the pendulum's DEFAULT_MAX_STEPS of its default speed servo; neither imported
 # here: that would import the worlds), so TimeLimit truncates on the step the env does.
 GYMNASIUM_IDS: dict[str, tuple[str, int]] = {
-    "arena/PongVsCPU-v0": ("arena.worlds.pong.vs_cpu:PongVsCPU", 20_000),
+    "arena/PongVsCPU-v0": ("arena.worlds.pong.vs_cpu:PongVsCPU", 16_000),
     "arena/CartPendulum-v0": ("arena.worlds.pendulum.env:CartPendulum", 1000),
 }
 

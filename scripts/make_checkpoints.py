@@ -50,12 +50,15 @@ class Recipe:
     ships: bool = True
 
 
+# The shipped Pong checkpoints were trained with games capped at 20 000 steps, above the arena's default
+# cap (arena/worlds/pong/scoreboard.py says why it is lower); their recipes keep the cap they ran with.
+CAP = ("--max-steps", "20000")
 # The DQN first learns the Atari CPU alone, then a league on the fair arena from both seats: the fixed
 # players and a population of its own snapshots, drawn by prioritized fictitious self-play.
 DQN_CPU = Recipe(
     "pong_dqn_cpu", ".pt", "dqn",
     ("dqn(eps_steps=50000)", "--vs", "cpu", "--steps", "400000", "--seed", "0", "--eval-every", "50000",
-     "--eval-games", "3"),
+     "--eval-games", "3", *CAP),
     "best.ckpt", ("cpu",), ships=False,
 )  # fmt: skip
 FIXED = ("mpc", "mprl", "tracker", "cpu")  # the fixed players every league keeps in its pool
@@ -64,32 +67,32 @@ LEAGUE = (",".join((*FIXED, "self")), "--sides", "both", "--sampling", "pfsp")
 # Q-table, on another seed.
 MPRL_PLUS_LEAGUE = Recipe(
     "pong_mprl_plus_league", ".ckpt", "mprl-plus",
-    ("mprl-plus", "--vs", *LEAGUE, "--episodes", "40", "--seed", "0", "--eval-every", "0"),
+    ("mprl-plus", "--vs", *LEAGUE, "--episodes", "40", "--seed", "0", "--eval-every", "0", *CAP),
     "agent.ckpt", FIXED, ships=False,
 )  # fmt: skip
 RECIPES = (
     Recipe(
         "pong_mprl", ".ckpt", "mprl",
         ("mprl", "--vs", "mpc,tracker,cpu", "--sides", "both", "--episodes", "50", "--seed", "0",
-         "--eval-every", "0"),
+         "--eval-every", "0", *CAP),
         "agent.ckpt", ("mpc", "tracker", "cpu"),
     ),
     MPRL_PLUS_LEAGUE,
     Recipe(
         "pong_mprl_plus", ".ckpt", "mprl-plus",
-        ("mprl-plus", "--vs", *LEAGUE, "--episodes", "60", "--seed", "1", "--eval-every", "0"),
+        ("mprl-plus", "--vs", *LEAGUE, "--episodes", "60", "--seed", "1", "--eval-every", "0", *CAP),
         "agent.ckpt", FIXED, start_from=MPRL_PLUS_LEAGUE,
     ),
     Recipe(
         "pong_ql", ".ckpt", "ql",
-        ("ql", "--vs", "cpu", "--episodes", "300", "--seed", "0", "--eval-every", "0"),
+        ("ql", "--vs", "cpu", "--episodes", "300", "--seed", "0", "--eval-every", "0", *CAP),
         "agent.ckpt", ("cpu",),
     ),
     DQN_CPU,
     Recipe(
         "pong_dqn_features", ".pt", "dqn",
         ("dqn(eps_start=0.3,eps_steps=100000)", "--vs", *LEAGUE, "--steps", "150000", "--seed", "0",
-         "--eval-every", "75000", "--eval-games", "8"),
+         "--eval-every", "75000", "--eval-games", "8", *CAP),
         "best.ckpt", FIXED, start_from=DQN_CPU,
     ),
 )  # fmt: skip

@@ -38,7 +38,7 @@ def test_rules_out_of_bounds_are_refused_naming_the_field(changes, field, proble
 
 
 def test_the_defaults_are_the_papers_protocol_and_the_clis():
-    assert GameRules(21, 20_000, "none", 0.0, "fair") == DEFAULT_RULES
+    assert GameRules(21, 16_000, "none", 0.0, "fair") == DEFAULT_RULES
     assert DEFAULT_RULES.book == OpeningBook() and not DEFAULT_RULES.has_openings
 
 

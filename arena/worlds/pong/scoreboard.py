@@ -3,7 +3,10 @@
 Each action is repeated for ``frame_skip`` frames (4, as PongDeterministic-v4) and the rewards summed: +1
 when the opponent misses, -1 when you miss (one point per step at most: see :meth:`Scoreboard.record`). A
 game ends when a player reaches ``points_to_win`` (21) and is truncated after ``max_steps`` agent steps so
-endless rallies end; ``info["truncated_by_step_cap"]`` says which happened.
+endless rallies end; ``info["truncated_by_step_cap"]`` says which happened. The default cap,
+:data:`DEFAULT_MAX_STEPS`, ends a game before its step 16 303: a rally still going there ends with the ball
+gone from the screen and every later point scored by the left player, whoever plays it (docs/seats.md,
+"Long games"), so a longer game is decided by the seat.
 
 A step's info holds numbers only, as numpy scalars, under the same keys every step: clients make a tensor of
 every value (TorchRL's PettingZoo wrapper of each key it saw at reset; its ``default_info_dict_reader`` reads
@@ -20,7 +23,7 @@ import numpy as np
 
 from arena.core.sides import Side, other_side
 
-DEFAULT_MAX_STEPS = 20_000
+DEFAULT_MAX_STEPS = 16_000  # below step 16 303 (the module docstring)
 
 
 class Scoreboard:

@@ -91,7 +91,7 @@ class PongArena(EmulatorScreen, EmulatorCopies, ParallelEnv):
     | ``timing`` | str | ``"fair"`` | ``"fair"`` or ``"simultaneous"`` (the module docstring) |
     | ``frame_skip`` | int | 4 | emulator frames a step lasts, rewards summed |
     | ``points_to_win`` | int | 21 | the points that end a game |
-    | ``max_cycles`` | int | 20 000 | the step cap |
+    | ``max_cycles`` | int | 16 000 | the step cap |
     | ``render_mode`` | str or None | None | ``"rgb_array"``: the emulator's frame |
     | ``serve`` | bool | True | FIRE added while no ball is in play |
     | ``repeat_action_probability`` | float | 0.0 | sticky actions (Machado et al. 2018), from the next seeded reset |

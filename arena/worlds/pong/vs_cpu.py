@@ -52,7 +52,7 @@ class PongVsCPU(EmulatorScreen, EmulatorCopies, gym.Env):
     | ``obs_type`` | str | ``"rgb"`` | ``"rgb"``, ``"grayscale"``, ``"features"`` or ``"dict"`` |
     | ``frame_skip`` | int | 4 | emulator frames an action is repeated for, rewards summed |
     | ``points_to_win`` | int | 21 | the points that end a game |
-    | ``max_steps`` | int | 20 000 | the step cap |
+    | ``max_steps`` | int | 16 000 | the step cap |
     | ``render_mode`` | str or None | None | ``"rgb_array"``: the emulator's frame |
     | ``serve`` | bool | True | FIRE added while no ball is in play |
     | ``repeat_action_probability`` | float | 0.0 | sticky actions (Machado et al. 2018; 0 is PongDeterministic) |
