@@ -8,7 +8,7 @@ still, and each side's points scored before the rally, and after it with the ste
 prints a Markdown table.
 
     .venv/bin/python benchmarks/flat_rally.py [--pairs tracker:tracker,mpc:tracker,tracker:mpc]
-        [--games 6] [--seed 902]
+        [--games 6] [--seed 902] [--max-steps 20000]
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from typing import Any
 from agents import registry
 from agents.base import Agent
 from arena.worlds.pong.perception import PongFeatures
+from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.match import MatchHooks, play_match
 from tournaments.play.openings import TOURNAMENT
 from tournaments.play.rules import GameRules
@@ -79,16 +80,16 @@ def _keep_score(scores: list[tuple[int, int]], info: dict[str, Any]) -> None:
     scores.append((int(info["points"]), int(info["opponent_points"])))
 
 
-def watched_games(right: str, left: str, games: int, seed: int) -> list[Rally]:
-    """Each of ``arena play right vs left --games games --seed seed``'s games, watched."""
+def watched_games(right: str, left: str, games: int, seed: int, max_steps: int) -> list[Rally]:
+    """Each of ``arena play right vs left --games games --seed seed --max-steps max_steps``'s games, watched."""
     rallies = []
     for game in range(games):
         seen: list[PongFeatures] = []
         scores: list[tuple[int, int]] = []
         agents = {"right": Watched(registry.create(right), seen), "left": registry.create(left)}
         hooks = MatchHooks(on_step=partial(_keep_score, scores))
-        play_match(right, left, 1, seed, GameRules(openings=TOURNAMENT), agents=agents, hooks=hooks,
-                   first_game=game)  # fmt: skip
+        rules = GameRules(max_steps=max_steps, openings=TOURNAMENT)
+        play_match(right, left, 1, seed, rules, agents=agents, hooks=hooks, first_game=game)
         rallies.append(longest_rally(seen, scores))
     return rallies
 
@@ -98,13 +99,16 @@ def main() -> None:
     parser.add_argument("--pairs", default="tracker:tracker,mpc:tracker,tracker:mpc", help="RIGHT:LEFT,...")
     parser.add_argument("--games", type=int, default=6, help="games of each pairing")
     parser.add_argument("--seed", type=int, default=902, help="the match seed (arena play --seed)")
+    parser.add_argument(
+        "--max-steps", type=int, default=DEFAULT_MAX_STEPS, help="the step cap (arena play --max-steps)"
+    )
     args = parser.parse_args()
     print("| right vs left | game | longest rally (steps) | ball level | both paddles still | points before (R-L) "
           "| points after (R-L) | steps after |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|")
     for pair in args.pairs.split(","):
         right, left = pair.split(":")
-        for game, rally in enumerate(watched_games(right, left, args.games, args.seed), start=1):
+        for game, rally in enumerate(watched_games(right, left, args.games, args.seed, args.max_steps), start=1):
             shares = f"{rally.level:.0%} | {rally.still:.0%}"
             points = f"{rally.before[0]}-{rally.before[1]} | {rally.after[0]}-{rally.after[1]}"
             print(f"| `{right}` vs `{left}` | {game} | {rally.steps} | {shares} | {points} | {rally.after_steps} |")
