@@ -50,8 +50,8 @@ class Recipe:
     ships: bool = True
 
 
-# The shipped Pong checkpoints were trained with games capped at 20 000 steps, above the arena's default
-# cap (arena/worlds/pong/scoreboard.py says why it is lower); their recipes keep the cap they ran with.
+# All but mprl-plus's shipped Pong checkpoints were trained with games capped at 20 000 steps, above the
+# arena's default cap (arena/worlds/pong/scoreboard.py says why it is lower); their recipes keep that cap.
 CAP = ("--max-steps", "20000")
 # The DQN first learns the Atari CPU alone, then a league on the fair arena from both seats: the fixed
 # players and a population of its own snapshots, drawn by prioritized fictitious self-play.
@@ -63,13 +63,6 @@ DQN_CPU = Recipe(
 )  # fmt: skip
 FIXED = ("mpc", "mprl", "tracker", "cpu")  # the fixed players every league keeps in its pool
 LEAGUE = (",".join((*FIXED, "self")), "--sides", "both", "--sampling", "pfsp")
-# mprl-plus learns in the same league in two stages, 40 games and then 60 more from the first stage's
-# Q-table, on another seed.
-MPRL_PLUS_LEAGUE = Recipe(
-    "pong_mprl_plus_league", ".ckpt", "mprl-plus",
-    ("mprl-plus", "--vs", *LEAGUE, "--episodes", "40", "--seed", "0", "--eval-every", "0", *CAP),
-    "agent.ckpt", FIXED, ships=False,
-)  # fmt: skip
 RECIPES = (
     Recipe(
         "pong_mprl", ".ckpt", "mprl",
@@ -77,11 +70,10 @@ RECIPES = (
          "--eval-every", "0", *CAP),
         "agent.ckpt", ("mpc", "tracker", "cpu"),
     ),
-    MPRL_PLUS_LEAGUE,
     Recipe(
         "pong_mprl_plus", ".ckpt", "mprl-plus",
-        ("mprl-plus", "--vs", *LEAGUE, "--episodes", "60", "--seed", "1", "--eval-every", "0", *CAP),
-        "agent.ckpt", FIXED, start_from=MPRL_PLUS_LEAGUE,
+        ("mprl-plus", "--vs", *LEAGUE, "--episodes", "100", "--seed", "0", "--eval-every", "0"),
+        "agent.ckpt", FIXED,
     ),
     Recipe(
         "pong_ql", ".ckpt", "ql",
