@@ -19,10 +19,10 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
-	$(VENV)/bin/pytest -q -n auto --dist worksteal
+	$(VENV)/bin/pytest -q -n auto --dist loadgroup
 
 test-fast: $(STAMP)
-	$(VENV)/bin/pytest -q -n auto --dist worksteal -m "not slow"
+	$(VENV)/bin/pytest -q -n auto --dist loadgroup -m "not slow"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

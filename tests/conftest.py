@@ -122,8 +122,16 @@ SLOW_TESTS = frozenset(
 )
 
 
+# The tests that start Ray, which play one after another in one pytest-xdist worker (`make test` runs
+# --dist loadgroup): a Ray started by one of them is found by another's lookup of a running cluster.
+RAY_TESTS = ("tests/test_ray_cluster.py", "tests/test_tournament_executors.py::test_ray_backend")
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Mark the tests of :data:`SLOW_FILES` and :data:`SLOW_TESTS` (node ids without parameters) ``slow``."""
+    """Mark the tests of :data:`SLOW_FILES` and :data:`SLOW_TESTS` (node ids without parameters) ``slow``,
+    and put those of :data:`RAY_TESTS` in one xdist group."""
     for item in items:
         if item.path.name in SLOW_FILES or item.nodeid.partition("[")[0] in SLOW_TESTS:
             item.add_marker(pytest.mark.slow)
+        if item.nodeid.startswith(RAY_TESTS):
+            item.add_marker(pytest.mark.xdist_group("ray"))
