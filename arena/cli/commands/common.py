@@ -260,7 +260,8 @@ def rule_options(default_openings: str = PAPER) -> Callable[[Callable[..., Any]]
         "points": (Annotated[int, typer.Option(help=f"Points that win a game (21 in Atari Pong); 1-{BOUNDS['points']}.",
                                                rich_help_panel=RULES_PANEL)], 21),
         "max_steps": (Annotated[int, typer.Option(
-            help=f"Step cap that truncates a game (its score so far counts); at most {BOUNDS['max_steps']}.",
+            help=f"Step cap that truncates a game (its score so far counts); at most {BOUNDS['max_steps']}. Over "
+            "16303, a rally still going there gives the left player every later point (docs/seats.md).",
             rich_help_panel=RULES_PANEL)], DEFAULT_MAX_STEPS),
         "openings": (Annotated[str, typer.Option(help=OPENINGS_HELP, rich_help_panel=RULES_PANEL)], default_openings),
         "sticky": (Annotated[float, typer.Option(parser=number, help=STICKY_HELP, rich_help_panel=RULES_PANEL)], 0.0),
