@@ -50,6 +50,21 @@ def fits(value: object, hint: Any) -> bool:
     return isinstance(value, hint)
 
 
+def check_fields(value: Any, counts: dict[str, str]) -> None:
+    """Refuse a dataclass ``value`` (:class:`ConfigError` naming the field) whose init fields are not of
+    their annotated types (:func:`fits`), or one of whose ``counts`` (field: the name of its bound in
+    :data:`~arena.core.bounds.BOUNDS`; None passes) is out of its bounds."""
+    hints = get_type_hints(type(value))
+    for item in fields(value):
+        if item.init and not fits(field_value := getattr(value, item.name), hint := hints[item.name]):
+            named = hint.__name__ if isinstance(hint, type) else str(hint)
+            raise ConfigError(f"must be {named}, got {str(field_value)[:80]!r}", item.name)
+    for name, bound in counts.items():
+        count = getattr(value, name)
+        if count is not None and (problem := count_problem(bound, count)) is not None:
+            raise ConfigError(problem, name)
+
+
 @dataclass(frozen=True)
 class GameRules:
     """How a game is played: to ``points_to_win`` points, cut at ``max_steps`` env steps (its score so far
@@ -69,14 +84,7 @@ class GameRules:
     book: OpeningBook = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        hints = get_type_hints(type(self))
-        for name in (item.name for item in fields(self) if item.init):
-            value = getattr(self, name)
-            if not fits(value, hints[name]):
-                raise ConfigError(f"must be {hints[name].__name__}, got {str(value)[:80]!r}", name)
-        for name, bound in COUNTS.items():
-            if (problem := count_problem(bound, getattr(self, name))) is not None:
-                raise ConfigError(problem, name)
+        check_fields(self, COUNTS)
         if self.timing not in TIMINGS:
             raise ConfigError(f"must be one of {', '.join(TIMINGS)}, got {self.timing!r}", "timing")
         sticky = float(self.sticky) + 0.0

@@ -8,12 +8,12 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass, fields
-from typing import Any, ClassVar, Self, get_type_hints
+from typing import Any, ClassVar, Self
 
 from agents.spec import learner_spec, split_specs
-from arena.core.bounds import BOUNDS, count_problem
+from arena.core.bounds import BOUNDS
 from tournaments.play.envs import is_cpu
-from tournaments.play.rules import ConfigError, GameRules, fits
+from tournaments.play.rules import ConfigError, GameRules, check_fields
 
 SELF = "self"  # in a training pool, a frozen snapshot of the learner; also its checkpoint key
 
@@ -39,16 +39,7 @@ class _Config:
     WORLD: ClassVar[str] = "pong"
 
     def __post_init__(self) -> None:
-        hints = get_type_hints(type(self))
-        for field in fields(self):  # type: ignore[arg-type]
-            value = getattr(self, field.name)
-            if not fits(value, hint := hints[field.name]):
-                named = hint.__name__ if isinstance(hint, type) else str(hint)
-                raise ConfigError(f"must be {named}, got {str(value)[:80]!r}", field.name)
-        for name, bound in self.COUNTS.items():
-            value = getattr(self, name)
-            if value is not None and (problem := count_problem(bound, value)) is not None:
-                raise ConfigError(problem, name)
+        check_fields(self, self.COUNTS)
         checkpoints = getattr(self, "checkpoints", None)
         if checkpoints is not None and len(checkpoints) != len(self.specs):
             raise ConfigError(f"checkpoints must be one per player, got {len(checkpoints)} for "
