@@ -7,7 +7,8 @@ from the other half's last step and acts for it).
 
 Every variant is the same run but for how its games are played: the default dqn network and
 hyper-parameters (one update of 128 transitions every 4 env steps summed over the games, so the same
-update-to-data ratio), against the Atari CPU in games to 21, the same seed, through the one trainer
+update-to-data ratio), against the Atari CPU in games to 21 (or with ``--vs POOL`` a league: the pool,
+e.g. ``mpc,mprl,tracker,self``, from both seats, drawn by pfsp), the same seed, through the one trainer
 (``train``), one torch thread. The clock starts at the learner's first update (its ``learning_starts``-th
 env step) and stops when the run ends: it times everything a training step costs (env step, perception,
 acting, replay, updates, game resets). Rates are per wall-clock second and per CPU second of this process
@@ -21,7 +22,7 @@ core to itself: where another process keeps it busy, every hand-over between the
 time slice and the variant runs slower than the batch in this process (its CPU rate still tells what the
 steps cost).
 
-    .venv/bin/python benchmarks/dqn_throughput.py [--steps 12000] [--envs 8 16] [--repeats 2]
+    .venv/bin/python benchmarks/dqn_throughput.py [--steps 12000] [--envs 8 16] [--repeats 2] [--vs POOL]
 """
 
 from __future__ import annotations
@@ -59,12 +60,13 @@ def ended_children_cpu_s() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def measure(variant: Variant, steps: int, warmup: int, seed: int) -> Rates:
-    """One training run of ``steps`` env steps (the last games finished) as ``variant`` plays them; its
-    rates from the first update to the end."""
+def measure(variant: Variant, vs: str, steps: int, warmup: int, seed: int) -> Rates:
+    """One training run of ``steps`` env steps (the last games finished) against ``vs`` as ``variant``
+    plays them; its rates from the first update to the end."""
     envs, env_process = variant
+    league = {"sides": "both", "sampling": "pfsp"} if vs != "cpu" else {}
     config = training_config(
-        f"dqn(learning_starts={warmup})", "cpu", None, steps, seed, envs=envs, env_process=env_process
+        f"dqn(learning_starts={warmup})", vs, None, steps, seed, envs=envs, env_process=env_process, **league
     )
     played = 0
     start: tuple[float, float] | None = None  # the clocks at the first update: wall, CPU of this run's processes
@@ -95,6 +97,7 @@ def main() -> None:
     parser.add_argument("--envs", type=int, nargs="+", default=[8, 16], help="batched variants: games at once")
     parser.add_argument("--repeats", type=int, default=2, help="interleaved rounds")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--vs", default="cpu", help="cpu, or a league's pool (both seats, pfsp): mpc,mprl,tracker,self")
     args = parser.parse_args()
     torch.set_num_threads(1)
     one: Variant = (1, False)
@@ -106,9 +109,9 @@ def main() -> None:
         (wall, cpu), (one_wall, one_cpu) = rates[variant], rates[one]
         return "" if variant == one else f"   ratio {wall / one_wall:.2f} wall, {cpu / one_cpu:.2f} cpu"
 
-    print(f"dqn vs cpu, {args.steps} env steps per run, timed from the first update (step {args.warmup})")
+    print(f"dqn vs {args.vs}, {args.steps} env steps per run, timed from the first update (step {args.warmup})")
     for round_ in range(1, args.repeats + 1):
-        rates = {variant: measure(variant, args.steps, args.warmup, args.seed) for variant in variants}
+        rates = {variant: measure(variant, args.vs, args.steps, args.warmup, args.seed) for variant in variants}
         for variant, (wall, cpu) in rates.items():
             walls, cpus = best.get(variant, (0.0, 0.0))
             best[variant] = max(walls, wall), max(cpus, cpu)

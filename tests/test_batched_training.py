@@ -10,13 +10,10 @@ import multiprocessing
 import pytest
 import torch
 
-from agents import registry
 from arena.cli.app import app
 from tests.helpers import runner
 from tournaments.competitions.training.config import TrainingError, training_config
 from tournaments.competitions.training.loop import TrainingRun, train
-from tournaments.play.batch import play_batch_match
-from tournaments.play.match import play_match
 from tournaments.play.rules import GameRules
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.store import ResultStore
@@ -56,14 +53,51 @@ def test_a_batch_of_games_plays_the_games_one_at_a_time_would(opponent):
         assert torch.equal(a, b)
 
 
-@pytest.mark.parametrize("opponent", ["cpu", "tracker"])
-def test_a_batched_greedy_match_plays_the_games_of_the_match(opponent):
-    learner = registry.create("dqn")
-    learner.training = False
-    agents = {"right": learner} | ({} if opponent == "cpu" else {"left": registry.create(opponent)})
-    single = play_match("dqn", opponent, 3, seed=7, rules=GameRules(2), agents=agents)
-    batched = play_batch_match("dqn", opponent, 3, 7, learner, envs=2, rules=GameRules(2, 20_000))
-    assert [(g.points, g.steps) for g in batched.games] == [(g.points, g.steps) for g in single.games]
+def _games(run: TrainingRun, kind: str) -> list[tuple[str, str, float, float, int]]:
+    """The run's games of ``kind`` as a multiset: opponent, seat, game reward, points, steps."""
+    return sorted((p.opponent, p.side, p.game_reward, p.points, p.steps) for p in run.curve if p.kind == kind)
+
+
+@pytest.mark.parametrize("pool", ["cpu", "tracker,mpc"])
+def test_a_batch_of_league_games_plays_the_games_one_at_a_time_would(pool):
+    """A pool in turn from both seats, from random openings: each game's opponent, seat, opening and seeds are
+    its index's, so a frozen greedy learner plays the same training games three at once as one by one, and
+    the evaluation at the end (from both seats against each player) the same games too."""
+    rules = GameRules(1, openings="random:4")
+    runs = [
+        train(training_config(FROZEN, pool, episodes=6, steps=None, seed=3, rules=rules, eval_every=10**6,
+                              eval_games=4, envs=envs, sides="both"))
+        for envs in (1, 3)
+    ]  # fmt: skip
+    one, batched = runs
+    assert _games(batched, "train") == _games(one, "train")
+    assert _games(batched, "eval") == _games(one, "eval")
+    seats = {p.side for p in one.curve if p.kind == "train"}
+    assert seats == ({"right"} if pool == "cpu" else {"right", "left"})
+    assert {p.side for p in one.evaluations} == ({"right"} if pool == "cpu" else {"both"})
+
+
+def test_a_batched_league_draws_from_its_population_and_resumes_from_its_last_stored_game(tmp_path):
+    """pfsp over a fixed player and the learner's snapshots, from both seats, with the envs in a worker: the
+    snapshots join the pool as they are taken, the learner learns from both seats, and a killed run goes on
+    from its last stored game to the end of its budget."""
+    config = training_config(SMALL, "tracker,self", episodes=26, steps=None, seed=5, rules=GameRules(1),
+                             envs=4, sides="both", sampling="pfsp", env_process=True)  # fmt: skip
+
+    def kill_after(point):
+        if point.episode == 23:
+            raise KeyboardInterrupt
+
+    with ResultStore(tmp_path / "run.db") as store:
+        with pytest.raises(KeyboardInterrupt):
+            train(config, store, on_point=kill_after)
+        run = train(config, store)
+        stored = store.curve(store.trainings()[0])
+    assert stored == run.curve and [p.episode for p in run.curve] == list(range(1, 27))
+    assert {p.opponent for p in run.curve} == {"tracker", "self:0", "self:20"}
+    assert {p.side for p in run.curve} == {"right", "left"}
+    assert all(a.step < b.step for a, b in itertools.pairwise(run.curve))  # resumed at the stored step count
+    assert run.learner.core.updates > 0 and multiprocessing.active_children() == []
 
 
 @pytest.mark.parametrize("env_process", [False, True])

@@ -22,9 +22,11 @@ import torch
 
 from agents import registry
 from arena.core.seeds import derive_seed, seed_torch
-from tournaments.play.batch import EndedGame, pairing_batch, play_games
+from tournaments.play.batch import Seating, play_seated_games
 from tournaments.play.env_batch import EnvBatch, EnvWorkerError, LocalEnvs, WorkerEnvs
 from tournaments.play.envs import make_pong_env
+from tournaments.play.game import EndedGame
+from tournaments.play.players import OnePerGame
 from tournaments.play.rules import DEFAULT_RULES, GameRules
 
 # untrained (seeded) networks; FROZEN: ε = 0 and no update within the run, every game played greedily
@@ -58,11 +60,14 @@ def _play(envs: EnvBatch, spec: str, opponent: str, steps: int, groups: int, see
     def on_game(ended: EndedGame) -> None:
         games[ended.index] = (ended.game.rewards["right"], ended.game.steps)
 
+    rival = None if opponent == "cpu" else OnePerGame([registry.create(opponent) for _ in range(len(envs))])
+
+    def next_seating(started: int, played: int) -> Seating | None:
+        return Seating(derive_seed(seed, started), None, "right", rival) if played < steps else None
+
     with closing(envs):
-        play_games(
-            envs, pairing_batch(learner, opponent, len(envs)),
-            lambda started, played: derive_seed(seed, started) if played < steps else None, on_game, groups=groups,
-        )  # fmt: skip
+        sides = ("right",) if rival is None else ("right", "left")
+        play_seated_games(envs, sides, learner.batch(len(envs)), next_seating, on_game, groups=groups)
     return games, learner.core
 
 
@@ -144,7 +149,9 @@ def test_a_loop_that_raises_ends_its_worker():
     seed_torch(0)
     learner = registry.create(FROZEN)
     with pytest.raises(KeyboardInterrupt), closing(WorkerEnvs(_make_env("cpu"), 4)) as envs:
-        play_games(envs, pairing_batch(learner, "cpu", 4), lambda started, _: started, stop, groups=2)
+        play_seated_games(
+            envs, ("right",), learner.batch(4), lambda started, _: Seating(started, None, "right", None), stop, groups=2
+        )
 
 
 # a main process that starts a worker, says its pid, and waits to be killed
@@ -153,6 +160,8 @@ from functools import partial
 import time
 from tournaments.play.env_batch import WorkerEnvs
 from tournaments.play.envs import make_pong_env
+from tournaments.play.game import EndedGame
+from tournaments.play.players import OnePerGame
 from tournaments.play.rules import DEFAULT_RULES
 if __name__ == "__main__":
     envs = WorkerEnvs(partial(make_pong_env, "dqn", "cpu", DEFAULT_RULES, pixels=False), 1)

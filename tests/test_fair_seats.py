@@ -21,10 +21,9 @@ from arena.worlds.pong.perception import PongPerception
 from arena.worlds.pong.turns import PongArenaAEC
 from arena.worlds.pong.two_player import TIMINGS, PongArena
 from tests.helpers import runner
-from tournaments.play.batch import play_games
 from tournaments.play.env_batch import LocalEnvs
 from tournaments.play.envs import make_pong_env
-from tournaments.play.game import agent_seeds, play_game
+from tournaments.play.game import GameStart, agent_seeds, game_loop, play_game
 from tournaments.play.match import play_match
 from tournaments.play.openings import TOURNAMENT, OpeningBook
 from tournaments.play.players import OnePerGame
@@ -166,7 +165,8 @@ def test_the_second_player_learns_in_turns_what_it_saw_next_in_both_loops():
     batched = recorder()
     envs = LocalEnvs([make_pong_env("mpc", RECORDER, rules=GameRules(2, 3000), pixels=False)])
     players = {"right": OnePerGame([registry.create("mpc")]), "left": OnePerGame([batched])}
-    play_games(envs, players, lambda begun, _: seed if begun == 0 else None, lambda ended: None)
+    start = GameStart(seed, None, agent_seeds(seed, players))
+    game_loop(envs, players, lambda _, begun, __: None if begun else start, lambda ended: None)
     buffers = {"one": one.core.buffer, "batched": batched.core.buffer}
     rows = {name: buffer[: buffer.write_count] for name, buffer in buffers.items()}
     data = rows["one"]

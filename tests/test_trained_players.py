@@ -71,7 +71,7 @@ def test_the_self_snapshot_is_the_learner_as_it_was_every_snapshot_games():
 def test_a_pool_refuses_an_unknown_player_and_a_batch():
     with pytest.raises(Exception, match="unknown pong agent 'trakcer'"):
         training_config("ql", "cpu,trakcer", episodes=2, steps=None, seed=0)
-    with pytest.raises(Exception, match="--envs above 1 plays one opponent"):
+    with pytest.raises(Exception, match="the Atari CPU plays only its own game"):
         training_config("dqn@fresh", "cpu,tracker", episodes=2, steps=None, seed=0, envs=2)
 
 

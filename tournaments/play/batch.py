@@ -2,35 +2,28 @@
 env, and each side acts for all of those games in one call.
 
 A DQN spends most of a step of one game (outside its updates) on fixed per-call overhead, so it acts on a
-batch instead (:meth:`~agents.dqn.player.DQNPlayer.batch`), and :func:`play_games` plays its games in the
-game loop's slots (:func:`~tournaments.play.game.game_loop`), one game after the other in each: what each
-game sees is what :func:`~tournaments.play.game.play_game` would show it. A game starts with
-``env.reset(seed=seed)`` and each side reset with the seed :func:`~tournaments.play.game.agent_seeds` gives. A
-player without a batch of its own plays through :class:`OnePerGame`, one instance per slot (a scripted
-opponent keeps per-game state). The envs are an :class:`~tournaments.play.env_batch.EnvBatch`: in this
-process, or in a worker process that steps one group of the games while the players learn from and act for
-another.
+batch instead (:meth:`~agents.dqn.player.DQNPlayer.batch`), and :func:`play_seated_games` plays its games
+in the game loop's slots (:func:`~tournaments.play.game.game_loop`), one game after the other in each:
+what each game sees is what :func:`~tournaments.play.game.play_game` would show it. Every game seats the
+learner on a side of its own against an opponent of its own (:class:`~tournaments.play.players.Seated`):
+a league's games, from either seat, against a pool. A game starts with ``env.reset(seed=seed,
+options=options)`` and each side reset with the seed :func:`~tournaments.play.game.agent_seeds` gives. An
+opponent without a batch of its own plays through :class:`~tournaments.play.players.OnePerGame`, one
+instance per slot (a scripted opponent keeps per-game state). The envs are an
+:class:`~tournaments.play.env_batch.EnvBatch`: in this process, or in a worker process that steps one group
+of the games while the players learn from and act for another.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from contextlib import closing
-from typing import Protocol, runtime_checkable
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
 
-from agents import registry
-from agents.base import Agent
-from arena.core.seeds import derive_seed
-from arena.core.sides import Side
-from tournaments.play.env_batch import EnvBatch, LocalEnvs
-from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
-from tournaments.play.game import EndedGame, GameCallback, GameStart, StepCallback, agent_seeds, game_loop
-from tournaments.play.match import GameResult, MatchResult
-from tournaments.play.players import GameBatch, OnePerGame
-from tournaments.play.rules import GameRules
-
-# (games started so far, env steps of all games so far) -> the seed of the next game, None: start no more
-NextSeed = Callable[[int, int], int | None]
+from arena.core.sides import Side, other_side
+from tournaments.play.env_batch import EnvBatch
+from tournaments.play.game import GameCallback, GameStart, StepCallback, agent_seeds, game_loop
+from tournaments.play.players import GameBatch, Seated
 
 
 @runtime_checkable
@@ -40,60 +33,48 @@ class BatchActing(Protocol):
     def batch(self, envs: int) -> GameBatch: ...
 
 
-def pairing_batch(learner: Agent, opponent: str, envs: int) -> dict[Side, GameBatch]:
-    """The sides of ``envs`` games of ``learner`` (right, acting on the batch) against ``opponent`` (left:
-    one instance per slot built from its spec, none for the Atari CPU), in the order the one game loop
-    seeds them."""
-    if not isinstance(learner, BatchActing):
-        raise TypeError(f"{learner.name!r} does not act in several games at once")
-    players: dict[Side, GameBatch] = {"right": learner.batch(envs)}
-    if not is_cpu(opponent):
-        players["left"] = OnePerGame([registry.create(opponent) for _ in range(envs)])
-    return players
+@dataclass(frozen=True)
+class Seating:
+    """How a game of a batch starts: the env's reset with ``seed`` and ``options`` (an opening), the
+    learner on ``side`` and ``opponent`` on the other (None: the Atari CPU, the env's own)."""
+
+    seed: int
+    options: dict[str, Any] | None
+    side: Side
+    opponent: GameBatch | None
 
 
-def play_games(
+# (games started so far, env steps of all games so far) -> how the next game starts, None: start no more
+NextSeating = Callable[[int, int], Seating | None]
+
+
+def play_seated_games(
     envs: EnvBatch,
-    players: Mapping[Side, GameBatch],
-    next_seed: NextSeed,
+    sides: tuple[Side, ...],
+    learner: GameBatch,
+    next_seating: NextSeating,
     on_game: GameCallback,
     on_step: StepCallback | None = None,
     groups: int = 1,
 ) -> int:
-    """:func:`~tournaments.play.game.game_loop` in all slots of ``envs`` until ``next_seed`` (asked for each
+    """:func:`~tournaments.play.game.game_loop` in all slots of ``envs`` until ``next_seating`` (asked for each
     start) starts no more and every game has ended; the env steps played. Game ``i`` (in the order started)
-    is seeded ``next_seed(i, steps played so far)``, and each side's player is reset for it with the seed
-    :func:`~tournaments.play.game.agent_seeds` gives; ``on_game``, ``on_step`` and ``groups`` are the loop's."""
+    is ``next_seating(i, steps played so far)``: ``learner`` (acting on the batch) on its side and its
+    opponent on the other, each reset as :func:`~tournaments.play.game.play_game` resets a game's sides,
+    the learner first (``agent_seeds``' first seed, the opponent the second). ``sides`` are those the envs
+    let players control: both in Pong's arena, the right alone against the Atari CPU (whose games have no
+    opponent to seat); ``on_game``, ``on_step`` and ``groups`` are the loop's."""
+    seats = {side: Seated(len(envs)) for side in sides}
 
-    def next_game(begun: int, total: int) -> GameStart | None:
-        seed = next_seed(begun, total)
-        return None if seed is None else GameStart(seed, None, agent_seeds(seed, players))
+    def next_game(slot: int, begun: int, total: int) -> GameStart | None:
+        seating = next_seating(begun, total)
+        if seating is None:
+            return None
+        seated = {seating.side: learner}
+        if seating.opponent is not None:
+            seated[other_side(seating.side)] = seating.opponent
+        for side, player in seated.items():
+            seats[side].seat(slot, player)
+        return GameStart(seating.seed, seating.options, agent_seeds(seating.seed, seated))
 
-    return game_loop(envs, players, next_game, on_game, on_step, groups)
-
-
-def play_batch_match(
-    right: str,
-    left: str,
-    games: int,
-    seed: int,
-    agent: Agent,
-    envs: int,
-    rules: GameRules,
-) -> MatchResult:
-    """:func:`~tournaments.play.match.play_match`'s ``games`` games of ``agent`` (playing ``right``) against
-    ``left`` by ``rules``, seeded the same (game ``i``: ``derive_seed(seed, i)``), played ``envs`` at a time,
-    each from the power-on position (the rules' openings are not played); the games come back in the order
-    of their index."""
-    players = pairing_batch(agent, left, min(envs, games))
-    opponents = players["left"].agents if isinstance(players.get("left"), OnePerGame) else []
-    pixels = reads_pixels([agent, *opponents])
-    pongs = LocalEnvs([make_pong_env(right, left, rules, pixels=pixels) for _ in range(min(envs, games))])
-    results: dict[int, GameResult] = {}
-
-    def on_game(ended: EndedGame) -> None:
-        results[ended.index] = GameResult.of(ended.game)
-
-    with closing(pongs):
-        play_games(pongs, players, lambda index, _: derive_seed(seed, index) if index < games else None, on_game)
-    return MatchResult(right, left, seed, [results[index] for index in sorted(results)])
+    return game_loop(envs, seats, next_game, on_game, on_step, groups)

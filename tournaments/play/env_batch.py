@@ -1,4 +1,4 @@
-"""The envs of a batch of games (:func:`~tournaments.play.batch.play_games`), slot by slot: in this process
+"""The envs of a batch of games (:func:`~tournaments.play.batch.play_seated_games`), slot by slot: in this process
 (:class:`LocalEnvs`), or in a worker process (:class:`WorkerEnvs`), where they step on another core while
 this process acts and learns.
 

@@ -1,7 +1,7 @@
 """The game loop: every game of every world, every competition, trainer and benchmark runs here
 (:func:`game_loop`), in game slots that each play one game after the other. Its two callers are
-:func:`play_game`, one game in one slot, and :func:`~tournaments.play.batch.play_games`, several games at once
-for a learner that acts on a batch.
+:func:`play_game`, one game in one slot, and :func:`~tournaments.play.batch.play_seated_games`, several games
+at once for a learner that acts on a batch.
 
 A *game* is one episode of a parallel env (PettingZoo's ``ParallelEnv`` API: dicts keyed by side): Pong
 to ``points_to_win`` between two players (:class:`~arena.worlds.pong.two_player.PongArena`), Pong against
@@ -64,8 +64,9 @@ class GameStart(NamedTuple):
     agent_seeds: Mapping[Side, int]
 
 
-# (games started so far, env steps of all games so far) -> how the next game starts, None: start no more
-NextGame = Callable[[int, int], GameStart | None]
+# (the slot it starts in, games started so far, env steps of all games so far) -> how the next game starts,
+# None: start no more
+NextGame = Callable[[int, int, int], GameStart | None]
 
 
 class Waiting(NamedTuple):
@@ -112,7 +113,8 @@ def play_game(
         players = {
             side: CheckedPlayer(side, agent, action_space(env, side), limits, alarmed) for side, agent in agents.items()
         }
-        game_loop(LocalEnvs([env], on_frame), players, lambda begun, _: None if begun else start, ended.append, on_step)
+        first_only: NextGame = lambda _, begun, __: None if begun else start  # noqa: E731
+        game_loop(LocalEnvs([env], on_frame), players, first_only, ended.append, on_step)
     return ended[0].game
 
 
@@ -181,7 +183,7 @@ def game_loop(
     """Play games in all slots of ``envs`` at once until ``next_game`` starts no more and every game has
     ended; the env steps played. Each slot starts a game, and the next as soon as that one ends, before
     ``on_game`` has it (games ending in the same step come in slot order), so that ``on_game`` knows which
-    is the last; ``next_game`` is asked for each start. ``on_step`` gets every step's info of the
+    is the last; ``next_game`` is asked for each start, with its slot. ``on_step`` gets every step's info of the
     right-hand side.
 
     Slot ``k``'s game starts with its env's reset and each side's reset for the slot, and ends at its own
@@ -238,7 +240,7 @@ class _Loop:
     def start(self, slot: int) -> None:
         """The next game, if any, starts in ``slot``."""
         started = time.perf_counter()
-        game = self.next_game(self.begun, self.total)
+        game = self.next_game(slot, self.begun, self.total)
         if game is None:
             return
         observations, infos = self.envs.reset(slot, game.seed, game.options)

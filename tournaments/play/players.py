@@ -1,5 +1,6 @@
 """The sides of the game loop (:func:`~tournaments.play.game.game_loop`): what plays one side of the games
-in its slots (:class:`GameBatch`), players that act one game at a time (:class:`OnePerGame`), and one
+in its slots (:class:`GameBatch`), players that act one game at a time (:class:`OnePerGame`), a side whose
+player changes from game to game (:class:`Seated`: a league's learner and opponents, on either side), and one
 player checked and timed as a tournament's match needs it (:class:`CheckedPlayer`): its every answer an action
 of the env's action space, each call of ``act()`` and the whole match within their :class:`Limits`, and
 whatever goes wrong one :class:`PlayerError`.
@@ -119,6 +120,57 @@ class OnePerGame:
 
     def stats(self, env: int) -> dict[str, float]:
         return self.agents[env].stats()
+
+
+class Seated:
+    """One side of a batch of games whose player changes from game to game: slot ``k``'s game is played on
+    this side by the :class:`GameBatch` seated there (:meth:`seat`, before the game starts). A call for
+    several slots is one call to each player seated in them, with its own slots in their order; a player
+    learns from the slots it plays where it is training."""
+
+    def __init__(self, envs: int) -> None:
+        self.seated: list[GameBatch | None] = [None] * envs
+
+    def seat(self, env: int, player: GameBatch) -> None:
+        """``player`` plays this side of the next game in slot ``env``."""
+        self.seated[env] = player
+
+    @property
+    def training(self) -> bool:
+        return any(player is not None and player.training for player in self.seated)
+
+    def reset(self, env: int, seed: int | None) -> None:
+        self._at(env).reset(env, seed)
+
+    def act(self, envs: Sequence[int], observations: Sequence[Any]) -> list[int]:
+        actions = [0] * len(envs)
+        for player, indices in self._by_player(envs):
+            chosen = player.act([envs[i] for i in indices], [observations[i] for i in indices])
+            for i, action in zip(indices, chosen, strict=True):
+                actions[i] = action
+        return actions
+
+    def learn(self, envs: Sequence[int], transitions: Sequence[Transition]) -> None:
+        for player, indices in self._by_player(envs):
+            if player.training:
+                player.learn([envs[i] for i in indices], [transitions[i] for i in indices])
+
+    def stats(self, env: int) -> dict[str, float]:
+        return self._at(env).stats(env)
+
+    def _at(self, env: int) -> GameBatch:
+        player = self.seated[env]
+        if player is None:
+            raise RuntimeError(f"no player is seated in slot {env}")
+        return player
+
+    def _by_player(self, envs: Sequence[int]) -> list[tuple[GameBatch, list[int]]]:
+        """The players seated in ``envs``, each with the positions in ``envs`` of its slots."""
+        groups: dict[int, tuple[GameBatch, list[int]]] = {}
+        for i, env in enumerate(envs):
+            player = self._at(env)
+            groups.setdefault(id(player), (player, []))[1].append(i)
+        return list(groups.values())
 
 
 class CheckedPlayer(OnePerGame):

@@ -55,9 +55,9 @@ def training_config(
     """A checked config of games by ``rules``, its players in canonical spelling (:func:`agents.registry.canonical`: two
     spellings of one run are one run): the learner learns, every player builds, the config's values are
     right (:class:`~tournaments.results.configs.TrainingConfig`, a :class:`TrainingError` naming the option
-    at fault), and with ``envs`` > 1 the learner acts on a batch against one opponent that does not learn
-    (one per game), from the power-on position; ``env_process`` (envs in a worker) needs ``envs`` > 1;
-    nothing has run yet."""
+    at fault), and with ``envs`` > 1 the learner acts on a batch against opponents that do not learn, the
+    Atari CPU alone or players of the two-player arena; ``env_process`` (envs in a worker) needs ``envs`` >
+    1; nothing has run yet."""
     _check_learns(learner)
     if sides not in SIDES_CHOICES:
         raise TrainingError(f"--sides must be one of {', '.join(SIDES_CHOICES)}, got {sides!r}")
@@ -92,8 +92,8 @@ def _check_learns(learner: str) -> None:
 
 def _check_pairing(config: TrainingConfig) -> None:
     """Refuse what the players cannot play: pfsp without a pool to draw from, a worker's envs for one game,
-    and a batch of games (``envs`` > 1) but for a learner acting on a batch against one opponent that does
-    not learn, from the right, from the power-on position."""
+    and a batch of games (``envs`` > 1) but for a learner acting on a batch against opponents that do not
+    learn, all in Pong's arena or all the Atari CPU."""
     pool = config.pool
     if config.sampling == PFSP and len(pool) == 1 and pool[0] != SELF:
         raise TrainingError("--sampling pfsp draws from a pool; give two or more opponents, or self")
@@ -102,12 +102,14 @@ def _check_pairing(config: TrainingConfig) -> None:
     built = registry.create(learner_spec(config.learner))
     if config.envs == 1:
         return
-    rival = None if is_cpu(pool[0]) or pool[0] == SELF else registry.create(pool[0])
     if not isinstance(built, BatchActing):
         name = registry.entry(parse_spec(config.learner).name).name
         raise TrainingError(f"{name!r} plays one game at a time; --envs above 1 needs a learner like dqn")
-    if len(pool) > 1 or pool[0] == SELF or config.sides is not None \
-            or config.rules != config.rules.from_power_on or config.sampling == PFSP:  # fmt: skip
-        raise TrainingError("--envs above 1 plays one opponent from the right, without openings; use --envs 1")
-    if rival is not None and rival.learns:
+    if len(pool) > 1 and any(is_cpu(spec) for spec in pool):
+        raise TrainingError(
+            "--envs above 1 plays a pool's games side by side in the two-player arena, and the Atari CPU "
+            "plays only its own game: leave cpu out of the pool, or use --envs 1"
+        )
+    rival = None if is_cpu(pool[0]) or pool[0] == SELF else registry.create(pool[0])
+    if len(pool) == 1 and rival is not None and rival.learns:
         raise TrainingError(f"{rival.name!r} learns; --envs above 1 needs an opponent that does not (cpu, tracker...)")

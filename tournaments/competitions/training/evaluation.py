@@ -11,17 +11,22 @@ well as the last.
 
 from __future__ import annotations
 
+from contextlib import closing
 from dataclasses import replace
 
 import numpy as np
 
+from agents import registry
 from agents.spec import checkpoint_from
 from arena.core.seeds import derive_seed
 from arena.core.sides import Side, other_side
 from tournaments.competitions.training.pool import TrainingPlayers
-from tournaments.play.batch import play_batch_match
-from tournaments.play.envs import is_cpu
+from tournaments.play.batch import BatchActing, Seating, play_seated_games
+from tournaments.play.env_batch import LocalEnvs
+from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
+from tournaments.play.game import EndedGame
 from tournaments.play.match import GameResult, play_match
+from tournaments.play.players import OnePerGame
 from tournaments.results.configs import SELF, TrainingConfig
 from tournaments.results.records import CurvePoint
 from tournaments.results.statistics import t_half_width
@@ -71,7 +76,7 @@ def _evaluation_point(players: TrainingPlayers, config: TrainingConfig, opponent
                       episode: int) -> CurvePoint:  # fmt: skip
     """The curve point of the evaluation games against ``opponent``, seen from the learner (``side``
     ``"both"`` where it played both sides)."""
-    both = config.envs == 1 and config.sides == "both" and not is_cpu(opponent)
+    both = config.sides == "both" and not is_cpu(opponent)
     games = _evaluation_games(players, config, opponent, seed, both)
     stats = games[-1].stats.get("right", {}) | _spread(games)
     point = mean_point("eval", episode, step, games, "right", opponent, stats)
@@ -82,13 +87,10 @@ def _evaluation_games(players: TrainingPlayers, config: TrainingConfig, opponent
                       both: bool) -> list[GameResult]:  # fmt: skip
     """The ``eval_games`` games against ``opponent`` by the run's rules from the power-on position without
     sticky actions (:attr:`~tournaments.play.rules.GameRules.from_power_on`), the learner's side called
-    right: a batch match with ``envs`` > 1, a match from the right, or with ``both`` game ``j`` from the left
-    when ``j`` is odd."""
+    right: a match from the right, or with ``both`` game ``j`` from the left when ``j`` is odd; ``envs`` at a
+    time with ``envs`` > 1, the same games."""
     if config.envs > 1:
-        return play_batch_match(
-            config.learner, checkpoint_from(opponent, players.folder), config.eval_games, seed, players.learner,
-            config.envs, config.rules.from_power_on,
-        ).games  # fmt: skip
+        return _batched_games(players, config, opponent, seed, both)
     if both:
         return [_evaluation_game(players, config, opponent, seed, j) for j in range(config.eval_games)]
     agents = {"right": players.learner, **({} if is_cpu(opponent) else {"left": players.opponents[opponent]})}
@@ -106,6 +108,36 @@ def _evaluation_game(players: TrainingPlayers, config: TrainingConfig, opponent:
     right, left = (config.learner, opponent) if side == "right" else (opponent, config.learner)
     game = play_match(right, left, 1, seed, config.rules.from_power_on, agents=agents, first_game=j).games[0]
     return _seen_from_right(game, side)
+
+
+def _batched_games(players: TrainingPlayers, config: TrainingConfig, opponent: str, seed: int,
+                   both: bool) -> list[GameResult]:  # fmt: skip
+    """:func:`_evaluation_games` played ``envs`` at a time (:func:`~tournaments.play.batch.play_seated_games`),
+    each seeded and its sides reset as the match's game ``j`` is, against instances of ``opponent`` of
+    their own (the training games in progress keep theirs)."""
+    count, rules = min(config.envs, config.eval_games), config.rules.from_power_on
+    learner = players.learner
+    if not isinstance(learner, BatchActing):
+        raise TypeError(f"{learner.name!r} does not act in several games at once")
+    rivals = (
+        [] if is_cpu(opponent) else [registry.create(checkpoint_from(opponent, players.folder)) for _ in range(count)]
+    )
+    rival = OnePerGame(rivals) if rivals else None
+    envs = LocalEnvs([make_pong_env(config.learner, opponent, rules, pixels=reads_pixels([learner, *rivals]))
+                      for _ in range(count)])  # fmt: skip
+    side_of: dict[int, Side] = {j: "left" if both and j % 2 == 1 else "right" for j in range(config.eval_games)}
+    games: dict[int, GameResult] = {}
+
+    def next_seating(j: int, _: int) -> Seating | None:
+        return Seating(derive_seed(seed, j), None, side_of[j], rival) if j < config.eval_games else None
+
+    def on_game(ended: EndedGame) -> None:
+        games[ended.index] = _seen_from_right(GameResult.of(ended.game), side_of[ended.index])
+
+    with closing(envs):
+        play_seated_games(envs, ("right",) if rival is None else ("right", "left"), learner.batch(count),
+                          next_seating, on_game)  # fmt: skip
+    return [games[j] for j in range(config.eval_games)]
 
 
 def _seen_from_right(game: GameResult, side: Side) -> GameResult:

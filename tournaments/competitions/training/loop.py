@@ -7,14 +7,18 @@ whole learned state and every game reseeds its random draws); a DQN resumes from
 step count, with a replay buffer refilled from then on.
 
 With ``envs`` > 1 a learner that acts on a batch (DQN) plays that many games at once through
-:func:`~tournaments.play.batch.play_games`, each game against an opponent of its own (so it must not
-learn): the ``i``-th game started is seeded ``derive_seed(seed, i)``, a game starts while the budget (the
-games started, the env steps played in all games) is not spent, and the games in progress are finished.
-The curve is still one point per game, in the order the games end, at the learner's env steps summed over
-all games; an evaluation is due at the end of the game that crosses the mark or that ends the run, and
-plays its games ``envs`` at a time, in this process. A killed batched run resumes from its last stored
-game as a fresh batch: the games that were in progress are lost, and the ``i``-th game started after the
-resume is seeded ``derive_seed(seed, stored games + i)``.
+:func:`~tournaments.play.batch.play_seated_games`, each game against an opponent of its own (none of them
+learns): the ``i``-th game started is game ``i`` of the run, with that game's seed ``derive_seed(seed, i)``,
+opening, opponent and side (a pool's, from either seat with ``sides="both"``; with pfsp drawn by the
+games that ended before it started, so the draws are not those of one game at a time). A game starts
+while the budget (the games started, the env steps played in all games) is not spent, and the games in
+progress are finished. A pool's games are all in Pong's two-player arena, so a batched pool holds no
+Atari CPU, which plays in its own one-player game; the cycle's ``self`` snapshot, retaken as a game
+starts, plays on in the games in progress too. The curve is still one point per game, in the order the
+games end, at the learner's env steps summed over all games; an evaluation is due at the end of the game
+that crosses the mark or that ends the run, and plays its games ``envs`` at a time, in this process. A
+killed batched run resumes from its last stored game as a fresh batch: the games that were in progress
+are lost, and the ``i``-th game started after the resume is game ``stored games + i``.
 
 With ``env_process`` (``arena train --envs N --env-process``) the training games' envs step in a worker
 process, on another core, and the games are split into two halves (consecutive slots) that take turns:
@@ -35,7 +39,6 @@ from pathlib import Path
 from typing import Any
 
 from agents.base import Agent
-from agents.spec import checkpoint_from
 from arena.core.seeds import derive_seed
 from arena.core.sides import Side
 from tournaments.competitions.checkpoints import checkpoint_bytes, in_results_file, warn_of_changed_checkpoints
@@ -47,10 +50,10 @@ from tournaments.competitions.training.evaluation import (
     next_evaluation,
 )
 from tournaments.competitions.training.pool import LEARNER, Fixture, TrainingPlayers, plays_cpu
-from tournaments.play.batch import EndedGame, pairing_batch, play_games
+from tournaments.play.batch import BatchActing, Seating, play_seated_games
 from tournaments.play.env_batch import EnvBatch, LocalEnvs, WorkerEnvs
 from tournaments.play.envs import make_pong_env, reads_pixels
-from tournaments.play.game import StepCallback, play_game
+from tournaments.play.game import EndedGame, StepCallback, play_game
 from tournaments.play.match import GameResult
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.records import CurvePoint
@@ -238,21 +241,38 @@ def _play_batched(run: _RunInProgress, pixels: bool, on_step: StepCallback | Non
     """The games from where the run stands on, ``config.envs`` at a time, in their own envs (in a worker
     process with ``env_process``, :data:`ENV_PROCESS_GROUPS` groups taking turns): a game starts while the
     budget, counted over the games started and the steps played, is not spent, and the ``i``-th game
-    started is seeded with ``derive_seed(seed, episode + i)``, ``episode`` the games finished before."""
-    config, episode, step = run.config, run.episode, run.step
+    started is game ``episode + i`` of the run (``episode`` the games finished before): its seed, opening
+    and fixture (:class:`~tournaments.competitions.training.pool.Fixture`, with pfsp drawn from the games
+    ended by then) are that game's."""
+    config, players, episode, step = run.config, run.players, run.episode, run.step
+    openings_from = derive_seed(config.seed, "openings")
+    fixtures: dict[int, Fixture] = {}
 
-    def next_seed(started: int, steps: int) -> int | None:
-        begun = episode + started
-        return derive_seed(config.seed, begun) if _budget_left(config, begun, step + steps) else None
+    def next_seating(started: int, steps: int) -> Seating | None:
+        index = episode + started
+        if not _budget_left(config, index, step + steps):
+            return None
+        fixture = fixtures[index] = Fixture.of(config, index, run.curve)
+        opening = config.rules.book.opening(openings_from, index)
+        return Seating(
+            derive_seed(config.seed, index), None if opening is None else {"opening": opening}, fixture.side,
+            players.batch_opponent(fixture, config.envs),
+        )  # fmt: skip
 
     def on_game(ended: EndedGame) -> None:
-        fixture = Fixture(episode + ended.index, config.opponent, "right")
-        run.finish(GameResult.of(ended.game), step + ended.steps, ended.last, fixture)
+        fixture = fixtures.pop(episode + ended.index)
+        opening = config.rules.book.opening(openings_from, fixture.index)
+        run.finish(GameResult.of(ended.game, opening), step + ended.steps, ended.last, fixture)
 
-    make_env = partial(make_pong_env, config.learner, config.opponent, config.rules, pixels=pixels)
+    cpu = plays_cpu(config.pool[0])
+    make_env = partial(make_pong_env, config.learner, "cpu" if cpu else config.learner, config.rules, pixels=pixels)
     envs: EnvBatch = (
         WorkerEnvs(make_env, config.envs) if config.env_process else LocalEnvs([make_env() for _ in range(config.envs)])
     )
-    players = pairing_batch(run.players.learner, checkpoint_from(config.opponent, run.players.folder), config.envs)
+    sides: tuple[Side, ...] = ("right",) if cpu else ("right", "left")
+    learner = players.learner
+    if not isinstance(learner, BatchActing):
+        raise TypeError(f"{learner.name!r} does not act in several games at once")
     with closing(envs):
-        play_games(envs, players, next_seed, on_game, on_step, ENV_PROCESS_GROUPS if config.env_process else 1)
+        play_seated_games(envs, sides, learner.batch(config.envs), next_seating, on_game, on_step,
+                          ENV_PROCESS_GROUPS if config.env_process else 1)  # fmt: skip

@@ -35,7 +35,9 @@ from arena.core.seeds import derive_seed, seed_torch
 from arena.core.sides import Side, other_side
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
 from tournaments.competitions.training.config import PFSP
+from tournaments.play.batch import BatchActing
 from tournaments.play.envs import is_cpu
+from tournaments.play.players import GameBatch, OnePerGame
 from tournaments.results.configs import SELF, TrainingConfig
 from tournaments.results.records import CurvePoint
 
@@ -130,6 +132,7 @@ class TrainingPlayers:
                 self.opponents[opponent] = agent
         self.takes_snapshots = SELF in config.pool
         self.snapshots: dict[str, bytes] = {}
+        self.batches: dict[str, GameBatch] = {}  # the opponents of a batch of games, by key
 
     def learning(self) -> dict[str, Agent]:
         """The players that learn, by checkpoint key."""
@@ -170,16 +173,38 @@ class TrainingPlayers:
 
     def game(self, fixture: Fixture) -> dict[Side, Agent]:
         """The sides of a game, the learner first (the order the game loop seeds them in)."""
+        self._snapshot_before(fixture)
+        agents = {fixture.side: self.learner}
+        if not plays_cpu(fixture.opponent):
+            agents[other_side(fixture.side)] = self._opponent(fixture.opponent)
+        return agents
+
+    def batch_opponent(self, fixture: Fixture, envs: int) -> GameBatch | None:
+        """The opponent of ``fixture``, a game of a batch of ``envs`` slots (None: the Atari CPU): a player
+        that acts on a batch (a DQN, a snapshot of one) in all slots itself, any other one instance per slot
+        of its own (an evaluation between two steps of the batch plays the pool's player), each built once
+        and kept while the opponent is (a snapshot while it is in the population)."""
+        self._snapshot_before(fixture)
+        opponent = fixture.opponent
+        if plays_cpu(opponent):
+            return None
+        self.batches = {key: batch for key, batch in self.batches.items() if not key.startswith(f"{SELF}:")
+                        or key in self.snapshots}  # fmt: skip
+        if opponent not in self.batches:
+            agent = self._opponent(opponent)
+            self.batches[opponent] = agent.batch(envs) if isinstance(agent, BatchActing) else OnePerGame(
+                [registry.create(checkpoint_from(opponent, self.folder)) for _ in range(envs)]
+            )  # fmt: skip
+        return self.batches[opponent]
+
+    def _snapshot_before(self, fixture: Fixture) -> None:
+        """The learner's snapshot, where one is due before ``fixture``'s game."""
         if self.takes_snapshots and fixture.index % SNAPSHOT_GAMES == 0:
             if self.pfsp:
                 self.snapshots[f"{SELF}:{fixture.index}"] = checkpoint_bytes(self.learner)
                 self.snapshots = {key: self.snapshots[key] for key in snapshot_keys(fixture.index)}
             else:
                 restore_checkpoint(self.opponents[SELF], checkpoint_bytes(self.learner))
-        agents = {fixture.side: self.learner}
-        if not plays_cpu(fixture.opponent):
-            agents[other_side(fixture.side)] = self._opponent(fixture.opponent)
-        return agents
 
     def _opponent(self, opponent: str) -> Agent:
         """The agent that plays ``opponent``: a pool player, or a population snapshot loaded into an agent
