@@ -77,21 +77,29 @@ def test_a_batch_of_league_games_plays_the_games_one_at_a_time_would(pool):
     assert {p.side for p in one.evaluations} == ({"right"} if pool == "cpu" else {"both"})
 
 
+def _killed_and_resumed(config: TrainingConfig, store: ResultStore, after: int) -> TrainingRun:
+    """The run killed (a Ctrl-C) as its ``after``-th game is stored, then rerun: what the rerun returns. In
+    between, the store holds those games and no env worker is left."""
+
+    def kill(point):
+        if point.episode == after:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train(config, store, on_point=kill)
+    assert len(store.curve(store.trainings()[0])) == after
+    assert multiprocessing.active_children() == []  # the env worker ended with the killed run
+    return train(config, store)
+
+
 def test_a_batched_league_draws_from_its_population_and_resumes_from_its_last_stored_game(tmp_path):
     """pfsp over a fixed player and the learner's snapshots, from both seats, with the envs in a worker: the
     snapshots join the pool as they are taken, the learner learns from both seats, and a killed run goes on
     from its last stored game to the end of its budget."""
     config = training_config(SMALL, "tracker,self", episodes=26, steps=None, seed=5, rules=GameRules(1),
                              envs=4, sides="both", sampling="pfsp", env_process=True)  # fmt: skip
-
-    def kill_after(point):
-        if point.episode == 23:
-            raise KeyboardInterrupt
-
     with ResultStore(tmp_path / "run.db") as store:
-        with pytest.raises(KeyboardInterrupt):
-            train(config, store, on_point=kill_after)
-        run = train(config, store)
+        run = _killed_and_resumed(config, store, after=23)
         stored = store.curve(store.trainings()[0])
     assert stored == run.curve and [p.episode for p in run.curve] == list(range(1, 27))
     assert {p.opponent for p in run.curve} == {"tracker", "self:0", "self:20"}
@@ -140,17 +148,8 @@ def test_a_killed_batched_run_resumes_from_its_last_stored_game(tmp_path, env_pr
     config = training_config(
         SMALL, "cpu", episodes=6, steps=None, seed=1, rules=GameRules(1), envs=2, env_process=env_process
     )
-
-    def kill_after_three(point):
-        if point.episode == 3:
-            raise KeyboardInterrupt
-
     with ResultStore(tmp_path / "run.db") as store:
-        with pytest.raises(KeyboardInterrupt):
-            train(config, store, on_point=kill_after_three)
-        assert len(store.curve(store.trainings()[0])) == 3
-        assert multiprocessing.active_children() == []  # the env worker ended with the killed run
-        run = train(config, store)
+        run = _killed_and_resumed(config, store, after=3)
     assert [p.episode for p in run.curve] == [1, 2, 3, 4, 5, 6]
     assert run.learner.core.steps == run.steps  # the stored checkpoint's steps, then the games after the resume
 
