@@ -55,6 +55,7 @@ from tournaments.play.env_batch import EnvBatch, LocalEnvs, WorkerEnvs
 from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import EndedGame, StepCallback, play_game
 from tournaments.play.match import GameResult
+from tournaments.play.openings import Opening
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.records import CurvePoint
 from tournaments.results.store import ResultStore, StoredTraining
@@ -218,17 +219,26 @@ class _GameEnvs:
 def _play_one_by_one(run: _RunInProgress, envs: _GameEnvs, on_step: StepCallback | None) -> None:
     """The run's games from where it stands, one after another, until its budget is spent."""
     config = run.config
-    openings_from = derive_seed(config.seed, "openings")
     while _budget_left(config, run.episode, run.step):
         fixture = Fixture.of(config, run.episode, run.curve)
-        opening = config.rules.book.opening(openings_from, run.episode)
+        opening = _opening(config, run.episode)
         played = play_game(
             envs.against(fixture.opponent), run.players.game(fixture), derive_seed(config.seed, run.episode),
-            on_step=on_step, options=None if opening is None else {"opening": opening},
+            on_step=on_step, options=_options(opening),
         )  # fmt: skip
         game = GameResult.of(played, opening)
         steps = run.step + game.steps
         run.finish(game, steps, not _budget_left(config, run.episode + 1, steps), fixture)
+
+
+def _opening(config: TrainingConfig, index: int) -> Opening | None:
+    """Game ``index``'s opening (None: from the power-on position)."""
+    return config.rules.book.opening(derive_seed(config.seed, "openings"), index)
+
+
+def _options(opening: Opening | None) -> dict[str, Any] | None:
+    """The env's reset options that play ``opening``."""
+    return None if opening is None else {"opening": opening}
 
 
 def _budget_left(config: TrainingConfig, episodes: int, steps: int) -> bool:
@@ -245,7 +255,6 @@ def _play_batched(run: _RunInProgress, pixels: bool, on_step: StepCallback | Non
     and fixture (:class:`~tournaments.competitions.training.pool.Fixture`, with pfsp drawn from the games
     ended by then) are that game's."""
     config, players, episode, step = run.config, run.players, run.episode, run.step
-    openings_from = derive_seed(config.seed, "openings")
     fixtures: dict[int, Fixture] = {}
 
     def next_seating(started: int, steps: int) -> Seating | None:
@@ -253,16 +262,12 @@ def _play_batched(run: _RunInProgress, pixels: bool, on_step: StepCallback | Non
         if not _budget_left(config, index, step + steps):
             return None
         fixture = fixtures[index] = Fixture.of(config, index, run.curve)
-        opening = config.rules.book.opening(openings_from, index)
-        return Seating(
-            derive_seed(config.seed, index), None if opening is None else {"opening": opening}, fixture.side,
-            players.batch_opponent(fixture, config.envs),
-        )  # fmt: skip
+        opponent = players.batch_opponent(fixture, config.envs)
+        return Seating(derive_seed(config.seed, index), _options(_opening(config, index)), fixture.side, opponent)
 
     def on_game(ended: EndedGame) -> None:
         fixture = fixtures.pop(episode + ended.index)
-        opening = config.rules.book.opening(openings_from, fixture.index)
-        run.finish(GameResult.of(ended.game, opening), step + ended.steps, ended.last, fixture)
+        run.finish(GameResult.of(ended.game, _opening(config, fixture.index)), step + ended.steps, ended.last, fixture)
 
     cpu = plays_cpu(config.pool[0])
     make_env = partial(make_pong_env, config.learner, "cpu" if cpu else config.learner, config.rules, pixels=pixels)
