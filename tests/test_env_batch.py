@@ -26,7 +26,7 @@ from tournaments.play.batch import Seating, play_seated_games
 from tournaments.play.env_batch import EnvBatch, EnvWorkerError, LocalEnvs, WorkerEnvs
 from tournaments.play.envs import make_pong_env
 from tournaments.play.game import EndedGame
-from tournaments.play.players import OnePerGame
+from tournaments.play.players import OnePerGame, Seated
 from tournaments.play.rules import DEFAULT_RULES, GameRules
 
 # untrained (seeded) networks; FROZEN: ε = 0 and no update within the run, every game played greedily
@@ -69,6 +69,40 @@ def _play(envs: EnvBatch, spec: str, opponent: str, steps: int, groups: int, see
         sides = ("right",) if rival is None else ("right", "left")
         play_seated_games(envs, sides, learner.batch(len(envs)), next_seating, on_game, groups=groups)
     return games, learner.core
+
+
+class _Recording:
+    """A side of the batch that answers with its tag and keeps what it is handed."""
+
+    def __init__(self, tag: int, training: bool) -> None:
+        self.tag, self.training = tag, training
+        self.calls: list[tuple[str, list[int]]] = []
+
+    def reset(self, env: int, seed: int | None) -> None:
+        self.calls.append(("reset", [env]))
+
+    def act(self, envs, observations):
+        self.calls.append(("act", list(envs)))
+        return [self.tag * 10 + observation for observation in observations]
+
+    def learn(self, envs, transitions):
+        self.calls.append(("learn", list(envs)))
+
+    def stats(self, env: int) -> dict[str, float]:
+        return {"tag": float(self.tag)}
+
+
+def test_a_seated_side_hands_each_player_its_own_slots_in_one_call():
+    learner, opponent = _Recording(1, training=True), _Recording(2, training=False)
+    side = Seated(4)
+    for slot, player in enumerate([learner, opponent, learner, opponent]):
+        side.seat(slot, player)
+    assert side.act([3, 0, 2], [5, 6, 7]) == [25, 16, 17]  # each answer in its slot's place
+    side.learn([0, 1, 2, 3], [None] * 4)
+    assert learner.calls == [("act", [0, 2]), ("learn", [0, 2])] and opponent.calls == [("act", [3])]
+    assert side.training and side.stats(1) == {"tag": 2.0}
+    with pytest.raises(RuntimeError, match="no player is seated in slot 1"):
+        Seated(2).reset(1, 0)
 
 
 @pytest.mark.parametrize("opponent", ["cpu", "tracker"])
@@ -161,7 +195,7 @@ import time
 from tournaments.play.env_batch import WorkerEnvs
 from tournaments.play.envs import make_pong_env
 from tournaments.play.game import EndedGame
-from tournaments.play.players import OnePerGame
+from tournaments.play.players import OnePerGame, Seated
 from tournaments.play.rules import DEFAULT_RULES
 if __name__ == "__main__":
     envs = WorkerEnvs(partial(make_pong_env, "dqn", "cpu", DEFAULT_RULES, pixels=False), 1)
