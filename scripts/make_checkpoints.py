@@ -63,6 +63,21 @@ DQN_CPU = Recipe(
 )  # fmt: skip
 FIXED = ("mpc", "mprl", "tracker", "cpu")  # the fixed players every league keeps in its pool
 LEAGUE = (",".join((*FIXED, "self")), "--sides", "both", "--sampling", "pfsp")
+# mprl-plus: 100 league games, then 200 more on another seed.
+PLUS_LEAGUE = Recipe(
+    "pong_mprl_plus_league", ".ckpt", "mprl-plus",
+    ("mprl-plus", "--vs", *LEAGUE, "--episodes", "100", "--seed", "0", "--eval-every", "0"),
+    "agent.ckpt", FIXED, ships=False,
+)  # fmt: skip
+DQN_LEAGUE = Recipe(
+    "pong_dqn_league", ".pt", "dqn",
+    ("dqn(eps_start=0.3,eps_steps=100000)", "--vs", *LEAGUE, "--steps", "150000", "--seed", "0",
+     "--eval-every", "75000", "--eval-games", "8", *CAP),
+    "best.ckpt", FIXED, start_from=DQN_CPU, ships=False,
+)  # fmt: skip
+# Then a long league, 16 games at a time with their envs on the second core: a batch's games are all in the
+# two-player arena, so its pool leaves out the Atari CPU, and it holds the champion, mprl-plus.
+BATCHED_LEAGUE = "mpc,mprl,mprl-plus,tracker,self"
 RECIPES = (
     Recipe(
         "pong_mprl", ".ckpt", "mprl",
@@ -70,10 +85,11 @@ RECIPES = (
          "--eval-every", "0", *CAP),
         "agent.ckpt", ("mpc", "tracker", "cpu"),
     ),
+    PLUS_LEAGUE,
     Recipe(
         "pong_mprl_plus", ".ckpt", "mprl-plus",
-        ("mprl-plus", "--vs", *LEAGUE, "--episodes", "100", "--seed", "0", "--eval-every", "0"),
-        "agent.ckpt", FIXED,
+        ("mprl-plus", "--vs", *LEAGUE, "--episodes", "200", "--seed", "1", "--eval-every", "0"),
+        "agent.ckpt", FIXED, start_from=PLUS_LEAGUE,
     ),
     Recipe(
         "pong_ql", ".ckpt", "ql",
@@ -81,11 +97,13 @@ RECIPES = (
         "agent.ckpt", ("cpu",),
     ),
     DQN_CPU,
+    DQN_LEAGUE,
     Recipe(
         "pong_dqn_features", ".pt", "dqn",
-        ("dqn(eps_start=0.3,eps_steps=100000)", "--vs", *LEAGUE, "--steps", "150000", "--seed", "0",
-         "--eval-every", "75000", "--eval-games", "8", *CAP),
-        "best.ckpt", FIXED, start_from=DQN_CPU,
+        ("dqn(eps_start=0.2,eps_steps=200000)", "--vs", BATCHED_LEAGUE, "--sides", "both", "--sampling", "pfsp",
+         "--steps", "1000000", "--seed", "0", "--eval-every", "250000", "--eval-games", "8", "--envs", "16",
+         "--env-process"),
+        "best.ckpt", FIXED, start_from=DQN_LEAGUE,
     ),
 )  # fmt: skip
 

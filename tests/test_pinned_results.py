@@ -20,12 +20,12 @@ from tournaments.results.store import ResultStore
         ("mprl(epsilon=0)@fresh", "cpu", 0, 5, "fair", ((5, 1), 4126)),  # arena play mprl vs cpu --points 5 --seed 0
         # two players, as the arena timed them before its fair timing (arena play ... --timing simultaneous):
         ("mpc", "tracker", 3, 5, "simultaneous", ((5, 0), 293)),  # arena play mpc vs tracker --points 5 --seed 3
-        # the shipped DQN (python scripts/make_checkpoints.py pong_dqn_cpu pong_dqn_features):
-        ("dqn", "tracker", 1, 3, "simultaneous", ((3, 1), 331)),  # arena play dqn vs tracker --points 3 --seed 1
+        # the shipped DQN (python scripts/make_checkpoints.py pong_dqn_cpu pong_dqn_league pong_dqn_features):
+        ("dqn", "tracker", 1, 3, "simultaneous", ((3, 0), 318)),  # arena play dqn vs tracker --points 3 --seed 1
         ("ql@fresh", "mpc", 2, 2, "simultaneous", ((0, 2), 99)),  # arena play ql vs mpc --points 2 --seed 2
         # the fair timing, from the power-on position (play_match's default openings):
         ("tracker", "mpc", 3, 5, "fair", ((1, 5), 5075)),
-        ("dqn", "tracker", 1, 3, "fair", ((3, 0), 497)),
+        ("dqn", "tracker", 1, 3, "fair", ((3, 2), 761)),
         ("ql@fresh", "mpc", 2, 2, "fair", ((0, 2), 100)),
     ],
 )
