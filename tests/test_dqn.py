@@ -259,8 +259,8 @@ def test_shipped_checkpoint_plays_from_the_command_line() -> None:
 
 
 def test_dqn_plays_the_left_side_of_the_two_player_arena() -> None:
-    match = play_match("tracker", "dqn", games=1, seed=0, rules=GameRules(1))
-    assert max(match.games[0].points.values()) == 1
+    match = play_match("random", "dqn", games=1, seed=0, rules=GameRules(1))
+    assert match.games[0].points == {"right": 0, "left": 1}
 
 
 def test_pixels_mode_stacks_four_grey_frames_and_learns() -> None:
