@@ -14,7 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import ARENA, ROOT, arena_environment
+from arena.cli.app import app
+from arena.core.signals import Interrupted
+from tests.helpers import ARENA, ROOT, arena_environment, runner
+from tournaments.results.records import CurvePoint
 from tournaments.results.store import ResultStore
 
 HOSTILE = '''
@@ -361,6 +364,27 @@ def test_an_interrupted_train_says_how_many_episodes_of_its_budget_are_stored(tm
     stored = trained_episodes(out / "results.sqlite")
     line = f"interrupted: {stored} of 1000 episodes stored in {out / 'results.sqlite'}, rerun to resume"
     assert line in " ".join(said.split()), said
+
+
+def test_a_signal_between_an_episode_s_commit_and_its_count_says_what_the_file_holds(tmp_path, monkeypatch):
+    """The signal raised where the progress is told of episode 3, which the results file holds by then (a
+    SIGTERM a moment after the commit): the line says 3 episodes, read from the file."""
+    from arena.cli.commands import train_outputs
+
+    told = train_outputs.ShownProgress.add
+
+    def add(shown: train_outputs.ShownProgress, point: CurvePoint) -> None:
+        if point.episode == 3:
+            raise Interrupted(signal.SIGTERM)
+        told(shown, point)
+
+    monkeypatch.setattr(train_outputs.ShownProgress, "add", add)
+    out = tmp_path / "run"
+    args = ["train", "ql", "--episodes", "10", "--points", "1", "--max-steps", "300", "--out", str(out)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 128 + signal.SIGTERM, result.output
+    line = f"interrupted: 3 of 10 episodes stored in {out / 'results.sqlite'}, rerun to resume"
+    assert line in " ".join(result.output.split()) and trained_episodes(out / "results.sqlite") == 3
 
 
 def test_a_batch_file_s_time_limits_fail_the_match_of_a_hung_player(tmp_path, hostile):

@@ -45,11 +45,14 @@ def fail(message: str) -> NoReturn:
 
 @dataclass
 class Tally:
-    """How much of a command's work (``what``: ``"matches"``, ``"runs"``) is stored so far, of ``total``."""
+    """How much of a command's work (``what``: ``"matches"``, ``"runs"``) is stored so far, of ``total``;
+    ``recount`` (where given) reads it from the results file, which a signal can reach between a unit's
+    commit and the callback that counts it."""
 
     what: str
     stored: int = 0
     total: int | None = None
+    recount: Callable[[], int] | None = None
 
     def started(self, stored: int, total: int) -> None:
         self.stored, self.total = stored, total
@@ -67,8 +70,9 @@ def resumable(tally: Tally, where: Path) -> Iterator[None]:
         yield
     except Interrupted as interrupt:
         of = f" of {tally.total}" if tally.total is not None else ""
+        stored = tally.stored if tally.recount is None else tally.recount()
         console.print(
-            f"interrupted: {tally.stored}{of} {tally.what} stored in {where}, rerun to resume",
+            f"interrupted: {stored}{of} {tally.what} stored in {where}, rerun to resume",
             soft_wrap=True,
             highlight=False,
             markup=False,

@@ -8,6 +8,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from contextlib import ExitStack
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -25,7 +26,7 @@ from arena.cli.commands.common import (
     rule_options,
     user_errors,
 )
-from arena.cli.commands.train_outputs import ShownProgress, write_outputs
+from arena.cli.commands.train_outputs import ShownProgress, stored_of, write_outputs
 from arena.core.bounds import BOUNDS
 from arena.core.folders import claim_folder
 
@@ -179,12 +180,24 @@ def _train_in(
 
     _set_torch_threads(threads)
     store_path = _training_folder(out, in_results_file(config, out / STORE))
-    tally = Tally("steps" if config.steps is not None else "episodes")
+    by_steps = config.steps is not None
+    tally = Tally("steps" if by_steps else "episodes", recount=partial(_stored, store_path, by_steps))
     with resumable(tally, store_path), ResultStore(store_path) as store, ExitStack() as logs:
         board = logs.enter_context(TensorBoardCurve(tensorboard)) if tensorboard is not None else None
         return _train_with_progress(
             config, store, lambda so_far: write_outputs(out, so_far, quiet=True), save_every, board, tally
         )
+
+
+def _stored(store: Path, by_steps: bool) -> int:
+    """How much of its budget the run in results file ``store`` holds (0 before the file is made)."""
+    from tournaments.results.store import ResultStore
+
+    if not store.is_file():
+        return 0
+    with ResultStore(store, readonly=True) as existing:
+        runs = existing.trainings()
+        return stored_of(existing.curve(runs[-1]), by_steps) if runs else 0
 
 
 def _stored_config(out: Path, agent: str | None) -> TrainingConfig:

@@ -47,7 +47,7 @@ class ShownProgress:
         if trained:
             console.print(f"resuming: {len(trained)} episodes, {trained[-1].step} steps already stored")
         self.rewards.extend(point.game_reward for point in trained)
-        done = (trained[-1].step if self.by_steps else len(trained)) if trained else 0
+        done = stored_of(curve, self.by_steps)
         self.progress.update(self.task, completed=done)
         self.tally.started(done, self.total)
 
@@ -71,6 +71,12 @@ class ShownProgress:
         description = escape(f"{config.learner} vs {config.opponent}: last {point.game_reward:+.0f}, mean {mean:+.2f}")
         self.tally.stored = point.step if self.by_steps else point.episode
         self.progress.update(self.task, completed=self.tally.stored, description=description)
+
+
+def stored_of(curve: list[CurvePoint], by_steps: bool) -> int:
+    """How much of its budget a run's stored ``curve`` holds: its training games, or its env steps."""
+    trained = [point for point in curve if point.kind == "train"]
+    return (trained[-1].step if by_steps else len(trained)) if trained else 0
 
 
 def write_outputs(out: Path, run: TrainingRun, quiet: bool = False) -> None:
