@@ -20,6 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
+from agents.base import Agent
 from arena.core.sides import Side, other_side
 from tournaments.play.env_batch import EnvBatch
 from tournaments.play.game import GameCallback, GameStart, StepCallback, agent_seeds, game_loop
@@ -31,6 +32,13 @@ class BatchActing(Protocol):
     """A player that acts in many games at once (DQN)."""
 
     def batch(self, envs: int) -> GameBatch: ...
+
+
+def batch_of(agent: Agent, envs: int) -> GameBatch:
+    """``agent`` acting in ``envs`` games at once; a :class:`TypeError` for a player that acts in one."""
+    if not isinstance(agent, BatchActing):
+        raise TypeError(f"{agent.name!r} does not act in several games at once")
+    return agent.batch(envs)
 
 
 @dataclass(frozen=True)

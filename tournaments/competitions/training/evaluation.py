@@ -21,7 +21,7 @@ from agents.spec import checkpoint_from
 from arena.core.seeds import derive_seed
 from arena.core.sides import Side, other_side
 from tournaments.competitions.training.pool import TrainingPlayers
-from tournaments.play.batch import BatchActing, Seating, play_seated_games
+from tournaments.play.batch import Seating, batch_of, play_seated_games
 from tournaments.play.env_batch import LocalEnvs
 from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
 from tournaments.play.game import EndedGame
@@ -117,8 +117,6 @@ def _batched_games(players: TrainingPlayers, config: TrainingConfig, opponent: s
     their own (the training games in progress keep theirs)."""
     count, rules = min(config.envs, config.eval_games), config.rules.from_power_on
     learner = players.learner
-    if not isinstance(learner, BatchActing):
-        raise TypeError(f"{learner.name!r} does not act in several games at once")
     rivals = (
         [] if is_cpu(opponent) else [registry.create(checkpoint_from(opponent, players.folder)) for _ in range(count)]
     )
@@ -135,7 +133,7 @@ def _batched_games(players: TrainingPlayers, config: TrainingConfig, opponent: s
         games[ended.index] = _seen_from_right(GameResult.of(ended.game), side_of[ended.index])
 
     with closing(envs):
-        play_seated_games(envs, ("right",) if rival is None else ("right", "left"), learner.batch(count),
+        play_seated_games(envs, ("right",) if rival is None else ("right", "left"), batch_of(learner, count),
                           next_seating, on_game)  # fmt: skip
     return [games[j] for j in range(config.eval_games)]
 

@@ -50,7 +50,7 @@ from tournaments.competitions.training.evaluation import (
     next_evaluation,
 )
 from tournaments.competitions.training.pool import LEARNER, Fixture, TrainingPlayers, plays_cpu
-from tournaments.play.batch import BatchActing, Seating, play_seated_games
+from tournaments.play.batch import Seating, batch_of, play_seated_games
 from tournaments.play.env_batch import EnvBatch, LocalEnvs, WorkerEnvs
 from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import EndedGame, StepCallback, play_game
@@ -255,19 +255,20 @@ def _play_batched(run: _RunInProgress, pixels: bool, on_step: StepCallback | Non
     and fixture (:class:`~tournaments.competitions.training.pool.Fixture`, with pfsp drawn from the games
     ended by then) are that game's."""
     config, players, episode, step = run.config, run.players, run.episode, run.step
-    fixtures: dict[int, Fixture] = {}
+    begun: dict[int, tuple[Fixture, Opening | None]] = {}  # the games in progress by index
 
     def next_seating(started: int, steps: int) -> Seating | None:
         index = episode + started
         if not _budget_left(config, index, step + steps):
             return None
-        fixture = fixtures[index] = Fixture.of(config, index, run.curve)
+        fixture, opening = Fixture.of(config, index, run.curve), _opening(config, index)
+        begun[index] = fixture, opening
         opponent = players.batch_opponent(fixture, config.envs)
-        return Seating(derive_seed(config.seed, index), _options(_opening(config, index)), fixture.side, opponent)
+        return Seating(derive_seed(config.seed, index), _options(opening), fixture.side, opponent)
 
     def on_game(ended: EndedGame) -> None:
-        fixture = fixtures.pop(episode + ended.index)
-        run.finish(GameResult.of(ended.game, _opening(config, fixture.index)), step + ended.steps, ended.last, fixture)
+        fixture, opening = begun.pop(episode + ended.index)
+        run.finish(GameResult.of(ended.game, opening), step + ended.steps, ended.last, fixture)
 
     cpu = plays_cpu(config.pool[0])
     make_env = partial(make_pong_env, config.learner, "cpu" if cpu else config.learner, config.rules, pixels=pixels)
@@ -275,9 +276,6 @@ def _play_batched(run: _RunInProgress, pixels: bool, on_step: StepCallback | Non
         WorkerEnvs(make_env, config.envs) if config.env_process else LocalEnvs([make_env() for _ in range(config.envs)])
     )
     sides: tuple[Side, ...] = ("right",) if cpu else ("right", "left")
-    learner = players.learner
-    if not isinstance(learner, BatchActing):
-        raise TypeError(f"{learner.name!r} does not act in several games at once")
     with closing(envs):
-        play_seated_games(envs, sides, learner.batch(config.envs), next_seating, on_game, on_step,
+        play_seated_games(envs, sides, batch_of(players.learner, config.envs), next_seating, on_game, on_step,
                           ENV_PROCESS_GROUPS if config.env_process else 1)  # fmt: skip
