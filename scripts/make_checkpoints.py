@@ -1,6 +1,6 @@
 """Regenerate every shipped checkpoint (``make checkpoints``): each recipe is an ``arena train`` command
 run to its end (a killed run resumes where it stopped: rerun the script), then the greedy evaluation of
-the trained player with ``arena play``, 4 games from each side against each evaluation opponent; the
+the trained player with ``arena play``, :data:`EVAL_GAMES` games from each side against each evaluation opponent; the
 checkpoint is copied into ``agents/checkpoints/`` beside a metadata JSON of the same stem: the exact
 commands, the training config (seeds, opponents, budget), the wall time, the evaluation scores and the
 arena version (:mod:`agents.shipped`).
@@ -29,7 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINTS = ROOT / "agents" / "checkpoints"
 ARENA = [sys.executable, "-m", "arena.cli.app"]
-EVAL_GAMES = 8  # per side and opponent
+EVAL_GAMES = 16  # per side and opponent
 EVAL_SEED = 101  # the evaluation's match seed, used by no training run
 
 
@@ -75,9 +75,16 @@ DQN_LEAGUE = Recipe(
      "--eval-every", "75000", "--eval-games", "8", *CAP),
     "best.ckpt", FIXED, start_from=DQN_CPU, ships=False,
 )  # fmt: skip
-# Then a long league, 16 games at a time with their envs on the second core: a batch's games are all in the
-# two-player arena, so its pool leaves out the Atari CPU, and it holds the champion, mprl-plus.
+# Then long leagues, 16 games at a time with their envs on the second core, with the champion, mprl-plus, in
+# the pool: one without the Atari CPU, then one that keeps it (a batch plays its games beside the others').
 BATCHED_LEAGUE = "mpc,mprl,mprl-plus,tracker,self"
+DQN_BATCHED_LEAGUE = Recipe(
+    "pong_dqn_batched_league", ".pt", "dqn",
+    ("dqn(eps_start=0.2,eps_steps=200000)", "--vs", BATCHED_LEAGUE, "--sides", "both", "--sampling", "pfsp",
+     "--steps", "1000000", "--seed", "0", "--eval-every", "250000", "--eval-games", "8", "--envs", "16",
+     "--env-process"),
+    "best.ckpt", FIXED, start_from=DQN_LEAGUE, ships=False,
+)  # fmt: skip
 RECIPES = (
     Recipe(
         "pong_mprl", ".ckpt", "mprl",
@@ -98,12 +105,13 @@ RECIPES = (
     ),
     DQN_CPU,
     DQN_LEAGUE,
+    DQN_BATCHED_LEAGUE,
     Recipe(
         "pong_dqn_features", ".pt", "dqn",
-        ("dqn(eps_start=0.2,eps_steps=200000)", "--vs", BATCHED_LEAGUE, "--sides", "both", "--sampling", "pfsp",
-         "--steps", "1000000", "--seed", "0", "--eval-every", "250000", "--eval-games", "8", "--envs", "16",
+        ("dqn(eps_start=0.1,eps_steps=100000)", "--vs", f"cpu,{BATCHED_LEAGUE}", "--sides", "both", "--sampling",
+         "pfsp", "--steps", "1000000", "--seed", "0", "--eval-every", "250000", "--eval-games", "8", "--envs", "16",
          "--env-process"),
-        "best.ckpt", FIXED, start_from=DQN_LEAGUE,
+        "best.ckpt", FIXED, start_from=DQN_BATCHED_LEAGUE,
     ),
 )  # fmt: skip
 

@@ -59,11 +59,12 @@ def _games(run: TrainingRun, kind: str) -> list[tuple[str, str, float, float, in
     return sorted((p.opponent, p.side, p.game_reward, p.points, p.steps) for p in run.curve if p.kind == kind)
 
 
-@pytest.mark.parametrize("pool", ["cpu", "tracker,mpc"])
+@pytest.mark.parametrize("pool", ["cpu", "tracker,mpc", "cpu,tracker"])
 def test_a_batch_of_league_games_plays_the_games_one_at_a_time_would(pool):
     """A pool in turn from both seats, from random openings: each game's opponent, seat, opening and seeds are
     its index's, so a frozen greedy learner plays the same training games three at once as one by one, and
-    the evaluation at the end (from both seats against each player) the same games too."""
+    the evaluation at the end (from both seats against each player) the same games too. A pool with the Atari
+    CPU and a player plays both kinds of game side by side in one batch."""
     rules = GameRules(1, openings="random:4")
     runs = [
         train(training_config(FROZEN, pool, episodes=6, steps=None, seed=3, rules=rules, eval_every=10**6,
@@ -73,9 +74,12 @@ def test_a_batch_of_league_games_plays_the_games_one_at_a_time_would(pool):
     one, batched = runs
     assert _games(batched, "train") == _games(one, "train")
     assert _games(batched, "eval") == _games(one, "eval")
-    seats = {p.side for p in one.curve if p.kind == "train"}
-    assert seats == ({"right"} if pool == "cpu" else {"right", "left"})
-    assert {p.side for p in one.evaluations} == ({"right"} if pool == "cpu" else {"both"})
+    seats = {(p.opponent, p.side) for p in one.curve if p.kind == "train"}
+    assert seats == {(opponent, side) for opponent in pool.split(",") for side in ("right", "left")
+                     if side == "right" or opponent != "cpu"}  # fmt: skip
+    assert {(p.opponent, p.side) for p in one.evaluations} == {
+        (opponent, "right" if opponent == "cpu" else "both") for opponent in pool.split(",")
+    }
 
 
 def _killed_and_resumed(config: TrainingConfig, store: ResultStore, after: int) -> TrainingRun:

@@ -11,18 +11,22 @@ options=options)`` and each side reset with the seed :func:`~tournaments.play.ga
 opponent without a batch of its own plays through :class:`~tournaments.play.players.OnePerGame`, one
 instance per slot (a scripted opponent keeps per-game state). The envs are an
 :class:`~tournaments.play.env_batch.EnvBatch`: in this process, or in a worker process that steps one group
-of the games while the players learn from and act for another.
+of the games while the players learn from and act for another. A league whose pool holds the Atari CPU
+plays its games against the CPU beside the others, each slot a :class:`~tournaments.play.envs.LeagueCourt`:
+a game against the CPU is reset onto its court, and the left seat, the ROM's, is :data:`ATARI_CPU`'s.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
-from agents.base import Agent
+from agents.base import Agent, Transition
 from arena.core.sides import Side, other_side
+from arena.worlds.pong.actions import STAY
 from tournaments.play.env_batch import EnvBatch
+from tournaments.play.envs import COURT, CPU_COURT
 from tournaments.play.game import GameCallback, GameStart, StepCallback, agent_seeds, game_loop
 from tournaments.play.players import GameBatch, Seated
 
@@ -39,6 +43,28 @@ def batch_of(agent: Agent, envs: int) -> GameBatch:
     if not isinstance(agent, BatchActing):
         raise TypeError(f"{agent.name!r} does not act in several games at once")
     return agent.batch(envs)
+
+
+class _AtariCPUSeat:
+    """The left seat of a game on the Atari CPU's court (:class:`~tournaments.play.envs.CPUCourt`): the ROM
+    plays it, so the move given here is never played; it learns nothing and keeps no statistics."""
+
+    training = False
+
+    def reset(self, env: int, seed: int | None) -> None:
+        pass
+
+    def act(self, envs: Sequence[int], observations: Sequence[Any]) -> list[int]:
+        return [STAY] * len(envs)
+
+    def learn(self, envs: Sequence[int], transitions: Sequence[Transition]) -> None:
+        pass
+
+    def stats(self, env: int) -> dict[str, float]:
+        return {}
+
+
+ATARI_CPU: GameBatch = _AtariCPUSeat()
 
 
 @dataclass(frozen=True)
@@ -70,8 +96,10 @@ def play_seated_games(
     is ``next_seating(i, steps played so far)``: ``learner`` (acting on the batch) on its side and its
     opponent on the other, each reset as :func:`~tournaments.play.game.play_game` resets a game's sides,
     the learner first (``agent_seeds``' first seed, the opponent the second). ``sides`` are those the envs
-    let players control: both in Pong's arena, the right alone against the Atari CPU (whose games have no
-    opponent to seat); ``on_game``, ``on_step`` and ``groups`` are the loop's."""
+    let players control: the right alone in envs of Pong against the Atari CPU (whose games have no
+    opponent to seat), both in Pong's arena and in :class:`~tournaments.play.envs.LeagueCourt` slots, where a
+    seating without an opponent is a game on the CPU's court, :data:`ATARI_CPU` in its left seat (and the
+    learner on the right); ``on_game``, ``on_step`` and ``groups`` are the loop's."""
     seats = {side: Seated(len(envs)) for side in sides}
 
     def next_game(slot: int, begun: int, total: int) -> GameStart | None:
@@ -79,10 +107,16 @@ def play_seated_games(
         if seating is None:
             return None
         seated = {seating.side: learner}
+        options = seating.options
         if seating.opponent is not None:
             seated[other_side(seating.side)] = seating.opponent
+        elif len(sides) == 2:
+            if seating.side != "right":
+                raise ValueError("the Atari CPU plays the left paddle: its opponent is seated on the right")
+            seats["left"].seat(slot, ATARI_CPU)
+            options = {**(options or {}), COURT: CPU_COURT}
         for side, player in seated.items():
             seats[side].seat(slot, player)
-        return GameStart(seating.seed, seating.options, agent_seeds(seating.seed, seated))
+        return GameStart(seating.seed, options, agent_seeds(seating.seed, seated))
 
     return game_loop(envs, seats, next_game, on_game, on_step, groups)

@@ -1,6 +1,10 @@
 """The env a game is played in, as the one game loop (:mod:`tournaments.play.game`) sees it: a parallel
 env keyed by side. Pong between two players is the two-player arena itself; Pong against the Atari CPU
-and the pendulum are single-player Gymnasium envs behind the same adapter, :class:`SinglePlayer`."""
+and the pendulum are single-player Gymnasium envs behind the same adapter, :class:`SinglePlayer`.
+
+A league's batch of games holds both kinds side by side (:class:`LeagueCourt`): each slot has the
+two-player arena and Pong against the Atari CPU in the arena's shape (:class:`CPUCourt`), and each game's
+reset says which it is played on."""
 
 from __future__ import annotations
 
@@ -46,6 +50,113 @@ class SinglePlayer:
         self.env.close()
 
 
+COURT = "court"  # the reset option of a LeagueCourt that names the court a game is played on
+CPU_COURT, ARENA_COURT = "cpu", "arena"
+
+
+class CPUCourt:
+    """Pong against the Atari CPU in the two-player arena's shape: the right player's game is exactly
+    :class:`~arena.worlds.pong.vs_cpu.PongVsCPU`'s, and the left seat is the ROM's own, so a move given for
+    it is not played and its observation is None. ``staggered`` as the arena it stands beside: in turns,
+    :meth:`first_turn` keeps the right player's move and :meth:`second_turn` plays the step. The left
+    side's reward and info are the right's seen from the left."""
+
+    def __init__(self, env: PongVsCPU, staggered: bool) -> None:
+        self.env, self.staggered, self.turn_order = env, staggered, ("right", "left")
+        self._move: int | None = None
+
+    def start(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        observation, info = self.env.reset(seed=seed, options=options)
+        return {"right": observation}, {"right": info, "left": _mirrored(info)}
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        observations, infos = self.start(seed, options)
+        return {**observations, "left": None}, infos
+
+    def first_turn(self, action: int) -> None:
+        self._move = action
+        return None
+
+    def second_turn(self, _action: int):
+        move, self._move = self._move, None
+        if move is None:
+            raise RuntimeError("second_turn before first_turn")
+        return self._play(move)
+
+    def step(self, actions: dict[Side, int]):
+        return self._play(actions["right"])
+
+    def _play(self, action: int):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        return (
+            {"right": observation, "left": None},
+            {"right": reward, "left": -reward},
+            dict.fromkeys(("right", "left"), terminated),
+            dict.fromkeys(("right", "left"), truncated),
+            {"right": info, "left": _mirrored(info)},
+        )
+
+    def render(self) -> np.ndarray | None:
+        return self.env.render()
+
+    @property
+    def fingerprint(self) -> str:
+        return self.env.fingerprint
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def _mirrored(info: dict[str, Any]) -> dict[str, Any]:
+    """The right player's Pong info seen from the left: each player's own points first."""
+    return {**info, "points": info["opponent_points"], "opponent_points": info["points"]}
+
+
+class LeagueCourt:
+    """One slot of a league's batch of games: the two-player ``arena`` and a :class:`CPUCourt` beside it,
+    the game of each reset on the court its options name (``{COURT: CPU_COURT}``; by default the arena),
+    the other options (an opening) that court's. Its turn order is the arena's."""
+
+    def __init__(self, arena: PongArena, cpu: CPUCourt) -> None:
+        self.courts = {ARENA_COURT: arena, CPU_COURT: cpu}
+        self.staggered, self.turn_order = arena.staggered, arena.turn_order
+        self.court: Any = arena
+
+    def _begin(self, options: dict[str, Any] | None) -> dict[str, Any]:
+        """The court ``options`` name is the one played from now on; the options left are its own."""
+        options = dict(options or {})
+        self.court = self.courts[options.pop(COURT, ARENA_COURT)]
+        return options
+
+    def start(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        own = self._begin(options)
+        return self.court.start(seed=seed, options=own)
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        own = self._begin(options)
+        return self.court.reset(seed=seed, options=own)
+
+    def first_turn(self, action: int) -> Any:
+        return self.court.first_turn(action)
+
+    def second_turn(self, action: int):
+        return self.court.second_turn(action)
+
+    def step(self, actions: dict[Side, int]):
+        return self.court.step(actions)
+
+    def render(self) -> np.ndarray | None:
+        return self.court.render()
+
+    @property
+    def fingerprint(self) -> str:
+        return self.court.fingerprint
+
+    def close(self) -> None:
+        for court in self.courts.values():
+            court.close()
+
+
 def is_cpu(spec: str) -> bool:
     """Whether a spec names the Atari's built-in opponent."""
     return parse_spec(spec).name == "cpu"
@@ -77,6 +188,14 @@ def make_pong_env(right: str, left: str, rules: GameRules, render: bool = False,
     if is_cpu(left):
         return SinglePlayer(PongVsCPU(**kwargs, max_steps=rules.max_steps))
     return PongArena(**kwargs, max_cycles=rules.max_steps, timing=rules.timing)
+
+
+def make_league_court(learner: str, rules: GameRules, pixels: bool = True) -> LeagueCourt:
+    """The env of one slot of a league's batch whose pool holds the Atari CPU and other players: the
+    arena and the CPU's game, both as :func:`make_pong_env` makes them for ``learner`` by ``rules``."""
+    arena = make_pong_env(learner, learner, rules, pixels=pixels)
+    against_cpu = make_pong_env(learner, "cpu", rules, pixels=pixels).env
+    return LeagueCourt(arena, CPUCourt(against_cpu, arena.staggered))
 
 
 def make_pendulum_env(

@@ -93,7 +93,7 @@ def _check_learns(learner: str) -> None:
 def _check_pairing(config: TrainingConfig) -> None:
     """Refuse what the players cannot play: pfsp without a pool to draw from, a worker's envs for one game,
     and a batch of games (``envs`` > 1) but for a learner acting on a batch against opponents that do not
-    learn, all in Pong's arena or all the Atari CPU."""
+    learn."""
     pool = config.pool
     if config.sampling == PFSP and len(pool) == 1 and pool[0] != SELF:
         raise TrainingError("--sampling pfsp draws from a pool; give two or more opponents, or self")
@@ -105,11 +105,6 @@ def _check_pairing(config: TrainingConfig) -> None:
     if not isinstance(built, BatchActing):
         name = registry.entry(parse_spec(config.learner).name).name
         raise TrainingError(f"{name!r} plays one game at a time; --envs above 1 needs a learner like dqn")
-    if len(pool) > 1 and any(is_cpu(spec) for spec in pool):
-        raise TrainingError(
-            "--envs above 1 plays a pool's games side by side in the two-player arena, and the Atari CPU "
-            "plays only its own game: leave cpu out of the pool, or use --envs 1"
-        )
     rival = None if is_cpu(pool[0]) or pool[0] == SELF else registry.create(pool[0])
     if len(pool) == 1 and rival is not None and rival.learns:
         raise TrainingError(f"{rival.name!r} learns; --envs above 1 needs an opponent that does not (cpu, tracker...)")

@@ -12,9 +12,10 @@ learns): the ``i``-th game started is game ``i`` of the run, with that game's se
 opening, opponent and side (a pool's, from either seat with ``sides="both"``; with pfsp drawn by the
 games that ended before it started, so the draws are not those of one game at a time). A game starts
 while the budget (the games started, the env steps played in all games) is not spent, and the games in
-progress are finished. A pool's games are all in Pong's two-player arena, so a batched pool holds no
-Atari CPU, which plays in its own one-player game; the cycle's ``self`` snapshot, retaken as a game
-starts, plays on in the games in progress too. The curve is still one point per game, in the order the
+progress are finished. A pool that holds the Atari CPU and other players plays its games against the
+CPU beside the others, each slot a :class:`~tournaments.play.envs.LeagueCourt` (the CPU's game is the
+one-player env's, the learner on the right); the cycle's ``self`` snapshot, retaken as a game starts,
+plays on in the games in progress too. The curve is still one point per game, in the order the
 games end, at the learner's env steps summed over all games; an evaluation is due at the end of the game
 that crosses the mark or that ends the run, and plays its games ``envs`` at a time, in this process. A
 killed batched run resumes from its last stored game as a fresh batch: the games that were in progress
@@ -52,7 +53,7 @@ from tournaments.competitions.training.evaluation import (
 from tournaments.competitions.training.pool import LEARNER, Fixture, TrainingPlayers, plays_cpu
 from tournaments.play.batch import Seating, batch_of, play_seated_games
 from tournaments.play.env_batch import EnvBatch, LocalEnvs, WorkerEnvs
-from tournaments.play.envs import make_pong_env, reads_pixels
+from tournaments.play.envs import make_league_court, make_pong_env, reads_pixels
 from tournaments.play.game import EndedGame, StepCallback, play_game
 from tournaments.play.match import GameResult
 from tournaments.play.openings import Opening
@@ -270,12 +271,17 @@ def _play_batched(run: _RunInProgress, pixels: bool, on_step: StepCallback | Non
         fixture, opening = begun.pop(episode + ended.index)
         run.finish(GameResult.of(ended.game, opening), step + ended.steps, ended.last, fixture)
 
-    cpu = plays_cpu(config.pool[0])
-    make_env = partial(make_pong_env, config.learner, "cpu" if cpu else config.learner, config.rules, pixels=pixels)
+    cpu = [plays_cpu(opponent) for opponent in dict.fromkeys(config.pool)]
+    if all(cpu):
+        make_env: Callable[[], Any] = partial(make_pong_env, config.learner, "cpu", config.rules, pixels=pixels)
+    elif any(cpu):
+        make_env = partial(make_league_court, config.learner, config.rules, pixels=pixels)
+    else:
+        make_env = partial(make_pong_env, config.learner, config.learner, config.rules, pixels=pixels)
     envs: EnvBatch = (
         WorkerEnvs(make_env, config.envs) if config.env_process else LocalEnvs([make_env() for _ in range(config.envs)])
     )
-    sides: tuple[Side, ...] = ("right",) if cpu else ("right", "left")
+    sides: tuple[Side, ...] = ("right",) if all(cpu) else ("right", "left")
     with closing(envs):
         play_seated_games(envs, sides, batch_of(players.learner, config.envs), next_seating, on_game, on_step,
                           ENV_PROCESS_GROUPS if config.env_process else 1)  # fmt: skip
