@@ -20,6 +20,7 @@ from typing import Any
 
 from agents import registry
 from agents.base import Agent
+from agents.entrants import resolve
 from arena.worlds.pong.perception import PongFeatures
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.match import MatchHooks, play_match
@@ -89,7 +90,7 @@ def watched_games(right: str, left: str, games: int, seed: int, max_steps: int) 
         agents = {"right": Watched(registry.create(right), seen), "left": registry.create(left)}
         hooks = MatchHooks(on_step=partial(_keep_score, scores))
         rules = GameRules(max_steps=max_steps, openings=TOURNAMENT)
-        play_match(right, left, 1, seed, rules, agents=agents, hooks=hooks, first_game=game)
+        play_match(resolve(right), resolve(left), 1, seed, rules, agents=agents, hooks=hooks, first_game=game)
         rallies.append(longest_rally(seen, scores))
     return rallies
 

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.entrants import resolve
 from tournaments.play.match import play_match
 from tournaments.play.openings import TOURNAMENT
 from tournaments.play.rules import GameRules
@@ -53,7 +54,7 @@ class Games:
 
         torch.set_num_threads(1)
         right, left = (self.player, self.opponent) if self.side == "right" else (self.opponent, self.player)
-        match = play_match(right, left, self.games, self.seed, GameRules(openings=TOURNAMENT))
+        match = play_match(resolve(right), resolve(left), self.games, self.seed, GameRules(openings=TOURNAMENT))
         return [game.game_reward(self.side) for game in match.games]
 
 

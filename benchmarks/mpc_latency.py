@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from agents.entrants import resolve
 from agents.mpc.player import MPCPlayer
 from agents.tasks.pong import PongControl
 from tournaments.play.match import play_match
@@ -44,7 +45,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     agent = TimedMPC()
-    play_match("mpc", "cpu", 1, args.seed, GameRules(args.points, args.max_steps), agents={"right": agent})
+    play_match(
+        resolve("mpc"), resolve("cpu"), 1, args.seed, GameRules(args.points, args.max_steps), agents={"right": agent}
+    )
     print(
         f"{len(agent.seconds)} consecutive decisions ({agent.task.qp.solves} QP solves, "
         f"{agent.task.qp.failures} failed)"

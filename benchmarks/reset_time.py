@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable
 
 from tournaments.play.envs import make_pong_env
+from tournaments.play.rules import DEFAULT_RULES
 
 
 def milliseconds(reset: Callable[..., object], seed: int) -> float:
@@ -29,7 +30,7 @@ def main() -> None:
     parser.add_argument("--resets", type=int, default=20, help="resets of each kind per env")
     args = parser.parse_args()
     for opponent in ("cpu", "mpc"):
-        env = make_pong_env("tracker", opponent, pixels=False)
+        env = make_pong_env(DEFAULT_RULES, opponent == "cpu", pixels=False)
         env.reset(seed=0)  # the first seeded reset loads the ROM and saves the start state
         arena = env.env if opponent == "cpu" else env  # PongVsCPU behind its single-player adapter, or PongArena
         wrapper = arena._ale_env if opponent == "cpu" else arena._pong

@@ -21,6 +21,7 @@ import argparse
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
+from agents.entrants import resolve
 from agents.spec import split_specs
 from tournaments.play.match import play_match
 from tournaments.play.openings import TOURNAMENT
@@ -47,7 +48,7 @@ class Match:
 
         torch.set_num_threads(1)
         rules = GameRules(self.points, self.max_steps, self.openings, timing=self.timing)
-        match = play_match(self.right, self.left, self.games, self.seed, rules)
+        match = play_match(resolve(self.right), resolve(self.left), self.games, self.seed, rules)
         return [game.game_reward("right") for game in match.games]
 
 

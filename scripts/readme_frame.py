@@ -12,6 +12,7 @@ import numpy as np
 from agents import registry
 from tournaments.play.envs import make_pong_env
 from tournaments.play.game import play_game
+from tournaments.play.rules import DEFAULT_RULES
 
 
 class Captured(Exception):
@@ -24,7 +25,7 @@ def main() -> None:
     parser.add_argument("--step", type=int, default=620, help="the agent step whose frame is taken")
     parser.add_argument("--seed", type=int, default=3)
     args = parser.parse_args()
-    env = make_pong_env("mprl-plus", "mpc", render=True)
+    env = make_pong_env(DEFAULT_RULES, against_cpu=False, render=True)
     frames: list[np.ndarray] = []
 
     def on_frame(frame: np.ndarray) -> None:

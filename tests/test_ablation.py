@@ -13,6 +13,7 @@ import pytest
 
 from agents import registry
 from agents.base import Task, Transition
+from agents.entrants import resolve
 from agents.mpc.player import MPCPlayer
 from agents.mprl.crediting import credit_point
 from agents.mprl.player import MPRLPlayer
@@ -95,7 +96,7 @@ def test_alpha_0_with_epsilon_0_is_mpc_on_the_handover_and_stay_elsewhere():
         reference.reset()
 
     player.act, player.reset = checked_act, checked_reset
-    play_match("mprl(alpha=0,epsilon=0)", "cpu", 1, 0, rules=GameRules(2), agents={"right": player})
+    play_match(resolve("mprl(alpha=0,epsilon=0)"), resolve("cpu"), 1, 0, rules=GameRules(2), agents={"right": player})
     assert mismatches == []
     assert STAY in actions and len(set(actions)) == 3  # both: MPC moved the paddle, and it stayed
 

@@ -16,11 +16,12 @@ from agents.base import CheckpointError
 from agents.dqn.learner import DQNLearner
 from agents.dqn.network import plain_forward
 from agents.dqn.player import DQNPlayer
-from agents.dqn.reference import torchrl_dqn
+from agents.entrants import resolve
 from agents.shipped import shipped_checkpoint
 from agents.tasks.pong import FRAME_SIZE, FRAME_STACK
 from arena.cli.app import app
 from arena.core.errors import UserError
+from tests.dqn_reference import torchrl_dqn
 from tests.helpers import runner
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import TrainingRun, train
@@ -259,15 +260,14 @@ def test_shipped_checkpoint_plays_from_the_command_line() -> None:
 
 
 def test_dqn_plays_the_left_side_of_the_two_player_arena() -> None:
-    match = play_match("random", "dqn", games=1, seed=0, rules=GameRules(1))
+    match = play_match(resolve("random"), resolve("dqn"), games=1, seed=0, rules=GameRules(1))
     assert match.games[0].points == {"right": 0, "left": 1}
 
 
 def test_pixels_mode_stacks_four_grey_frames_and_learns() -> None:
-    agent = registry.create(
-        "dqn(mode=pixels, pretrained=false, learning_starts=40, batch_size=4, buffer_size=100, train_every=1)"
-    )
-    play_match("dqn(mode=pixels)", "cpu", games=1, seed=0, rules=GameRules(1), agents={"right": agent})
+    spec = "dqn(mode=pixels, pretrained=false, learning_starts=40, batch_size=4, buffer_size=100, train_every=1)"
+    agent = registry.create(spec)
+    play_match(resolve(spec), resolve("cpu"), games=1, seed=0, rules=GameRules(1), agents={"right": agent})
     assert agent.core.buffer[0]["observation"].shape == (FRAME_STACK, FRAME_SIZE, FRAME_SIZE)
     assert agent.core.buffer[0]["observation"].dtype == torch.uint8
     assert agent.core.updates == agent.core.steps - 40 + 1 > 0

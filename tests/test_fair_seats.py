@@ -15,6 +15,7 @@ import torch
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test
 
 from agents import registry
+from agents.entrants import resolve
 from arena.cli.app import app
 from arena.core.seeds import derive_seed
 from arena.worlds.pong.perception import PongPerception
@@ -97,7 +98,7 @@ def test_the_game_loop_the_aec_env_and_the_parallel_step_play_one_game(timing):
         options = None if opening is None else {"opening": opening}
         games = []
         for view in (lambda env: env, ParallelOnly):
-            env = make_pong_env("mpc", "random", GameRules(3, 3000, timing=timing), pixels=False)
+            env = make_pong_env(GameRules(3, 3000, timing=timing), against_cpu=False, pixels=False)
             agents = {"right": registry.create("mpc"), "left": registry.create("random")}
             played = play_game(view(env), agents, seed, options=options)
             games.append((played.rewards["right"], played.steps, played.infos["right"]["fingerprint"]))
@@ -135,7 +136,7 @@ def test_the_left_player_sees_the_court_a_frame_after_the_right_player_decides()
 
 
 def _right_seat_rewards(timing: str) -> list[int]:
-    match = play_match("tracker", "tracker", 4, 17, GameRules(3, 3000, TOURNAMENT, timing=timing))
+    match = play_match(resolve("tracker"), resolve("tracker"), 4, 17, GameRules(3, 3000, TOURNAMENT, timing=timing))
     return [game.game_reward("right") for game in match.games]
 
 
@@ -161,10 +162,10 @@ def test_the_second_player_learns_in_turns_what_it_saw_next_in_both_loops():
         return agent
 
     one = recorder()
-    env = make_pong_env("mpc", RECORDER, rules=GameRules(2, 3000), pixels=False)
+    env = make_pong_env(GameRules(2, 3000), against_cpu=False, pixels=False)
     played = play_game(env, {"right": registry.create("mpc"), "left": one}, seed)
     batched = recorder()
-    envs = LocalEnvs([make_pong_env("mpc", RECORDER, rules=GameRules(2, 3000), pixels=False)])
+    envs = LocalEnvs([make_pong_env(GameRules(2, 3000), against_cpu=False, pixels=False)])
     players = {"right": OnePerGame([registry.create("mpc")]), "left": OnePerGame([batched])}
     start = GameStart(seed, None, agent_seeds(seed, players))
     game_loop(envs, players, lambda _, begun, __: None if begun else start, lambda ended: None)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from agents import registry
+from agents.entrants import resolve
 from agents.mprl.crediting import RETURNED, HitCrediting
 from agents.mprl.player import MPRLPlayer
 from agents.mprl.plus import MPRLPlusPlayer
@@ -102,7 +103,7 @@ def test_the_hit_zone_is_handed_over_as_documented_on_real_games():
 
     probe = Probe(PongHitZone(), epsilon=0.01, ties="stay", crediting="hits")
     probe.training = False
-    play_match("mprl-plus", "cpu", 1, 0, rules=GameRules(3), agents={"right": probe})
+    play_match(resolve("mprl-plus"), resolve("cpu"), 1, 0, rules=GameRules(3), agents={"right": probe})
     assert min(seen.values()) > 20, seen
 
 

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from agents.entrants import resolve
 from arena.core.sides import SIDES, Side, other_side
 from arena.worlds.pong import observation as observation_module
 from arena.worlds.pong.actions import DOWN, STAY, UP
@@ -231,9 +232,9 @@ def test_palette_detection_marks_the_red_channels_pixels_and_gives_its_features_
     screen) against the perception on the RGB frame, fed the same frames with the same seed: every pixel
     of the ball's and each paddle's palette indices is one of the red channel's value and back, on the
     whole screen, and the features (velocity noise included) and the full scans are the same."""
-    agents = create_agents(right, left, learn=False)
+    agents = create_agents(resolve(right), resolve(left), learn=False)
     # both sides see one frame (the fair timing's left player sees another: tests/test_fair_seats.py)
-    env = make_pong_env(right, left, GameRules(timing="simultaneous"), pixels=reads_pixels(agents.values()))
+    env = make_pong_env(GameRules(timing="simultaneous"), left == "cpu", pixels=reads_pixels(agents.values()))
     inner = getattr(env, "env", env)  # the CPU's env is behind the game loop's single-player adapter
     assert not inner.pixels
     marks = [(BALL_INDICES, BALL_VALUE)] + [(PADDLE_INDICES[side], PADDLE_VALUE[side]) for side in SIDES]

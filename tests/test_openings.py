@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pytest
 
+from agents.entrants import resolve
 from arena.cli.app import app
 from tests.helpers import runner
 from tournaments.competitions.executors import LocalExecutor
@@ -23,7 +24,11 @@ def fingerprints(openings: str = "none", sticky: float = 0.0, games: int = 5) ->
     within a few hundred steps (on the fair timing they rally for thousands), and openings do the same under
     either timing."""
     match = play_match(
-        "mpc", "tracker", games, 0, GameRules(2, openings=openings, sticky=sticky, timing="simultaneous")
+        resolve("mpc"),
+        resolve("tracker"),
+        games,
+        0,
+        GameRules(2, openings=openings, sticky=sticky, timing="simultaneous"),
     )
     return [game.fingerprint for game in match.games]
 

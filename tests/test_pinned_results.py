@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pytest
 
+from agents.entrants import resolve
 from tournaments.competitions.league import league_config, run_league
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train
@@ -30,7 +31,7 @@ from tournaments.results.store import ResultStore
     ],
 )
 def test_a_match_plays_the_pinned_game(right, left, seed, points, timing, expected):
-    (game,) = play_match(right, left, 1, seed, rules=GameRules(points, timing=timing)).games
+    (game,) = play_match(resolve(right), resolve(left), 1, seed, rules=GameRules(points, timing=timing)).games
     assert ((game.points["right"], game.points["left"]), game.steps) == expected
 
 

@@ -20,6 +20,7 @@ from pettingzoo.test import parallel_api_test
 
 from agents import registry
 from agents.base import Agent
+from agents.entrants import resolve
 from agents.scripted.tracker import TrackerPlayer
 from arena.core.errors import UserError
 from arena.core.sides import SIDES
@@ -85,12 +86,19 @@ class PixelReader(TrackerPlayer):
 def test_the_game_loop_gives_pixels_to_a_player_that_reads_them_and_refuses_one_that_did_not_say(left):
     reader = PixelReader(declares=True)
     agents = {"right": reader} | ({} if left == "cpu" else {"left": TrackerPlayer()})
-    (game,) = play_match("tracker", left, 1, seed=0, rules=GameRules(1, 300), agents=agents).games
+    (game,) = play_match(resolve("tracker"), resolve(left), 1, seed=0, rules=GameRules(1, 300), agents=agents).games
     assert reader.frames == game.steps > 50  # every observation it acted on (two trackers rally past the cap)
     with pytest.raises(PlayerError, match="right player tracker raised PixelsOffError") as refused:
-        play_match("tracker", left, 1, seed=0, rules=GameRules(1), agents=agents | {"right": PixelReader(False)})
+        play_match(
+            resolve("tracker"),
+            resolve(left),
+            1,
+            seed=0,
+            rules=GameRules(1),
+            agents=agents | {"right": PixelReader(False)},
+        )
     assert isinstance(refused.value.__cause__, PixelsOffError)
-    env = make_pong_env("tracker", left, DEFAULT_RULES, pixels=reads_pixels(agents.values()))
+    env = make_pong_env(DEFAULT_RULES, left == "cpu", pixels=reads_pixels(agents.values()))
     assert getattr(env, "env", env).pixels
     env.close()
 

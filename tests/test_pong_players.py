@@ -8,6 +8,7 @@ import pytest
 
 from agents import registry
 from agents.base import CheckpointError
+from agents.entrants import resolve
 from agents.parameters import ParameterError
 from agents.qlearning.table import QTable
 from agents.tasks.pong import PongHandover, PongState
@@ -45,7 +46,9 @@ def test_bad_ties_value_is_a_parameter_error():
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     agent = registry.create("mprl@fresh")
-    game = play_match("mprl", "cpu", games=1, seed=3, rules=GameRules(3), agents={"right": agent}).games[0]
+    game = play_match(
+        resolve("mprl"), resolve("cpu"), games=1, seed=3, rules=GameRules(3), agents={"right": agent}
+    ).games[0]
     path = tmp_path_factory.mktemp("mprl") / "mprl.npz"
     agent.save(path)
     return agent, game, path
@@ -82,7 +85,7 @@ def test_save_load_round_trip_through_the_spec_gives_identical_actions(trained):
 
 def test_pure_mpc_and_ql_play_a_real_point():
     for spec in ("mpc", "ql"):
-        match = play_match(spec, "cpu", games=1, seed=0, rules=GameRules(1), learn=True)
+        match = play_match(resolve(spec), resolve("cpu"), games=1, seed=0, rules=GameRules(1), learn=True)
         assert sum(match.games[0].points.values()) == 1
     assert np.isfinite(match.games[0].wall_s)
 

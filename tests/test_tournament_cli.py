@@ -103,7 +103,7 @@ def test_a_failed_match_is_named_and_the_exit_code_is_1(tmp_path, monkeypatch):
         (["--agents", "tracker,random,tracker"], ["tracker given more than once"]),
         (["--agents", "tracker"], ["at least two players"]),
         (["--agents", "tracker(speed=2),cpu"], ["no parameter 'speed'"]),
-        (["--agents", "tracker@missing.json,cpu"], ["cannot read checkpoint missing.json"]),
+        (["--agents", "tracker@missing.json,cpu"], ["the checkpoint of tracker@missing.json does not exist"]),
         (["--agents", AGENTS, "--games", "0"], ["--games must be at least 1"]),
         (["--agents", AGENTS, "--workers", "0"], ["--workers must be at least 1"]),
         (["--agents", AGENTS, "--backend", "slurm"], ["unknown backend 'slurm'"]),

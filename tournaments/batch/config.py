@@ -52,14 +52,13 @@ from pydantic import (
     model_validator,
 )
 
-from agents import registry
+from agents.entrants import is_cpu, resolve
 from arena.core.bounds import BOUNDS, MAX_TIMEOUT_S
 from arena.core.errors import UserError
 from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEPS
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from arena.worlds.pong.two_player import TIMINGS
 from tournaments.competitions.schedule import canonical_players
-from tournaments.play.envs import is_cpu
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
 from tournaments.play.rules import ConfigError, GameRules
@@ -74,9 +73,10 @@ class BatchConfigError(UserError, ValueError):
 
 
 def check_player(spec: str, env: str = "pong") -> str:
-    """Build the player once, so a wrong name, parameter or checkpoint is refused before any game."""
+    """Resolve the player (:func:`~agents.entrants.resolve`), so a wrong name, parameter or checkpoint is
+    refused before any game."""
     try:
-        registry.create(spec, env)
+        resolve(spec, env)
     except UserError as error:
         raise ValueError(str(error)) from None
     return spec

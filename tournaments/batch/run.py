@@ -25,7 +25,7 @@ from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 
-from agents import registry
+from agents.entrants import resolve
 from arena.core.errors import UserError
 from arena.core.files import remove_partials, write_bytes, write_json, write_text
 from arena.core.folders import claim_folder
@@ -147,15 +147,31 @@ def _read_match(path: Path) -> MatchResult:
         raise BatchOutputError(f"cannot read {path} ({error!r}); remove it to play that job again") from None
 
 
+def _played_with(path: Path) -> dict[str, str] | None:
+    """The checkpoint digests of the players a play job's JSON was played with (None: it names none); one line
+    naming the file if it cannot be read."""
+    try:
+        document = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        raise BatchOutputError(f"cannot read {path} ({error!r}); remove it to play that job again") from None
+    checkpoints = document.get("checkpoints") if isinstance(document, dict) else None
+    return checkpoints if isinstance(checkpoints, dict) else None
+
+
 def run_play_job(
     job: PlayJob, out: Path, executor: Executor, say: Say, limits: dict[str, float | None]
 ) -> tuple[Section, int]:
     """One match, ``players[0]`` on the right, within ``limits``; read back from its JSON if an earlier run
-    played it."""
+    played it with the same checkpoints (their digests are in it: a retrained player plays the job again)."""
     path = out / f"{job.name}.json"
-    right, left = (registry.canonical(player) for player in job.players)
+    entrants = [resolve(player) for player in job.players]
+    right, left = (entrant.spec for entrant in entrants)
+    checkpoints = {entrant.spec: entrant.digest for entrant in entrants}
     section = Section(f"{job.name}: {right} vs {left}", notes=[f"results: {path.name}"])
-    if path.is_file():
+    played = path.is_file() and _played_with(path) == checkpoints
+    if path.is_file() and not played:
+        say(f"{job.name}: the players' checkpoints are not those {path.name} was played with: playing it again")
+    if played:
         match = _read_match(path)
         say(f"{job.name}: resumed: already played ({path})")
     else:
@@ -166,7 +182,8 @@ def run_play_job(
             section.errors = [_failure(record)]
             return section, 1
         match = MatchResult(right, left, job.seed, record.games)
-        write_json(path, {"job": job.model_dump(), "match": match.to_dict() | {"wall_s": record.wall_s}})
+        document = {"job": job.model_dump(), "checkpoints": checkpoints, "match": match.to_dict()}
+        write_json(path, document | {"match": match.to_dict() | {"wall_s": record.wall_s}})
     section.tables = [results_table(match)]
     if len(match.games) > 1:
         plot = Plot("learning curve" if job.learn else "game reward per game", game_rewards_figure(match, job.learn))

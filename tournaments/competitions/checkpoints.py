@@ -5,15 +5,14 @@ checkpoint paths relative to the file and the digest of each checkpoint file a p
 
 from __future__ import annotations
 
-import hashlib
 import tempfile
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from agents import registry
 from agents.base import Agent
+from agents.entrants import resolve
 from agents.spec import checkpoint_from, checkpoint_relative_to, split_specs
 from tournaments.results.store import Config, StoredRun
 
@@ -37,10 +36,9 @@ def restore_checkpoint(agent: Agent, data: bytes) -> None:
 
 
 def checkpoint_digest(spec: str, world: str = "pong") -> str:
-    """The SHA-256 (its first 16 hex digits) of the checkpoint file the player ``spec`` of ``world`` loads
-    (:func:`agents.registry.checkpoint_file`), or ``""`` for a player that loads none."""
-    path = registry.checkpoint_file(spec, world)
-    return "" if path is None else hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    """The digest of the checkpoint file the player ``spec`` of ``world`` loads (:attr:`~agents.entrants.Player.digest`,
+    the spec resolved and checked), or ``""`` for a player that loads none."""
+    return resolve(spec, world).digest
 
 
 def in_results_file(config: Config, db: Path) -> Config:

@@ -19,6 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from agents import registry
+from agents.entrants import is_cpu
 from agents.spec import AgentSpec, parse_spec
 from arena.core.errors import UserError
 from arena.core.files import write_bytes
@@ -26,7 +27,6 @@ from arena.core.seeds import derive_seed
 from tournaments.competitions.checkpoints import checkpoint_bytes, in_results_file
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train
-from tournaments.play.envs import is_cpu
 from tournaments.play.rules import GameRules
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.store import ResultStore

@@ -6,10 +6,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from agents.spec import checkpoint_from
+from agents.entrants import resolve
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed
-from tournaments.competitions.checkpoints import checkpoint_digest
 from tournaments.competitions.schedule import opening_seed
 from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import FrameCallback, play_game
@@ -51,10 +50,10 @@ def replay(stored: StoredGame, folder: Path, on_frame: FrameCallback | None = No
     its players' checkpoint paths relative to ``folder`` (the results file's); a checkpoint whose content
     is not the one the tournament was played with is refused."""
     config, match = stored.tournament.config, stored.match
-    right, left = checkpoint_from(match.right, folder), checkpoint_from(match.left, folder)
+    right, left = resolve(match.right, folder=folder), resolve(match.left, folder=folder)
     if config.checkpoints is not None:
         for spec, found in ((match.right, right), (match.left, left)):
-            if checkpoint_digest(found) != config.checkpoint_of.get(spec):
+            if found.digest != config.checkpoint_of.get(spec):
                 raise ReplayError(f"the checkpoint of {spec} is not the one tournament {stored.tournament.id} "
                                   "was played with: its content changed since")  # fmt: skip
     agents = create_agents(right, left, config.learn)
@@ -62,7 +61,7 @@ def replay(stored: StoredGame, folder: Path, on_frame: FrameCallback | None = No
         seeds = opening_seed(config, match.right, match.left)
         play_match(right, left, stored.index, match.seed, config.rules, agents=agents, opening_seed=seeds)
     env = make_pong_env(
-        match.right, match.left, config.rules, render=on_frame is not None, pixels=reads_pixels(agents.values())
+        config.rules, "left" not in agents, render=on_frame is not None, pixels=reads_pixels(agents.values())
     )
     opening = stored.game.opening
     try:

@@ -21,11 +21,9 @@ from dataclasses import dataclass
 from itertools import combinations
 from pathlib import Path
 
-from agents import registry
-from agents.spec import checkpoint_from
+from agents.entrants import is_cpu, resolve
 from arena.core.errors import UserError
 from arena.core.seeds import derive_seed
-from tournaments.play.envs import is_cpu
 from tournaments.play.match import play_match
 from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
 from tournaments.play.rules import GameRules
@@ -40,17 +38,15 @@ class PlayerListError(UserError, ValueError):
 def canonical_players(specs: list[str]) -> tuple[str, ...]:
     """The players as canonical spec strings (:func:`agents.registry.canonical`), in the order given, so
     that two spellings of one player (``tracker(deadzone=2)``, ``tracker( deadzone=2.0 )``) are refused as
-    one player given twice; every one is built once so that an unknown name, a bad parameter or a missing
-    checkpoint is refused before anything is played."""
-    players = tuple(registry.canonical(spec) for spec in specs)
+    one player given twice; every one is resolved (:func:`~agents.entrants.resolve`) so that an unknown name, a
+    bad parameter or a missing checkpoint is refused before anything is played."""
+    players = tuple(resolve(spec).spec for spec in specs)
     if len(players) < 2:
         raise PlayerListError(f"a tournament needs at least two players, got {len(players)}")
     duplicated = sorted({player for player in players if players.count(player) > 1})
     if duplicated:
         spellings = ", ".join(spec for spec, player in zip(specs, players, strict=True) if player in duplicated)
         raise PlayerListError(f"player {', '.join(duplicated)} given more than once (as {spellings})")
-    for player in players:
-        registry.create(player)
     return players
 
 
@@ -87,8 +83,8 @@ class MatchTask:
         """Play the match, its players built afresh from their specs."""
         started = time.perf_counter()
         match = play_match(
-            checkpoint_from(self.right, self.folder),
-            checkpoint_from(self.left, self.folder),
+            resolve(self.right, folder=self.folder),
+            resolve(self.left, folder=self.folder),
             self.games,
             self.seed,
             rules=self.rules,

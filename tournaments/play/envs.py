@@ -15,7 +15,6 @@ import gymnasium as gym
 import numpy as np
 
 from agents.base import Agent
-from agents.spec import parse_spec
 from arena.core.sides import Side
 from arena.worlds.pendulum.env import CartPendulum
 from arena.worlds.pendulum.physics import DEFAULT_MAX_STEPS as PENDULUM_MAX_STEPS
@@ -157,27 +156,20 @@ class LeagueCourt:
             court.close()
 
 
-def is_cpu(spec: str) -> bool:
-    """Whether a spec names the Atari's built-in opponent."""
-    return parse_spec(spec).name == "cpu"
-
-
 def reads_pixels(agents: Iterable[Agent]) -> bool:
     """Whether any of these players reads its observations' pixels (:attr:`~agents.base.Agent.reads_pixels`):
     the ``pixels`` of the env they play in."""
     return any(agent.reads_pixels for agent in agents)
 
 
-def make_pong_env(right: str, left: str, rules: GameRules, render: bool = False, pixels: bool = True) -> Any:
-    """The env for a Pong pairing played by ``rules``: Pong against the Atari CPU when the left side is
-    ``cpu``, else the two-player arena with the rules' timing. The CPU only ever plays the left paddle. Its
-    observations are the dicts the players read (``obs_type="dict"``). The rules' sticky probability is
-    ALE's repeat-action probability and their step cap the env's; their openings are the game loop's to
-    play (:mod:`tournaments.play.openings`). ``pixels``: whether observations hold the frames,
-    :func:`reads_pixels` of the players that will play in it (without them the env never grabs the RGB frame
-    unless it renders, and its step costs a fraction)."""
-    if is_cpu(right):
-        raise ValueError("the Atari CPU always plays the left paddle")
+def make_pong_env(rules: GameRules, against_cpu: bool, render: bool = False, pixels: bool = True) -> Any:
+    """The env of a Pong game played by ``rules``: Pong against the Atari CPU (which plays the left paddle)
+    when ``against_cpu``, else the two-player arena with the rules' timing. Its observations are the dicts
+    the players read (``obs_type="dict"``). The rules' sticky probability is ALE's repeat-action probability
+    and their step cap the env's; their openings are the game loop's to play
+    (:mod:`tournaments.play.openings`). ``pixels``: whether observations hold the frames, :func:`reads_pixels`
+    of the players that will play in it (without them the env never grabs the RGB frame unless it renders,
+    and its step costs a fraction)."""
     kwargs: dict[str, Any] = dict(
         obs_type="dict",
         points_to_win=rules.points_to_win,
@@ -185,16 +177,16 @@ def make_pong_env(right: str, left: str, rules: GameRules, render: bool = False,
         repeat_action_probability=rules.sticky,
         pixels=pixels,
     )
-    if is_cpu(left):
+    if against_cpu:
         return SinglePlayer(PongVsCPU(**kwargs, max_steps=rules.max_steps))
     return PongArena(**kwargs, max_cycles=rules.max_steps, timing=rules.timing)
 
 
-def make_league_court(learner: str, rules: GameRules, pixels: bool = True) -> LeagueCourt:
-    """The env of one slot of a league's batch whose pool holds the Atari CPU and other players: the
-    arena and the CPU's game, both as :func:`make_pong_env` makes them for ``learner`` by ``rules``."""
-    arena = make_pong_env(learner, learner, rules, pixels=pixels)
-    against_cpu = make_pong_env(learner, "cpu", rules, pixels=pixels).env
+def make_league_court(rules: GameRules, pixels: bool = True) -> LeagueCourt:
+    """The env of one slot of a league's batch whose pool holds the Atari CPU and other players: the arena
+    and the CPU's game, both as :func:`make_pong_env` makes them by ``rules``."""
+    arena = make_pong_env(rules, against_cpu=False, pixels=pixels)
+    against_cpu = make_pong_env(rules, against_cpu=True, pixels=pixels).env
     return LeagueCourt(arena, CPUCourt(against_cpu, arena.staggered))
 
 

@@ -13,11 +13,11 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from agents import registry
 from agents.base import Agent
+from agents.entrants import Entrant, Player
 from arena.core.seeds import derive_seed
 from arena.core.sides import SIDES, Side, other_side
-from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
+from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import FrameCallback, PlayedGame, StepCallback, play_game
 from tournaments.play.openings import Opening
 from tournaments.play.players import Limits
@@ -76,11 +76,13 @@ class MatchResult:
         }
 
 
-def create_agents(right: str, left: str, learn: bool) -> dict[Side, Agent]:
-    """The agents of a pairing (the CPU is the emulator, so it gets none); ``learn`` sets training."""
-    agents: dict[Side, Agent] = {"right": registry.create(right)}
-    if not is_cpu(left):
-        agents["left"] = registry.create(left)
+def create_agents(right: Entrant, left: Entrant, learn: bool) -> dict[Side, Agent]:
+    """The agents of a pairing (the Atari CPU is the emulator's, so it gets none); ``learn`` sets training."""
+    if not isinstance(right, Player):
+        raise ValueError("the Atari CPU always plays the left paddle")
+    agents: dict[Side, Agent] = {"right": right.create()}
+    if isinstance(left, Player):
+        agents["left"] = left.create()
     for agent in agents.values():
         agent.training = learn and agent.learns
     return agents
@@ -103,8 +105,8 @@ NO_HOOKS = MatchHooks()
 
 
 def play_match(
-    right: str,
-    left: str,
+    right: Entrant,
+    left: Entrant,
     games: int,
     seed: int,
     rules: GameRules = DEFAULT_RULES,
@@ -116,17 +118,20 @@ def play_match(
     act_timeout: float | None = None,
     match_timeout: float | None = None,
 ) -> MatchResult:
-    """``games`` games of ``right`` against ``left`` by ``rules``; game ``i`` is seeded with
-    ``derive_seed(seed, i)`` and starts from the rules' opening ``i`` of ``opening_seed`` (by default
-    ``seed``; a tournament gives both sides of a pairing the same one, so that each opening is a game pair),
-    so the same arguments always give the same result. Pass ``agents`` to reuse built agents, ``hooks`` to watch
-    the match or end it early, and ``first_game`` to go on with a match from its game of that index. ``act_timeout``
-    limits each call of a player's ``act()`` and ``match_timeout`` the whole match, in seconds (None: no
-    limit); a player over one raises :class:`~tournaments.play.players.PlayerError`."""
+    """``games`` games of ``right`` against ``left`` (entrants, :func:`~agents.entrants.resolve`) by ``rules``;
+    game ``i`` is seeded with ``derive_seed(seed, i)`` and starts from the rules' opening ``i`` of
+    ``opening_seed`` (by default ``seed``; a tournament gives both sides of a pairing the same one, so that each
+    opening is a game pair), so the same arguments always give the same result. Pass ``agents`` to reuse built
+    agents (by side: the Atari CPU has none), ``hooks`` to watch the match or end it early, and ``first_game``
+    to go on with a match from its game of that index. ``act_timeout`` limits each call of a player's ``act()``
+    and ``match_timeout`` the whole match, in seconds (None: no limit); a player over one raises
+    :class:`~tournaments.play.players.PlayerError`."""
     if games < 1:
         raise ValueError("games must be at least 1")
     agents = agents if agents is not None else create_agents(right, left, learn)
-    env = make_pong_env(right, left, rules, render=hooks.on_frame is not None, pixels=reads_pixels(agents.values()))
+    env = make_pong_env(
+        rules, not isinstance(left, Player), render=hooks.on_frame is not None, pixels=reads_pixels(agents.values())
+    )
     openings_from = derive_seed(seed if opening_seed is None else opening_seed, "openings")
     deadline = None if match_timeout is None else time.monotonic() + match_timeout
     limits = Limits(act_timeout, deadline, match_timeout)
@@ -146,4 +151,4 @@ def play_match(
                 break
     finally:
         env.close()
-    return MatchResult(right, left, seed, results)
+    return MatchResult(right.spec, left.spec, seed, results)

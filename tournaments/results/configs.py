@@ -10,9 +10,9 @@ import json
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar, Self
 
+from agents.entrants import is_cpu
 from agents.spec import learner_spec, split_specs
 from arena.core.bounds import BOUNDS
-from tournaments.play.envs import is_cpu
 from tournaments.play.rules import ConfigError, GameRules, check_fields
 
 SELF = "self"  # in a training pool, a frozen snapshot of the learner; also its checkpoint key

@@ -104,8 +104,8 @@ def _experiment_config(name: str, episodes: int, vs: str, rules: GameRules) -> E
     unknown experiment or opponent is refused."""
     from dataclasses import replace
 
+    from agents.entrants import is_cpu, resolve
     from tournaments.competitions.experiments import EXPERIMENTS
-    from tournaments.play.envs import is_cpu
     from tournaments.play.rules import FAIR
     from tournaments.results.configs import ExperimentConfig
 
@@ -115,8 +115,7 @@ def _experiment_config(name: str, episodes: int, vs: str, rules: GameRules) -> E
         if not split_specs(vs):
             fail("--vs: give an opponent, cpu or a spec")
         for opponent in split_specs(vs):
-            if not is_cpu(opponent):
-                registry.canonical(opponent)
+            resolve(opponent)
         return ExperimentConfig(
             experiment=name, episodes=episodes, rules=replace(rules, timing=FAIR) if is_cpu(vs) else rules, opponent=vs
         )
@@ -209,8 +208,8 @@ def _run(
 
 def _write_results(config: ExperimentConfig, seeds: int, runs: list[RunResult], out: Path) -> None:
     """NAME.csv and NAME.png of the runs and their summary table; for an ablation, the contrasts too."""
+    from agents.entrants import is_cpu
     from tournaments.competitions.experiments import BASELINES
-    from tournaments.play.envs import is_cpu
     from tournaments.reports.experiments import write_results
     from tournaments.reports.figures.curves import learning_curves_figure
     from tournaments.results.experiments import curve_panels

@@ -13,7 +13,7 @@ import typer
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from agents import registry
+from agents.entrants import AtariCPU, Entrant, resolve
 from arena.cli.commands.common import (
     FAILED_EXIT_CODE,
     ActTimeoutOption,
@@ -81,7 +81,7 @@ def play(
     _check_files(json_path, video, overwrite)
     with user_errors():
         test = SPRT.parse(sprt) if sprt is not None else None
-        right, left = _seats(registry.canonical(first), registry.canonical(second))
+        right, left = _seats(resolve(first), resolve(second))
         stop = _sequential_stop(test) if test is not None else None
         try:
             match = _play_with_progress(right, left, games, seed, rules, learn, video, stop, limits["act_timeout"])
@@ -99,13 +99,11 @@ def _check_files(json_path: Path | None, video: Path | None, overwrite: bool) ->
     reserve_stdout(json_path)
 
 
-def _seats(first: str, second: str) -> tuple[str, str]:
+def _seats(first: Entrant, second: Entrant) -> tuple[Entrant, Entrant]:
     """The right and the left player: the Atari CPU always plays the left paddle, and never itself."""
-    from tournaments.play.envs import is_cpu
-
-    if is_cpu(first) and is_cpu(second):
+    if isinstance(first, AtariCPU) and isinstance(second, AtariCPU):
         fail("the Atari CPU cannot play itself; give one learning or scripted player")
-    if is_cpu(first):
+    if isinstance(first, AtariCPU):
         console.print("[dim]the Atari CPU always plays the left paddle: sides swapped[/]")
         return second, first
     return first, second
@@ -157,8 +155,8 @@ def _report_sprt(test: SPRT, match: MatchResult) -> dict[str, Any]:
 
 
 def _play_with_progress(
-    right: str,
-    left: str,
+    right: Entrant,
+    left: Entrant,
     games: int,
     seed: int,
     rules: GameRules,
@@ -177,7 +175,7 @@ def _play_with_progress(
         game_index = [1]
 
         def on_step(info: dict[str, Any]) -> None:
-            score = f"{escape(right)} {info['points']} - {info['opponent_points']} {escape(left)}"
+            score = f"{escape(right.spec)} {info['points']} - {info['opponent_points']} {escape(left.spec)}"
             progress.update(task, description=f"game {game_index[0]}: {score}")
 
         def on_game(index: int, _result: object) -> None:

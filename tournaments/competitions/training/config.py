@@ -11,10 +11,10 @@ The rules' openings (:mod:`tournaments.play.openings`) start game ``i`` from ope
 from __future__ import annotations
 
 from agents import registry
+from agents.entrants import is_cpu, resolve
 from agents.spec import learner_spec, parse_spec, split_specs
 from arena.core.errors import UserError
 from tournaments.play.batch import BatchActing
-from tournaments.play.envs import is_cpu
 from tournaments.play.rules import DEFAULT_RULES, ConfigError, GameRules
 from tournaments.results.configs import SELF, TrainingConfig
 
@@ -33,8 +33,8 @@ def _pool(opponent: str) -> list[str]:
     if not pool:
         raise TrainingError("give an opponent: a spec, cpu, or a comma-separated pool")
     for spec in pool:
-        if spec != SELF and not is_cpu(spec):
-            registry.canonical(spec)
+        if spec != SELF:
+            resolve(spec)
     return pool
 
 

@@ -16,14 +16,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from agents import registry
-from agents.spec import checkpoint_from
+from agents.entrants import Player
 from arena.core.seeds import derive_seed
 from arena.core.sides import Side, other_side
-from tournaments.competitions.training.pool import TrainingPlayers
+from tournaments.competitions.training.pool import LEARNER, TrainingPlayers
 from tournaments.play.batch import Seating, batch_of, play_seated_games
 from tournaments.play.env_batch import LocalEnvs
-from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
+from tournaments.play.envs import make_pong_env, reads_pixels
 from tournaments.play.game import EndedGame
 from tournaments.play.match import GameResult, play_match
 from tournaments.play.players import OnePerGame
@@ -76,7 +75,7 @@ def _evaluation_point(players: TrainingPlayers, config: TrainingConfig, opponent
                       episode: int) -> CurvePoint:  # fmt: skip
     """The curve point of the evaluation games against ``opponent``, seen from the learner (``side``
     ``"both"`` where it played both sides)."""
-    both = config.sides == "both" and not is_cpu(opponent)
+    both = config.sides == "both" and isinstance(players.entrants[opponent], Player)
     games = _evaluation_games(players, config, opponent, seed, both)
     stats = games[-1].stats.get("right", {}) | _spread(games)
     point = mean_point("eval", episode, step, games, "right", opponent, stats)
@@ -93,10 +92,10 @@ def _evaluation_games(players: TrainingPlayers, config: TrainingConfig, opponent
         return _batched_games(players, config, opponent, seed, both)
     if both:
         return [_evaluation_game(players, config, opponent, seed, j) for j in range(config.eval_games)]
-    agents = {"right": players.learner, **({} if is_cpu(opponent) else {"left": players.opponents[opponent]})}
-    return play_match(
-        config.learner, opponent, config.eval_games, seed, config.rules.from_power_on, agents=agents
-    ).games
+    rival = players.entrants[opponent]
+    agents = {"right": players.learner, **({"left": players.opponents[opponent]} if isinstance(rival, Player) else {})}
+    learner = players.entrants[LEARNER]
+    return play_match(learner, rival, config.eval_games, seed, config.rules.from_power_on, agents=agents).games
 
 
 def _evaluation_game(players: TrainingPlayers, config: TrainingConfig, opponent: str, seed: int,
@@ -105,7 +104,8 @@ def _evaluation_game(players: TrainingPlayers, config: TrainingConfig, opponent:
     that the learner's side is called right."""
     side: Side = "left" if j % 2 == 1 else "right"
     agents = {side: players.learner, other_side(side): players.opponents[opponent]}
-    right, left = (config.learner, opponent) if side == "right" else (opponent, config.learner)
+    learner, rival = players.entrants[LEARNER], players.entrants[opponent]
+    right, left = (learner, rival) if side == "right" else (rival, learner)
     game = play_match(right, left, 1, seed, config.rules.from_power_on, agents=agents, first_game=j).games[0]
     return _seen_from_right(game, side)
 
@@ -117,11 +117,10 @@ def _batched_games(players: TrainingPlayers, config: TrainingConfig, opponent: s
     their own (the training games in progress keep theirs)."""
     count, rules = min(config.envs, config.eval_games), config.rules.from_power_on
     learner = players.learner
-    rivals = (
-        [] if is_cpu(opponent) else [registry.create(checkpoint_from(opponent, players.folder)) for _ in range(count)]
-    )
+    entrant = players.entrants[opponent]
+    rivals = [entrant.create() for _ in range(count)] if isinstance(entrant, Player) else []
     rival = OnePerGame(rivals) if rivals else None
-    envs = LocalEnvs([make_pong_env(config.learner, opponent, rules, pixels=reads_pixels([learner, *rivals]))
+    envs = LocalEnvs([make_pong_env(rules, rival is None, pixels=reads_pixels([learner, *rivals]))
                       for _ in range(count)])  # fmt: skip
     side_of: dict[int, Side] = {j: "left" if both and j % 2 == 1 else "right" for j in range(config.eval_games)}
     games: dict[int, GameResult] = {}

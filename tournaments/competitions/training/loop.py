@@ -206,10 +206,7 @@ class _GameEnvs:
     def against(self, opponent: str) -> Any:
         cpu = plays_cpu(opponent)
         if cpu not in self.envs:
-            config = self.config
-            self.envs[cpu] = make_pong_env(
-                config.learner, "cpu" if cpu else config.learner, config.rules, pixels=self.pixels
-            )
+            self.envs[cpu] = make_pong_env(self.config.rules, cpu, pixels=self.pixels)
         return self.envs[cpu]
 
     def close(self) -> None:
@@ -272,12 +269,10 @@ def _play_batched(run: _RunInProgress, pixels: bool, on_step: StepCallback | Non
         run.finish(GameResult.of(ended.game, opening), step + ended.steps, ended.last, fixture)
 
     cpu = [plays_cpu(opponent) for opponent in dict.fromkeys(config.pool)]
-    if all(cpu):
-        make_env: Callable[[], Any] = partial(make_pong_env, config.learner, "cpu", config.rules, pixels=pixels)
-    elif any(cpu):
-        make_env = partial(make_league_court, config.learner, config.rules, pixels=pixels)
+    if any(cpu) and not all(cpu):
+        make_env: Callable[[], Any] = partial(make_league_court, config.rules, pixels=pixels)
     else:
-        make_env = partial(make_pong_env, config.learner, config.learner, config.rules, pixels=pixels)
+        make_env = partial(make_pong_env, config.rules, all(cpu), pixels=pixels)
     envs: EnvBatch = (
         WorkerEnvs(make_env, config.envs) if config.env_process else LocalEnvs([make_env() for _ in range(config.envs)])
     )

@@ -30,13 +30,13 @@ import numpy as np
 
 from agents import registry
 from agents.base import Agent
+from agents.entrants import Entrant, Player, is_cpu, resolve
 from agents.spec import checkpoint_from, learner_spec
 from arena.core.seeds import derive_seed, seed_torch
 from arena.core.sides import Side, other_side
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
 from tournaments.competitions.training.config import PFSP
 from tournaments.play.batch import BatchActing
-from tournaments.play.envs import is_cpu
 from tournaments.play.players import GameBatch, OnePerGame
 from tournaments.results.configs import SELF, TrainingConfig
 from tournaments.results.records import CurvePoint
@@ -70,7 +70,7 @@ class Fixture:
             flipped = config.sides == "both" and not plays_cpu(opponent) and index % 2 == 1
             return cls(index, opponent, "left" if flipped else "right")
         opponent = pool[index % len(pool)]
-        flipped = config.sides == "both" and not is_cpu(opponent) and (index // len(pool)) % 2 == 1
+        flipped = config.sides == "both" and not plays_cpu(opponent) and (index // len(pool)) % 2 == 1
         return cls(index, opponent, "left" if flipped else "right")
 
 
@@ -119,6 +119,8 @@ class TrainingPlayers:
         self.folder = folder
         self.spec = learner_spec(checkpoint_from(config.learner, folder))
         registry.entry(self.spec.name)  # imports the player's module (and torch, for a network) before seeding
+        self.entrants: dict[str, Entrant] = {LEARNER: resolve(str(self.spec))}  # the learner's, and the pool's
+        self.entrants |= {spec: resolve(spec, folder=folder) for spec in dict.fromkeys(config.pool) if spec != SELF}
         seed_torch(config.seed)
         self.pfsp = config.sampling == PFSP
         self.learner = registry.create(self.spec)
@@ -126,8 +128,8 @@ class TrainingPlayers:
         self.single = len(config.pool) == 1 and config.pool[0] != SELF
         self.opponents: dict[str, Agent] = {}
         for opponent in dict.fromkeys(config.pool):
-            if not is_cpu(opponent) and not (self.pfsp and opponent == SELF):
-                agent = registry.create(self.spec if opponent == SELF else checkpoint_from(opponent, folder))
+            if not plays_cpu(opponent) and not (self.pfsp and opponent == SELF):
+                agent = registry.create(self.spec) if opponent == SELF else self._entrant(opponent).create()
                 agent.training = self.single and agent.learns  # the paper's runs: both learn if they can
                 self.opponents[opponent] = agent
         self.takes_snapshots = SELF in config.pool
@@ -193,9 +195,15 @@ class TrainingPlayers:
         if opponent not in self.batches:
             agent = self._opponent(opponent)
             self.batches[opponent] = agent.batch(envs) if isinstance(agent, BatchActing) else OnePerGame(
-                [registry.create(checkpoint_from(opponent, self.folder)) for _ in range(envs)]
+                [self._entrant(opponent).create() for _ in range(envs)]
             )  # fmt: skip
         return self.batches[opponent]
+
+    def _entrant(self, opponent: str) -> Player:
+        """The pool's player ``opponent`` (not the Atari CPU, nor a snapshot), resolved."""
+        entrant = self.entrants[opponent]
+        assert isinstance(entrant, Player)
+        return entrant
 
     def _snapshot_before(self, fixture: Fixture) -> None:
         """The learner's snapshot, where one is due before ``fixture``'s game."""
