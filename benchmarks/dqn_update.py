@@ -3,12 +3,14 @@ minibatch update (sample, loss, backward, clipped Adam step, soft target update)
 of network inputs (ε-greedy) and annealing ε, for :class:`~agents.dqn.learner.DQNLearner` and for
 TorchRL's :class:`~torchrl.objectives.DQNLoss`, :class:`~torchrl.objectives.SoftUpdate`,
 :class:`~torchrl.modules.QValueActor` and :class:`~torchrl.modules.EGreedyModule` on the same networks
-(:func:`agents.dqn.reference.torchrl_dqn`), one torch thread, the default dqn on Pong's features.
+(:func:`tests.dqn_reference.torchrl_dqn`), one torch thread, the default dqn on Pong's features.
 
 Each path runs ``--calls`` times per round, the rounds interleaved; the summary gives each path's median
 time per call over the rounds, and the ratio TorchRL's time / the plain path's.
 
-    .venv/bin/python benchmarks/dqn_update.py [--calls 500] [--rounds 5]
+    .venv/bin/python -m benchmarks.dqn_update [--calls 500] [--rounds 5]
+
+Run from the repository root: the TorchRL reference is ``tests/dqn_reference.py``, which the tests pin the learner to.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from torch import nn
 
 from agents import registry
 from agents.dqn.learner import DQNLearner
-from agents.dqn.reference import TorchRLDQN, torchrl_dqn
+from tests.dqn_reference import TorchRLDQN, torchrl_dqn
 
 
 def filled_core() -> DQNLearner:

@@ -1,6 +1,7 @@
 """TorchRL's DQN modules on a :class:`~agents.dqn.learner.DQNLearner`'s networks and settings: the parts its
 plain-tensor acting, annealing, loss and target update compute the numbers of. ``tests/test_dqn.py`` pins
-the learner to them bit for bit, and ``benchmarks/dqn_update.py`` times the learner against them."""
+the learner to them bit for bit, and ``benchmarks/dqn_update.py`` times the learner against them; neither
+ships in the package."""
 
 from __future__ import annotations
 

@@ -109,3 +109,15 @@ def test_the_check_sees_upward_imports_of_every_form(tmp_path):
         "tournaments.play.game (playing games)",
         "tournaments.results.store (results)",
     ]
+
+
+def test_the_tests_and_the_shipped_code_import_no_benchmark():
+    """A benchmark measures what the code does; the tests and the package stand without one (a measurement
+    the tests share with a benchmark lives under tests/, which the benchmark reads)."""
+    paths = [*(ROOT / "tests").rglob("*.py"), *modules().values()]
+    offenders = [
+        str(path.relative_to(ROOT))
+        for path in paths
+        if any(target.partition(".")[0] == "benchmarks" for target in imported(path.stem, path))
+    ]
+    assert not offenders, f"import benchmarks/: {', '.join(offenders)}"

@@ -7,7 +7,7 @@ import pytest
 
 from arena.worlds.pong.observation import FRAME_SHAPE
 from arena.worlds.pong.perception import BALL_VALUE, CROP_TOP, GRID, PongPerception, estimate_velocity
-from benchmarks.perception_accuracy import ball_errors
+from tests.perception_truth import ball_errors
 
 
 def test_ball_position_matches_ram_on_both_sides():
