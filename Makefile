@@ -2,17 +2,24 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
+# the package and what it needs to run (make demo); then the dev extras: the linters, the test runner and
+# the clients the tests use (make test)
+RUNTIME := $(VENV)/.installed-runtime
 STAMP := $(VENV)/.installed
 
 .PHONY: demo test test-fast lint bench checkpoints container-smoke clean
 
-$(STAMP): pyproject.toml constraints.txt
+$(RUNTIME): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
+	$(PIP) install -q -c constraints.txt -e .
+	touch $(RUNTIME)
+
+$(STAMP): $(RUNTIME)
 	$(PIP) install -q -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
 
-demo: $(STAMP)
+demo: $(RUNTIME)
 	$(VENV)/bin/arena play tracker vs cpu --games 1 --seed 0 --points 5
 	$(VENV)/bin/arena play mprl vs cpu --games 1 --seed 0 --points 5
 
@@ -31,7 +38,7 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/throughput.py
 	$(PY) benchmarks/reset_time.py
-	$(PY) benchmarks/perception_accuracy.py
+	$(PY) -m benchmarks.perception_accuracy
 	$(PY) benchmarks/mpc_latency.py
 	$(PY) benchmarks/pendulum_speed.py
 	$(PY) benchmarks/tournament_scaling.py
