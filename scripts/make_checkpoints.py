@@ -76,8 +76,11 @@ DQN_LEAGUE = Recipe(
     "best.ckpt", FIXED, start_from=DQN_CPU, ships=False,
 )  # fmt: skip
 # Then long leagues, 16 games at a time with their envs on the second core, with the champion, mprl-plus, in
-# the pool: one without the Atari CPU, then one that keeps it (a batch plays its games beside the others').
+# the pool: one without the Atari CPU, then one that keeps it (a batch plays its games beside the others'),
+# every other game against the CPU (the pool in turn, the CPU listed between the others), the rest from both
+# seats.
 BATCHED_LEAGUE = "mpc,mprl,mprl-plus,tracker,self"
+CPU_EVERY_OTHER = ",".join(f"cpu,{opponent}" for opponent in BATCHED_LEAGUE.split(","))
 DQN_BATCHED_LEAGUE = Recipe(
     "pong_dqn_batched_league", ".pt", "dqn",
     ("dqn(eps_start=0.2,eps_steps=200000)", "--vs", BATCHED_LEAGUE, "--sides", "both", "--sampling", "pfsp",
@@ -108,9 +111,8 @@ RECIPES = (
     DQN_BATCHED_LEAGUE,
     Recipe(
         "pong_dqn_features", ".pt", "dqn",
-        ("dqn(eps_start=0.1,eps_steps=100000)", "--vs", f"cpu,{BATCHED_LEAGUE}", "--sides", "both", "--sampling",
-         "pfsp", "--steps", "1000000", "--seed", "0", "--eval-every", "250000", "--eval-games", "8", "--envs", "16",
-         "--env-process"),
+        ("dqn(eps_start=0.1,eps_steps=100000)", "--vs", CPU_EVERY_OTHER, "--sides", "both", "--steps", "600000",
+         "--seed", "0", "--eval-every", "200000", "--eval-games", "8", "--envs", "16", "--env-process"),
         "best.ckpt", FIXED, start_from=DQN_BATCHED_LEAGUE,
     ),
 )  # fmt: skip

@@ -87,3 +87,12 @@ def test_every_command_names_its_rule_option_in_one_line(tmp_path, command, opti
     result = runner.invoke(app, [*command, *options], catch_exceptions=False)
     assert result.exit_code == 2
     assert result.stderr.strip().splitlines() == [f"error: {said}"]
+
+
+def test_a_training_config_stores_every_choice_as_what_it_is():
+    """One spelling for every value: the right seat, games in turn and envs in this process are stored as
+    themselves, not as None meaning a default."""
+    from tournaments.competitions.training.config import training_config
+
+    stored = training_config("ql", "cpu", 1, None, 0).to_dict()
+    assert (stored["sides"], stored["sampling"], stored["env_process"]) == ("right", "cycle", False)

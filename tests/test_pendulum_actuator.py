@@ -147,7 +147,7 @@ def test_a_league_plays_the_authors_actuator_for_every_player(tmp_path):
 def test_the_speed_servo_is_the_leagues_default_actuator():
     speed = league_config(["mpc"], 1, 1, 0, 10, "speed")
     assert speed == league_config(["mpc"], 1, 1, 0, 10) == LeagueConfig(("mpc",), 1, 1, 0, 10)
-    assert speed.actuator is None
+    assert speed.actuator == "speed" and speed.to_dict()["actuator"] == "speed"  # stored as what it is
     assert league_config(["mpc"], 1, 1, 0, 10, "authors").digest() != speed.digest()
     assert LeagueConfig.from_dict({"agents": ["mpc"], "episodes": 1, "seeds": 1, "seed": 0, "max_steps": 10}) == speed
 
@@ -157,7 +157,7 @@ def test_the_actuator_is_the_leagues_not_a_specs():
         league_config(["ql(actuator=authors)"], 1, 1, 0, 10, "authors")
     with pytest.raises(LeagueError, match="actuator is one of"):
         league_config(["ql"], 1, 1, 0, 10, "torque")
-    assert on_actuator(parse_spec("ql(alpha=0.5)@fresh"), None) == parse_spec("ql(alpha=0.5)@fresh")
+    assert on_actuator(parse_spec("ql(alpha=0.5)@fresh"), "speed") == parse_spec("ql(alpha=0.5)@fresh")
     assert str(on_actuator(parse_spec("ql(alpha=0.5)@fresh"), "authors")) == "ql(actuator=authors,alpha=0.5)@fresh"
 
 

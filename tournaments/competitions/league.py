@@ -95,21 +95,18 @@ def league_config(
     players = [registry.canonical(spec, world="pendulum") for spec in agents]
     if not players or len(set(players)) != len(players):
         raise LeagueError(f"a league needs one or more distinct players, got {', '.join(agents) or 'none'}")
-    stored = None if actuator == "speed" else actuator
     for spec in players:
         parsed = parse_spec(spec)
         if "actuator" in parsed.params:
             raise LeagueError(f"{spec}: the actuator is the league's (--actuator), for every player, not a spec's")
-        registry.create(on_actuator(learner_spec(spec), stored), world="pendulum")
-    return LeagueConfig(
-        tuple(players), episodes, seeds, seed, max_steps, stored, None if dynamics == "inverted" else dynamics
-    )
+        registry.create(on_actuator(learner_spec(spec), actuator), world="pendulum")
+    return LeagueConfig(tuple(players), episodes, seeds, seed, max_steps, actuator, dynamics)
 
 
-def on_actuator(spec: AgentSpec, actuator: str | None) -> AgentSpec:
+def on_actuator(spec: AgentSpec, actuator: str) -> AgentSpec:
     """The player of ``spec`` built for a league's ``actuator``: ``actuator=`` added to its parameters
-    (None, the speed servo, leaves the spec as it is: the default of every pendulum task)."""
-    if actuator is None:
+    (the speed servo leaves the spec as it is: the default of every pendulum task)."""
+    if actuator == "speed":
         return spec
     if "actuator" not in {parameter.name for parameter in registry.entry(spec.name, "pendulum").parameters}:
         raise LeagueError(f"{spec.name} takes no actuator, so it cannot play the {actuator!r} actuator")
@@ -145,7 +142,7 @@ def run_league(
     if on_start is not None:
         stored = sum(len(run) for player in done.players for run in player.runs)
         on_start(stored, len(config.agents) * config.seeds * config.episodes)
-    env = make_pendulum_env(config.max_steps, config.actuator or "speed", config.dynamics or "inverted")
+    env = make_pendulum_env(config.max_steps, config.actuator, config.dynamics)
     try:
         for spec, player in zip(config.agents, done.players, strict=True):
             for run, played in enumerate(player.runs):

@@ -167,8 +167,8 @@ def league_table(result: LeagueResult) -> Table:
     table = Table(
         title=f"pendulum league: {result.episodes} episodes × {result.seeds} seeds of {result.max_steps} steps, "
         f"seed {result.seed}"
-        + ("" if result.config.actuator is None else f", actuator {result.config.actuator}")
-        + ("" if result.config.dynamics is None else f", dynamics {result.config.dynamics}"),
+        + ("" if result.config.actuator == "speed" else f", actuator {result.config.actuator}")
+        + ("" if result.config.dynamics == "inverted" else f", dynamics {result.config.dynamics}"),
         caption=f"reward per episode ± 95% CI over {ci_over}; band: θ in [175°, 185°]; violations: steps outside "
         "[135°, 225°]; first clean: first episode without violations (latest over the seeds)",
     )

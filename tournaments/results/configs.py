@@ -134,9 +134,9 @@ class TournamentConfig(_Config):
 @dataclass(frozen=True)
 class LeagueConfig(_Config):
     """A pendulum league: every player ``episodes`` episodes in each of ``seeds`` runs. ``actuator`` is the
-    env's and every player's (:class:`arena.worlds.pendulum.env.CartPendulum`): None, the speed servo, or
-    ``"authors"``, the authors' ±125 N force. ``dynamics`` is the env's alone: None, the inverted dynamics,
-    or ``"authors"``, the equations of the authors' code, whose θ = π hangs. ``checkpoints``: its players'
+    env's and every player's (:class:`arena.worlds.pendulum.env.CartPendulum`): ``"speed"``, the speed servo,
+    or ``"authors"``, the authors' ±125 N force. ``dynamics`` is the env's alone: ``"inverted"``, the inverted
+    dynamics, or ``"authors"``, the equations of the authors' code, whose θ = π hangs. ``checkpoints``: its players'
     checkpoint digests, in the order of ``agents``."""
 
     agents: tuple[str, ...]
@@ -144,8 +144,8 @@ class LeagueConfig(_Config):
     seeds: int
     seed: int
     max_steps: int
-    actuator: str | None = None
-    dynamics: str | None = None
+    actuator: str = "speed"
+    dynamics: str = "inverted"
     checkpoints: tuple[str, ...] | None = None
 
     COUNTS: ClassVar[dict[str, str]] = {"episodes": "episodes", "seeds": "seeds", "max_steps": "max_steps"}
@@ -163,13 +163,13 @@ class TrainingConfig(_Config):
 
     ``opponent`` is one spec, or a pool of them joined by commas (``cpu,tracker,mpc,self``: game ``i``
     plays the ``i mod n``-th, see :mod:`tournaments.competitions.training`), every game by ``rules``.
-    ``sides`` is where the learner plays: None, the right paddle; ``"both"``, the right and the left paddle
-    in turn against every opponent but the Atari CPU. ``env_process`` (with ``envs`` > 1): True, the envs
+    ``sides`` is where the learner plays: ``"right"``, the right paddle; ``"both"``, the right and the left
+    paddle in turn against every opponent but the Atari CPU. ``env_process`` (with ``envs`` > 1): the envs
     step in a worker process while the learner learns, the games in two halves taking turns, which orders
-    its updates and acts otherwise than one batch of all games does (other numbers for the same seed);
-    None, all in this process in one batch. ``sampling``: how a pool's opponent
-    is chosen, None in turn, ``"pfsp"`` by prioritized fictitious self-play over the pool and a population
-    of the learner's snapshots. ``checkpoints``: its players' checkpoint digests, the learner's first, then
+    its updates and acts otherwise than one batch of all games does (other numbers for the same seed); else
+    all in this process in one batch. ``sampling``: how a pool's opponent is chosen, ``"cycle"`` in turn,
+    ``"pfsp"`` by prioritized fictitious self-play over the pool and a population of the learner's
+    snapshots. ``checkpoints``: its players' checkpoint digests, the learner's first, then
     the pool's but ``self`` and the Atari CPU."""
 
     learner: str
@@ -181,9 +181,9 @@ class TrainingConfig(_Config):
     eval_every: int
     eval_games: int
     envs: int = 1
-    sides: str | None = None
-    env_process: bool | None = None
-    sampling: str | None = None
+    sides: str = "right"
+    env_process: bool = False
+    sampling: str = "cycle"
     checkpoints: tuple[str, ...] | None = None
 
     COUNTS: ClassVar[dict[str, str]] = {"episodes": "episodes", "steps": "steps", "envs": "envs"}

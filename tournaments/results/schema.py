@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from tournaments.results.configs import LeagueConfig, TournamentConfig, TrainingConfig
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 RUN_TABLES: dict[type, str] = {TournamentConfig: "tournament", LeagueConfig: "league", TrainingConfig: "training"}
 _RUN = """
 CREATE TABLE {table} (

@@ -68,9 +68,9 @@ def training_config(
         config = TrainingConfig(
             registry.canonical(learner), ",".join(spec if spec == SELF else registry.canonical(spec) for spec in pool),
             episodes, steps, seed, rules, eval_every, eval_games, envs,
-            None if sides == "right" else sides,
-            env_process or None,
-            sampling if sampling == PFSP else None,
+            sides,
+            env_process,
+            sampling,
         )  # fmt: skip
     except ConfigError as error:
         if error.field is None:
