@@ -29,6 +29,11 @@ class CheckpointError(UserError, ValueError):
     """A checkpoint file is missing, corrupt or made for another agent or configuration."""
 
 
+class DivergenceError(UserError, ArithmeticError):
+    """A learner's update that would make a learned value (a Q-value, a network's weight or its gradient) NaN
+    or infinite: refused at that update, before the value is written, so that no checkpoint ever holds it."""
+
+
 @dataclass(frozen=True, slots=True)
 class Transition:
     """One step as a learner sees it: s, a, r, s' and whether the episode ended there."""

@@ -33,7 +33,7 @@ from tensordict import TensorDict, TensorDictBase
 from torch import nn
 from torchrl.data import Categorical, LazyTensorStorage, TensorDictReplayBuffer
 
-from agents.base import CheckpointError, Transition
+from agents.base import CheckpointError, DivergenceError, Transition
 from agents.dqn.checkpoint import describe, read_checkpoint, save_checkpoint
 from agents.dqn.config import DQNConfig
 from agents.dqn.loss import soft_update, td_loss
@@ -169,15 +169,30 @@ class DQNLearner:
 
     def update(self) -> None:
         """One minibatch update: the loss of a sample, an Adam step on its gradients clipped to norm 10,
-        then the target's soft update."""
+        then the target's soft update. Gradients that are NaN or infinite raise
+        :class:`~agents.base.DivergenceError` naming the update and the weights they are of, before the
+        step writes them into the network (an Adam step on finite gradients moves a weight by about ``lr``
+        at most, so the weights stay finite)."""
         loss = self.loss(self.sample())
         self.optimizer.zero_grad()
         loss.backward()
-        nn.utils.clip_grad_norm_(self._parameters, 10.0, foreach=True)
+        norm = nn.utils.clip_grad_norm_(self._parameters, 10.0, foreach=True)
+        if not bool(torch.isfinite(norm)):
+            self._refuse_gradients(float(loss.detach()))
         self.optimizer.step()
         soft_update(self._target_data, self._online_data, self.settings.target_tau)
         self.updates += 1
         self._last_loss = loss.detach()
+
+    def _refuse_gradients(self, loss: float) -> None:
+        """:class:`~agents.base.DivergenceError` for the update whose gradients are not all finite."""
+        named = self.network.named_parameters()
+        broken = [name for name, parameter in named if not bool(torch.isfinite(parameter.grad).all())]
+        where = ", ".join(broken) if broken else "the whole network (their norm overflows)"
+        raise DivergenceError(
+            f"dqn: update {self.updates + 1} (env step {self.steps}) has NaN or infinite gradients of {where} "
+            f"(loss {loss:g}); learned values must stay finite"
+        )
 
     @property
     def last_loss(self) -> float:

@@ -52,8 +52,8 @@ class MPRLPlayer(QLearningPlayer):
     def __init__(
         self,
         task: MPRLTask,
-        r_agree: float = 0.1,
-        r_disagree: float = 0.0,
+        r_agree: Annotated[float, Range(-1, 1)] = 0.1,
+        r_disagree: Annotated[float, Range(-1, 1)] = 0.0,
         alpha: Annotated[float, Range(0, 1)] = 0.7,
         gamma: Annotated[float, Range(0, 1)] = 0.7,
         epsilon: Annotated[float, Range(0, 1)] = 0.0,
@@ -62,7 +62,8 @@ class MPRLPlayer(QLearningPlayer):
         crediting: Annotated[str, OneOf(*CREDITING)] = "paper",
     ) -> None:
         """``r_agree``, ``r_disagree``: r̄ and r̲, the shaping rewards of a controller step on which Q-L
-        agreed or not; ``crediting``: how a Pong point reaches Q-L (module docstring); the rest as for Q-L."""
+        agreed or not, on the scale of a point's ±1; ``crediting``: how a Pong point reaches Q-L (module
+        docstring); the rest as for Q-L."""
         if crediting != "paper" and isinstance(task, PendulumHandover):
             raise ParameterError(
                 f"{self.name}: crediting={crediting!r} credits Pong's points; the pendulum rewards every step"

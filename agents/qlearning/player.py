@@ -79,7 +79,7 @@ class QLearningPlayer(TaskPlayer):
         self.task: TabularTask = task
         self.pretrained = pretrained
         self.epsilon = epsilon
-        self.q = QTable(task.n_actions, alpha, gamma, task.stay if ties == "stay" else None)
+        self.q = QTable(task.n_actions, alpha, gamma, task.stay if ties == "stay" else None, self.name)
         self.rng = np.random.default_rng()
         self._last: tuple[State, int] | None = None  # (s_k, applied action) of the latest act()
 
@@ -131,5 +131,10 @@ class QLearningPlayer(TaskPlayer):
                 f"{path} holds {header['state_dim']}-dimensional states, expected {self.task.state_dim}"
             )
         # the spec's parameters win over the file's
-        table.alpha, table.gamma, table.tie_action = self.q.alpha, self.q.gamma, self.q.tie_action
+        table.alpha, table.gamma, table.tie_action, table.owner = (
+            self.q.alpha,
+            self.q.gamma,
+            self.q.tie_action,
+            self.q.owner,
+        )
         self.q = table

@@ -13,6 +13,7 @@ plus whatever the caller adds (the agent name); ``states`` is an int64 array (n,
 from __future__ import annotations
 
 import json
+import math
 import sys
 import zipfile
 import zlib
@@ -22,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import CheckpointError
+from agents.base import CheckpointError, DivergenceError
 from arena.core.files import atomic_writer
 
 State = tuple[int, ...]
@@ -32,11 +33,20 @@ FORMAT, VERSION = "mprl-arena-qtable", 1
 class QTable:
     """Q(s, a) for the visited states, updated with eq. 2: Q ← (1−α)Q + α[r + γ·max_a Q(s′, a)]."""
 
-    def __init__(self, n_actions: int, alpha: float = 0.7, gamma: float = 0.7, tie_action: int | None = None) -> None:
+    def __init__(
+        self,
+        n_actions: int,
+        alpha: float = 0.7,
+        gamma: float = 0.7,
+        tie_action: int | None = None,
+        owner: str = "Q-learning",
+    ) -> None:
+        """``owner``: the player the table learns for, as an update that diverges names it."""
         if tie_action is not None and not 0 <= tie_action < n_actions:
             raise ValueError(f"tie_action {tie_action} is not one of the {n_actions} actions")
         self.n_actions, self.alpha, self.gamma = n_actions, alpha, gamma
-        self.tie_action = tie_action
+        self.tie_action, self.owner = tie_action, owner
+        self.updates = 0  # eq. 2's updates since the table was made or loaded
         self._rows: dict[State, int] = {}
         self._values = np.zeros((1024, n_actions))
         self._zeros = np.zeros(n_actions)
@@ -71,14 +81,23 @@ class QTable:
     def update(self, state: State, action: int, reward: float, next_state: State | None) -> float:
         """Eq. 2 for one transition; ``next_state=None`` means the episode ended there (no bootstrap).
         Returns the new Q(state, action). With α = 0 eq. 2 is the identity: nothing is written, not even
-        a row of zeros, so a table that does not learn stays exactly as it was (``mprl(alpha=0)``)."""
+        a row of zeros, so a table that does not learn stays exactly as it was (``mprl(alpha=0)``). An update
+        whose value would be NaN or infinite raises :class:`~agents.base.DivergenceError` naming the owner,
+        the update, the state and the values that made it, and writes nothing."""
         if self.alpha == 0:
             return float(self.values(state)[action])
+        self.updates += 1
         future = 0.0 if next_state is None else float(self.values(next_state).max())
-        row = self._row(state)
-        old = self._values[row, action]
-        self._values[row, action] = (1 - self.alpha) * old + self.alpha * (reward + self.gamma * future)
-        return float(self._values[row, action])
+        old = float(self.values(state)[action])
+        new = (1 - self.alpha) * old + self.alpha * (reward + self.gamma * future)  # floats: inf, not an error
+        if not math.isfinite(new):
+            raise DivergenceError(
+                f"{self.owner}: update {self.updates} of its Q-table would make Q({state}, {action}) {new} "
+                f"(eq. 2 with reward {reward:g}, α={self.alpha:g}, γ={self.gamma:g} from Q={old:g}, "
+                f"max Q(s′)={future:g}); learned values must stay finite"
+            )
+        self._values[self._row(state), action] = new
+        return float(new)
 
     def _row(self, state: State) -> int:
         row = self._rows.get(state)

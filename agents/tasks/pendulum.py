@@ -93,12 +93,13 @@ class PendulumControl(Task):
     def __init__(
         self,
         horizon: Annotated[int, Range(1, 500)] = 20,
-        speed_weight: Annotated[float, Range(0, None, open_low=True)] = 0.1,
+        speed_weight: Annotated[float, Range(1e-6, 1e6)] = 0.1,
         angle_margin: Annotated[float, Range(0, SAFE_BAND[1] - UPRIGHT, open_high=True)] = 5.0,
         actuator: Annotated[str, OneOf(*ACTUATORS)] = "speed",
     ) -> None:
         """``horizon``: the QP's T steps; ``speed_weight``: R, the weight of the command (the speed in
-        m/s, or the force as a share of 125 N); ``angle_margin``: degrees inside the safety band that the
+        m/s, or the force as a share of 125 N), in [10⁻⁶, 10⁶], well inside the weights whose Riccati equation (the
+        QP's terminal cost) has a finite solution; ``angle_margin``: degrees inside the safety band that the
         constraint keeps free; ``actuator``: the env's, whose model the QP uses."""
         env = CartPendulum(actuator=actuator)
         self.qp = CartPoleQP(env, horizon, speed_weight=speed_weight, angle_margin=angle_margin)

@@ -13,7 +13,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from agents import registry
-from agents.base import Agent
+from agents.base import Agent, CheckpointError
 from agents.spec import checkpoint_from, checkpoint_relative_to, split_specs
 from tournaments.results.store import Config, StoredRun
 
@@ -28,12 +28,17 @@ def checkpoint_bytes(agent: Agent) -> bytes:
         return path.read_bytes()
 
 
-def restore_checkpoint(agent: Agent, data: bytes) -> None:
-    """Load bytes of :func:`checkpoint_bytes` into ``agent`` with its ``load``."""
+def restore_checkpoint(agent: Agent, data: bytes, source: str = "the stored checkpoint") -> None:
+    """Load bytes of :func:`checkpoint_bytes` into ``agent`` with its ``load``. Bytes that do not load raise
+    :class:`~agents.base.CheckpointError` naming ``source``, where they were kept (a results file's
+    checkpoint of a player), not the private file they were read from."""
     with tempfile.TemporaryDirectory(prefix="arena-checkpoint-") as folder:
         path = Path(folder) / _NAME
         path.write_bytes(data)
-        agent.load(path)
+        try:
+            agent.load(path)
+        except CheckpointError as error:
+            raise CheckpointError(str(error).replace(str(path), source)) from error
 
 
 def checkpoint_digest(spec: str, world: str = "pong") -> str:

@@ -51,6 +51,7 @@ from tournaments.competitions.checkpoints import (
 )
 from tournaments.play.envs import make_pendulum_env
 from tournaments.play.game import PlayedGame, play_game
+from tournaments.play.players import PlayerError
 from tournaments.results.configs import LeagueConfig
 from tournaments.results.league import LeagueResult
 from tournaments.results.records import Episode
@@ -61,7 +62,8 @@ StartCallback = Callable[[int, int], None]  # (episodes already stored, episodes
 
 
 class LeagueError(UserError, ValueError):
-    """A league that cannot run: no players, a player named twice, or a count below 1."""
+    """A league that cannot run: no players, a player named twice, a count below 1, or a player that broke
+    an episode (an exception in its ``act()``, a learned value that diverged)."""
 
 
 def pendulum_episode(game: PlayedGame) -> Episode:
@@ -176,12 +178,17 @@ def _play_run(
         data = store.checkpoint(league.owner, league_key(spec, run))
         if data is None:
             raise LeagueError(f"league {league.id} of {store.path} has no checkpoint of {spec} in run {run + 1}")
-        restore_checkpoint(agent, data)
+        restore_checkpoint(
+            agent, data, f"the checkpoint of {spec} in run {run + 1} of league {league.id} of {store.path}"
+        )
     for index in range(first, config.episodes):
         theta: list[float] = []
         seed = derive_seed(config.seed, "pendulum", run, index)
         on_step = (lambda info, trace=theta: trace.append(info["theta"])) if run == 0 else None
-        game = play_game(env, {"right": agent}, seed, on_step=on_step, seeds={"right": derive_seed(seed, "agent")})
+        try:
+            game = play_game(env, {"right": agent}, seed, on_step=on_step, seeds={"right": derive_seed(seed, "agent")})
+        except PlayerError as error:  # nothing of the episode is stored: a rerun resumes from the one before
+            raise LeagueError(f"{spec}, run {run + 1}, episode {index + 1}: {error}") from error
         episode = pendulum_episode(game)
         checkpoint = checkpoint_bytes(agent) if agent.learns else None
         store.record_episode(league, spec, run, index, episode, theta if run == 0 else None, checkpoint)
