@@ -94,6 +94,7 @@ SLOW_FILES = frozenset(
         "test_trained_players.py",
         "test_trainer.py",
         "test_training.py",
+        "test_video_output.py",
     }
 )
 SLOW_TESTS = frozenset(

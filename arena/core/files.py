@@ -28,7 +28,7 @@ import re
 import stat
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
@@ -43,6 +43,7 @@ except ImportError:  # Windows: no advisory locks (see the module docstring)
 
 PARTIAL = ".partial"  # in the name of every temporary file of atomic_writer, and of nothing else
 _FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+_ROOM = 1 << 20  # a filesystem with less free space than this is full to a writer that gave up silently
 
 
 class OutputError(UserError):
@@ -187,17 +188,34 @@ def _flush_as_plain_file(temporary: Path) -> None:
     os.chmod(temporary, 0o666 & ~umask)
 
 
-def commit(temporary: Path, path: str | Path) -> None:
+def commit(temporary: Path, path: str | Path, problem: Callable[[Path], str | None] | None = None) -> None:
     """Flush ``temporary`` to disk, give it the permissions a plain new file gets (the temporary file's own
-    are private) and rename it over ``path``'s target."""
+    are private) and rename it over ``path``'s target. ``problem``, for a writer that does not report its
+    write errors (OpenCV's video writer), reads the flushed file back and says what is wrong with it, or None
+    where it is whole: a file with a problem is one :class:`OutputError` ("disk full writing X" where its
+    filesystem has no room left) and the target stays as it was."""
     target = target_of(path)
     try:
         _flush_as_plain_file(temporary)
+        wrong = None if problem is None else problem(temporary)
+        if wrong is not None:
+            if _no_room(target.parent):
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            raise OutputError(f"cannot write {path}: {wrong}; the earlier file, if any, is unchanged")
         check_replaceable(target)  # again: something may have appeared there while the data was written
         os.replace(temporary, target)
     except OSError as error:
         raise _failure(Path(path), error) from None
     _fsync_folder(target.parent)
+
+
+def _no_room(folder: Path) -> bool:
+    """Whether the filesystem of ``folder`` has less than :data:`_ROOM` bytes left for this user."""
+    try:
+        found = os.statvfs(folder)
+    except (OSError, AttributeError):  # no statvfs (Windows) or no folder: nothing known
+        return False
+    return found.f_bavail * found.f_frsize < _ROOM
 
 
 def publish(temporary: Path, path: str | Path) -> bool:

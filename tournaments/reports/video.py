@@ -1,9 +1,12 @@
-"""MP4 recording of games with OpenCV (``arena play --video``), written atomically: OpenCV writes into a
-temporary file beside the target (:func:`arena.core.files.temporary_beside`), which replaces the target only
-when the recording is closed whole; an interrupted or failed recording leaves the target as it was."""
+"""MP4 recording of games with OpenCV (``arena play --video``, ``arena replay --video``), written atomically:
+OpenCV writes into a temporary file beside the target (:func:`arena.core.files.temporary_beside`), which
+replaces the target only when the recording is closed and read back whole (its container opens and holds
+every frame written: OpenCV's writer ignores write errors, so a full disk shows only there); an interrupted or
+failed recording, a full disk included, leaves the target as it was."""
 
 from __future__ import annotations
 
+import os
 from contextlib import ExitStack
 from pathlib import Path
 
@@ -13,6 +16,8 @@ import numpy as np
 from arena.core.errors import UserError
 from arena.core.files import check_replaceable, commit, temporary_beside
 
+FFMPEG_QUIET = -8  # FFmpeg's AV_LOG_QUIET
+
 
 class VideoRecorder:
     """Appends RGB frames to an MP4 file (codec ``mp4v``); use as a callable and :meth:`close` it (or
@@ -21,6 +26,9 @@ class VideoRecorder:
 
     def __init__(self, path: str | Path, fps: float = 15.0, scale: int = 3) -> None:
         self.path, self.fps, self.scale = Path(path), fps, scale
+        # FFmpeg's own log would print "moov atom not found" as an incomplete file is read back; the error
+        # of close() says what is wrong. OpenCV reads the level when it first uses FFmpeg: before the writer.
+        os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", str(FFMPEG_QUIET))
         check_replaceable(self.path)
         self._writer: cv2.VideoWriter | None = None
         self._temporary: Path | None = None
@@ -41,13 +49,29 @@ class VideoRecorder:
         self.frames += 1
 
     def close(self) -> None:
-        """Finish the video and put it in place (nothing is written if no frame came)."""
-        if self._writer is not None:
-            self._writer.release()
-            self._writer = None
-            if self._temporary is not None:
-                commit(self._temporary, self.path)
-        self._cleanup.close()
+        """Finish the video and put it in place once it is read back whole (nothing is written if no frame
+        came): OpenCV's writer ignores write errors, so a full disk shows only in the file it leaves."""
+        try:
+            if self._writer is not None:
+                self._writer.release()
+                self._writer = None
+                if self._temporary is not None:
+                    commit(self._temporary, self.path, self._problem)
+        finally:
+            self._cleanup.close()
+
+    def _problem(self, written: Path) -> str | None:
+        """What is wrong with the finished file ``written``, read back with OpenCV, or None if it is whole: a
+        container that cannot be opened (not finalised: no index of its frames), or one that holds fewer
+        frames than were written."""
+        capture = cv2.VideoCapture(str(written))
+        try:
+            if not capture.isOpened():
+                return "the video file is incomplete (its container was not finalised)"
+            frames = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+        finally:
+            capture.release()
+        return None if frames == self.frames else f"the video file holds {frames} of its {self.frames} frames"
 
     def discard(self) -> None:
         """Drop the recording: the temporary file goes, the target stays as it was."""
