@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from arena.core.errors import UserError
-from arena.core.files import write_text
+from arena.core.files import parse_json, write_text
 
 AGENT_FORMAT, AGENT_VERSION = "mprl-arena-agent", 1  # the JSON checkpoint of Agent.save
 
@@ -99,8 +99,8 @@ class Agent(ABC):
     def load(self, path: str | Path) -> None:
         """Read a checkpoint written by :meth:`save`; raises :class:`CheckpointError` if it does not fit."""
         try:
-            payload = json.loads(Path(path).read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
+            payload = parse_json(Path(path).read_text())
+        except (OSError, ValueError) as error:  # ValueError: not UTF-8, not JSON, or nested too deeply
             raise CheckpointError(f"cannot read checkpoint {path}: {error}") from error
         if not isinstance(payload, dict) or payload.get("format") != AGENT_FORMAT:
             raise CheckpointError(f"{path} is not an MPRL Arena agent checkpoint")

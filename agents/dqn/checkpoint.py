@@ -49,12 +49,12 @@ def save_checkpoint(
         torch.save(payload, file)
 
 
-def read_checkpoint(path: str | Path, device: torch.device) -> dict[str, Any]:
-    """The payload of a checkpoint written by :func:`save_checkpoint`, its config's world filled in and
-    its weights under the network's own keys; :class:`CheckpointError` if the file is missing, corrupt or
-    of another format or version."""
+def read_checkpoint(path: str | Path) -> dict[str, Any]:
+    """The payload of a checkpoint written by :func:`save_checkpoint`, read onto the CPU (a learner copies
+    the weights to its device), its config's world filled in and its weights under the network's own keys;
+    :class:`CheckpointError` if the file is missing, corrupt or of another format or version."""
     try:
-        payload = torch.load(path, map_location=device, weights_only=True)
+        payload = torch.load(path, map_location="cpu", weights_only=True)
     except FileNotFoundError as error:
         raise CheckpointError(f"dqn checkpoint {path} does not exist") from error
     except Exception as error:  # torch raises many kinds (pickle, zip, runtime) for a bad file
@@ -73,7 +73,9 @@ def read_checkpoint(path: str | Path, device: torch.device) -> dict[str, Any]:
 
 def _check_contents(path: str | Path, payload: dict[str, Any]) -> None:
     """Refuse a payload of the right format whose parts are not what :func:`save_checkpoint` writes
-    (:class:`CheckpointError`), so that a forged or damaged file fails when it is opened."""
+    (:class:`CheckpointError`): weights that are not dense CPU tensors (sparse ones, or tensors on the
+    ``meta`` device, which hold no data) or not finite, a step count that is not one, so that a forged or
+    damaged file fails when it is opened."""
     config, weights, steps = payload.get("config"), payload.get("q_network"), payload.setdefault("steps", 0)
     if not isinstance(config, dict) or not all(isinstance(key, str) for key in config):
         raise CheckpointError(f"{path} is corrupt: its config is not a dict")
@@ -82,6 +84,11 @@ def _check_contents(path: str | Path, payload: dict[str, Any]) -> None:
     for key, value in weights.items():
         if not isinstance(key, str) or not isinstance(value, torch.Tensor):
             raise CheckpointError(f"{path} is corrupt: q_network entry {key!r} is not a tensor")
+        if value.layout != torch.strided or value.device.type != "cpu":  # what save_checkpoint writes
+            raise CheckpointError(
+                f"{path} is corrupt: q_network entry {key!r} is a {value.layout} tensor on the {value.device.type} "
+                "device, not a dense tensor on the CPU"
+            )
         if value.is_floating_point() and not bool(torch.isfinite(value).all()):
             raise CheckpointError(f"{path} is corrupt: q_network entry {key!r} holds NaN or infinite weights")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:

@@ -223,7 +223,7 @@ class DQNLearner:
         """Load a checkpoint written by :meth:`save` into both networks and go on from its step count;
         :class:`CheckpointError` if it is missing, corrupt or made for another world, mode or network
         size."""
-        payload = read_checkpoint(path, self.device)
+        payload = read_checkpoint(path)
         network = dict(payload["config"])
         world = network.pop("world")
         if world != self.task.world:

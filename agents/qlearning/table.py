@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import CheckpointError, DivergenceError
-from arena.core.files import atomic_writer
+from arena.core.files import atomic_writer, parse_json
 
 State = tuple[int, ...]
 FORMAT, VERSION = "mprl-arena-qtable", 1
@@ -145,7 +145,7 @@ class QTable:
         _check_arrays(path)
         try:
             with np.load(path, allow_pickle=False) as data:
-                header = json.loads(str(data["header"]))
+                header = parse_json(str(data["header"]))
                 states, values = data["states"], data["values"]
                 flags = data["flagged"] if "flagged" in data.files else np.zeros(0, np.int64)  # older files: none
         except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as error:
@@ -167,20 +167,18 @@ class QTable:
 
 
 MAX_TABLE_BYTES = 4 << 30  # the most one array of a Q-table may hold once loaded
-ARRAYS = ("states.npy", "values.npy", "flagged.npy")
 
 
 def _check_arrays(path: str | Path) -> None:
     """Refuse, before any array is allocated, a file that is not a Q-table's ``.npz`` (a text file, for one)
-    or whose arrays' headers declare more than :data:`MAX_TABLE_BYTES`, or more than their compressed bytes
-    can hold (deflate packs at most 1032 bytes into one): a forged header must not allocate terabytes."""
+    or one of whose arrays (every member: the header's JSON string too) has a header that declares more than
+    :data:`MAX_TABLE_BYTES`, or more than its compressed bytes can hold (deflate packs at most 1032 bytes into
+    one): a forged header must not allocate terabytes."""
     try:
         if not zipfile.is_zipfile(path):
             raise CheckpointError(f"cannot read Q-table {path}: not an .npz file (a Q-table is one)")
         with zipfile.ZipFile(path) as archive:
             for member in archive.infolist():
-                if member.filename not in ARRAYS:
-                    continue
                 with archive.open(member) as file:
                     version = np.lib.format.read_magic(file)
                     read = (
@@ -195,6 +193,8 @@ def _check_arrays(path: str | Path) -> None:
                         f"{path} is corrupt: {member.filename} declares {size} bytes ({shape} of {dtype}), more than "
                         "a Q-table's file can hold"
                     )
+    except CheckpointError:
+        raise
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as error:
         raise CheckpointError(f"cannot read Q-table {path}: corrupt or not a Q-table ({error})") from error
 

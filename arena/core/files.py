@@ -262,6 +262,26 @@ def json_document(payload: dict[str, Any]) -> str:
     return json.dumps({"arena_version": __version__, "command": sys.argv, **payload}, indent=2)
 
 
+MAX_JSON_DEPTH = 64  # the deepest nesting of arrays and objects a JSON file the project reads back may have
+_JSON_NESTING = re.compile(r'"(?:[^"\\]|\\.)*"|[\[\]{}]')  # a string (skipped whole) or a bracket
+
+
+def parse_json(text: str) -> Any:
+    """``json.loads(text)`` for a file the project wrote and reads back (a checkpoint's header, a folder's
+    claim, a batch job's results), refusing with :class:`ValueError`, before it is parsed, a document nested
+    deeper than :data:`MAX_JSON_DEPTH` (a forged one, which would otherwise raise RecursionError)."""
+    depth = 0
+    for token in _JSON_NESTING.finditer(text):
+        bracket = token.group()
+        if bracket in "[{":
+            depth += 1
+            if depth > MAX_JSON_DEPTH:
+                raise ValueError(f"JSON nested deeper than {MAX_JSON_DEPTH} levels")
+        elif bracket in "]}":
+            depth -= 1
+    return json.loads(text)
+
+
 def write_json(path: str | Path, payload: dict[str, Any]) -> None:
     """Write JSON atomically, with the command line and version (:func:`json_document`)."""
     write_text(path, json_document(payload))

@@ -14,7 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from arena.core.errors import UserError
-from arena.core.files import PARTIAL, publish, temporary_beside
+from arena.core.files import PARTIAL, parse_json, publish, temporary_beside
 
 MARKER = ".arena-run"
 
@@ -29,7 +29,7 @@ def _marker(folder: Path) -> dict[str, str] | None:
     if not path.is_file():
         return None
     try:
-        claim = json.loads(path.read_text(encoding="utf-8"))
+        claim = parse_json(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as error:
         raise FolderError(f"cannot read {path}, the claim on {folder}: {error}; use another folder") from None
     if not isinstance(claim, dict) or not {"kind", "config"} <= set(claim):

@@ -25,9 +25,11 @@ from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 
+from pydantic import BaseModel, ConfigDict, NonNegativeFloat, NonNegativeInt, ValidationError
+
 from agents import registry
-from arena.core.errors import UserError
-from arena.core.files import remove_partials, write_bytes, write_json, write_text
+from arena.core.errors import UserError, shortened
+from arena.core.files import parse_json, remove_partials, write_bytes, write_json, write_text
 from arena.core.folders import claim_folder
 from tournaments.batch.config import BatchConfig, PendulumJob, PlayJob, TournamentJob
 from tournaments.competitions.executors import Executor, make_executor
@@ -137,14 +139,59 @@ def run_tournament_job(
     return Section(f"{job.name}: tournament", tables, plots, notes, errors), len(errors)
 
 
+class _StoredPoints(BaseModel):
+    """A game's points in a play job's JSON."""
+
+    model_config = ConfigDict(strict=True, extra="forbid")
+    right: NonNegativeInt
+    left: NonNegativeInt
+
+
+class _StoredGame(BaseModel):
+    """A game in a play job's JSON: what :class:`~tournaments.play.match.GameResult` is read back from (its
+    other fields, the opening and the fingerprint, are not)."""
+
+    model_config = ConfigDict(strict=True)
+    points: _StoredPoints
+    steps: NonNegativeInt
+    truncated: bool
+    wall_s: NonNegativeFloat
+    stats: dict[str, dict[str, float]]
+
+
+class _StoredMatch(BaseModel):
+    """The match of a play job's JSON (``{"job": ..., "match": ...}``)."""
+
+    model_config = ConfigDict(strict=True)
+    right: str
+    left: str
+    seed: int
+    games: list[_StoredGame]
+
+
+class _StoredPlayJob(BaseModel):
+    model_config = ConfigDict(strict=True)
+    match: _StoredMatch
+
+
 def _read_match(path: Path) -> MatchResult:
-    """A play job's match as an earlier run wrote it; one line naming the file if it cannot be read."""
+    """A play job's match as an earlier run wrote it, every field of the type it was written with; one line
+    naming the file and the first field that is not if it cannot be read."""
     try:
-        match = json.loads(path.read_text())["match"]
-        games = [GameResult(g["points"], g["steps"], g["truncated"], g["wall_s"], g["stats"]) for g in match["games"]]
-        return MatchResult(match["right"], match["left"], match["seed"], games)
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as error:
-        raise BatchOutputError(f"cannot read {path} ({error!r}); remove it to play that job again") from None
+        match = _StoredPlayJob.model_validate(parse_json(path.read_text())).match
+    except ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(map(str, first["loc"])) or "the document"
+        problem = f"{where}: {first['msg']}"
+    except (OSError, ValueError) as error:  # ValueError: not UTF-8, not JSON, or nested too deeply
+        problem = str(error)
+    else:
+        games = [
+            GameResult(game.points.model_dump(), game.steps, game.truncated, game.wall_s, game.stats)
+            for game in match.games
+        ]
+        return MatchResult(match.right, match.left, match.seed, games)
+    raise BatchOutputError(f"cannot read {path} ({shortened(problem, 120)}); remove it to play that job again")
 
 
 def run_play_job(
