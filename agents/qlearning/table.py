@@ -96,7 +96,8 @@ class QTable:
                 f"(eq. 2 with reward {reward:g}, α={self.alpha:g}, γ={self.gamma:g} from Q={old:g}, "
                 f"max Q(s′)={future:g}); learned values must stay finite"
             )
-        self._values[self._row(state), action] = new
+        row = self._row(state)  # first: it may grow the value array, which the assignment must see
+        self._values[row, action] = new
         return float(new)
 
     def _row(self, state: State) -> int:
