@@ -16,6 +16,7 @@ import functools
 import json
 import os
 import sqlite3
+import stat
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -23,6 +24,7 @@ from typing import Any, Protocol, TypeVar
 
 from arena.core.errors import UserError
 from arena.core.files import OutputError, folder_problem, publish, temporary_beside
+from tournaments.results.leases import lock_path
 
 APPLICATION_ID = 0x4D50524C  # "MPRL", in the SQLite header, so a results file says what it is
 
@@ -93,6 +95,7 @@ def open_database(path: Path, schema: str, version: int, readonly: bool) -> sqli
     """The results file at ``path``: an existing one, checked (an SQLite file, a results file, of schema
     ``version``, undamaged); or, writable, a new one with the tables of ``schema``. A writable file is in
     WAL mode. ``readonly`` changes nothing in the file."""
+    _check_regular(path)
     if readonly and not path.is_file():
         raise StoreError(f"no results file {path}")
     if not readonly:
@@ -120,6 +123,26 @@ def _connect(path: Path, readonly: bool, immutable: bool = False) -> sqlite3.Con
         return sqlite3.connect(f"{path.resolve().as_uri()}?mode={mode}", uri=True, timeout=30)
     except sqlite3.Error as error:  # e.g. a folder that holds no files (/proc)
         raise StoreError(f"cannot open {path} as a results file: {error}") from error
+
+
+def _check_regular(path: Path) -> None:
+    """Refuse, before SQLite opens it, a path (or the end of a symlink) that is there but neither a regular file
+    nor a directory (:func:`_check_writable` says that one): SQLite would read a device as an empty file and
+    write its journal beside it (``/dev/null-journal``), and block on a FIFO."""
+    try:
+        mode = path.stat().st_mode
+    except OSError:  # nothing there (or nothing to see): the open says what is wrong
+        return
+    if not stat.S_ISREG(mode) and not stat.S_ISDIR(mode):
+        raise StoreError(f"{path} is not a regular file (a device, FIFO or socket); a results file is one")
+
+
+def companions(path: Path) -> list[Path]:
+    """The files kept beside the results file ``path``: its lock file (:mod:`tournaments.results.leases`) and
+    SQLite's write-ahead log, shared-memory index and rollback journal, all beside the file a symlink given for
+    it leads to."""
+    real = Path(os.path.realpath(path))
+    return [lock_path(real), *(real.with_name(real.name + suffix) for suffix in ("-wal", "-shm", "-journal"))]
 
 
 def _check_writable(path: Path) -> None:

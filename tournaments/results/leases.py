@@ -1,7 +1,11 @@
 """Who writes a run: one live writer per run of a results file, the others refused before they play anything.
 
 A writer holds an advisory lock (POSIX ``lockf``) on the run's slot of a lock file beside the results file
-(``FILE.lock``), and writes its process id into that slot, so that a refused writer can name it. The kernel
+(``FILE.lock``, beside the file a symlink given for it leads to, so that every name of one file shares one
+lock file), and writes its process id into that slot, so that a refused writer can name it. A lease is of one
+file: the file's identity (device and inode) when its first run is taken is checked before every unit of work
+is committed (:meth:`Leases.check`), so that a results file moved, removed or replaced while a run writes it
+stops the run (:class:`MovedFileError`) instead of its results going on into a file no longer at the path. The kernel
 drops the locks of a process that ends, however it ends (``SIGKILL`` too), so a slot is held exactly while
 its writer lives, and a killed run is free to resume at once. Readers take no lock.
 
@@ -32,6 +36,10 @@ class RunBusyError(UserError):
     """A run that another live process is writing."""
 
 
+class MovedFileError(UserError):
+    """A results file that is no longer at its path (moved, removed or replaced) while a run writes it."""
+
+
 @dataclass
 class _LockFile:
     descriptor: int
@@ -39,6 +47,15 @@ class _LockFile:
 
 
 _OPEN: dict[tuple[int, int], _LockFile] = {}  # (device, inode) of each lock file this process has open
+
+
+def _identity(path: Path) -> tuple[int, int] | None:
+    """(device, inode) of the file at ``path`` (a symlink followed), None where there is none."""
+    try:
+        status = os.stat(path)
+    except OSError:
+        return None
+    return status.st_dev, status.st_ino
 
 
 def lock_path(results: Path) -> Path:
@@ -53,11 +70,12 @@ class Leases:
         self.results = results
         self._key: tuple[int, int] | None = None
         self._mine: set[int] = set()
+        self._identity: tuple[int, int] | None = None  # (device, inode) of the file at ``results``
 
     def _open(self) -> _LockFile:
         if self._key in _OPEN:  # this store's, or another store's of the same file
             return _OPEN[self._key]
-        path = lock_path(self.results)
+        path = lock_path(Path(os.path.realpath(self.results)))
         descriptor = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
         status = os.fstat(descriptor)
         key = (status.st_dev, status.st_ino)
@@ -93,6 +111,17 @@ class Leases:
         os.pwrite(lock.descriptor, f"{os.getpid()}".ljust(SLOT - 1).encode() + b"\n", offset)
         lock.held.add(offset)
         self._mine.add(offset)
+        if self._identity is None:
+            self._identity = _identity(self.results)
+
+    def check(self) -> None:
+        """Raise :class:`MovedFileError` if the file at the results file's path is not the one whose runs
+        this store holds: it was moved, removed or replaced since (nothing to check before a run is held)."""
+        if self._identity is not None and _identity(self.results) != self._identity:
+            raise MovedFileError(
+                f"{self.results} was moved, removed or replaced while this run wrote it: stopped, and nothing more "
+                "is written; put the file back (or give its new path) and rerun to resume"
+            )
 
     def release(self) -> None:
         """Give back every run this store holds (closing the lock file once no store of it holds one)."""

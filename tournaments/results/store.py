@@ -10,7 +10,8 @@ resumes the latest one with the same config, and another starts when the config 
 (``new``). Starting is one ``BEGIN IMMEDIATE`` transaction and each run's (digest, generation) is unique, so
 that processes starting one config at once get one run; the store that started or resumed a run then holds
 it (:mod:`tournaments.results.leases`, the lock file ``FILE.lock`` beside it), and a second live writer of
-that run is refused before it plays anything. Readers take no lock. The only row ever replaced is a match
+that run is refused before it plays anything; a file moved or replaced while a run writes it stops the run
+before its next unit of work is committed. Readers take no lock. The only row ever replaced is a match
 stored as an infrastructure failure (its worker died: ``match.infrastructure``), by the same match played
 again.
 """
@@ -19,6 +20,8 @@ from __future__ import annotations
 
 import json
 import sqlite3
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -96,6 +99,15 @@ class ResultStore:
 
     def __exit__(self, *_exc: object) -> None:
         self.close()
+
+    @contextmanager
+    def _unit(self) -> Iterator[None]:
+        """One unit of work as one transaction: committed at the end, only while the file at the store's path
+        is still the one whose runs it holds (:meth:`~tournaments.results.leases.Leases.check`), and rolled
+        back on an exception."""
+        with self._db:
+            yield
+            self._leases.check()
 
     # -- runs ----------------------------------------------------------------------------------------
 
@@ -185,7 +197,7 @@ class ResultStore:
         """Commit one finished match and its games in a single transaction; it takes the place of the match's
         infrastructure failure (:attr:`MatchRecord.infrastructure`) if one is stored."""
         try:
-            with self._db:  # one transaction: committed at the end, rolled back on an exception
+            with self._unit():
                 self._db.execute(
                     "DELETE FROM match WHERE tournament_id = ? AND right_spec = ? AND left_spec = ? AND infrastructure",
                     (tournament.id, match.right, match.left),
@@ -258,7 +270,7 @@ class ResultStore:
     ) -> None:
         """Commit one episode of ``spec`` in ``run`` (with θ, for run 0) and the learner's checkpoint after it,
         in one transaction."""
-        with self._db:
+        with self._unit():
             self._db.execute(
                 "INSERT INTO league_episode (league_id, spec, run, episode, reward, band_steps, steps, violations,"
                 " falls, stats, wall_s, theta) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -304,7 +316,7 @@ class ResultStore:
     ) -> None:
         """Commit ``curve``, points ``first``, ``first + 1``... of a learning curve, and the checkpoints taken
         right after them (by key: a learner's side, ``best``...), in one transaction."""
-        with self._db:
+        with self._unit():
             self._db.executemany(
                 "INSERT INTO curve_point (training_id, point, kind, episode, step, game_reward, points,"
                 " opponent_points, steps, truncated, wall_s, stats, opponent, side)"

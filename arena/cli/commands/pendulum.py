@@ -99,11 +99,13 @@ def _check_choices(actuator: str, dynamics: str) -> None:
 def _check_files(json_path: Path | None, db: Path | None, plots: Path | None, overwrite: bool) -> None:
     """Make sure the outputs can be written and are distinct files (``--plots`` made if it is new); status
     lines leave standard output to ``--json -``."""
+    from arena.cli.commands.results import results_files
     from tournaments.reports.figures.league import PLOT_NAMES
 
     check_output(json_path, overwrite, stdout=True)
     plot_paths = {f"--plots' {name}": plots / name for name in PLOT_NAMES} if plots is not None else {}
-    check_distinct({"--json": json_path, "--db": db, **plot_paths})
+    stored = results_files(db, "--db") if db is not None else {}
+    check_distinct({"--json": json_path, **stored, **plot_paths})
     reserve_stdout(json_path)
     if plots is not None:
         _plots_folder(plots)

@@ -72,6 +72,15 @@ def write_outputs(report: Report, json_path: Path | None, csv_path: Path | None)
         console.print(f"standings written to {escape(str(csv_path))}", soft_wrap=True, highlight=False)
 
 
+def results_files(results_file: Path, named: str) -> dict[str, Path]:
+    """The results file (``named``: its option or name) and the files kept beside it
+    (:func:`~tournaments.results.database.companions`), as :func:`~arena.cli.commands.common.check_distinct`
+    takes them: no output may be one of them."""
+    from tournaments.results.database import companions
+
+    return {named: results_file} | {f"{named}'s {path.name}": path for path in companions(results_file)}
+
+
 @dataclass(frozen=True)
 class ReportOutputs:
     """What a command shows and writes of a tournament's report beside its tables: each player's statistics
@@ -86,10 +95,11 @@ class ReportOutputs:
 
     def check(self, results_file: Path, named: str) -> None:
         """Refuse outputs that cannot be written, or that are the results file (``named``: its option or
-        name) or each other; status lines then leave standard output to an output that goes there."""
+        name), one of the files kept beside it, or each other; status lines then leave standard output to an
+        output that goes there."""
         check_output(self.json_path, self.overwrite, stdout=True)
         check_output(self.csv_path, self.overwrite, stdout=True)
-        check_distinct({named: results_file, "--json": self.json_path, "--csv": self.csv_path})
+        check_distinct({**results_files(results_file, named), "--json": self.json_path, "--csv": self.csv_path})
         reserve_stdout(self.json_path, self.csv_path)
 
     def print(self, report: Report) -> None:
