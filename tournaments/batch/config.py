@@ -38,7 +38,7 @@ Unknown keys are refused, so a misspelt option cannot be silently ignored.
 from __future__ import annotations
 
 import tomllib
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Annotated, Any, Literal, Self
 
 from pydantic import (
@@ -63,9 +63,11 @@ from tournaments.play.envs import is_cpu
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S
 from tournaments.play.rules import ConfigError, GameRules
+from tournaments.reports.figures.league import PLOT_NAMES
 
 JOB_KINDS = ("pendulum", "play", "tournament")
 JOB_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # a job's name is also the stem of its JSON file
+PLOTS = "plots"  # the output folder's folder of figures
 RULE_KEYS = {"points_to_win": "points"}  # a rule whose key in a job's table is not its GameRules field's name
 
 
@@ -92,6 +94,21 @@ class _Strict(BaseModel):
 
 class _Named(_Strict):
     name: Annotated[str, Field(pattern=JOB_NAME_PATTERN)]
+
+    @property
+    def json_file(self) -> str:
+        """Its results in the output folder: ``NAME.json``."""
+        return f"{self.name}.json"
+
+    @property
+    def plot_files(self) -> dict[str, str]:
+        """Its figures in the output folder, by what they show (none here)."""
+        return {}
+
+    @property
+    def outputs(self) -> list[str]:
+        """Every file it writes, relative to the output folder."""
+        return [self.json_file, *self.plot_files.values()]
 
 
 class _Job(_Named):
@@ -129,6 +146,11 @@ class PlayJob(_Job):
     kind: Literal["play"]
     players: Annotated[list[Player], Field(min_length=2, max_length=2)]
 
+    @property
+    def plot_files(self) -> dict[str, str]:
+        """The game rewards of its games (drawn when it has more than one)."""
+        return {"games": f"{PLOTS}/{self.name}-games.png"}
+
     @field_validator("players")
     @classmethod
     def _cpu_plays_left(cls, players: list[str]) -> list[str]:
@@ -142,6 +164,11 @@ class TournamentJob(_Job):
 
     kind: Literal["tournament"]
     players: list[Player]
+
+    @property
+    def plot_files(self) -> dict[str, str]:
+        """Its ratings and its head-to-head results."""
+        return {"ratings": f"{PLOTS}/{self.name}-ratings.png", "head-to-head": f"{PLOTS}/{self.name}-head-to-head.png"}
 
     @field_validator("players")
     @classmethod
@@ -164,6 +191,16 @@ class PendulumJob(_Named):
     seeds: Annotated[int, Field(ge=1, le=BOUNDS["seeds"])] = 3
     seed: int = 0
     max_steps: Annotated[int, Field(ge=1, le=BOUNDS["max_steps"])] = PENDULUM_MAX_STEPS
+
+    @property
+    def plots_folder(self) -> str:
+        """The folder of its figures, relative to the output folder."""
+        return f"{PLOTS}/{self.name}"
+
+    @property
+    def plot_files(self) -> dict[str, str]:
+        """The league's figures (:data:`~tournaments.reports.figures.league.PLOT_NAMES`), in its folder."""
+        return {name: f"{self.plots_folder}/{name}" for name in PLOT_NAMES}
 
     @field_validator("players")
     @classmethod
@@ -203,6 +240,26 @@ class BatchConfig(_Strict):
         if repeated:
             raise ValueError(f"job names must be unique; repeated: {', '.join(repeated)}")
         return jobs
+
+    @model_validator(mode="after")
+    def _distinct_outputs(self) -> BatchConfig:
+        """Refuse jobs whose outputs collide, before any job runs: two that write one file, or one whose file
+        is where another's folder goes (a tournament ``t`` writes ``plots/t-ratings.png``, a pendulum league
+        named ``t-ratings.png`` its figures in a folder of that name)."""
+        writers: dict[str, str] = {}  # a file or folder the jobs write, relative to the output folder: whose
+        for job in self.jobs:
+            for output in job.outputs:
+                parts = PurePosixPath(output).parts
+                folders = ["/".join(parts[:end]) for end in range(1, len(parts))]
+                for path, what in [(output, "file"), *((folder, "folder") for folder in folders)]:
+                    other = writers.setdefault(f"{path}:{what}", job.name)
+                    clash = writers.get(f"{path}:{'folder' if what == 'file' else 'file'}")
+                    if clash is not None or (what == "file" and other != job.name):
+                        raise ValueError(
+                            f"jobs {clash or other} and {job.name} both write {path} in the output folder; "
+                            "rename one of them"
+                        )
+        return self
 
     @model_validator(mode="after")
     def _address_needs_ray(self) -> BatchConfig:

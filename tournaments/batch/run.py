@@ -31,7 +31,7 @@ from agents import registry
 from arena.core.errors import UserError, shortened
 from arena.core.files import parse_json, remove_partials, write_bytes, write_json, write_text
 from arena.core.folders import claim_folder
-from tournaments.batch.config import BatchConfig, PendulumJob, PlayJob, TournamentJob
+from tournaments.batch.config import PLOTS, BatchConfig, PendulumJob, PlayJob, TournamentJob
 from tournaments.competitions.executors import Executor, make_executor
 from tournaments.competitions.league import league_config, run_league
 from tournaments.competitions.roundrobin import load_report, run_tournament
@@ -55,7 +55,6 @@ from tournaments.results.store import ResultStore, StoredTournament
 CONFIG_COPY = "batch.toml"
 STORE = "results.sqlite"
 REPORT = "report.html"
-PLOTS = "plots"
 
 LEAGUE_CAPTIONS = {
     "theta.png": "θ over the first run's episodes (the paper's Fig. 6)",
@@ -94,8 +93,9 @@ def prepare_output(out: Path, config: BatchConfig, config_text: str) -> None:
         raise BatchOutputError(f"cannot write to {out}: {error.strerror}") from None
 
 
-def _write_plot(out: Path, name: str, plot: Plot) -> Plot:
-    write_bytes(out / PLOTS / name, plot.png)
+def _write_plot(out: Path, path: str, plot: Plot) -> Plot:
+    """``plot`` written to ``path`` (a job's :attr:`~tournaments.batch.config.PlayJob.plot_files`) in ``out``."""
+    write_bytes(out / path, plot.png)
     return plot
 
 
@@ -127,15 +127,16 @@ def run_tournament_job(
         db, config, executor, on_start=started, on_match=lambda r: say(f"{job.name}: {_match_line(r)}"), **limits
     )
     report = load_report(db, tournament.id)
-    write_json(out / f"{job.name}.json", {"job": job.model_dump()} | report_to_dict(report))
+    write_json(out / job.json_file, {"job": job.model_dump()} | report_to_dict(report))
+    files = job.plot_files
     plots = [
-        _write_plot(out, f"{job.name}-ratings.png", Plot("ratings with 95 % intervals", ratings_figure(report))),
-        _write_plot(out, f"{job.name}-head-to-head.png", Plot("head to head", head_to_head_figure(report))),
+        _write_plot(out, files["ratings"], Plot("ratings with 95 % intervals", ratings_figure(report))),
+        _write_plot(out, files["head-to-head"], Plot("head to head", head_to_head_figure(report))),
     ]
     errors = [_failure(match) for match in report.failed]
     per_game = stats_table(report)
     tables = [standings_table(report), *([per_game] if per_game is not None else []), head_to_head_table(report)]
-    notes = [f"results: {STORE}, tournament {tournament.id}; {job.name}.json"]
+    notes = [f"results: {STORE}, tournament {tournament.id}; {job.json_file}"]
     return Section(f"{job.name}: tournament", tables, plots, notes, errors), len(errors)
 
 
@@ -199,7 +200,7 @@ def run_play_job(
 ) -> tuple[Section, int]:
     """One match, ``players[0]`` on the right, within ``limits``; read back from its JSON if an earlier run
     played it."""
-    path = out / f"{job.name}.json"
+    path = out / job.json_file
     right, left = (registry.canonical(player) for player in job.players)
     section = Section(f"{job.name}: {right} vs {left}", notes=[f"results: {path.name}"])
     if path.is_file():
@@ -217,7 +218,7 @@ def run_play_job(
     section.tables = [results_table(match)]
     if len(match.games) > 1:
         plot = Plot("learning curve" if job.learn else "game reward per game", game_rewards_figure(match, job.learn))
-        section.plots = [_write_plot(out, f"{job.name}-games.png", plot)]
+        section.plots = [_write_plot(out, job.plot_files["games"], plot)]
     return section, 0
 
 
@@ -225,7 +226,7 @@ def run_pendulum_job(job: PendulumJob, out: Path, say: Say) -> tuple[Section, in
     """A pendulum league, played in this process and stored in the batch's results file episode by
     episode: resumed from the last stored episode, or read back when the file holds all of it."""
     config = league_config(job.players, job.episodes, job.seeds, job.seed, job.max_steps)
-    plots = out / PLOTS / job.name
+    plots = out / job.plots_folder
 
     def started(done: int, total: int) -> None:
         if done == total:
@@ -243,8 +244,8 @@ def run_pendulum_job(job: PendulumJob, out: Path, say: Say) -> tuple[Section, in
     figures = [
         Plot(LEAGUE_CAPTIONS.get(path.name, path.name), path.read_bytes()) for path in write_plots(result, plots)
     ]
-    write_json(out / f"{job.name}.json", {"job": job.model_dump(), "league": result.to_dict()})
-    notes = [f"results: {STORE}, league {league_id}; {job.name}.json"]
+    write_json(out / job.json_file, {"job": job.model_dump(), "league": result.to_dict()})
+    notes = [f"results: {STORE}, league {league_id}; {job.json_file}"]
     return Section(f"{job.name}: pendulum league", [league_table(result)], figures, notes), 0
 
 
