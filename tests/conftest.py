@@ -66,6 +66,7 @@ SLOW_FILES = frozenset(
         "test_ablation.py",
         "test_atomic_outputs.py",
         "test_bad_values.py",
+        "test_batch_outputs.py",
         "test_batch_run.py",
         "test_batched_training.py",
         "test_checkpoint_keys.py",
