@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import io
 import json
+import sqlite3
 import zipfile
 from pathlib import Path
 
@@ -17,7 +18,7 @@ from agents import registry
 from agents.base import CheckpointError
 from arena.core.files import MAX_JSON_DEPTH, parse_json
 from arena.core.folders import MARKER
-from tests.helpers import arena, refused
+from tests.helpers import arena, copy_of, refused
 
 DEEP = "[" * 10_000 + "]" * 10_000
 ONE_PLAY_JOB = '[[jobs]]\nkind = "play"\nname = "p"\nplayers = ["tracker", "random"]\ngames = 2\npoints = 1\n'
@@ -115,3 +116,11 @@ def test_a_folder_claim_nested_too_deeply_is_one_line(tmp_path: Path) -> None:
     out.mkdir()
     (out / MARKER).write_text(DEEP)
     refused(arena("batch", config, "--out", out), f"cannot read {out / MARKER}", "nested deeper")
+
+
+def test_a_stored_config_nested_too_deeply_is_one_line(results_db: Path, tmp_path: Path) -> None:
+    db = copy_of(results_db, tmp_path)
+    with sqlite3.connect(db) as connection:
+        connection.execute("UPDATE tournament SET config = ?", (DEEP,))
+    connection.close()
+    refused(arena("results", db), f"{db} is corrupt: a stored config is not JSON", "nested deeper")

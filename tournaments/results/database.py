@@ -13,7 +13,6 @@ directly (:func:`_in_wal_mode`).
 from __future__ import annotations
 
 import functools
-import json
 import os
 import sqlite3
 import stat
@@ -23,7 +22,7 @@ from pathlib import Path
 from typing import Any, Protocol, TypeVar
 
 from arena.core.errors import UserError
-from arena.core.files import OutputError, folder_problem, publish, temporary_beside
+from arena.core.files import OutputError, folder_problem, parse_json, publish, temporary_beside
 from tournaments.results.leases import lock_path
 
 APPLICATION_ID = 0x4D50524C  # "MPRL", in the SQLite header, so a results file says what it is
@@ -71,9 +70,10 @@ def store_error(path: Path, error: sqlite3.DatabaseError) -> StoreError:
 
 
 def decoded(path: Path, text: str, what: str = "statistics") -> Any:
-    """A JSON column of the file; a :class:`StoreError` if it is not JSON (a damaged file)."""
+    """A JSON column of the file; a :class:`StoreError` if it is not JSON, or is nested deeper than JSON the
+    project writes can be (a damaged or tampered file)."""
     try:
-        return json.loads(text)
+        return parse_json(text)
     except (TypeError, ValueError) as error:
         raise StoreError(f"{path} is corrupt: a stored {what} is not JSON ({error})") from error
 

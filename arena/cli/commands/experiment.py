@@ -7,7 +7,6 @@ to the same executors as tournaments (``--backend local|ray``)."""
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -30,7 +29,7 @@ from arena.cli.commands.common import (
     rule_options,
     user_errors,
 )
-from arena.core.files import write_bytes, write_json
+from arena.core.files import parse_json, write_bytes, write_json
 from arena.core.folders import claim_folder
 
 if TYPE_CHECKING:
@@ -142,7 +141,7 @@ def _stored_config(folder: Path) -> ExperimentConfig | None:
     from tournaments.results.configs import ExperimentConfig
 
     try:
-        return ExperimentConfig.from_dict(json.loads((folder / CONFIG).read_text(encoding="utf-8"))["config"])
+        return ExperimentConfig.from_dict(parse_json((folder / CONFIG).read_text(encoding="utf-8"))["config"])
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):  # a ConfigError is a ValueError
         return None
 
