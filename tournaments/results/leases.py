@@ -2,12 +2,14 @@
 
 A writer holds an advisory lock (POSIX ``lockf``) on the run's slot of a lock file beside the results file
 (``FILE.lock``, beside the file a symlink given for it leads to, so that every name of one file shares one
-lock file), and writes its process id into that slot, so that a refused writer can name it. A lease is of one
-file: the file's identity (device and inode) when its first run is taken is checked before every unit of work
-is committed (:meth:`Leases.check`), so that a results file moved, removed or replaced while a run writes it
-stops the run (:class:`MovedFileError`) instead of its results going on into a file no longer at the path. The kernel
+lock file), and writes its process id into that slot, so that a refused writer can name it. The kernel
 drops the locks of a process that ends, however it ends (``SIGKILL`` too), so a slot is held exactly while
 its writer lives, and a killed run is free to resume at once. Readers take no lock.
+
+A lease is of one file: the identity (device and inode) of the file at the path when its first run is taken
+is checked before every unit of work commits (:meth:`Leases.check`), so that a results file moved, removed
+or replaced while a run writes it stops the run (:class:`MovedFileError`) instead of its results going on
+into a file that is no longer at the path.
 
 POSIX locks belong to a process, not to an open file, and closing any descriptor of the file drops all of
 the process's locks on it; so each lock file is opened once per process (:data:`_OPEN`), shared by every
