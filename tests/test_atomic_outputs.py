@@ -225,7 +225,7 @@ def _read_qtable(path: Path) -> int:
 
 
 def _read_dqn(path: Path) -> int:
-    payload = read_checkpoint(path, torch.device("cpu"))
+    payload = read_checkpoint(path)
     weights = payload["q_network"]["w"]
     assert weights.shape == (1_000_000,) and bool((weights == payload["steps"]).all())
     return payload["steps"]
