@@ -104,6 +104,7 @@ SLOW_TESTS = frozenset(
     {
         "tests/test_batch_config.py::test_cli_refuses_a_bad_config_with_one_line_and_exit_code_2",
         "tests/test_env_batch.py::test_one_group_is_the_loop_of_one_batch_of_all_games",
+        "tests/test_learned_values.py::test_a_league_whose_player_diverges_stops_in_one_line_and_stores_no_checkpoint_of_it",
         "tests/test_env_batch.py::test_the_worker_plays_the_games_the_envs_in_this_process_play",
         "tests/test_env_batch.py::test_two_groups_in_a_worker_learn_bit_for_bit_as_two_groups_in_this_process",
         "tests/test_match.py::test_matches_against_the_cpu_use_the_single_player_env",

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import sqlite3
+import subprocess
 
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ from agents.mprl.player import MPRLPlayer
 from agents.parameters import Range
 from agents.qlearning.table import QTable
 from agents.tasks.pendulum import PendulumHandover, PendulumInput
-from tests.helpers import arena, refused
+from tests.helpers import ARENA, arena, arena_environment, refused, refused_process
 from tournaments.competitions.checkpoints import checkpoint_bytes, restore_checkpoint
 from tournaments.competitions.league import league_config, run_league
 from tournaments.play.envs import make_pendulum_env
@@ -125,3 +126,41 @@ def test_a_dqn_update_with_non_finite_gradients_is_refused_before_its_step() -> 
     ):
         learner.record(states, [0, 1], states, [math.nan, math.nan], [False, False], [False, False])
     assert all(torch.equal(a, b) for a, b in zip(before, learner.network.parameters(), strict=True))
+
+
+DIVERGING = '''
+from agents.mprl.player import MPRLPlayer
+from agents.tasks.pendulum import PendulumHandover
+
+
+class DivergingPlayer(MPRLPlayer):
+    """MPRL with a shaping reward past what the spec allows: its Q-values overflow in the first episode."""
+
+    name = "diverging"
+    tasks = {"pendulum": PendulumHandover}
+    world_defaults = {}
+
+    def __init__(self, task):
+        super().__init__(task, r_agree=1e308, alpha=1.0, gamma=1.0)
+'''
+
+
+def test_a_league_whose_player_diverges_stops_in_one_line_and_stores_no_checkpoint_of_it(tmp_path) -> None:
+    plugins = tmp_path / "plugins"
+    plugins.mkdir()
+    (plugins / "diverging.py").write_text(DIVERGING)
+    info = plugins / "diverging-0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: diverging\nVersion: 0\n")
+    (info / "entry_points.txt").write_text("[arena.agents]\ndiverging = diverging:DivergingPlayer\n")
+    db = tmp_path / "p.sqlite"
+    args = ["pendulum", "--agents", "diverging", "--episodes", "2", "--seeds", "1", "--max-steps", "1000", "--db", db]
+    completed = subprocess.run(
+        [*ARENA, *map(str, args)], capture_output=True, text=True, env=arena_environment(plugins), timeout=300,
+        check=False,
+    )  # fmt: skip
+    said = "diverging, run 1, episode 1: right player diverging raised DivergenceError: diverging: update"
+    refused_process(completed, said, "of its Q-table would make", "in act() at step")
+    with sqlite3.connect(db) as connection:
+        assert connection.execute("SELECT count(*) FROM checkpoint").fetchone() == (0,)
+    connection.close()
