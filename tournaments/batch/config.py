@@ -246,17 +246,15 @@ class BatchConfig(_Strict):
         """Refuse jobs whose outputs collide, before any job runs: two that write one file, or one whose file
         is where another's folder goes (a tournament ``t`` writes ``plots/t-ratings.png``, a pendulum league
         named ``t-ratings.png`` its figures in a folder of that name)."""
-        writers: dict[str, str] = {}  # a file or folder the jobs write, relative to the output folder: whose
+        written: dict[str, tuple[str, str]] = {}  # a path in the output folder: the first job to write it, and as what
         for job in self.jobs:
             for output in job.outputs:
-                parts = PurePosixPath(output).parts
-                folders = ["/".join(parts[:end]) for end in range(1, len(parts))]
-                for path, what in [(output, "file"), *((folder, "folder") for folder in folders)]:
-                    other = writers.setdefault(f"{path}:{what}", job.name)
-                    clash = writers.get(f"{path}:{'folder' if what == 'file' else 'file'}")
-                    if clash is not None or (what == "file" and other != job.name):
+                path = PurePosixPath(output)
+                for place, kind in [(str(path), "file"), *((str(folder), "folder") for folder in path.parents[:-1])]:
+                    earlier = written.setdefault(place, (job.name, kind))
+                    if earlier != (job.name, kind) and "file" in (kind, earlier[1]):  # jobs may share a folder
                         raise ValueError(
-                            f"jobs {clash or other} and {job.name} both write {path} in the output folder; "
+                            f"jobs {earlier[0]} and {job.name} both write {place} in the output folder; "
                             "rename one of them"
                         )
         return self
