@@ -66,6 +66,7 @@ SLOW_FILES = frozenset(
         "test_ablation.py",
         "test_atomic_outputs.py",
         "test_bad_values.py",
+        "test_batch_outputs.py",
         "test_batch_run.py",
         "test_batched_training.py",
         "test_checkpoint_keys.py",
@@ -79,6 +80,7 @@ SLOW_FILES = frozenset(
         "test_fair_seats.py",
         "test_long_games.py",
         "test_file_validation.py",
+        "test_forged_files.py",
         "test_observation_equivalence.py",
         "test_order_independent_statistics.py",
         "test_partials_and_replay.py",
@@ -86,6 +88,7 @@ SLOW_FILES = frozenset(
         "test_pinned_results.py",
         "test_ray_cluster.py",
         "test_resume_kill.py",
+        "test_results_file_identity.py",
         "test_store_races.py",
         "test_supervised.py",
         "test_tournament_cli.py",
@@ -94,12 +97,14 @@ SLOW_FILES = frozenset(
         "test_trained_players.py",
         "test_trainer.py",
         "test_training.py",
+        "test_video_output.py",
     }
 )
 SLOW_TESTS = frozenset(
     {
         "tests/test_batch_config.py::test_cli_refuses_a_bad_config_with_one_line_and_exit_code_2",
         "tests/test_env_batch.py::test_one_group_is_the_loop_of_one_batch_of_all_games",
+        "tests/test_learned_values.py::test_a_league_whose_player_diverges_stops_in_one_line_and_stores_no_checkpoint_of_it",
         "tests/test_env_batch.py::test_the_worker_plays_the_games_the_envs_in_this_process_play",
         "tests/test_env_batch.py::test_two_groups_in_a_worker_learn_bit_for_bit_as_two_groups_in_this_process",
         "tests/test_match.py::test_matches_against_the_cpu_use_the_single_player_env",

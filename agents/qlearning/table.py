@@ -13,6 +13,7 @@ plus whatever the caller adds (the agent name); ``states`` is an int64 array (n,
 from __future__ import annotations
 
 import json
+import math
 import sys
 import zipfile
 import zlib
@@ -22,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import CheckpointError
-from arena.core.files import atomic_writer
+from agents.base import CheckpointError, DivergenceError
+from arena.core.files import atomic_writer, parse_json
 
 State = tuple[int, ...]
 FORMAT, VERSION = "mprl-arena-qtable", 1
@@ -32,11 +33,20 @@ FORMAT, VERSION = "mprl-arena-qtable", 1
 class QTable:
     """Q(s, a) for the visited states, updated with eq. 2: Q ← (1−α)Q + α[r + γ·max_a Q(s′, a)]."""
 
-    def __init__(self, n_actions: int, alpha: float = 0.7, gamma: float = 0.7, tie_action: int | None = None) -> None:
+    def __init__(
+        self,
+        n_actions: int,
+        alpha: float = 0.7,
+        gamma: float = 0.7,
+        tie_action: int | None = None,
+        owner: str = "Q-learning",
+    ) -> None:
+        """``owner``: the player the table learns for, as an update that diverges names it."""
         if tie_action is not None and not 0 <= tie_action < n_actions:
             raise ValueError(f"tie_action {tie_action} is not one of the {n_actions} actions")
         self.n_actions, self.alpha, self.gamma = n_actions, alpha, gamma
-        self.tie_action = tie_action
+        self.tie_action, self.owner = tie_action, owner
+        self.updates = 0  # eq. 2's updates since the table was made or loaded
         self._rows: dict[State, int] = {}
         self._values = np.zeros((1024, n_actions))
         self._zeros = np.zeros(n_actions)
@@ -71,14 +81,24 @@ class QTable:
     def update(self, state: State, action: int, reward: float, next_state: State | None) -> float:
         """Eq. 2 for one transition; ``next_state=None`` means the episode ended there (no bootstrap).
         Returns the new Q(state, action). With α = 0 eq. 2 is the identity: nothing is written, not even
-        a row of zeros, so a table that does not learn stays exactly as it was (``mprl(alpha=0)``)."""
+        a row of zeros, so a table that does not learn stays exactly as it was (``mprl(alpha=0)``). An update
+        whose value would be NaN or infinite raises :class:`~agents.base.DivergenceError` naming the owner,
+        the update, the state and the values that made it, and writes nothing."""
         if self.alpha == 0:
             return float(self.values(state)[action])
+        self.updates += 1
         future = 0.0 if next_state is None else float(self.values(next_state).max())
-        row = self._row(state)
-        old = self._values[row, action]
-        self._values[row, action] = (1 - self.alpha) * old + self.alpha * (reward + self.gamma * future)
-        return float(self._values[row, action])
+        old = float(self.values(state)[action])
+        new = (1 - self.alpha) * old + self.alpha * (reward + self.gamma * future)  # floats: inf, not an error
+        if not math.isfinite(new):
+            raise DivergenceError(
+                f"{self.owner}: update {self.updates} of its Q-table would make Q({state}, {action}) {new} "
+                f"(eq. 2 with reward {reward:g}, α={self.alpha:g}, γ={self.gamma:g} from Q={old:g}, "
+                f"max Q(s′)={future:g}); learned values must stay finite"
+            )
+        row = self._row(state)  # first: it may grow the value array, which the assignment must see
+        self._values[row, action] = new
+        return float(new)
 
     def _row(self, state: State) -> int:
         row = self._rows.get(state)
@@ -126,7 +146,7 @@ class QTable:
         _check_arrays(path)
         try:
             with np.load(path, allow_pickle=False) as data:
-                header = json.loads(str(data["header"]))
+                header = parse_json(str(data["header"]))
                 states, values = data["states"], data["values"]
                 flags = data["flagged"] if "flagged" in data.files else np.zeros(0, np.int64)  # older files: none
         except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as error:
@@ -148,20 +168,18 @@ class QTable:
 
 
 MAX_TABLE_BYTES = 4 << 30  # the most one array of a Q-table may hold once loaded
-ARRAYS = ("states.npy", "values.npy", "flagged.npy")
 
 
 def _check_arrays(path: str | Path) -> None:
     """Refuse, before any array is allocated, a file that is not a Q-table's ``.npz`` (a text file, for one)
-    or whose arrays' headers declare more than :data:`MAX_TABLE_BYTES`, or more than their compressed bytes
-    can hold (deflate packs at most 1032 bytes into one): a forged header must not allocate terabytes."""
+    or one of whose arrays (every member: the header's JSON string too) has a header that declares more than
+    :data:`MAX_TABLE_BYTES`, or more than its compressed bytes can hold (deflate packs at most 1032 bytes into
+    one): a forged header must not allocate terabytes."""
     try:
         if not zipfile.is_zipfile(path):
             raise CheckpointError(f"cannot read Q-table {path}: not an .npz file (a Q-table is one)")
         with zipfile.ZipFile(path) as archive:
             for member in archive.infolist():
-                if member.filename not in ARRAYS:
-                    continue
                 with archive.open(member) as file:
                     version = np.lib.format.read_magic(file)
                     read = (
@@ -176,6 +194,8 @@ def _check_arrays(path: str | Path) -> None:
                         f"{path} is corrupt: {member.filename} declares {size} bytes ({shape} of {dtype}), more than "
                         "a Q-table's file can hold"
                     )
+    except CheckpointError:
+        raise
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as error:
         raise CheckpointError(f"cannot read Q-table {path}: corrupt or not a Q-table ({error})") from error
 

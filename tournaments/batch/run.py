@@ -25,11 +25,13 @@ from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 
+from pydantic import BaseModel, ConfigDict, NonNegativeFloat, NonNegativeInt, ValidationError
+
 from agents.entrants import resolve
-from arena.core.errors import UserError
-from arena.core.files import remove_partials, write_bytes, write_json, write_text
+from arena.core.errors import UserError, shortened
+from arena.core.files import parse_json, remove_partials, write_bytes, write_json, write_text
 from arena.core.folders import claim_folder
-from tournaments.batch.config import BatchConfig, PendulumJob, PlayJob, TournamentJob
+from tournaments.batch.config import PLOTS, BatchConfig, PendulumJob, PlayJob, TournamentJob
 from tournaments.competitions.executors import Executor, make_executor
 from tournaments.competitions.league import league_config, run_league
 from tournaments.competitions.roundrobin import load_report, run_tournament
@@ -53,7 +55,6 @@ from tournaments.results.store import ResultStore, StoredTournament
 CONFIG_COPY = "batch.toml"
 STORE = "results.sqlite"
 REPORT = "report.html"
-PLOTS = "plots"
 
 LEAGUE_CAPTIONS = {
     "theta.png": "θ over the first run's episodes (the paper's Fig. 6)",
@@ -92,8 +93,9 @@ def prepare_output(out: Path, config: BatchConfig, config_text: str) -> None:
         raise BatchOutputError(f"cannot write to {out}: {error.strerror}") from None
 
 
-def _write_plot(out: Path, name: str, plot: Plot) -> Plot:
-    write_bytes(out / PLOTS / name, plot.png)
+def _write_plot(out: Path, path: str, plot: Plot) -> Plot:
+    """``plot`` written to ``path`` (a job's :attr:`~tournaments.batch.config.PlayJob.plot_files`) in ``out``."""
+    write_bytes(out / path, plot.png)
     return plot
 
 
@@ -125,35 +127,82 @@ def run_tournament_job(
         db, config, executor, on_start=started, on_match=lambda r: say(f"{job.name}: {_match_line(r)}"), **limits
     )
     report = load_report(db, tournament.id)
-    write_json(out / f"{job.name}.json", {"job": job.model_dump()} | report_to_dict(report))
+    write_json(out / job.json_file, {"job": job.model_dump()} | report_to_dict(report))
+    files = job.plot_files
     plots = [
-        _write_plot(out, f"{job.name}-ratings.png", Plot("ratings with 95 % intervals", ratings_figure(report))),
-        _write_plot(out, f"{job.name}-head-to-head.png", Plot("head to head", head_to_head_figure(report))),
+        _write_plot(out, files["ratings"], Plot("ratings with 95 % intervals", ratings_figure(report))),
+        _write_plot(out, files["head-to-head"], Plot("head to head", head_to_head_figure(report))),
     ]
     errors = [_failure(match) for match in report.failed]
     per_game = stats_table(report)
     tables = [standings_table(report), *([per_game] if per_game is not None else []), head_to_head_table(report)]
-    notes = [f"results: {STORE}, tournament {tournament.id}; {job.name}.json"]
+    notes = [f"results: {STORE}, tournament {tournament.id}; {job.json_file}"]
     return Section(f"{job.name}: tournament", tables, plots, notes, errors), len(errors)
 
 
+class _StoredPoints(BaseModel):
+    """A game's points in a play job's JSON."""
+
+    model_config = ConfigDict(strict=True, extra="forbid")
+    right: NonNegativeInt
+    left: NonNegativeInt
+
+
+class _StoredGame(BaseModel):
+    """A game in a play job's JSON: what :class:`~tournaments.play.match.GameResult` is read back from (its
+    other fields, the opening and the fingerprint, are not)."""
+
+    model_config = ConfigDict(strict=True)
+    points: _StoredPoints
+    steps: NonNegativeInt
+    truncated: bool
+    wall_s: NonNegativeFloat
+    stats: dict[str, dict[str, float]]
+
+
+class _StoredMatch(BaseModel):
+    """The match of a play job's JSON (``{"job": ..., "match": ...}``)."""
+
+    model_config = ConfigDict(strict=True)
+    right: str
+    left: str
+    seed: int
+    games: list[_StoredGame]
+
+
+class _StoredPlayJob(BaseModel):
+    model_config = ConfigDict(strict=True)
+    match: _StoredMatch
+
+
 def _read_match(path: Path) -> MatchResult:
-    """A play job's match as an earlier run wrote it; one line naming the file if it cannot be read."""
+    """A play job's match as an earlier run wrote it, every field of the type it was written with; one line
+    naming the file and the first field that is not if it cannot be read."""
     try:
-        match = json.loads(path.read_text())["match"]
-        games = [GameResult(g["points"], g["steps"], g["truncated"], g["wall_s"], g["stats"]) for g in match["games"]]
-        return MatchResult(match["right"], match["left"], match["seed"], games)
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as error:
-        raise BatchOutputError(f"cannot read {path} ({error!r}); remove it to play that job again") from None
+        match = _StoredPlayJob.model_validate(parse_json(path.read_text())).match
+    except ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(map(str, first["loc"])) or "the document"
+        problem = f"{where}: {first['msg']}"
+    except (OSError, ValueError) as error:  # ValueError: not UTF-8, not JSON, or nested too deeply
+        problem = str(error)
+    else:
+        games = [
+            GameResult(game.points.model_dump(), game.steps, game.truncated, game.wall_s, game.stats)
+            for game in match.games
+        ]
+        return MatchResult(match.right, match.left, match.seed, games)
+    raise BatchOutputError(f"cannot read {path} ({shortened(problem, 120)}); remove it to play that job again")
 
 
 def _played_with(path: Path) -> dict[str, str] | None:
     """The checkpoint digests of the players a play job's JSON was played with (None: it names none); one line
     naming the file if it cannot be read."""
     try:
-        document = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, ValueError) as error:
-        raise BatchOutputError(f"cannot read {path} ({error!r}); remove it to play that job again") from None
+        document = parse_json(path.read_text())
+    except (OSError, ValueError) as error:  # ValueError: not UTF-8, not JSON, or nested too deeply
+        problem = shortened(str(error), 120)
+        raise BatchOutputError(f"cannot read {path} ({problem}); remove it to play that job again") from None
     checkpoints = document.get("checkpoints") if isinstance(document, dict) else None
     return checkpoints if isinstance(checkpoints, dict) else None
 
@@ -163,7 +212,7 @@ def run_play_job(
 ) -> tuple[Section, int]:
     """One match, ``players[0]`` on the right, within ``limits``; read back from its JSON if an earlier run
     played it with the same checkpoints (their digests are in it: a retrained player plays the job again)."""
-    path = out / f"{job.name}.json"
+    path = out / job.json_file
     entrants = [resolve(player) for player in job.players]
     right, left = (entrant.spec for entrant in entrants)
     checkpoints = {entrant.spec: entrant.digest for entrant in entrants}
@@ -187,7 +236,7 @@ def run_play_job(
     section.tables = [results_table(match)]
     if len(match.games) > 1:
         plot = Plot("learning curve" if job.learn else "game reward per game", game_rewards_figure(match, job.learn))
-        section.plots = [_write_plot(out, f"{job.name}-games.png", plot)]
+        section.plots = [_write_plot(out, job.plot_files["games"], plot)]
     return section, 0
 
 
@@ -195,7 +244,7 @@ def run_pendulum_job(job: PendulumJob, out: Path, say: Say) -> tuple[Section, in
     """A pendulum league, played in this process and stored in the batch's results file episode by
     episode: resumed from the last stored episode, or read back when the file holds all of it."""
     config = league_config(job.players, job.episodes, job.seeds, job.seed, job.max_steps)
-    plots = out / PLOTS / job.name
+    plots = out / job.plots_folder
 
     def started(done: int, total: int) -> None:
         if done == total:
@@ -213,8 +262,8 @@ def run_pendulum_job(job: PendulumJob, out: Path, say: Say) -> tuple[Section, in
     figures = [
         Plot(LEAGUE_CAPTIONS.get(path.name, path.name), path.read_bytes()) for path in write_plots(result, plots)
     ]
-    write_json(out / f"{job.name}.json", {"job": job.model_dump(), "league": result.to_dict()})
-    notes = [f"results: {STORE}, league {league_id}; {job.name}.json"]
+    write_json(out / job.json_file, {"job": job.model_dump(), "league": result.to_dict()})
+    notes = [f"results: {STORE}, league {league_id}; {job.json_file}"]
     return Section(f"{job.name}: pendulum league", [league_table(result)], figures, notes), 0
 
 
