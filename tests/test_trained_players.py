@@ -68,11 +68,13 @@ def test_the_self_snapshot_is_the_learner_as_it_was_every_snapshot_games():
     assert run.episodes == SNAPSHOT_GAMES + 1 and all(p.opponent == SELF for p in run.curve)
 
 
-def test_a_pool_refuses_an_unknown_player_and_a_batch():
+def test_a_pool_refuses_an_unknown_player_and_a_batch_keeps_the_cpu():
     with pytest.raises(Exception, match="unknown pong agent 'trakcer'"):
         training_config("ql", "cpu,trakcer", episodes=2, steps=None, seed=0)
-    with pytest.raises(Exception, match="the Atari CPU plays only its own game"):
-        training_config("dqn@fresh", "cpu,tracker", episodes=2, steps=None, seed=0, envs=2)
+    assert training_config("dqn@fresh", "cpu,tracker", episodes=2, steps=None, seed=0, envs=2).pool == (
+        "cpu",
+        "tracker",
+    )
 
 
 def test_train_entrants_trains_each_learner_once_and_a_rerun_reuses_it(tmp_path):

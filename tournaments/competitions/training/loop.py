@@ -121,7 +121,7 @@ class _RunInProgress:
         self.best: bytes | None = None
         self.episode = sum(point.kind == "train" for point in self.curve)
         if store is not None and self.training is not None and self.curve:
-            self.players.restore(partial(store.checkpoint, self.training.owner), self.episode)
+            self.players.restore(partial(store.checkpoint, self.training.owner), self.episode, str(store.path))
             self.best = store.checkpoint(self.training.owner, BEST)
         self.step = max((point.step for point in self.curve), default=0)
         evaluated = [point for point in self.curve if point.kind == "eval"]

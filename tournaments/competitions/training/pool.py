@@ -160,13 +160,13 @@ class TrainingPlayers:
         single = {OPPONENT: next(iter(self.opponents.values()))} if self.single and self.opponents else {}
         return {LEARNER: self.learner, **single}
 
-    def restore(self, checkpoint: Callable[[str], bytes | None], episode: int) -> None:
+    def restore(self, checkpoint: Callable[[str], bytes | None], episode: int, where: str) -> None:
         """The players as they were after ``episode`` stored games, ``checkpoint`` the stored checkpoint of
-        a key (None: none stored)."""
+        a key (None: none stored), kept in ``where`` (what a checkpoint that does not load is named by)."""
         for key, agent in self.kept().items():
             data = checkpoint(key)
             if data is not None:
-                restore_checkpoint(agent, data)
+                restore_checkpoint(agent, data, f"the checkpoint of {key!r} in {where}")
         if self.pfsp and self.takes_snapshots and episode > 0:
             for key in snapshot_keys(episode - 1):
                 data = checkpoint(key)
