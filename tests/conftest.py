@@ -77,6 +77,7 @@ SLOW_FILES = frozenset(
         "test_env_conformance.py",
         "test_experiment_resume.py",
         "test_fair_seats.py",
+        "test_hostile_runtime.py",
         "test_long_games.py",
         "test_file_validation.py",
         "test_observation_equivalence.py",

@@ -75,6 +75,18 @@ def arena_environment(*folders: Path) -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, paths))}
 
 
+def plugin(folder: Path, name: str, source: str, entry: str) -> Path:
+    """A real installed plugin: module ``name`` and a dist-info whose ``arena.agents`` entry points are
+    ``entry`` (one a line)."""
+    folder.mkdir(exist_ok=True)
+    (folder / f"{name}.py").write_text(source)
+    info = folder / f"{name}-0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0\n")
+    (info / "entry_points.txt").write_text(f"[arena.agents]\n{entry}\n")
+    return folder
+
+
 def replace_stderr(completed: subprocess.CompletedProcess, stderr: str) -> subprocess.CompletedProcess:
     """``completed`` as if it had exited with code 2 and written ``stderr``: the part of a shell script's
     stderr that the command itself wrote, for :func:`refused_process`."""

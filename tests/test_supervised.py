@@ -16,7 +16,7 @@ import pytest
 
 from arena.cli.app import app
 from arena.core.signals import Interrupted
-from tests.helpers import ARENA, ROOT, arena_environment, runner
+from tests.helpers import ARENA, ROOT, arena_environment, plugin, runner
 from tournaments.results.records import CurvePoint
 from tournaments.results.store import ResultStore
 
@@ -64,17 +64,6 @@ class HostilePlayer(Agent):
             raise KeyboardInterrupt
         return {"seven": 7, "none": None, "float": 1.7}.get(self.mode, 0)
 '''
-
-
-def plugin(folder: Path, name: str, source: str, entry: str) -> Path:
-    """A real installed plugin: module ``name`` and a dist-info whose ``arena.agents`` entry point is ``entry``."""
-    folder.mkdir(exist_ok=True)
-    (folder / f"{name}.py").write_text(source)
-    info = folder / f"{name}-0.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0\n")
-    (info / "entry_points.txt").write_text(f"[arena.agents]\n{entry}\n")
-    return folder
 
 
 @pytest.fixture(scope="module")

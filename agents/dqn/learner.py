@@ -179,14 +179,11 @@ class DQNLearner:
         self.updates += 1
         self._last_loss = loss.detach()
 
-    @property
-    def last_loss(self) -> float:
-        """The loss of the last minibatch update (NaN before the first): read when stats are, not after
-        every update (on a GPU that would wait for the update to finish)."""
-        return float("nan") if self._last_loss is None else float(self._last_loss)
-
     def stats(self) -> dict[str, float]:
-        return {"epsilon": self.epsilon, "loss": self.last_loss, "steps": float(self.steps)}
+        """Epsilon, the steps so far and the loss of the last minibatch update (none before the first): read
+        when stats are, not after every update (on a GPU that would wait for the update to finish)."""
+        loss = {} if self._last_loss is None else {"loss": float(self._last_loss)}
+        return {"epsilon": self.epsilon, **loss, "steps": float(self.steps)}
 
     # -- checkpoints ---------------------------------------------------------------------------------
 

@@ -8,6 +8,8 @@ whatever goes wrong one :class:`PlayerError`.
 
 from __future__ import annotations
 
+import math
+import numbers
 import signal
 import threading
 import time
@@ -18,14 +20,16 @@ from types import FrameType
 from typing import Any, Protocol
 
 from agents.base import Agent, Transition
+from arena.core.errors import shortened
 from arena.core.sides import Side
 
 DEFAULT_ACT_TIMEOUT_S = 30.0  # the time one call of act() may take in a tournament, by default
 
 
 class PlayerError(Exception):
-    """A player that broke its game: an action outside the env's action space, an exception (or ``SystemExit``,
-    ``KeyboardInterrupt``) raised by its ``act()``, or a call of ``act()`` or a match over its time limit."""
+    """A player that broke its game: an action outside the env's action space, statistics that are not
+    finite numbers, an exception (or ``SystemExit``, ``KeyboardInterrupt``) raised by its ``act()``, or a call
+    of ``act()`` or a match over its time limit."""
 
 
 class _ActTimeout(Exception):
@@ -63,6 +67,22 @@ def alarm_armed(limits: Limits) -> Iterator[bool]:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
+
+
+def checked_stats(who: str, stats: object) -> dict[str, float]:
+    """What a player's ``stats()`` returned, ``who`` naming the player: a dict of names to finite numbers, as
+    floats; anything else a :class:`PlayerError` naming the key and the value, so that nothing else is ever
+    stored."""
+    if not isinstance(stats, dict):
+        raise PlayerError(f"{who} returned {shortened(repr(stats))} from stats(), not a dict of numbers")
+    checked = {}
+    for key, value in stats.items():
+        if not isinstance(key, str):
+            raise PlayerError(f"{who} returned the key {shortened(repr(key))} from stats(), not a name")
+        if not isinstance(value, numbers.Real) or not math.isfinite(value):
+            raise PlayerError(f"{who} returned {key} = {shortened(repr(value))} from stats(), not a finite number")
+        checked[key] = float(value)
+    return checked
 
 
 def action_space(env: Any, side: Side) -> Any:
@@ -119,7 +139,8 @@ class OnePerGame:
             self.agents[env].learn(transition)
 
     def stats(self, env: int) -> dict[str, float]:
-        return self.agents[env].stats()
+        agent = self.agents[env]
+        return checked_stats(f"player {agent.name}", agent.stats())
 
 
 class Seated:
@@ -205,3 +226,6 @@ class CheckedPlayer(OnePerGame):
         if not self.space.contains(action):
             raise PlayerError(f"{self.who} returned {action!r} at step {step}, not an action of {self.space}")
         return [int(action)]
+
+    def stats(self, env: int) -> dict[str, float]:
+        return checked_stats(self.who, self.agents[0].stats())

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import sqlite3
+import warnings
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -76,6 +77,38 @@ def _now() -> str:
 
 def _json(stats: dict[str, Any]) -> str:
     return json.dumps(stats, sort_keys=True, default=float)
+
+
+class StoreWarning(UserWarning):
+    """Stored values a results file gives back without: statistics that are not numbers (a damaged or
+    tampered file), reported once for each read and left out, so that the rest of the file is read."""
+
+
+class _LeftOut:
+    """The stored statistics one read leaves out, reported together when it ends (:meth:`report`)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.found: list[str] = []
+
+    def numbers(self, stats: Any, where: str) -> dict[str, float]:
+        """The statistics of one player in ``stats`` that are numbers; the rest noted as being ``where``."""
+        if not isinstance(stats, dict):
+            self.found.append(f"{where}: {str(stats)[:40]}")
+            return {}
+        kept = {}
+        for key, value in stats.items():
+            if isinstance(value, int | float):
+                kept[key] = value
+            else:
+                self.found.append(f"{where}: {key} = {str(value)[:40]}")
+        return kept
+
+    def report(self) -> None:
+        if self.found:
+            message = (f"{self.path}: {len(self.found)} stored statistics are not numbers and are left out"
+                       f" ({'; '.join(self.found[:3])}{'; …' if len(self.found) > 3 else ''})")  # fmt: skip
+            warnings.warn(message, StoreWarning, stacklevel=3)
 
 
 class ResultStore:
@@ -221,6 +254,7 @@ class ResultStore:
             (tournament_id,),
         ).fetchall()
         games: dict[int, list[GameResult]] = {match_id: [] for match_id, *_ in matches}
+        left_out = _LeftOut(self.path)
         for match_id, right, left, steps, truncated, wall_s, stats, opening, fingerprint in self._db.execute(
             "SELECT game.match_id, right_points, left_points, steps, truncated, game.wall_s, stats, opening,"
             " fingerprint FROM game JOIN match ON match.id = game.match_id WHERE tournament_id = ?"
@@ -229,8 +263,14 @@ class ResultStore:
         ):
             points = {"right": right, "left": left}
             stored = None if opening is None else self._opening(opening, match_id)
-            stats = decoded(self.path, stats)
+            where = f"match {match_id}, game {len(games[match_id])}"
+            sides = decoded(self.path, stats)
+            if isinstance(sides, dict):
+                stats = {side: left_out.numbers(value, f"{where}, {side}") for side, value in sides.items()}
+            else:
+                stats = left_out.numbers(sides, where)
             games[match_id].append(GameResult(points, steps, bool(truncated), wall_s, stats, stored, fingerprint))
+        left_out.report()
         return [
             MatchRecord(right, left, seed, games[match_id], wall_s, error, bool(infrastructure))
             for match_id, right, left, seed, wall_s, error, infrastructure in matches
@@ -277,6 +317,7 @@ class ResultStore:
             raise StoreError(f"{self.path} holds no league {league_id}")
         config = found[0].config
         players = []
+        left_out = _LeftOut(self.path)
         for spec in config.agents:
             runs: list[list[Episode]] = [[] for _ in range(config.seeds)]
             theta: list[float] = []
@@ -290,10 +331,12 @@ class ResultStore:
                     raise StoreError(f"{where} is of run {str(run)[:80]}, not of one of its {config.seeds} runs")
                 if trace is not None and (not isinstance(trace, bytes) or len(trace) % 4):
                     raise StoreError(f"{where} holds a θ of {len(trace)} bytes, not of 4-byte floats")
-                runs[run].append(Episode(reward, band, steps, violations, falls, decoded(self.path, stats), wall_s))
+                stats = left_out.numbers(decoded(self.path, stats), f"an episode of {spec} in run {run}")
+                runs[run].append(Episode(reward, band, steps, violations, falls, stats, wall_s))
                 if trace is not None:
                     theta.extend(np.frombuffer(trace, np.float32).tolist())
             players.append(PlayerResult(spec, runs, theta, sum(e.wall_s for run in runs for e in run)))
+        left_out.report()
         return LeagueResult(config, players)
 
     # -- training runs -------------------------------------------------------------------------------
