@@ -67,6 +67,22 @@ class Swallow(Hostile):
         return 0
 
 
+class Nap(Hostile):
+    """Sleeps ``nap`` seconds in every act(), and notes its id in folder ``note`` at the first."""
+
+    name: ClassVar[str] = "h-nap"
+
+    def __init__(self, nap: float = 0.05, note: str = "") -> None:
+        super().__init__()
+        self.nap, self.note = nap, note
+
+    def act(self, observation: Any) -> int:
+        if self.note:
+            (Path(self.note) / str(os.getpid())).touch()
+        time.sleep(self.nap)
+        return 0
+
+
 class HangReset(Hostile):
     """Sleeps in reset()."""
 
@@ -118,8 +134,8 @@ class Thread(Hostile):
 '''
 ENTRIES = "\n".join(
     f"h-{name} = hostile_runtime:{cls}"
-    for name, cls in (("stats", "Stats"), ("swallow", "Swallow"), ("hangreset", "HangReset"), ("print", "Print"),
-                      ("fork", "Fork"), ("thread", "Thread"))
+    for name, cls in (("stats", "Stats"), ("swallow", "Swallow"), ("nap", "Nap"), ("hangreset", "HangReset"),
+                      ("print", "Print"), ("fork", "Fork"), ("thread", "Thread"))
 )  # fmt: skip
 
 
@@ -179,3 +195,116 @@ def test_a_results_file_with_stored_statistics_that_are_not_numbers_is_read_and_
     assert "x = str" in warnings[0]
     again = arena(plugins, *args)  # the resume reads the file too
     assert again.returncode == 0 and "2 of 2 matches already played" in again.stdout, again.stdout + again.stderr
+
+
+# -- time limits -----------------------------------------------------------------------------------------
+
+
+def error_lines(done: subprocess.CompletedProcess) -> list[str]:
+    return [line for line in done.stderr.splitlines() if line.startswith("error")]
+
+
+def test_a_player_that_catches_every_exception_does_not_swallow_its_time_limit(plugins):
+    done = arena(plugins, "play", "h-swallow", "vs", "random", "--points", "1", "--act-timeout", "1", timeout=60)
+    assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
+    assert error_lines(done) == ["error: right player h-swallow took more than 1 s in act() at step 0"]
+
+
+def test_a_reset_that_hangs_is_stopped_by_the_same_limit(plugins):
+    done = arena(plugins, "play", "random", "vs", "h-hangreset", "--points", "1", "--act-timeout", "1", timeout=60)
+    assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
+    assert error_lines(done) == ["error: left player h-hangreset took more than 1 s in reset() at step 0"]
+
+
+def test_arena_play_has_a_match_limit(plugins):
+    args = ["play", "h-nap(nap=0.5)", "vs", "random", "--points", "1", "--act-timeout", "0", "--match-timeout", "1"]
+    done = arena(plugins, *args, timeout=60)
+    assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
+    (line,) = error_lines(done)
+    assert line.startswith("error: the match ran past its limit of 1 s at step "), line
+
+
+def wait_for_note(process: subprocess.Popen, note: Path) -> None:
+    deadline = time.monotonic() + 60
+    while not list(note.iterdir()):
+        assert time.monotonic() < deadline and process.poll() is None, process.communicate()
+        time.sleep(0.02)
+
+
+def test_the_time_a_command_is_stopped_does_not_count_against_a_player(tmp_path, plugins):
+    """Stopped (SIGSTOP, as Ctrl-Z) longer than the act limit while the player is in act(), and continued."""
+    note = tmp_path / "note"
+    note.mkdir()
+    args = ["play", f"h-nap(nap=0.05,note={note})", "vs", "random", "--points", "1", "--act-timeout", "1"]
+    process = subprocess.Popen([*ARENA, *args], env=environment(plugins), cwd=ROOT, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        wait_for_note(process, note)
+        for _ in range(2):
+            os.kill(process.pid, signal.SIGSTOP)
+            time.sleep(1.5)
+            os.kill(process.pid, signal.SIGCONT)
+            time.sleep(0.2)
+        out, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == 0, out + err
+
+
+# -- the output channel ----------------------------------------------------------------------------------
+
+
+def test_a_player_s_prints_go_to_stderr_when_stdout_carries_json(tmp_path, plugins):
+    played = arena(plugins, "play", "h-print", "vs", "random", "--points", "1", "--json", "-")
+    assert played.returncode == 0, played.stderr
+    assert json.loads(played.stdout)["match"]["right"] == "h-print"
+    assert "a player's print" in played.stderr
+    db = tmp_path / "t.db"  # a worker's prints too
+    shown = arena(plugins, *tournament(db, "h-print,random"), "--json", "-")
+    assert shown.returncode == 0, shown.stderr
+    assert len(json.loads(shown.stdout)["standings"]) == 2 and "a player's print" in shown.stderr
+
+
+def test_a_zero_width_terminal_still_shows_the_error(plugins):
+    done = arena(plugins, "play", "nosuch", "vs", "random", COLUMNS="0")
+    assert done.returncode == 2
+    (line,) = error_lines(done)
+    assert line.startswith("error: unknown pong agent 'nosuch'; known: cpu, dqn, "), done.stderr
+
+
+def test_a_latin_1_stdout_gets_what_it_can_show_and_no_traceback(tmp_path, plugins):
+    done = subprocess.run(
+        [*ARENA, *map(str, tournament(tmp_path / "t.db", "tracker,random"))], capture_output=True,
+        encoding="latin-1", timeout=120, env=environment(plugins, PYTHONIOENCODING="latin-1"), cwd=ROOT, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
+    assert "Bradley?Terry" in " ".join(done.stdout.split())
+
+
+def test_a_closed_pipe_ends_the_run_quietly_and_keeps_what_it_stored(tmp_path, plugins):
+    db = tmp_path / "t.db"
+    process = subprocess.Popen([*ARENA, *map(str, tournament(db, "tracker,random,cpu"))], env=environment(plugins),
+                               cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        assert process.stdout is not None and process.stdout.readline().startswith("tournament 1 in ")
+        process.stdout.close()  # as `| head -1` does
+        err = process.stderr.read() if process.stderr is not None else ""
+        process.wait(timeout=120)
+    finally:
+        process.kill()
+    assert process.returncode == 128 + signal.SIGPIPE, err
+    assert [line for line in err.splitlines() if line and not line.startswith(("A.L.E", "[Powered"))] == [], err
+    assert 1 <= len(stored(db)) <= 4 and all(error is None for error, _ in stored(db).values())
+
+
+def test_an_error_line_escapes_control_characters(tmp_path, plugins):
+    done = arena(plugins, "results", tmp_path / "x\x1b[2Jy\x07.sqlite")
+    assert done.returncode == 2 and "\x1b" not in done.stderr and "\x07" not in done.stderr, done.stderr
+    assert "x\\x1b[2Jy\\x07.sqlite" in done.stderr
+
+
+def test_the_standings_so_far_show_a_player_without_games_as_unknown(tmp_path, plugins):
+    done = arena(plugins, *tournament(tmp_path / "t.db", "tracker,random,cpu"), "--rating-interval", "1")
+    assert done.returncode == 0, done.stderr
+    (first,) = [line for line in done.stdout.splitlines() if line.startswith("standings after 1/4 matches")]
+    assert "nan" not in done.stdout and "—" in first, first

@@ -16,7 +16,7 @@ import typer
 from arena import __version__
 from arena.cli.commands.agents import agents
 from arena.cli.commands.batch import batch
-from arena.cli.commands.common import console, one_line_errors
+from arena.cli.commands.common import one_line_errors, start_command
 from arena.cli.commands.experiment import experiment
 from arena.cli.commands.pendulum import pendulum
 from arena.cli.commands.play import play
@@ -53,7 +53,7 @@ def main(
     ] = False,
 ) -> None:
     """MPRL Arena: MPC-augmented Q-learning and friends playing Atari Pong and balancing a pendulum."""
-    console.stderr = False  # status lines go to stdout unless this command sends an output there (--json -)
+    start_command()  # status lines to stdout unless this command sends an output there (--json -)
     raise_on_signals()  # SIGINT and SIGTERM: one policy for every command (arena.core.signals)
 
 

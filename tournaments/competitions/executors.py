@@ -42,6 +42,7 @@ from multiprocessing.process import BaseProcess
 from types import FrameType
 from typing import NoReturn, Protocol, TypeVar
 
+from arena.core import clock
 from arena.core.errors import UserError
 
 BACKENDS = ("local", "ray")
@@ -173,7 +174,7 @@ class _Worker:
         self.started = 0.0
 
     def give(self, job: Job[object]) -> None:
-        self.job, self.started = job, time.monotonic()
+        self.job, self.started = job, clock.running()
         self.connection.send(job)
 
     @property
@@ -226,39 +227,40 @@ class LocalExecutor:
         context.set_forkserver_preload(_preload(jobs))
         lifeline, driver_end = context.Pipe(duplex=False)
         todo: deque[Job[ResultT]] = deque(jobs)
-        pool: list[_Worker] = []
-        try:
-            pool = [_Worker(context, lifeline) for _ in range(min(self.workers, len(jobs)))]
-            for worker in pool:
-                worker.give(todo.popleft())
-            while busy := [worker for worker in pool if worker.job is not None]:
-                deadlines = [worker.deadline for worker in busy if worker.deadline is not None]
-                timeout = max(0.0, min(deadlines) - time.monotonic()) if deadlines else None
-                ready = set(wait([w.connection for w in busy] + [w.process.sentinel for w in busy], timeout))
-                now = time.monotonic()
-                for index, worker in enumerate(pool):
-                    deadline = worker.deadline
-                    answered = bool({worker.connection, worker.process.sentinel} & ready)
-                    if worker.job is None or not (answered or (deadline is not None and now > deadline)):
-                        continue
-                    result, replace = worker.outcome(now, answered)
-                    if replace:
-                        pool[index] = worker = _Worker(context, lifeline)
-                    yield result  # type: ignore[misc]
-                    if todo:
-                        worker.give(todo.popleft())
-        finally:  # interrupted, busy workers are told to end and given GRACE_S (one stuck in native code is killed)
-            busy = [worker for worker in pool if worker.job is not None and worker.process.is_alive()]
-            for worker in busy:
-                with suppress(ProcessLookupError):
-                    os.kill(worker.process.pid, END_NOW)
-            ending = time.monotonic() + GRACE_S
-            for worker in busy:
-                worker.process.join(max(0.0, ending - time.monotonic()))
-            for worker in pool:
-                worker.stop()
-            lifeline.close()
-            driver_end.close()
+        with clock.stop_aware():  # a stop of this process (Ctrl-Z until fg) is no job's time
+            pool: list[_Worker] = []
+            try:
+                pool = [_Worker(context, lifeline) for _ in range(min(self.workers, len(jobs)))]
+                for worker in pool:
+                    worker.give(todo.popleft())
+                while busy := [worker for worker in pool if worker.job is not None]:
+                    deadlines = [worker.deadline for worker in busy if worker.deadline is not None]
+                    timeout = max(0.0, min(deadlines) - clock.running()) if deadlines else None
+                    ready = set(wait([w.connection for w in busy] + [w.process.sentinel for w in busy], timeout))
+                    now = clock.running()
+                    for index, worker in enumerate(pool):
+                        deadline = worker.deadline
+                        answered = bool({worker.connection, worker.process.sentinel} & ready)
+                        if worker.job is None or not (answered or (deadline is not None and now > deadline)):
+                            continue
+                        result, replace = worker.outcome(now, answered)
+                        if replace:
+                            pool[index] = worker = _Worker(context, lifeline)
+                        yield result  # type: ignore[misc]
+                        if todo:
+                            worker.give(todo.popleft())
+            finally:  # interrupted, busy workers are told to end and given GRACE_S (one stuck in native code is killed)
+                busy = [worker for worker in pool if worker.job is not None and worker.process.is_alive()]
+                for worker in busy:
+                    with suppress(ProcessLookupError):
+                        os.kill(worker.process.pid, END_NOW)
+                ending = time.monotonic() + GRACE_S
+                for worker in busy:
+                    worker.process.join(max(0.0, ending - time.monotonic()))
+                for worker in pool:
+                    worker.stop()
+                lifeline.close()
+                driver_end.close()
 
 
 def make_executor(backend: str, workers: int, address: str | None = None) -> Executor:

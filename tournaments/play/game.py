@@ -109,9 +109,9 @@ def play_game(
     raises :class:`~tournaments.play.players.PlayerError`, and so does one over ``limits``."""
     start = GameStart(seed, options, agent_seeds(seed, agents) if seeds is None else seeds)
     ended: list[EndedGame] = []
-    with alarm_armed(limits) as alarmed:
+    with alarm_armed(limits) as alarm:
         players = {
-            side: CheckedPlayer(side, agent, action_space(env, side), limits, alarmed) for side, agent in agents.items()
+            side: CheckedPlayer(side, agent, action_space(env, side), limits, alarm) for side, agent in agents.items()
         }
         first_only: NextGame = lambda _, begun, __: None if begun else start  # noqa: E731
         game_loop(LocalEnvs([env], on_frame), players, first_only, ended.append, on_step)

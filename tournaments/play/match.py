@@ -8,13 +8,13 @@ game to game when ``learn`` is on.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from agents import registry
 from agents.base import Agent
+from arena.core import clock
 from arena.core.seeds import derive_seed
 from arena.core.sides import SIDES, Side, other_side
 from tournaments.play.envs import is_cpu, make_pong_env, reads_pixels
@@ -128,7 +128,7 @@ def play_match(
     agents = agents if agents is not None else create_agents(right, left, learn)
     env = make_pong_env(right, left, rules, render=hooks.on_frame is not None, pixels=reads_pixels(agents.values()))
     openings_from = derive_seed(seed if opening_seed is None else opening_seed, "openings")
-    deadline = None if match_timeout is None else time.monotonic() + match_timeout
+    deadline = None if match_timeout is None else clock.running() + match_timeout
     limits = Limits(act_timeout, deadline, match_timeout)
     results: list[GameResult] = []
     try:

@@ -1,9 +1,10 @@
 """The sides of the game loop (:func:`~tournaments.play.game.game_loop`): what plays one side of the games
 in its slots (:class:`GameBatch`), players that act one game at a time (:class:`OnePerGame`), a side whose
 player changes from game to game (:class:`Seated`: a league's learner and opponents, on either side), and one
-player checked and timed as a tournament's match needs it (:class:`CheckedPlayer`): its every answer an action
-of the env's action space, each call of ``act()`` and the whole match within their :class:`Limits`, and
-whatever goes wrong one :class:`PlayerError`.
+player checked and timed as a tournament's match needs it (:class:`CheckedPlayer`): its every answer checked
+(an action of the env's action space, statistics of finite numbers), each call of its ``reset()``, ``act()``,
+``learn()`` and ``stats()`` and the whole match within their :class:`Limits`, and whatever goes wrong one
+:class:`PlayerError`.
 """
 
 from __future__ import annotations
@@ -12,35 +13,38 @@ import math
 import numbers
 import signal
 import threading
-import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from types import FrameType
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 from agents.base import Agent, Transition
+from arena.core import clock
 from arena.core.errors import shortened
 from arena.core.sides import Side
 
-DEFAULT_ACT_TIMEOUT_S = 30.0  # the time one call of act() may take in a tournament, by default
+DEFAULT_ACT_TIMEOUT_S = 30.0  # the time one call of act() (or reset, learn, stats) may take in a tournament, by default
+T = TypeVar("T")
 
 
 class PlayerError(Exception):
     """A player that broke its game: an action outside the env's action space, statistics that are not
-    finite numbers, an exception (or ``SystemExit``, ``KeyboardInterrupt``) raised by its ``act()``, or a call
-    of ``act()`` or a match over its time limit."""
+    finite numbers, an exception (or ``SystemExit``, ``KeyboardInterrupt``) raised by one of its calls, or a
+    call or a match over its time limit."""
 
 
-class _ActTimeout(Exception):
-    """Raised by the alarm inside a call of ``act()`` that ran past its limit."""
+class _CallTimeout(BaseException):
+    """Raised by the alarm inside a call of a player's over its limit: not an ``Exception``, so that a player
+    that catches every ``Exception`` does not swallow it."""
 
 
 @dataclass(frozen=True)
 class Limits:
-    """How long a player may take: ``act_s`` per call of ``act()`` (measured by an alarm, so that a player
-    that never returns is stopped; only in the main thread), and a ``deadline`` on the monotonic clock for the
-    whole match (checked every step); None: no limit."""
+    """How long a player may take: ``act_s`` per call of its ``act()``, ``reset()``, ``learn()`` or ``stats()``
+    (measured by an alarm, so that a player that never returns is stopped; only in the main thread), and a
+    ``deadline`` on the running clock (:mod:`arena.core.clock`) for the whole match (checked every step); None:
+    no limit. Neither counts the time the process was stopped."""
 
     act_s: float | None = None
     deadline: float | None = None
@@ -48,24 +52,61 @@ class Limits:
 
 
 NO_LIMITS = Limits()
+CONFIRM_S = 0.05  # how long an alarm waits for a SIGCONT handled right after it (a stop it rang during)
 
 
-def _alarm(_signum: int, _frame: FrameType | None) -> None:
-    raise _ActTimeout
+class CallAlarm:
+    """The alarm of the call being timed (``ITIMER_REAL``, SIGALRM), raising :class:`_CallTimeout` in it once
+    it has run ``limit`` seconds of the running clock. A stop is seen only once it ends, and the alarm that
+    rang during it is handled before the SIGCONT that ends it (signals are handled in the order of their
+    numbers): an alarm that rings waits :data:`CONFIRM_S` for a SIGCONT (:meth:`continued`: the call's
+    remaining time set again) before it raises."""
+
+    def __init__(self, limit: float) -> None:
+        self.limit = limit
+        self.started: float | None = None  # on the running clock; None: no call is timed
+        self.rang = False
+
+    def start(self) -> None:
+        self.started, self.rang = clock.running(), False
+        signal.setitimer(signal.ITIMER_REAL, self.limit)
+
+    def stop(self) -> None:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        self.started = None
+
+    def ring(self, _signum: int, _frame: FrameType | None) -> None:
+        if self.started is None:
+            return
+        if not self.rang:
+            self.rang = True
+            signal.setitimer(signal.ITIMER_REAL, CONFIRM_S)
+            return
+        raise _CallTimeout
+
+    def continued(self) -> None:
+        if self.started is None:
+            return
+        self.rang = False
+        signal.setitimer(signal.ITIMER_REAL, max(CONFIRM_S, self.limit - (clock.running() - self.started)))
 
 
 @contextmanager
-def alarm_armed(limits: Limits) -> Iterator[bool]:
-    """SIGALRM raising :class:`_ActTimeout` while the block runs, when an act limit is set and this is the
-    main thread; whether it is."""
+def alarm_armed(limits: Limits) -> Iterator[CallAlarm | None]:
+    """While the block runs: the limits stop-aware (:func:`arena.core.clock.stop_aware`) and, when a call
+    limit is set and this is the main thread, SIGALRM handled by the :class:`CallAlarm` it yields (else
+    None)."""
     if limits.act_s is None or threading.current_thread() is not threading.main_thread():
-        yield False
+        with clock.stop_aware():
+            yield None
         return
-    previous = signal.signal(signal.SIGALRM, _alarm)
+    alarm = CallAlarm(limits.act_s)
+    previous = signal.signal(signal.SIGALRM, alarm.ring)
     try:
-        yield True
+        with clock.stop_aware(alarm.continued):
+            yield alarm
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
+        alarm.stop()
         signal.signal(signal.SIGALRM, previous)
 
 
@@ -195,37 +236,50 @@ class Seated:
 
 
 class CheckedPlayer(OnePerGame):
-    """One agent playing one game (slot 0), every call of its ``act()`` timed against :class:`Limits`, its
-    answer checked against the action space, and whatever goes wrong one :class:`PlayerError` naming the
-    player, its side, the step and the value."""
+    """One agent playing one game (slot 0), every call of its ``reset()``, ``act()``, ``learn()`` and
+    ``stats()`` timed against :class:`Limits` (by ``alarm``: none, no call limit), its answers checked (an
+    action of the action space, statistics of finite numbers), and whatever goes wrong one
+    :class:`PlayerError` naming the player, its side, the call, the step and the value."""
 
-    def __init__(self, side: Side, agent: Agent, space: Any, limits: Limits, alarmed: bool) -> None:
+    def __init__(self, side: Side, agent: Agent, space: Any, limits: Limits, alarm: CallAlarm | None) -> None:
         super().__init__([agent])
-        self.space, self.limits, self.alarmed = space, limits, alarmed
+        self.space, self.limits, self.alarm = space, limits, alarm
         self.who = f"{side} player {agent.name}"
         self.steps = 0  # the calls of act() so far: the game's step
+
+    def _timed(self, call: str, step: int, run: Callable[[], T]) -> T:
+        """``run()``, the player's ``call()`` at ``step``, within its limit; an exception it raises (a
+        ``SystemExit`` or ``KeyboardInterrupt`` too) a :class:`PlayerError`."""
+        try:
+            if self.alarm is not None:
+                self.alarm.start()
+            try:
+                return run()
+            finally:
+                if self.alarm is not None:
+                    self.alarm.stop()
+        except _CallTimeout:
+            raise PlayerError(f"{self.who} took more than {self.limits.act_s:g} s in {call}() at step {step}") from None
+        except (Exception, SystemExit, KeyboardInterrupt) as error:
+            problem = f"{self.who} raised {type(error).__name__}: {error} in {call}() at step {step}"
+            raise PlayerError(problem) from error
+
+    def reset(self, env: int, seed: int | None) -> None:
+        self._timed("reset", self.steps, lambda: self.agents[0].reset(seed))
 
     def act(self, envs: Sequence[int], observations: Sequence[Any]) -> list[int]:
         (observation,) = observations
         step, self.steps = self.steps, self.steps + 1
-        if self.limits.deadline is not None and time.monotonic() > self.limits.deadline:
+        if self.limits.deadline is not None and clock.running() > self.limits.deadline:
             raise PlayerError(f"the match ran past its limit of {self.limits.match_s:g} s at step {step}")
-        try:
-            if self.alarmed:
-                assert self.limits.act_s is not None
-                signal.setitimer(signal.ITIMER_REAL, self.limits.act_s)
-            try:
-                action = self.agents[0].act(observation)
-            finally:
-                if self.alarmed:
-                    signal.setitimer(signal.ITIMER_REAL, 0)
-        except _ActTimeout:
-            raise PlayerError(f"{self.who} took more than {self.limits.act_s:g} s in act() at step {step}") from None
-        except (Exception, SystemExit, KeyboardInterrupt) as error:
-            raise PlayerError(f"{self.who} raised {type(error).__name__}: {error} in act() at step {step}") from error
+        action = self._timed("act", step, lambda: self.agents[0].act(observation))
         if not self.space.contains(action):
             raise PlayerError(f"{self.who} returned {action!r} at step {step}, not an action of {self.space}")
         return [int(action)]
 
+    def learn(self, envs: Sequence[int], transitions: Sequence[Transition]) -> None:
+        (transition,) = transitions
+        self._timed("learn", self.steps, lambda: self.agents[0].learn(transition))
+
     def stats(self, env: int) -> dict[str, float]:
-        return checked_stats(self.who, self.agents[0].stats())
+        return checked_stats(self.who, self._timed("stats", self.steps, self.agents[0].stats))

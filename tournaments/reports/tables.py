@@ -21,8 +21,16 @@ from tournaments.results.league import LeagueResult
 from tournaments.results.standings import Report, Standing
 
 
+UNKNOWN = "—"  # a value not known yet (a rating or mean of a player without games)
+
+
+def number_text(value: float, form: str = ".0f") -> str:
+    """``value`` in format ``form``, or :data:`UNKNOWN` for NaN."""
+    return UNKNOWN if math.isnan(value) else f"{value:{form}}"
+
+
 def _interval(low: float, high: float, form: str = ".0f") -> str:
-    return "-" if math.isnan(low) else f"[{low:{form}}, {high:{form}}]"
+    return UNKNOWN if math.isnan(low) else f"[{low:{form}}, {high:{form}}]"
 
 
 def _spec(spec: str) -> Text:
@@ -55,11 +63,11 @@ def standings_table(report: Report) -> Table:
         row = [
             str(rank),
             _spec(standing.player),
-            "-" if math.isnan(rating.rating) else f"{rating.rating:.0f}",
+            number_text(rating.rating),
             _interval(rating.low, rating.high),
             tally.record,
             f"{tally.points_for}-{tally.points_against}",
-            "-" if math.isnan(standing.mean_reward) else f"{standing.mean_reward:+.2f}",
+            number_text(standing.mean_reward, "+.2f"),
             _interval(standing.reward_low, standing.reward_high, "+.1f"),
         ]
         table.add_row(*row)

@@ -26,6 +26,12 @@ class MatchRecord:
     def key(self) -> tuple[str, str]:
         return self.right, self.left
 
+    @property
+    def cause(self) -> str:
+        """Why it failed: the last line of its error (a traceback's exception); empty if it did not fail."""
+        lines = (self.error or "").strip().splitlines()
+        return lines[-1] if lines else ""
+
 
 @dataclass(frozen=True)
 class Episode:

@@ -1,17 +1,20 @@
-"""What every subcommand shares: the consoles, one-line errors with exit code 2, and safe output files."""
+"""What every subcommand shares: the consoles and the standard streams, one-line errors with exit code 2,
+and safe output files."""
 
 from __future__ import annotations
 
 import errno
 import functools
 import inspect
+import io
 import os
+import signal
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, NoReturn
+from typing import TYPE_CHECKING, Annotated, Any, NoReturn, TextIO
 
 import typer
 from rich.console import Console
@@ -27,18 +30,51 @@ from tournaments.play.openings import PAPER
 if TYPE_CHECKING:
     from tournaments.play.rules import GameRules
 
-console = Console()
-error_console = Console(stderr=True)
+
+class _Console(Console):
+    """A console whose closed output (its reader gone) raises :class:`BrokenPipeError`, for
+    :func:`one_line_errors` to end the command as a Unix tool ends (Rich's own exits with code 1)."""
+
+    def on_broken_pipe(self) -> None:
+        self.quiet = True
+        raise BrokenPipeError(errno.EPIPE, "the reader of this console's output went away")
+
+
+console = _Console()
+error_console = _Console(stderr=True)
 USAGE_EXIT_CODE = 2
 FAILED_EXIT_CODE = 1  # the command ran, but some of its work (a match, a run) failed; the failures are named
+BROKEN_PIPE_EXIT_CODE = 128 + signal.SIGPIPE  # what a shell says of a Unix tool whose reader went away (141)
 DEFAULT_RESULTS = Path("arena-results.sqlite")  # the results file of `arena tournament` and `arena results`
 STDOUT = Path("-")  # an output option given as `-` writes to standard output (see reserve_stdout)
+NARROWEST = 40  # the width the consoles take where the terminal says less (COLUMNS=0): every line still shows
+_reserved: TextIO | None = None  # standard output kept for an output given as `-` (reserve_stdout), if one is
+
+
+def start_command() -> None:
+    """Before each command: status lines to stdout, the consoles at least :data:`NARROWEST` wide, and the
+    standard streams replacing what their encoding cannot write (a Latin-1 stdout) instead of raising."""
+    global _reserved
+    console.stderr, _reserved = False, None
+    for shown in (console, error_console):
+        if shown.size.width < NARROWEST:
+            shown.width = NARROWEST
+    for stream in (sys.stdout, sys.stderr):
+        if isinstance(stream, io.TextIOWrapper):
+            stream.reconfigure(errors="replace")
+
+
+def printable(text: str) -> str:
+    """``text`` with its control characters (a terminal's escapes, raw bytes read from a damaged file) written
+    as escapes (``\\x1b``), so that a line printed never acts on the terminal."""
+    return "".join(char if char.isprintable() else char.encode("unicode_escape").decode("ascii") for char in text)
 
 
 def fail(message: str) -> NoReturn:
     """Print ``error: message`` on one line to stderr and exit with code 2. The message is plain text:
-    a spec or path in it (``ql@runs/[red]/q.npz``) is never read as Rich markup."""
-    line = "; ".join(part.strip() for part in message.strip().splitlines() if part.strip())
+    a spec or path in it (``ql@runs/[red]/q.npz``) is never read as Rich markup, and a control character in it
+    is escaped (:func:`printable`)."""
+    line = "; ".join(printable(part.strip()) for part in message.strip().splitlines() if part.strip())
     error_console.print(f"[bold red]error:[/] {escape(line)}", highlight=False, soft_wrap=True)
     raise typer.Exit(USAGE_EXIT_CODE)
 
@@ -93,13 +129,18 @@ def one_line_errors(command: Callable[..., Any]) -> Callable[..., Any]:
     """``command`` with :func:`user_errors` around all of it, so that a :class:`UserError` its own blocks do
     not catch (one raised while it writes its outputs at the end) is still one line and exit code 2; and a
     signal that no :func:`resumable` block reported is one ``interrupted`` line and the signal's exit code.
-    The signature is the command's (``functools.wraps``), which is what Typer reads its options from."""
+    A closed standard output (its reader gone: ``| head -1``) ends the command quietly, as a Unix tool ends,
+    with exit code :data:`BROKEN_PIPE_EXIT_CODE`. The signature is the command's (``functools.wraps``),
+    which is what Typer reads its options from."""
 
     @functools.wraps(command)
     def run(*args: Any, **kwargs: Any) -> Any:
         try:
             with user_errors():
                 return command(*args, **kwargs)
+        except BrokenPipeError:  # the reader of stdout went away (`| head -1`): what is stored is kept
+            _silence_stdout()
+            raise typer.Exit(BROKEN_PIPE_EXIT_CODE) from None
         except OSError as error:  # a path too long for the filesystem, wherever it was first used
             if error.errno != errno.ENAMETOOLONG:
                 raise
@@ -179,11 +220,38 @@ def check_distinct(paths: dict[str, Path | None]) -> None:
         seen[key] = option
 
 
+def _silence_stdout() -> None:
+    """Standard output, whose reader went away, pointed at the null device: what is still buffered for it is
+    dropped at exit instead of raising again."""
+    with_file = sys.__stdout__
+    if with_file is not None:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, with_file.fileno())
+        os.close(null)
+
+
 def reserve_stdout(*paths: Path | None) -> None:
-    """When an output goes to standard output (``--json -``), send every status line, table and progress
-    bar to stderr, so that stdout holds that output alone."""
-    if any(path == STDOUT for path in paths):
-        console.stderr = True
+    """When an output goes to standard output (``--json -``), keep standard output for it alone: every status
+    line, table and progress bar goes to stderr, and so does whatever else writes to stdout (a player's
+    prints, here or in a worker process, which inherits the file descriptor); the output is written to the
+    standard output the command started with (:func:`standard_output`)."""
+    global _reserved
+    if _reserved is not None or not any(path == STDOUT for path in paths):
+        return
+    console.stderr = True
+    sys.stdout.flush()
+    try:
+        descriptor = sys.stdout.fileno()
+    except (AttributeError, io.UnsupportedOperation):  # a stream that is not a file (a test's runner)
+        _reserved, sys.stdout = sys.stdout, sys.stderr
+        return
+    _reserved = os.fdopen(os.dup(descriptor), "w", encoding=sys.stdout.encoding, errors="replace")
+    os.dup2(sys.stderr.fileno(), descriptor)
+
+
+def standard_output() -> TextIO:
+    """Where an output given as ``-`` is written: the standard output :func:`reserve_stdout` kept for it."""
+    return sys.stdout if _reserved is None else _reserved
 
 
 def write_json_output(path: Path | None, payload: dict[str, Any], what: str = "results") -> None:
@@ -191,8 +259,9 @@ def write_json_output(path: Path | None, payload: dict[str, Any], what: str = "r
     if path is None:
         return
     if path == STDOUT:
-        sys.stdout.write(json_document(payload) + "\n")
-        sys.stdout.flush()
+        output = standard_output()
+        output.write(json_document(payload) + "\n")
+        output.flush()
         return
     with user_errors():
         write_json(path, payload)
@@ -281,5 +350,11 @@ AddressOption = Annotated[
 ]
 ActTimeoutOption = Annotated[
     float,
-    typer.Option(parser=number, help="Seconds a player may take in one act(); over them its match fails. 0: no limit."),
+    typer.Option(
+        parser=number,
+        help="Seconds a player may take in one act() (or reset, learn, stats); over them its match fails. 0: no limit.",
+    ),
+]
+MatchTimeoutOption = Annotated[
+    float, typer.Option(parser=number, help="Seconds one match may take; over them it fails. 0: no limit.")
 ]

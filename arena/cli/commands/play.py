@@ -17,12 +17,14 @@ from agents import registry
 from arena.cli.commands.common import (
     FAILED_EXIT_CODE,
     ActTimeoutOption,
+    MatchTimeoutOption,
     check_distinct,
     check_limits,
     check_output,
     console,
     error_console,
     fail,
+    printable,
     require_positive,
     reserve_stdout,
     rule_options,
@@ -56,6 +58,7 @@ def play(
         typer.Option(help="Stop once a sequential test decides, e.g. elo0=0,elo1=50,alpha=0.05,beta=0.05."),
     ] = None,
     act_timeout: ActTimeoutOption = DEFAULT_ACT_TIMEOUT_S,
+    match_timeout: MatchTimeoutOption = 0.0,
     debug: Annotated[bool, typer.Option(help="Show the traceback of a player that breaks the match.")] = False,
     *,
     rules: GameRules,
@@ -66,7 +69,8 @@ def play(
     power-on position, where a deterministic pair plays the same game every time).
 
     A player that breaks the match (an action outside the action space, an exception in act(), more than
-    --act-timeout in one act()) ends it: one line naming the player, the step and the value, exit code 1.
+    --act-timeout in one call, a match over --match-timeout) ends it: one line naming the player, the step and
+    the value, exit code 1.
 
     With --sprt the match stops as soon as the sequential probability ratio test decides whether the right
     player's Elo advantage is elo1 (H1) rather than elo0 (H0); the LLR and the games used are printed.
@@ -77,14 +81,14 @@ def play(
     if vs != "vs":
         fail(f"expected 'A vs B', got {first!r} {vs!r} {second!r}")
     require_positive(games=games)
-    limits = check_limits(act_timeout=act_timeout)
+    limits = check_limits(act_timeout=act_timeout, match_timeout=match_timeout)
     _check_files(json_path, video, overwrite)
     with user_errors():
         test = SPRT.parse(sprt) if sprt is not None else None
         right, left = _seats(registry.canonical(first), registry.canonical(second))
         stop = _sequential_stop(test) if test is not None else None
         try:
-            match = _play_with_progress(right, left, games, seed, rules, learn, video, stop, limits["act_timeout"])
+            match = _play_with_progress(right, left, games, seed, rules, learn, video, stop, limits)
         except PlayerError as error:
             _player_failed(error, debug)
     _show(match, test, json_path)
@@ -115,7 +119,7 @@ def _player_failed(error: PlayerError, debug: bool) -> NoReturn:
     """One line naming the player that broke the match (with ``debug``, its traceback first); exit code 1."""
     if debug and error.__cause__ is not None:
         error_console.print("".join(traceback.format_exception(error.__cause__)), markup=False, highlight=False)
-    error_console.print(f"[bold red]error:[/] {escape(str(error))}", highlight=False, soft_wrap=True)
+    error_console.print(f"[bold red]error:[/] {escape(printable(str(error)))}", highlight=False, soft_wrap=True)
     raise typer.Exit(FAILED_EXIT_CODE) from None
 
 
@@ -165,7 +169,7 @@ def _play_with_progress(
     learn: bool,
     video: Path | None,
     stop: Callable[[list[GameResult]], bool] | None,
-    act_timeout: float | None,
+    limits: dict[str, float | None],
 ) -> MatchResult:
     from tournaments.play.match import MatchHooks, play_match
     from tournaments.reports.video import VideoRecorder
@@ -186,4 +190,4 @@ def _play_with_progress(
 
         with recorder if recorder is not None else nullcontext():  # a video only of a match played whole
             hooks = MatchHooks(on_game, recorder, on_step, stop)
-            return play_match(right, left, games, seed, rules, learn=learn, hooks=hooks, act_timeout=act_timeout)
+            return play_match(right, left, games, seed, rules, learn=learn, hooks=hooks, **limits)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +20,7 @@ from arena.cli.commands.common import (
     console,
     option_group,
     reserve_stdout,
+    standard_output,
     user_errors,
     write_json_output,
 )
@@ -44,9 +44,8 @@ def print_report(report: Report, stats: bool = False) -> None:
     console.print(head_to_head_table(report))
     console.print(pairings_table(report))
     for match in report.failed:
-        last_line = match.error.strip().splitlines()[-1] if match.error else ""
         console.print(
-            f"[red]failed:[/] {escape(f'{match.right} (right) vs {match.left} (left): {last_line}')}",
+            f"[red]failed:[/] {escape(f'{match.right} (right) vs {match.left} (left): {match.cause}')}",
             highlight=False,
             soft_wrap=True,
         )
@@ -65,7 +64,7 @@ def write_outputs(report: Report, json_path: Path | None, csv_path: Path | None)
         writer.writeheader()
         writer.writerows(rows)
         if csv_path == STDOUT:
-            sys.stdout.write(buffer.getvalue())
+            standard_output().write(buffer.getvalue())
             return
         with user_errors():
             write_text(csv_path, buffer.getvalue())

@@ -22,11 +22,11 @@ from arena.cli.commands.common import (
     ActTimeoutOption,
     AddressOption,
     BackendOption,
+    MatchTimeoutOption,
     Tally,
     check_limits,
     console,
     fail,
-    number,
     require_positive,
     resumable,
     rule_options,
@@ -97,7 +97,7 @@ class LiveView:
 
     def finished(self, match: MatchRecord) -> None:
         from tournaments.competitions.roundrobin import load_report
-        from tournaments.reports.tables import standings_table
+        from tournaments.reports.tables import number_text, standings_table
 
         self.latest.append(match)
         self.progress.advance(self.task)
@@ -110,7 +110,7 @@ class LiveView:
             self.live.update(self._render())
             return
         task = self.progress.tasks[0]
-        record, points = _summary(match)
+        record, points = _summary(match) if match.error is None else ("failed:", match.cause)
         console.print(
             f"[{task.completed:.0f}/{task.total:.0f}] {match.right} (right) vs {match.left} (left): {record} {points}"
             f" in {match.wall_s:.1f} s",
@@ -120,7 +120,7 @@ class LiveView:
         )
         if report is not None:
             ranking = ", ".join(
-                f"{rank}. {standing.player} {standing.rating.rating:+.0f}"
+                f"{rank}. {standing.player} {number_text(standing.rating.rating, '+.0f')}"
                 for rank, standing in enumerate(report.standings, start=1)
             )
             summary = f"standings after {len(report.matches)}/{report.scheduled} matches: {ranking}"
@@ -166,9 +166,7 @@ def tournament(
         str, typer.Option(help="Whom --train learns against: cpu, or pool (the other players, both sides).")
     ] = "cpu",
     act_timeout: ActTimeoutOption = DEFAULT_ACT_TIMEOUT_S,
-    match_timeout: Annotated[
-        float, typer.Option(parser=number, help="Seconds one match may take; over them it fails. 0: no limit.")
-    ] = 0.0,
+    match_timeout: MatchTimeoutOption = 0.0,
     *,
     rules: GameRules,
     outputs: ReportOutputs,
