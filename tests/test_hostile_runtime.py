@@ -308,3 +308,50 @@ def test_the_standings_so_far_show_a_player_without_games_as_unknown(tmp_path, p
     assert done.returncode == 0, done.stderr
     (first,) = [line for line in done.stdout.splitlines() if line.startswith("standings after 1/4 matches")]
     assert "nan" not in done.stdout and "—" in first, first
+
+
+# -- what a player leaves behind -------------------------------------------------------------------------
+
+
+def running(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, ended and not yet reaped by whoever adopted it, does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def forked(note: Path) -> list[int]:
+    return [int(path.name) for path in note.iterdir()]
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process states in /proc")
+def test_the_processes_a_player_forks_end_with_play_and_with_the_pool_s_workers(tmp_path, plugins):
+    note = tmp_path / "play"
+    note.mkdir()
+    played = arena(plugins, "play", f"h-fork(note={note})", "vs", "random", "--points", "1")
+    assert played.returncode == 0, played.stderr
+    children = forked(note)
+    assert len(children) == 1
+    deadline = time.monotonic() + 10
+    while any(map(running, children)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(map(running, children))
+    note = tmp_path / "tournament"
+    note.mkdir()
+    done = arena(plugins, *tournament(tmp_path / "t.db", f"h-fork(note={note}),random"), "--workers", "2")
+    assert done.returncode == 0, done.stderr
+    children = forked(note)
+    assert len(children) == 2
+    deadline = time.monotonic() + 10
+    while any(map(running, children)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(map(running, children))
+
+
+def test_arena_play_ends_with_its_game_when_a_player_left_a_thread_running(plugins):
+    started = time.monotonic()
+    played = arena(plugins, "play", "h-thread", "vs", "random", "--points", "1", timeout=50)
+    assert time.monotonic() - started < 40
+    assert played.returncode == 0, played.stderr
+    assert "warning: 1 thread(s) a player started still run (h-thread); the command ends without them" in played.stderr

@@ -7,9 +7,13 @@ worlds, the players, the statistics, the plots, the batch schema) it imports whe
 
 from __future__ import annotations
 
+import atexit
 import logging
+import os
+import sys
 import warnings
-from typing import Annotated
+from contextlib import suppress
+from typing import Annotated, NoReturn
 
 import typer
 
@@ -24,6 +28,7 @@ from arena.cli.commands.replay import replay_command
 from arena.cli.commands.results import results
 from arena.cli.commands.tournament import tournament
 from arena.cli.commands.train import train_command
+from arena.core.processes import end_forks, threads_left
 from arena.core.signals import raise_on_signals
 
 # TorchRL logs every replay buffer it allocates at INFO; the CLI's own output says what runs.
@@ -70,5 +75,30 @@ app.command()(experiment)
 for _registered in app.registered_commands:  # every command, whatever it forgets to catch: one line, exit 2
     _registered.callback = one_line_errors(_registered.callback)
 
+
+def run() -> NoReturn:
+    """``arena``: the app, then the command ends with its work: the forks of this process its players left
+    running are killed (:func:`~arena.core.processes.end_forks`), and threads they left running are not
+    waited for (the exit handlers run, then the process exits with the command's code)."""
+    try:
+        app()
+    except SystemExit as done:
+        code = done.code if isinstance(done.code, int) else 0 if done.code is None else 1
+    else:
+        code = 0
+    end_forks()
+    left = threads_left()
+    if left:
+        names = ", ".join(thread.name for thread in left)
+        message = f"{len(left)} thread(s) a player started still run ({names}); the command ends without them"
+        warnings.warn(message, stacklevel=1)
+        atexit._run_exitfuncs()  # what an exit runs, but for waiting for those threads
+        for stream in (sys.stdout, sys.stderr):
+            with suppress(OSError, ValueError):
+                stream.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    app()
+    run()

@@ -110,14 +110,17 @@ def _preload(jobs: Sequence[Job[object]]) -> list[str]:
 
 def _serve(connection: Connection, lifeline: Connection) -> None:
     """A pool worker: one thread (K workers on K cores: a player built on torch must not start a thread per
-    core in every worker; Ray does the same), deaf to SIGINT and SIGTERM (sent to the whole process group,
-    they are the driver's to handle: it stops the workers, and no match is failed by them), gone
+    core in every worker; Ray does the same), in a process group of its own (a terminal's Ctrl-C and Ctrl-Z
+    reach the driver alone; the group, with any process its jobs' players forked, is killed with the worker),
+    deaf to SIGINT and SIGTERM (they are the driver's to handle: it stops the workers, and no match is failed
+    by them), gone
     as soon as the driver is, even killed by SIGKILL, instead of running jobs nobody will store; it runs each
     job it is sent and sends back its result. After each job it collects the job's garbage: a player's
     named semaphores (torchrl's replay buffers make some in every DQN, in reference cycles) are unlinked by
     their finalizers when collected, and a worker is killed when the run ends, which runs no finalizers and
     would leave them to the resource tracker, which warns of them as leaked; told to end in the middle of a
     job (:data:`END_NOW`), it unlinks them first (:func:`_end_now`)."""
+    os.setpgid(0, 0)  # a process group of its own, which its job's forks join: ended with it (_Worker.stop)
     os.environ["OMP_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
@@ -204,10 +207,19 @@ class _Worker:
         return job.failed(error, now - self.started), True
 
     def stop(self) -> None:
+        """Kill the worker and every process of its group (what its jobs' players forked), and reap it."""
+        self._kill_group()
         if self.process.is_alive():
             self.process.kill()
         self.process.join()
+        self._kill_group()  # a fork that outlived the worker
         self.connection.close()
+
+    def _kill_group(self) -> None:
+        pid = self.process.pid
+        if pid is not None:
+            with suppress(ProcessLookupError, PermissionError):  # no group yet, or none left
+                os.killpg(pid, signal.SIGKILL)
 
 
 class LocalExecutor:

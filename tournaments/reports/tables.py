@@ -20,7 +20,6 @@ from tournaments.play.match import MatchResult
 from tournaments.results.league import LeagueResult
 from tournaments.results.standings import Report, Standing
 
-
 UNKNOWN = "—"  # a value not known yet (a rating or mean of a player without games)
 
 

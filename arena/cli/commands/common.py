@@ -234,7 +234,7 @@ def reserve_stdout(*paths: Path | None) -> None:
     """When an output goes to standard output (``--json -``), keep standard output for it alone: every status
     line, table and progress bar goes to stderr, and so does whatever else writes to stdout (a player's
     prints, here or in a worker process, which inherits the file descriptor); the output is written to the
-    standard output the command started with (:func:`standard_output`)."""
+    standard output the command started with (:func:`write_stdout`)."""
     global _reserved
     if _reserved is not None or not any(path == STDOUT for path in paths):
         return
@@ -249,9 +249,12 @@ def reserve_stdout(*paths: Path | None) -> None:
     os.dup2(sys.stderr.fileno(), descriptor)
 
 
-def standard_output() -> TextIO:
-    """Where an output given as ``-`` is written: the standard output :func:`reserve_stdout` kept for it."""
-    return sys.stdout if _reserved is None else _reserved
+def write_stdout(text: str) -> None:
+    """An output given as ``-``, written (and flushed) to the standard output :func:`reserve_stdout` kept
+    for it."""
+    output: TextIO = sys.stdout if _reserved is None else _reserved
+    output.write(text)
+    output.flush()
 
 
 def write_json_output(path: Path | None, payload: dict[str, Any], what: str = "results") -> None:
@@ -259,9 +262,7 @@ def write_json_output(path: Path | None, payload: dict[str, Any], what: str = "r
     if path is None:
         return
     if path == STDOUT:
-        output = standard_output()
-        output.write(json_document(payload) + "\n")
-        output.flush()
+        write_stdout(json_document(payload) + "\n")
         return
     with user_errors():
         write_json(path, payload)

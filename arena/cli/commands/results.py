@@ -20,9 +20,9 @@ from arena.cli.commands.common import (
     console,
     option_group,
     reserve_stdout,
-    standard_output,
     user_errors,
     write_json_output,
+    write_stdout,
 )
 from arena.core.errors import listed
 from arena.core.files import write_text
@@ -64,7 +64,7 @@ def write_outputs(report: Report, json_path: Path | None, csv_path: Path | None)
         writer.writeheader()
         writer.writerows(rows)
         if csv_path == STDOUT:
-            standard_output().write(buffer.getvalue())
+            write_stdout(buffer.getvalue())
             return
         with user_errors():
             write_text(csv_path, buffer.getvalue())
