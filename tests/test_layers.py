@@ -109,3 +109,52 @@ def test_the_check_sees_upward_imports_of_every_form(tmp_path):
         "tournaments.play.game (playing games)",
         "tournaments.results.store (results)",
     ]
+
+
+def import_circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The circles of ``graph`` (module -> the modules of ours it imports): its strongly connected parts of
+    more than one module (Tarjan's algorithm), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    circles: list[list[str]] = []
+
+    def visit(module: str) -> None:
+        index[module] = low[module] = len(index)
+        stack.append(module)
+        on_stack.add(module)
+        for target in graph.get(module, ()):
+            if target not in index:
+                visit(target)
+                low[module] = min(low[module], low[target])
+            elif target in on_stack:
+                low[module] = min(low[module], index[target])
+        if low[module] == index[module]:
+            part = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                part.append(member)
+                if member == module:
+                    break
+            if len(part) > 1:
+                circles.append(sorted(part))
+
+    for module in sorted(graph):
+        if module not in index:
+            visit(module)
+    return sorted(circles)
+
+
+def test_no_modules_import_each_other():
+    """Within a layer imports may point either way, but never round in a circle (a module that needs another
+    that needs it, at import or inside a function: executors.py and ray_backend.py did)."""
+    known = modules()
+    graph = {module: {target for target in imported(module, path) if target in known and target != module}
+             for module, path in known.items()}  # fmt: skip
+    assert import_circles(graph) == []
+
+
+def test_the_circle_check_finds_a_circle_through_three_modules():
+    assert import_circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]

@@ -270,7 +270,7 @@ def test_a_plugin_that_fails_to_import_is_skipped_with_one_warning(tmp_path, hos
     assert "Traceback" not in misspelt.stderr
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=["SIGINT", "SIGTERM", "SIGHUP"])
 def test_an_interrupt_stores_what_finished_says_one_line_and_exits_with_the_signal(tmp_path, hostile, signum):
     db, note = tmp_path / "t.db", tmp_path / "workers"
     note.mkdir()

@@ -5,13 +5,15 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import os
 import socket
+import sys
 
 import pytest
 
 from tournaments.competitions.executors import BackendError, LocalExecutor, make_executor
 from tournaments.competitions.experiments import TrainingJob, run_experiment
-from tournaments.competitions.ray_backend import RayExecutor
+from tournaments.competitions.ray_backend import RAY_TRIES, RayExecutor
 from tournaments.competitions.roundrobin import run_tournament
 from tournaments.competitions.schedule import schedule
 from tournaments.play.rules import GameRules
@@ -93,6 +95,63 @@ def test_ray_backend_stores_what_the_local_pool_stores(tmp_path, local_results):
     finally:
         ray.shutdown()
     assert results(db) == local_results
+
+
+UNIMPORTABLE = """
+from pathlib import Path
+
+
+def rebuilt(count: str, fails: int, value: int) -> "Echo":
+    tries = Path(count)
+    tried = int(tries.read_text()) + 1 if tries.exists() else 1
+    tries.write_text(str(tried))
+    if tried <= fails:  # as on a node without the project's dependencies
+        raise ModuleNotFoundError("No module named 'numpy'")
+    return Echo(count, fails, value)
+
+
+class Echo:
+    name = "echo"
+    limit_s = None
+
+    def __init__(self, count: str, fails: int, value: int) -> None:
+        self.count, self.fails, self.value = count, fails, value
+
+    def __reduce__(self):
+        return rebuilt, (self.count, self.fails, self.value)
+
+    def run(self):
+        return ("ran", self.value)
+
+    def failed(self, error, wall_s, infrastructure=False):
+        return ("failed", error, infrastructure)
+"""
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("ray") is None, reason="Ray is not installed: pip install 'mprl-arena[ray]'"
+)
+def test_ray_backend_tries_a_job_its_node_cannot_import_again_and_names_the_real_tries(tmp_path, monkeypatch):
+    """A job whose node cannot import it (it raises ModuleNotFoundError as it is unpickled there) is tried
+    again; one that never imports is an infrastructure failure after the tries the message names."""
+    import ray
+
+    (tmp_path / "unimportable.py").write_text(UNIMPORTABLE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    from unimportable import Echo  # type: ignore[import-not-found]
+
+    path = os.pathsep.join([str(tmp_path), *sys.path])
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": path}})
+    try:
+        jobs = [Echo(str(tmp_path / "twice"), 2, 7), Echo(str(tmp_path / "always"), 99, 8)]
+        results = sorted(RayExecutor(workers=1).run(jobs), key=str)
+    finally:
+        ray.shutdown()
+    assert results[1] == ("ran", 7)
+    failed, error, infrastructure = results[0]
+    assert failed == "failed" and infrastructure, results
+    assert f"during echo after {RAY_TRIES} tries: " in error and "No module named 'numpy'" in error, error
+    assert (tmp_path / "always").read_text() == str(RAY_TRIES)
 
 
 QUICK_FIG3 = ExperimentConfig("fig3", episodes=1, rules=GameRules(1, 400), opponent="cpu")

@@ -59,7 +59,7 @@ def main(
 ) -> None:
     """MPRL Arena: MPC-augmented Q-learning and friends playing Atari Pong and balancing a pendulum."""
     start_command()  # status lines to stdout unless this command sends an output there (--json -)
-    raise_on_signals()  # SIGINT and SIGTERM: one policy for every command (arena.core.signals)
+    raise_on_signals()  # SIGINT, SIGTERM, SIGHUP: one policy for every command (arena.core.signals)
 
 
 app.command()(play)

@@ -1,6 +1,7 @@
-"""One signal policy for every command: SIGINT (Ctrl-C) and SIGTERM both raise :class:`Interrupted` in the
-main thread, so that the command stops scheduling, its ``finally`` blocks run (workers are stopped, temporary
-files removed, finished work is already stored) and it exits with 128 + the signal's number (130, 143).
+"""One signal policy for every command: SIGINT (Ctrl-C), SIGTERM and SIGHUP (the terminal closed) all raise
+:class:`Interrupted` in the main thread, so that the command stops scheduling, its ``finally`` blocks run
+(workers are stopped, temporary files removed, finished work is already stored) and it exits with 128 + the
+signal's number (130, 143, 129).
 
 :class:`Interrupted` is not a :class:`KeyboardInterrupt`: a ``KeyboardInterrupt`` or ``SystemExit`` that a
 player raises is that player's failure (:mod:`tournaments.play.players`), never taken for the user's Ctrl-C.
@@ -12,11 +13,11 @@ import signal
 import threading
 from types import FrameType
 
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
+SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class Interrupted(BaseException):
-    """The user (SIGINT) or the system (SIGTERM) asked the command to stop."""
+    """The user (SIGINT), the system (SIGTERM) or a closed terminal (SIGHUP) asked the command to stop."""
 
     def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
@@ -24,7 +25,7 @@ class Interrupted(BaseException):
 
     @property
     def exit_code(self) -> int:
-        """The shell's code for a process ended by this signal: 130 for SIGINT, 143 for SIGTERM."""
+        """The shell's code for a process ended by this signal: 130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP."""
         return 128 + self.signum
 
 
@@ -35,8 +36,8 @@ def _interrupt(signum: int, _frame: FrameType | None) -> None:
 
 
 def raise_on_signals() -> None:
-    """After this call, SIGINT and SIGTERM raise :class:`Interrupted` in this process (a no-op outside the main
-    thread, where Python cannot handle signals)."""
+    """After this call, SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` in this process (a no-op outside
+    the main thread, where Python cannot handle signals)."""
     if threading.current_thread() is threading.main_thread():
         for signum in SIGNALS:
             signal.signal(signum, _interrupt)

@@ -1,20 +1,20 @@
 """Where jobs run: a local pool of supervised worker processes (the default) or a Ray cluster
 (:mod:`tournaments.competitions.ray_backend`).
 
-A job (:class:`Job`) is any picklable piece of work with a result: a scheduled match
+A job (:class:`~tournaments.competitions.jobs.Job`) is any picklable piece of work with a result: a scheduled match
 (:class:`~tournaments.competitions.schedule.MatchTask`, whose result is its
 :class:`~tournaments.results.records.MatchRecord`) or a learning run of an experiment
 (:class:`~tournaments.competitions.experiments.TrainingJob`). Both executors take the jobs and yield each
 result as soon as its job finishes, in whatever order they finish; the caller (the driver) alone writes
-them down. A job that raises yields what its :meth:`Job.failed` makes of the traceback, and the others
+them down. A job that raises yields what its ``failed`` makes of the traceback, and the others
 go on.
 
 Failures are of two kinds. A job that raised failed for good: it would fail the same way again. A job whose
 worker died under it (``kill -9``, a player's native code that crashed or called ``os._exit``, a lost Ray
 node, a node that cannot import the project) failed through no fault of its own: its result is marked
-``infrastructure``, the local pool starts a new worker in the dead one's place, Ray retries it
-:data:`RAY_RETRIES` times first, and a rerun plays it again. A job over its time limit (:attr:`Job.limit_s`)
-is stopped with its worker and failed for good.
+``infrastructure``, the local pool starts a new worker in the dead one's place, Ray tries it
+:data:`~tournaments.competitions.ray_backend.RAY_TRIES` times in all first, and a rerun plays it again. A job
+over its time limit (its ``limit_s``) is stopped with its worker and failed for good.
 
 Each match builds its players afresh from their specs (:func:`tournaments.play.match.play_match`), and
 each learning run its learner, so nothing a player learns in one job reaches another, and a result does
@@ -40,52 +40,15 @@ from multiprocessing.connection import Connection, wait
 from multiprocessing.context import BaseContext
 from multiprocessing.process import BaseProcess
 from types import FrameType
-from typing import NoReturn, Protocol, TypeVar
+from typing import NoReturn, Protocol
 
 from arena.core import clock
-from arena.core.errors import UserError
+from arena.core.signals import SIGNALS
+from tournaments.competitions.jobs import BackendError, Job, ResultT, run_job
 
 BACKENDS = ("local", "ray")
 GRACE_S = 5.0  # how long past its limit a job's worker is given before it is stopped from outside
 END_NOW = signal.SIGUSR1  # the driver's word to a busy worker that the run is over (interrupted)
-
-ResultT = TypeVar("ResultT")
-ResultT_co = TypeVar("ResultT_co", covariant=True)
-
-
-class BackendError(UserError):
-    """A backend that cannot run: unknown, not installed, or a Ray cluster that cannot be reached."""
-
-
-class Job(Protocol[ResultT_co]):
-    """A piece of work for a worker: picklable, of a class its workers can import, and deterministic in
-    its fields (a result must not depend on the worker that runs it)."""
-
-    @property
-    def name(self) -> str:
-        """What the job is, for messages: ``match random vs tracker``."""
-
-    @property
-    def limit_s(self) -> float | None:
-        """How long the job may run (it stops itself then; its worker is stopped :data:`GRACE_S` later)."""
-
-    def run(self) -> ResultT_co:
-        """Do the work (in a worker) and return its result."""
-
-    def failed(self, error: str, wall_s: float, infrastructure: bool = False) -> ResultT_co:
-        """The result of a run that did not finish: ``error`` is its traceback (or how its worker
-        died), ``wall_s`` how long it ran, ``infrastructure`` whether its worker died under it."""
-
-
-def run_job(job: Job[ResultT]) -> ResultT:
-    """Run one job (in a worker); an exception becomes ``job.failed`` with the traceback, and so does a
-    ``SystemExit`` or ``KeyboardInterrupt`` that the job's own code raised (the user's Ctrl-C is
-    :class:`~arena.core.signals.Interrupted`, which goes on up)."""
-    started = time.perf_counter()
-    try:
-        return job.run()
-    except (Exception, SystemExit, KeyboardInterrupt):
-        return job.failed(traceback.format_exc(), time.perf_counter() - started)
 
 
 class Executor(Protocol):
@@ -112,7 +75,7 @@ def _serve(connection: Connection, lifeline: Connection) -> None:
     """A pool worker: one thread (K workers on K cores: a player built on torch must not start a thread per
     core in every worker; Ray does the same), in a process group of its own (a terminal's Ctrl-C and Ctrl-Z
     reach the driver alone; the group, with any process its jobs' players forked, is killed with the worker),
-    deaf to SIGINT and SIGTERM (they are the driver's to handle: it stops the workers, and no match is failed
+    deaf to SIGINT, SIGTERM and SIGHUP (they are the driver's to handle: it stops the workers, and no match is failed
     by them), gone
     as soon as the driver is, even killed by SIGKILL, instead of running jobs nobody will store; it runs each
     job it is sent and sends back its result. After each job it collects the job's garbage: a player's
@@ -124,7 +87,7 @@ def _serve(connection: Connection, lifeline: Connection) -> None:
     os.environ["OMP_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
-    for signum in (signal.SIGINT, signal.SIGTERM):
+    for signum in SIGNALS:
         signal.signal(signum, signal.SIG_IGN)
     signal.signal(END_NOW, _end_now)
     threading.Thread(target=_exit_with_driver, args=(lifeline,), daemon=True).start()

@@ -1,6 +1,7 @@
 """The Ray backend of :mod:`tournaments.competitions.executors`: each job a Ray task on a cluster, with the
-project's code shipped to nodes that do not have it, and a task whose worker or node died retried before it
-is an infrastructure failure."""
+project's code shipped to nodes that do not have it, and a task that failed through no fault of its job (its
+worker or node died, or its node cannot import the job's code) tried again, spread over the nodes, before
+it is an infrastructure failure."""
 
 from __future__ import annotations
 
@@ -9,9 +10,11 @@ from collections.abc import Iterator, Sequence
 from contextlib import suppress
 from pathlib import Path
 
-from tournaments.competitions.executors import BackendError, Job, ResultT, run_job
+from tournaments.competitions.jobs import BackendError, Job, ResultT, run_job
 
-RAY_RETRIES = 3  # tries of a Ray task after the first whose worker or node died, before it is an infrastructure failure
+RAY_TRIES = (
+    4  # tries of a job whose Ray task failed through no fault of its own, before it is an infrastructure failure
+)
 PACKAGES = ("arena", "agents", "tournaments")  # the project's code, shipped to a Ray cluster's nodes
 
 
@@ -39,8 +42,11 @@ class RayExecutor:
     """Each job a Ray task (one CPU each) on the cluster at ``address`` (``auto``: the one this machine
     belongs to), on the running local cluster when none is given and one runs (``ray start``), or else on a
     local Ray started here with ``workers`` CPUs. A cluster that was not started here gets the project's code
-    with its tasks (:func:`shipped_code`), so a node needs only the project's dependencies. A task whose
-    worker or node dies is retried :data:`RAY_RETRIES` times; after that it is an infrastructure failure."""
+    with its tasks (:func:`shipped_code`), so a node needs only the project's dependencies. A job's own
+    exceptions are its result (:func:`~tournaments.competitions.jobs.run_job`), so a task that raises failed
+    outside the job: its worker or node died, or the node cannot import the job (it lacks a dependency). Such
+    a job is tried again, spread over the nodes, :data:`RAY_TRIES` times in all; after that it is an
+    infrastructure failure, which names the tries."""
 
     def __init__(self, workers: int, address: str | None = None) -> None:
         self.workers, self.address = workers, address
@@ -62,20 +68,21 @@ class RayExecutor:
                     ray.init(address=address, runtime_env=shipped_code(), log_to_driver=False, logging_level="WARNING")
             except (ConnectionError, RuntimeError, ValueError) as error:
                 raise BackendError(f"cannot start or reach Ray at {address or 'a local cluster'}: {error}") from error
-        pending: dict[object, Job[ResultT]] = {}
+        pending: dict[object, tuple[Job[ResultT], int]] = {}  # a task: its job and the tries so far
         try:
-            remote_run = ray.remote(num_cpus=1, max_retries=RAY_RETRIES, retry_exceptions=False)(run_job)
-            pending = {remote_run.remote(job): job for job in jobs}
+            remote_run = ray.remote(num_cpus=1, max_retries=0, retry_exceptions=False)(run_job)
+            pending = {remote_run.remote(job): (job, 1) for job in jobs}
             while pending:
                 done, _ = ray.wait(list(pending), num_returns=1)
-                job = pending.pop(done[0])
+                job, tries = pending.pop(done[0])
                 try:
                     result = ray.get(done[0])
-                except (
-                    ray.exceptions.RayError
-                ) as error:  # its worker or node died, or cannot run it (run_job: the rest)
+                except ray.exceptions.RayError as error:  # its worker or node died, or cannot import the job
+                    if tries < RAY_TRIES:
+                        pending[remote_run.options(scheduling_strategy="SPREAD").remote(job)] = job, tries + 1
+                        continue
                     cause = str(error).strip().splitlines()[-1] if str(error).strip() else ""
-                    message = f"{type(error).__name__} during {job.name} after {RAY_RETRIES + 1} tries: {cause}"
+                    message = f"{type(error).__name__} during {job.name} after {tries} tries: {cause}"
                     result = job.failed(message, 0.0, infrastructure=True)
                 yield result
         finally:

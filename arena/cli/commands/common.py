@@ -99,9 +99,9 @@ class Tally:
 
 @contextmanager
 def resumable(tally: Tally, where: Path) -> Iterator[None]:
-    """SIGINT or SIGTERM inside the block (:mod:`arena.core.signals`): the block's ``finally`` clauses run
+    """SIGINT, SIGTERM or SIGHUP inside the block (:mod:`arena.core.signals`): the block's ``finally`` clauses run
     (workers stopped, temporary files removed), then one line saying how much of the work is stored in
-    ``where`` and that the same command resumes it, and the exit code of the signal (130, 143)."""
+    ``where`` and that the same command resumes it, and the exit code of the signal (130, 143, 129)."""
     try:
         yield
     except Interrupted as interrupt:
