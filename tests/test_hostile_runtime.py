@@ -251,6 +251,50 @@ def test_the_time_a_command_is_stopped_does_not_count_against_a_player(tmp_path,
     assert process.returncode == 0, out + err
 
 
+def test_a_tournament_whose_driver_is_stopped_past_every_limit_fails_no_match(tmp_path, plugins):
+    """The driver's process group held (SIGSTOP, as Ctrl-Z) longer than the match limit and the time the
+    supervisor gives past it, while both workers are in act(), then continued."""
+    db, note = tmp_path / "t.db", tmp_path / "note"
+    note.mkdir()
+    args = tournament(db, f"h-nap(nap=0.02,note={note}),random", "--workers", "2", "--act-timeout", "1",
+                      "--match-timeout", "10")  # fmt: skip
+    process = subprocess.Popen([*ARENA, *map(str, args)], env=environment(plugins), cwd=ROOT, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60
+        while len(list(note.iterdir())) < 2:
+            assert time.monotonic() < deadline and process.poll() is None, process.communicate()
+            time.sleep(0.02)
+        os.killpg(process.pid, signal.SIGSTOP)
+        time.sleep(16)
+        os.killpg(process.pid, signal.SIGCONT)
+        out, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == 0, out + err
+    assert [error for error, _ in stored(db).values()] == [None, None]
+
+
+def test_a_worker_held_past_its_limit_is_an_infrastructure_failure_the_rerun_plays_again(tmp_path, plugins):
+    db, note = tmp_path / "t.db", tmp_path / "note"
+    note.mkdir()
+    args = tournament(db, f"h-nap(nap=0.02,note={note}),random", "--match-timeout", "2")
+    process = subprocess.Popen([*ARENA, *map(str, args)], env=environment(plugins), cwd=ROOT, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        wait_for_note(process, note)
+        (worker,) = [int(path.name) for path in note.iterdir()]
+        os.kill(worker, signal.SIGSTOP)  # held from outside, past its limit: the supervisor stops it
+        out, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == 1, out + err
+    held = {key: error for key, (error, infrastructure) in stored(db).items() if infrastructure}
+    assert len(held) == 1 and "ran past its limit of 2.0 s while held (SIGSTOP)" in next(iter(held.values()))
+    again = arena(plugins, *args)
+    assert again.returncode == 0 and "1 of 2 matches already played" in again.stdout, again.stdout + again.stderr
+
+
 # -- the output channel ----------------------------------------------------------------------------------
 
 

@@ -14,7 +14,9 @@ worker died under it (``kill -9``, a player's native code that crashed or called
 node, a node that cannot import the project) failed through no fault of its own: its result is marked
 ``infrastructure``, the local pool starts a new worker in the dead one's place, Ray tries it
 :data:`~tournaments.competitions.ray_backend.RAY_TRIES` times in all first, and a rerun plays it again. A job
-over its time limit (its ``limit_s``) is stopped with its worker and failed for good.
+over its time limit (its ``limit_s``) is stopped with its worker and failed for good, unless its worker was
+held by a signal (SIGSTOP) then: that is an infrastructure failure too. The supervisor's clock leaves out the
+time the driver itself was stopped (:mod:`arena.core.clock`).
 
 Each match builds its players afresh from their specs (:func:`tournaments.play.match.play_match`), and
 each learning run its learner, so nothing a player learns in one job reaches another, and a result does
@@ -43,6 +45,7 @@ from types import FrameType
 from typing import NoReturn, Protocol
 
 from arena.core import clock
+from arena.core.processes import PROC
 from arena.core.signals import SIGNALS
 from tournaments.competitions.jobs import BackendError, Job, ResultT, run_job
 
@@ -121,6 +124,15 @@ def _exit_with_driver(lifeline: Connection) -> None:
     os._exit(1)
 
 
+def _held(pid: int | None) -> bool:
+    """Whether process ``pid`` is held by a signal (SIGSTOP, SIGTSTP: its state in ``/proc`` is ``T``), as from
+    outside (``kill -STOP``, a debugger): a job held past its limit is not over it of its own doing."""
+    try:
+        return pid is not None and (PROC / str(pid) / "stat").read_text().rpartition(")")[2].split()[0] == "T"
+    except (OSError, IndexError):
+        return False
+
+
 def _exit_cause(code: int | None) -> str:
     """How a worker ended: its exit code, or the signal that killed it."""
     if code is not None and code < 0:
@@ -165,7 +177,11 @@ class _Worker:
             self.stop()
             cause = _exit_cause(self.process.exitcode)
             return job.failed(f"worker {cause} during {job.name}", now - self.started, infrastructure=True), True
+        held = _held(self.process.pid)
         self.stop()
+        if held:
+            error = f"{job.name} ran past its limit of {job.limit_s} s while held (SIGSTOP); its worker was stopped"
+            return job.failed(error, now - self.started, infrastructure=True), True
         error = f"{job.name} ran past its limit of {job.limit_s} s; its worker was stopped"
         return job.failed(error, now - self.started), True
 
