@@ -291,6 +291,8 @@ def test_a_worker_held_past_its_limit_is_an_infrastructure_failure_the_rerun_pla
     assert process.returncode == 1, out + err
     held = {key: error for key, (error, infrastructure) in stored(db).items() if infrastructure}
     assert len(held) == 1 and "ran past its limit of 2.0 s while held (SIGSTOP)" in next(iter(held.values()))
+    (line,) = [line for line in out.splitlines() if line.startswith("[") and "failed" in line]
+    assert "failed: match " in line and "while held (SIGSTOP)" in line, line  # the progress line says why
     again = arena(plugins, *args)
     assert again.returncode == 0 and "1 of 2 matches already played" in again.stdout, again.stdout + again.stderr
 
