@@ -19,6 +19,7 @@ from arena.cli.commands.common import (
     check_output,
     console,
     option_group,
+    printable,
     reserve_stdout,
     user_errors,
     write_json_output,
@@ -45,7 +46,7 @@ def print_report(report: Report, stats: bool = False) -> None:
     console.print(pairings_table(report))
     for match in report.failed:
         console.print(
-            f"[red]failed:[/] {escape(f'{match.right} (right) vs {match.left} (left): {match.cause}')}",
+            f"[red]failed:[/] {escape(printable(f'{match.right} (right) vs {match.left} (left): {match.cause}'))}",
             highlight=False,
             soft_wrap=True,
         )

@@ -27,6 +27,7 @@ from arena.cli.commands.common import (
     check_limits,
     console,
     fail,
+    printable,
     require_positive,
     resumable,
     rule_options,
@@ -110,7 +111,7 @@ class LiveView:
             self.live.update(self._render())
             return
         task = self.progress.tasks[0]
-        record, points = _summary(match) if match.error is None else ("failed:", match.cause)
+        record, points = _summary(match) if match.error is None else ("failed:", printable(match.cause))
         console.print(
             f"[{task.completed:.0f}/{task.total:.0f}] {match.right} (right) vs {match.left} (left): {record} {points}"
             f" in {match.wall_s:.1f} s",
