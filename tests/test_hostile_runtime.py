@@ -167,16 +167,23 @@ def stored(db: Path) -> dict[tuple[str, str], tuple[str | None, bool]]:
 # -- statistics ------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("kind", ["str", "none", "dict", "object", "infinite"])
+SAID = {"str": "x = 'str'", "none": "x = None", "dict": "x = {'a': 1}", "object": "x = <object object at ",
+        "infinite": "x = inf"}  # fmt: skip
+
+
 def test_statistics_that_are_not_finite_numbers_fail_the_match_naming_the_key_and_the_file_stays_readable(
-    tmp_path, plugins, kind
+    tmp_path, plugins
 ):
     db = tmp_path / "t.db"
-    done = arena(plugins, *tournament(db, f"h-stats(kind={kind}),random"))
+    done = arena(plugins, *tournament(db, ",".join(f"h-stats(kind={kind})" for kind in SAID)))
     assert done.returncode == 1 and "Traceback" not in done.stderr, done.stdout + done.stderr
-    for error, infrastructure in stored(db).values():
+    matches = stored(db)
+    assert len(matches) == 20
+    for (right, _left), (error, infrastructure) in matches.items():
         assert error is not None and not infrastructure
-        assert "PlayerError: " in error and "player h-stats returned x = " in error, error
+        kind = right.partition("kind=")[2].strip("()'") or "str"  # the default is left out of a spec
+        said = SAID[kind]  # the right player's statistics are checked first
+        assert f"PlayerError: right player h-stats returned {said}" in error, error
         assert "from stats(), not a finite number" in error
     shown = arena(plugins, "results", db)
     assert shown.returncode == 0 and "Traceback" not in shown.stderr, shown.stderr
