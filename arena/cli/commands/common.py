@@ -52,16 +52,16 @@ _reserved: TextIO | None = None  # standard output kept for an output given as `
 
 
 def start_command() -> None:
-    """Before each command: status lines to stdout, the consoles at least :data:`NARROWEST` wide, and the
-    standard streams replacing what their encoding cannot write (a Latin-1 stdout) instead of raising."""
+    """Before each command: status lines to stdout, the consoles at least :data:`NARROWEST` wide, and standard
+    output replacing what its encoding cannot write (a Latin-1 stdout) instead of raising, as standard error
+    already does (Python escapes it there)."""
     global _reserved
     console.stderr, _reserved = False, None
     for shown in (console, error_console):
         if shown.size.width < NARROWEST:
             shown.width = NARROWEST
-    for stream in (sys.stdout, sys.stderr):
-        if isinstance(stream, io.TextIOWrapper):
-            stream.reconfigure(errors="replace")
+    if isinstance(sys.stdout, io.TextIOWrapper):
+        sys.stdout.reconfigure(errors="replace")
 
 
 def printable(text: str) -> str:
