@@ -1,20 +1,22 @@
 """Where jobs run: a local pool of supervised worker processes (the default) or a Ray cluster
 (:mod:`tournaments.competitions.ray_backend`).
 
-A job (:class:`Job`) is any picklable piece of work with a result: a scheduled match
+A job (:class:`~tournaments.competitions.jobs.Job`) is any picklable piece of work with a result: a scheduled match
 (:class:`~tournaments.competitions.schedule.MatchTask`, whose result is its
 :class:`~tournaments.results.records.MatchRecord`) or a learning run of an experiment
 (:class:`~tournaments.competitions.experiments.TrainingJob`). Both executors take the jobs and yield each
 result as soon as its job finishes, in whatever order they finish; the caller (the driver) alone writes
-them down. A job that raises yields what its :meth:`Job.failed` makes of the traceback, and the others
+them down. A job that raises yields what its ``failed`` makes of the traceback, and the others
 go on.
 
 Failures are of two kinds. A job that raised failed for good: it would fail the same way again. A job whose
 worker died under it (``kill -9``, a player's native code that crashed or called ``os._exit``, a lost Ray
 node, a node that cannot import the project) failed through no fault of its own: its result is marked
-``infrastructure``, the local pool starts a new worker in the dead one's place, Ray retries it
-:data:`RAY_RETRIES` times first, and a rerun plays it again. A job over its time limit (:attr:`Job.limit_s`)
-is stopped with its worker and failed for good.
+``infrastructure``, the local pool starts a new worker in the dead one's place, Ray tries it
+:data:`~tournaments.competitions.ray_backend.RAY_TRIES` times in all first, and a rerun plays it again. A job
+over its time limit (its ``limit_s``) is stopped with its worker and failed for good, unless its worker was
+held by a signal (SIGSTOP) then: that is an infrastructure failure too. The supervisor's clock leaves out the
+time the driver itself was stopped (:mod:`arena.core.clock`).
 
 Each match builds its players afresh from their specs (:func:`tournaments.play.match.play_match`), and
 each learning run its learner, so nothing a player learns in one job reaches another, and a result does
@@ -40,51 +42,16 @@ from multiprocessing.connection import Connection, wait
 from multiprocessing.context import BaseContext
 from multiprocessing.process import BaseProcess
 from types import FrameType
-from typing import NoReturn, Protocol, TypeVar
+from typing import NoReturn, Protocol
 
-from arena.core.errors import UserError
+from arena.core import clock
+from arena.core.processes import PROC
+from arena.core.signals import SIGNALS
+from tournaments.competitions.jobs import BackendError, Job, ResultT, run_job
 
 BACKENDS = ("local", "ray")
 GRACE_S = 5.0  # how long past its limit a job's worker is given before it is stopped from outside
 END_NOW = signal.SIGUSR1  # the driver's word to a busy worker that the run is over (interrupted)
-
-ResultT = TypeVar("ResultT")
-ResultT_co = TypeVar("ResultT_co", covariant=True)
-
-
-class BackendError(UserError):
-    """A backend that cannot run: unknown, not installed, or a Ray cluster that cannot be reached."""
-
-
-class Job(Protocol[ResultT_co]):
-    """A piece of work for a worker: picklable, of a class its workers can import, and deterministic in
-    its fields (a result must not depend on the worker that runs it)."""
-
-    @property
-    def name(self) -> str:
-        """What the job is, for messages: ``match random vs tracker``."""
-
-    @property
-    def limit_s(self) -> float | None:
-        """How long the job may run (it stops itself then; its worker is stopped :data:`GRACE_S` later)."""
-
-    def run(self) -> ResultT_co:
-        """Do the work (in a worker) and return its result."""
-
-    def failed(self, error: str, wall_s: float, infrastructure: bool = False) -> ResultT_co:
-        """The result of a run that did not finish: ``error`` is its traceback (or how its worker
-        died), ``wall_s`` how long it ran, ``infrastructure`` whether its worker died under it."""
-
-
-def run_job(job: Job[ResultT]) -> ResultT:
-    """Run one job (in a worker); an exception becomes ``job.failed`` with the traceback, and so does a
-    ``SystemExit`` or ``KeyboardInterrupt`` that the job's own code raised (the user's Ctrl-C is
-    :class:`~arena.core.signals.Interrupted`, which goes on up)."""
-    started = time.perf_counter()
-    try:
-        return job.run()
-    except (Exception, SystemExit, KeyboardInterrupt):
-        return job.failed(traceback.format_exc(), time.perf_counter() - started)
 
 
 class Executor(Protocol):
@@ -109,18 +76,21 @@ def _preload(jobs: Sequence[Job[object]]) -> list[str]:
 
 def _serve(connection: Connection, lifeline: Connection) -> None:
     """A pool worker: one thread (K workers on K cores: a player built on torch must not start a thread per
-    core in every worker; Ray does the same), deaf to SIGINT and SIGTERM (sent to the whole process group,
-    they are the driver's to handle: it stops the workers, and no match is failed by them), gone
+    core in every worker; Ray does the same), in a process group of its own (a terminal's Ctrl-C and Ctrl-Z
+    reach the driver alone; the group, with any process its jobs' players forked, is killed with the worker),
+    deaf to SIGINT, SIGTERM and SIGHUP (they are the driver's to handle: it stops the workers, and no match is failed
+    by them), gone
     as soon as the driver is, even killed by SIGKILL, instead of running jobs nobody will store; it runs each
     job it is sent and sends back its result. After each job it collects the job's garbage: a player's
     named semaphores (torchrl's replay buffers make some in every DQN, in reference cycles) are unlinked by
     their finalizers when collected, and a worker is killed when the run ends, which runs no finalizers and
     would leave them to the resource tracker, which warns of them as leaked; told to end in the middle of a
     job (:data:`END_NOW`), it unlinks them first (:func:`_end_now`)."""
+    os.setpgid(0, 0)  # a process group of its own, which its job's forks join: ended with it (_Worker.stop)
     os.environ["OMP_NUM_THREADS"] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
-    for signum in (signal.SIGINT, signal.SIGTERM):
+    for signum in SIGNALS:
         signal.signal(signum, signal.SIG_IGN)
     signal.signal(END_NOW, _end_now)
     threading.Thread(target=_exit_with_driver, args=(lifeline,), daemon=True).start()
@@ -154,6 +124,15 @@ def _exit_with_driver(lifeline: Connection) -> None:
     os._exit(1)
 
 
+def _held(pid: int | None) -> bool:
+    """Whether process ``pid`` is held by a signal (SIGSTOP, SIGTSTP: its state in ``/proc`` is ``T``), as from
+    outside (``kill -STOP``, a debugger): a job held past its limit is not over it of its own doing."""
+    try:
+        return pid is not None and (PROC / str(pid) / "stat").read_text().rpartition(")")[2].split()[0] == "T"
+    except (OSError, IndexError):
+        return False
+
+
 def _exit_cause(code: int | None) -> str:
     """How a worker ended: its exit code, or the signal that killed it."""
     if code is not None and code < 0:
@@ -173,7 +152,7 @@ class _Worker:
         self.started = 0.0
 
     def give(self, job: Job[object]) -> None:
-        self.job, self.started = job, time.monotonic()
+        self.job, self.started = job, clock.running()
         self.connection.send(job)
 
     @property
@@ -198,15 +177,28 @@ class _Worker:
             self.stop()
             cause = _exit_cause(self.process.exitcode)
             return job.failed(f"worker {cause} during {job.name}", now - self.started, infrastructure=True), True
+        held = _held(self.process.pid)
         self.stop()
+        if held:
+            error = f"{job.name} ran past its limit of {job.limit_s} s while held (SIGSTOP); its worker was stopped"
+            return job.failed(error, now - self.started, infrastructure=True), True
         error = f"{job.name} ran past its limit of {job.limit_s} s; its worker was stopped"
         return job.failed(error, now - self.started), True
 
     def stop(self) -> None:
+        """Kill the worker and every process of its group (what its jobs' players forked), and reap it."""
+        self._kill_group()
         if self.process.is_alive():
             self.process.kill()
         self.process.join()
+        self._kill_group()  # a fork that outlived the worker
         self.connection.close()
+
+    def _kill_group(self) -> None:
+        pid = self.process.pid
+        if pid is not None:
+            with suppress(ProcessLookupError, PermissionError):  # no group yet, or none left
+                os.killpg(pid, signal.SIGKILL)
 
 
 class LocalExecutor:
@@ -226,39 +218,40 @@ class LocalExecutor:
         context.set_forkserver_preload(_preload(jobs))
         lifeline, driver_end = context.Pipe(duplex=False)
         todo: deque[Job[ResultT]] = deque(jobs)
-        pool: list[_Worker] = []
-        try:
-            pool = [_Worker(context, lifeline) for _ in range(min(self.workers, len(jobs)))]
-            for worker in pool:
-                worker.give(todo.popleft())
-            while busy := [worker for worker in pool if worker.job is not None]:
-                deadlines = [worker.deadline for worker in busy if worker.deadline is not None]
-                timeout = max(0.0, min(deadlines) - time.monotonic()) if deadlines else None
-                ready = set(wait([w.connection for w in busy] + [w.process.sentinel for w in busy], timeout))
-                now = time.monotonic()
-                for index, worker in enumerate(pool):
-                    deadline = worker.deadline
-                    answered = bool({worker.connection, worker.process.sentinel} & ready)
-                    if worker.job is None or not (answered or (deadline is not None and now > deadline)):
-                        continue
-                    result, replace = worker.outcome(now, answered)
-                    if replace:
-                        pool[index] = worker = _Worker(context, lifeline)
-                    yield result  # type: ignore[misc]
-                    if todo:
-                        worker.give(todo.popleft())
-        finally:  # interrupted, busy workers are told to end and given GRACE_S (one stuck in native code is killed)
-            busy = [worker for worker in pool if worker.job is not None and worker.process.is_alive()]
-            for worker in busy:
-                with suppress(ProcessLookupError):
-                    os.kill(worker.process.pid, END_NOW)
-            ending = time.monotonic() + GRACE_S
-            for worker in busy:
-                worker.process.join(max(0.0, ending - time.monotonic()))
-            for worker in pool:
-                worker.stop()
-            lifeline.close()
-            driver_end.close()
+        with clock.stop_aware():  # a stop of this process (Ctrl-Z until fg) is no job's time
+            pool: list[_Worker] = []
+            try:
+                pool = [_Worker(context, lifeline) for _ in range(min(self.workers, len(jobs)))]
+                for worker in pool:
+                    worker.give(todo.popleft())
+                while busy := [worker for worker in pool if worker.job is not None]:
+                    deadlines = [worker.deadline for worker in busy if worker.deadline is not None]
+                    timeout = max(0.0, min(deadlines) - clock.running()) if deadlines else None
+                    ready = set(wait([w.connection for w in busy] + [w.process.sentinel for w in busy], timeout))
+                    now = clock.running()
+                    for index, worker in enumerate(pool):
+                        deadline = worker.deadline
+                        answered = bool({worker.connection, worker.process.sentinel} & ready)
+                        if worker.job is None or not (answered or (deadline is not None and now > deadline)):
+                            continue
+                        result, replace = worker.outcome(now, answered)
+                        if replace:
+                            pool[index] = worker = _Worker(context, lifeline)
+                        yield result  # type: ignore[misc]
+                        if todo:
+                            worker.give(todo.popleft())
+            finally:  # interrupted, busy workers are told to end and given GRACE_S (one stuck in native code is killed)
+                busy = [worker for worker in pool if worker.job is not None and worker.process.is_alive()]
+                for worker in busy:
+                    with suppress(ProcessLookupError):
+                        os.kill(worker.process.pid, END_NOW)
+                ending = time.monotonic() + GRACE_S
+                for worker in busy:
+                    worker.process.join(max(0.0, ending - time.monotonic()))
+                for worker in pool:
+                    worker.stop()
+                lifeline.close()
+                driver_end.close()
 
 
 def make_executor(backend: str, workers: int, address: str | None = None) -> Executor:

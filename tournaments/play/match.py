@@ -8,13 +8,13 @@ game to game when ``learn`` is on.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from agents.base import Agent
 from agents.entrants import Entrant, Player
+from arena.core import clock
 from arena.core.seeds import derive_seed
 from arena.core.sides import SIDES, Side, other_side
 from tournaments.play.envs import make_pong_env, reads_pixels
@@ -133,7 +133,7 @@ def play_match(
         rules, not isinstance(left, Player), render=hooks.on_frame is not None, pixels=reads_pixels(agents.values())
     )
     openings_from = derive_seed(seed if opening_seed is None else opening_seed, "openings")
-    deadline = None if match_timeout is None else time.monotonic() + match_timeout
+    deadline = None if match_timeout is None else clock.running() + match_timeout
     limits = Limits(act_timeout, deadline, match_timeout)
     results: list[GameResult] = []
     try:
