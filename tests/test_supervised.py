@@ -327,6 +327,7 @@ def test_an_interrupted_play_says_so_and_leaves_no_temporary_video(tmp_path, sig
     process, out, err = interrupted(args, signum, lambda process: wait_for(process, being_written))
     assert process.returncode == 128 + signum, out + err
     assert f"interrupted ({signal.Signals(signum).name})" in err and "Traceback" not in out + err, err
+    assert "resume" not in err and "stored" not in err, err  # arena play stores nothing to resume
     assert sorted(path.name for path in tmp_path.iterdir()) == []
 
 

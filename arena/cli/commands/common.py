@@ -128,7 +128,8 @@ def user_errors() -> Iterator[None]:
 def one_line_errors(command: Callable[..., Any]) -> Callable[..., Any]:
     """``command`` with :func:`user_errors` around all of it, so that a :class:`UserError` its own blocks do
     not catch (one raised while it writes its outputs at the end) is still one line and exit code 2; and a
-    signal that no :func:`resumable` block reported is one ``interrupted`` line and the signal's exit code.
+    signal that no :func:`resumable` block reported (a command that stores nothing, as ``arena play``) is one
+    ``interrupted`` line, which promises no stored work, and the signal's exit code.
     A closed standard output (its reader gone: ``| head -1``) ends the command quietly, as a Unix tool ends,
     with exit code :data:`BROKEN_PIPE_EXIT_CODE`. The signature is the command's (``functools.wraps``),
     which is what Typer reads its options from."""
@@ -146,7 +147,7 @@ def one_line_errors(command: Callable[..., Any]) -> Callable[..., Any]:
                 raise
             fail(f"file name too long: {error.filename or 'a path given'}")
         except Interrupted as interrupt:
-            error_console.print(f"interrupted ({interrupt}): what was stored is kept; rerun to resume", highlight=False)
+            error_console.print(f"interrupted ({interrupt})", highlight=False)  # a resumable block names what is stored
             raise typer.Exit(interrupt.exit_code) from None
 
     return run
