@@ -18,8 +18,8 @@ from tournaments.play.rules import GameRules
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.store import ResultStore
 
-# ε = 0 and no update within the run (learning_starts counts the checkpoint's steps too: the bound, far past
-# them): every game is played greedily by the same network, the shipped one
+# ε = 0 and no update within the run (learning_starts past what the buffer can hold): every game is played
+# greedily by the same network, the shipped one
 FROZEN = "dqn(eps_start=0,eps_end=0,learning_starts=100000000,batch_size=32,buffer_size=5000)"
 SMALL = "dqn(learning_starts=100,batch_size=32,buffer_size=4000,eps_steps=1000)"
 

@@ -50,6 +50,18 @@ def test_training_keeps_its_transitions_in_a_torchrl_replay_buffer(trained: Trai
     assert len(core.buffer) == core.steps == trained.steps >= 300
 
 
+def test_a_dqn_started_from_a_checkpoint_refills_its_replay_buffer_before_it_updates() -> None:
+    """The buffer is not saved: from a checkpoint (the shipped one, 1.6 million steps) the first update waits
+    until it holds learning_starts transitions again, as from scratch, not the first minibatch of them (a
+    league's first updates were on a few hundred transitions of its first steps)."""
+    spec = "dqn(learning_starts=300,batch_size=32,buffer_size=2000,train_every=1,eps_start=0.1)"
+    agent = registry.create(spec)
+    agent.training = True
+    (game,) = play_match(resolve(spec), resolve("cpu"), 1, seed=0, rules=GameRules(2), agents={"right": agent}).games
+    assert agent.core.steps - agent.core.schedule_from == game.steps > 300
+    assert agent.core.updates == game.steps - 300 + 1
+
+
 def test_short_training_changes_the_network_and_anneals_epsilon(trained: TrainingRun) -> None:
     torch.manual_seed(3)  # the trainer seeds torch the same way before building its learner
     untrained = registry.create(SMALL_SPEC.replace("dqn(", "dqn(pretrained=false,"))

@@ -47,7 +47,8 @@ class DQNConfig:
     batch_size: Annotated[int, Range(1, 65_536)] = 128
     """minibatch size"""
     learning_starts: Annotated[int, Range(0, 100_000_000)] = 5_000
-    """env steps before the first update"""
+    """transitions the replay buffer holds before the first update (from scratch, from a checkpoint, or
+    resumed: the buffer is not saved)"""
     train_every: Annotated[int, Range(1, 1_000_000)] = 4
     """env steps per minibatch update"""
 

@@ -5,7 +5,9 @@ One game (:class:`~agents.dqn.player.DQNPlayer`) and many games at once
 (:class:`~agents.dqn.batch.DQNGames`) act and learn through it: they keep each game's frame stack and
 hand it the network inputs to act on and the transitions to store. It counts env steps summed over the
 games, so ε anneals and updates fall due (one minibatch of ``batch_size`` every ``train_every`` env steps,
-after ``learning_starts``) as if the same steps had come one after another.
+once the replay buffer holds ``learning_starts`` transitions) as if the same steps had come one after
+another. The replay buffer is not saved with a checkpoint: a run started from one, or resumed, refills it
+to ``learning_starts`` before it updates, as a run from scratch does.
 
 ε's schedule belongs to a training run: it anneals from ``eps_start`` over the env steps taken since
 ``schedule_from``, the step count the run started at. A learner started from a checkpoint
@@ -131,8 +133,10 @@ class DQNLearner:
         done: Sequence[bool],
     ) -> None:
         """Store one transition per row in one ``extend``, count their env steps (annealing ε over them),
-        then run the minibatch updates those steps are due."""
+        then run the minibatch updates those steps are due: every ``train_every``-th, once the buffer held
+        ``learning_starts`` transitions (and a minibatch) at it."""
         device, settings = self.device, self.settings
+        held = len(self.buffer)
         self.buffer.extend(
             TensorDict(
                 {
@@ -152,10 +156,11 @@ class DQNLearner:
         first = self.steps + 1
         self.steps += len(actions)
         self.anneal(len(actions))
-        if len(self.buffer) >= settings.batch_size:
-            for step in range(max(first, settings.learning_starts), self.steps + 1):
-                if step % settings.train_every == 0:
-                    self.update()
+        warm = max(settings.learning_starts, settings.batch_size)  # transitions held before the first update
+        for step in range(first, self.steps + 1):
+            held_then = min(held + step - first + 1, settings.buffer_size)
+            if step % settings.train_every == 0 and held_then >= warm:
+                self.update()
 
     def sample(self) -> TensorDictBase:
         """A minibatch: the rows of the buffer's storage at its sampler's indices, which is what
@@ -244,7 +249,7 @@ class DQNLearner:
 
     def _continue_from(self, steps: int, schedule_from: int) -> None:
         """Go on learning from ``steps`` env steps (a replay buffer is not saved: updates wait until it
-        holds a minibatch again), ε where annealing since ``schedule_from`` left it."""
+        holds ``learning_starts`` transitions again), ε where annealing since ``schedule_from`` left it."""
         fraction = (steps - schedule_from) / self.settings.eps_steps
         annealed = self._eps_start - (self._eps_start - self._eps_end) * fraction
         self.eps.copy_(torch.maximum(self._eps_end, torch.as_tensor(annealed, dtype=self.eps.dtype)))
