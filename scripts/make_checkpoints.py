@@ -111,8 +111,9 @@ RECIPES = (
     DQN_BATCHED_LEAGUE,
     Recipe(
         "pong_dqn_features", ".pt", "dqn",
-        ("dqn(eps_start=0.1,eps_steps=100000)", "--vs", CPU_EVERY_OTHER, "--sides", "both", "--steps", "600000",
-         "--seed", "0", "--eval-every", "200000", "--eval-games", "8", "--envs", "16", "--env-process"),
+        ("dqn(eps_start=0.1,eps_steps=100000,learning_starts=20000)", "--vs", CPU_EVERY_OTHER, "--sides", "both",
+         "--steps", "600000", "--seed", "0", "--eval-every", "200000", "--eval-games", "8", "--envs", "16",
+         "--env-process"),
         "best.ckpt", FIXED, start_from=DQN_BATCHED_LEAGUE,
     ),
 )  # fmt: skip
