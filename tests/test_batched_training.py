@@ -163,7 +163,7 @@ def test_envs_and_env_process_are_each_another_run_and_read_back_as_given():
     config = training_config("dqn", "cpu", episodes=2, steps=None, seed=0)
     batched = training_config("dqn", "cpu", episodes=2, steps=None, seed=0, envs=4)
     worker = training_config("dqn", "cpu", episodes=2, steps=None, seed=0, envs=4, env_process=True)
-    assert (config.envs, config.env_process, batched.env_process) == (1, None, None)
+    assert (config.envs, config.env_process, batched.env_process) == (1, False, False)
     assert len({config.digest(), batched.digest(), worker.digest()}) == 3
     assert all(TrainingConfig.from_dict(run.to_dict()) == run for run in (config, batched, worker))
     with pytest.raises(TrainingError, match="give --envs above 1"):
@@ -188,7 +188,7 @@ def test_arena_train_dqn_with_envs_runs_end_to_end(tmp_path):
         assert (out / name).is_file(), name
     with ResultStore(out / "results.sqlite", readonly=True) as store:
         (training,) = store.trainings()
-        assert training.config.envs == 4 and training.config.env_process is None and len(store.curve(training)) >= 4
+        assert training.config.envs == 4 and training.config.env_process is False and len(store.curve(training)) >= 4
     again = runner.invoke(app, args)
     assert again.exit_code == 0 and "already stored" in again.output
     refused = runner.invoke(app, ["train", "mprl", "--vs", "cpu", "--envs", "2", "--out", str(tmp_path / "mprl")])
