@@ -51,6 +51,7 @@ BUILTIN_AGENTS: dict[str, dict[str, str]] = {
         "random": "agents.scripted.random:RandomPlayer",
         "tracker": "agents.scripted.tracker:TrackerPlayer",
         "cpu": "agents.scripted.cpu:CPUPlayer",
+        "human": "agents.scripted.human:HumanPlayer",
         "dqn": "agents.dqn.player:DQNPlayer",
         "mpc": "agents.mpc.player:MPCPlayer",
         "ql": "agents.qlearning.player:QLearningPlayer",

@@ -11,7 +11,20 @@ import sys
 from tests.helpers import arena_environment
 
 # The numerical, plotting, emulator, deep-learning, cluster and config-schema libraries of the commands.
-HEAVY = ("torch", "torchrl", "tensordict", "scipy", "matplotlib", "ray", "cv2", "pydantic", "pettingzoo", "ale_py")
+HEAVY = (
+    "torch",
+    "torchrl",
+    "tensordict",
+    "scipy",
+    "matplotlib",
+    "ray",
+    "cv2",
+    "pydantic",
+    "pettingzoo",
+    "ale_py",
+    "starlette",
+    "uvicorn",
+)
 
 
 def imported_after(statement: str) -> set[str]:

@@ -20,6 +20,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("competitions", ("tournaments.competitions",)),
     ("reports", ("tournaments.reports",)),
     ("batch", ("tournaments.batch",)),
+    ("web", ("tournaments.web",)),
     ("cli", ("arena.cli",)),
 )
 EXACT = {"arena", "tournaments"}  # these prefixes name the package's own __init__ only

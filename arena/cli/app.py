@@ -22,6 +22,7 @@ from arena.cli.commands.pendulum import pendulum
 from arena.cli.commands.play import play
 from arena.cli.commands.replay import replay_command
 from arena.cli.commands.results import results
+from arena.cli.commands.serve import serve
 from arena.cli.commands.tournament import tournament
 from arena.cli.commands.train import train_command
 from arena.core.signals import raise_on_signals
@@ -66,6 +67,7 @@ app.command()(batch)
 app.command()(pendulum)
 app.command("train")(train_command)
 app.command()(experiment)
+app.command()(serve)
 
 for _registered in app.registered_commands:  # every command, whatever it forgets to catch: one line, exit 2
     _registered.callback = one_line_errors(_registered.callback)

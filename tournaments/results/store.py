@@ -70,6 +70,12 @@ def league_key(spec: str, run: int) -> str:
     return f"{run}/{spec}"
 
 
+def actions_key(match: MatchRecord, game_index: int, side: str) -> str:
+    """The key, among its tournament's checkpoints, of the actions a human played on ``side`` in game
+    ``game_index`` of ``match`` (one byte a step), which a replay of the game plays back."""
+    return f"actions/{match.right} vs {match.left}/{game_index}/{side}"
+
+
 def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
@@ -181,9 +187,12 @@ class ResultStore:
     # -- tournaments ---------------------------------------------------------------------------------
 
     @guarded
-    def record(self, tournament: StoredTournament, match: MatchRecord) -> None:
-        """Commit one finished match and its games in a single transaction; it takes the place of the match's
-        infrastructure failure (:attr:`MatchRecord.infrastructure`) if one is stored."""
+    def record(
+        self, tournament: StoredTournament, match: MatchRecord, checkpoints: dict[str, bytes] | None = None
+    ) -> None:
+        """Commit one finished match and its games in a single transaction, with ``checkpoints`` under the
+        tournament (a human's actions: :func:`actions_key`); it takes the place of the match's infrastructure
+        failure (:attr:`MatchRecord.infrastructure`) if one is stored."""
         try:
             with self._db:  # one transaction: committed at the end, rolled back on an exception
                 self._db.execute(
@@ -206,6 +215,8 @@ class ResultStore:
                         for index, game in enumerate(match.games)
                     ],
                 )  # fmt: skip
+                if checkpoints:
+                    self._put_checkpoints(tournament.owner, checkpoints)
         except sqlite3.IntegrityError as error:
             raise StoreError(
                 f"{match.right} vs {match.left} is already recorded in tournament {tournament.id} of {self.path}: "

@@ -14,7 +14,10 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from agents import registry
+from agents.scripted.human import HumanPlayer
+from agents.spec import parse_spec
 from arena.cli.commands.common import (
+    DEFAULT_RESULTS,
     FAILED_EXIT_CODE,
     ActTimeoutOption,
     check_distinct,
@@ -29,6 +32,7 @@ from arena.cli.commands.common import (
     user_errors,
     write_json_output,
 )
+from arena.cli.commands.serve import HostOption, PortOption, say
 from tournaments.play.openings import TOURNAMENT as TOURNAMENT_OPENINGS
 from tournaments.play.players import DEFAULT_ACT_TIMEOUT_S, PlayerError
 from tournaments.results.sprt import SPRT, wins_draws_losses
@@ -57,6 +61,14 @@ def play(
     ] = None,
     act_timeout: ActTimeoutOption = DEFAULT_ACT_TIMEOUT_S,
     debug: Annotated[bool, typer.Option(help="Show the traceback of a player that breaks the match.")] = False,
+    serve: Annotated[
+        bool, typer.Option("--serve", help="Play it live on the page of `arena serve` (always with a human).")
+    ] = False,
+    db: Annotated[
+        Path, typer.Option(help="With --serve: the results file the page shows and stores a human's games in.")
+    ] = DEFAULT_RESULTS,
+    host: HostOption = "127.0.0.1",
+    port: PortOption = 8000,
     *,
     rules: GameRules,
 ) -> None:
@@ -71,12 +83,21 @@ def play(
     With --sprt the match stops as soon as the sequential probability ratio test decides whether the right
     player's Elo advantage is elo1 (H1) rather than elo0 (H0); the LLR and the games used are printed.
 
+    With a `human` (you: the arrow keys or W/S on the page) or --serve the match is played on the page of
+    `arena serve` at the game's speed, from the address printed; a match with a human is stored in --db.
+
     Examples: arena play mprl vs cpu --games 3 --seed 1 --json out.json
               arena play tracker vs random --games 100 --sprt elo0=0,elo1=50,alpha=0.05,beta=0.05
+              arena play human vs mprl --points 5
     """
     if vs != "vs":
         fail(f"expected 'A vs B', got {first!r} {vs!r} {second!r}")
     require_positive(games=games)
+    with user_errors():
+        human = HumanPlayer.name in (parse_spec(first).name, parse_spec(second).name)
+    if serve or human:
+        _serve(first, second, games, seed, rules, db, host, port)
+        return
     limits = check_limits(act_timeout=act_timeout)
     _check_files(json_path, video, overwrite)
     with user_errors():
@@ -88,6 +109,16 @@ def play(
         except PlayerError as error:
             _player_failed(error, debug)
     _show(match, test, json_path)
+
+
+def _serve(first: str, second: str, games: int, seed: int, rules: GameRules, db: Path, host: str, port: int) -> None:
+    """The match live on the page (:mod:`tournaments.web`), until Ctrl-C."""
+    from tournaments.web.app import ServeSettings
+    from tournaments.web.server import run
+
+    with user_errors():
+        right, left = _seats(registry.canonical(first), registry.canonical(second))
+        run(ServeSettings(db, rules), host, port, say, match=(right, left, games, seed))
 
 
 def _check_files(json_path: Path | None, video: Path | None, overwrite: bool) -> None:

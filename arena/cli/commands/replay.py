@@ -20,8 +20,8 @@ from arena.cli.commands.common import (
 )
 
 if TYPE_CHECKING:
+    from tournaments.competitions.replay import StoredGame
     from tournaments.results.records import MatchRecord
-    from tournaments.results.store import StoredTournament
 
 
 def replay_command(
@@ -37,6 +37,7 @@ def replay_command(
 
     Example: arena replay league.db 3/1 --video game.mp4
     """
+    from tournaments.competitions.replay import find_game, with_human_actions
     from tournaments.results.store import ResultStore
 
     check_output(video, overwrite)
@@ -45,10 +46,11 @@ def replay_command(
         with ResultStore(db, readonly=True) as store:
             stored_tournament = store.tournament(tournament)
             matches = store.matches(stored_tournament.id)
-        if game is None:
-            console.print(_games_table(stored_tournament.id, matches))
-            return
-        _replay(stored_tournament, matches, game, video, db.parent)
+            if game is None:
+                console.print(_games_table(stored_tournament.id, matches))
+                return
+            stored = with_human_actions(store, find_game(stored_tournament, matches, game))
+        _replay(stored, game, video, db.parent)
 
 
 def _games_table(tournament_id: int, matches: list[MatchRecord]) -> Table:
@@ -64,15 +66,13 @@ def _games_table(tournament_id: int, matches: list[MatchRecord]) -> Table:
     return table
 
 
-def _replay(
-    tournament: StoredTournament, matches: list[MatchRecord], game: str, video: Path | None, folder: Path
-) -> None:
-    """Play ``game`` again (recording it to ``video``) and say whether it is the stored game; exit code 1 if
-    it is not. ``folder`` is the results file's, which the stored checkpoint paths are relative to."""
-    from tournaments.competitions.replay import find_game, replay
+def _replay(stored: StoredGame, game: str, video: Path | None, folder: Path) -> None:
+    """Play ``stored`` (labelled ``game``) again (recording it to ``video``) and say whether it is the stored
+    game; exit code 1 if it is not. ``folder`` is the results file's, which the stored checkpoint paths are
+    relative to."""
+    from tournaments.competitions.replay import replay
     from tournaments.reports.video import VideoRecorder
 
-    stored = find_game(tournament, matches, game)
     recorder = VideoRecorder(video) if video is not None else None
     try:
         again = replay(stored, folder, recorder)
