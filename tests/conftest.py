@@ -86,6 +86,8 @@ SLOW_FILES = frozenset(
         "test_pinned_results.py",
         "test_ray_cluster.py",
         "test_resume_kill.py",
+        "test_serve.py",
+        "test_serve_browser.py",
         "test_store_races.py",
         "test_supervised.py",
         "test_tournament_cli.py",
@@ -126,6 +128,14 @@ SLOW_TESTS = frozenset(
 # The tests that start Ray, which play one after another in one pytest-xdist worker (`make test` runs
 # --dist loadgroup): a Ray started by one of them is found by another's lookup of a running cluster.
 RAY_TESTS = ("tests/test_ray_cluster.py", "tests/test_tournament_executors.py::test_ray_backend")
+
+
+def pytest_report_header() -> str | None:
+    """One visible line where the browser tests cannot run (``.ci/run`` installs Chromium where it is missing)."""
+    from tests.browser import missing_browser
+
+    missing = missing_browser()
+    return None if missing is None else f"browser tests skipped: {missing}"
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

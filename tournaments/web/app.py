@@ -73,7 +73,8 @@ def _report(db: Path, tournament: int | None) -> dict[str, Any]:
 
 
 def _signature(db: Path) -> str:
-    """What changes whenever a writer commits to ``db`` (its file and its WAL's sizes and times)."""
+    """What changes whenever a writer commits to ``db``: the file's size and time, and its WAL's (an empty or
+    missing WAL, which a reader may leave, is no change)."""
     parts = []
     for path in (db, db.with_name(db.name + "-wal")):
         try:
@@ -81,7 +82,7 @@ def _signature(db: Path) -> str:
         except OSError:
             parts.append("-")
             continue
-        parts.append(f"{stat.st_size}.{stat.st_mtime_ns}")
+        parts.append(f"{stat.st_size}.{stat.st_mtime_ns}" if stat.st_size else "-")
     return "/".join(parts)
 
 

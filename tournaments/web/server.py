@@ -63,6 +63,8 @@ def run(
     than this machine's loopback gets a token, made here and said once, in the address. ``match`` (right, left,
     games, seed: canonical specs) is a live match the server starts with; the address then leads to it, and to
     each human's seat."""
+    if settings.db is not None and settings.db.is_dir():
+        raise ServeError(f"{settings.db} is a directory, not a results file")
     token = None if is_loopback(host) else secrets.token_urlsafe(16)
     listening = bind(host, port)
     arena = ArenaApp(replace(settings, token=token))
