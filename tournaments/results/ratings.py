@@ -89,18 +89,24 @@ def bradley_terry(
     second = np.array([index[o.second] for o in outcomes], dtype=int)
     score = np.array([o.score for o in outcomes], dtype=float)
     unit_of = np.arange(len(outcomes)) if units is None else np.asarray(units, dtype=int)
-    members = [np.flatnonzero(unit_of == unit) for unit in np.unique(unit_of)]
+    # the games of each unit (units in sorted order, a unit's games in theirs), as one array and where each starts
+    _, position = np.unique(unit_of, return_inverse=True)
+    grouped = np.argsort(position, kind="stable")
+    sizes = np.bincount(position)
+    starts = np.cumsum(sizes) - sizes
 
     estimate = fit_strengths(first, second, score, len(players))
 
     def ratings(resampled: np.ndarray) -> np.ndarray:  # a resample's fit starts from the full one's
-        games = np.concatenate([members[unit] for unit in resampled])
+        taken = sizes[resampled]  # the resampled units' games, one unit after the other
+        ends = np.cumsum(taken)
+        games = grouped[np.arange(ends[-1]) + np.repeat(starts[resampled] - (ends - taken), taken)]
         return ELO_PER_LOGIT * fit_strengths(first[games], second[games], score[games], len(players), estimate)
 
     low = high = np.full(len(players), np.nan)
-    if len(members) >= 2:
+    if len(sizes) >= 2:
         interval = bootstrap(
-            (np.arange(len(members)),),
+            (np.arange(len(sizes)),),
             ratings,
             vectorized=False,
             n_resamples=RESAMPLES,
