@@ -81,9 +81,11 @@ def test_the_standings_are_those_of_arena_results_json_and_follow_the_file(resul
         done = arena("tournament", "--agents", "tracker,random", "--games", "1", "--points", "1", "--workers", "1",
                      "--db", db, "--seed", "7")  # fmt: skip
         assert done.exit_code == 0, done.output
-        status, body, _ = fetch(server.url("/api/report"), {"If-None-Match": headers["etag"]})
-        assert status == 200
-        served_report = json.loads(body)
+        deadline = time.monotonic() + 60
+        while (status := fetch(server.url("/api/report"), {"If-None-Match": headers["etag"]}))[0] == 304:
+            assert time.monotonic() < deadline  # the report of the file as it is now comes within a poll or two
+            time.sleep(0.2)
+        served_report = json.loads(status[1])
         assert served_report["report"] == results_json(db)
         assert [held["id"] for held in served_report["tournaments"]] == [1, 2]
         status, body, _ = fetch(server.url("/api/report?tournament=1"))

@@ -87,24 +87,48 @@ def _signature(db: Path) -> str:
 
 
 class StandingsCache:
-    """The last report made of each tournament, kept while the file is unchanged (:func:`_signature`)."""
+    """The last report made of each tournament (:func:`_report`, as JSON bytes, with the file's
+    :func:`_signature` when it was made as its ETag). A report the file has changed since is still given while
+    its successor is made in a thread (a page polls again soon), so that no page waits for a report of a large
+    file but the first."""
 
     def __init__(self, db: Path) -> None:
         self.db = db
         self._made: dict[int | None, tuple[str, bytes]] = {}
+        self._making: dict[int | None, threading.Lock] = {}
         self._lock = threading.Lock()
 
     def get(self, tournament: int | None) -> tuple[str, bytes]:
-        """The report as JSON bytes and its ETag."""
-        signature = _signature(self.db)
-        with self._lock:
+        """The report's ETag and JSON bytes; a :class:`~arena.core.errors.UserError` if it cannot be made."""
+        made = self._made.get(tournament)
+        if made is None:
+            return self.make(tournament)
+        if made[0] != _signature(self.db) and not self._making_lock(tournament).locked():
+            threading.Thread(target=self.make_quietly, args=(tournament,), daemon=True).start()
+        return made
+
+    def make(self, tournament: int | None) -> tuple[str, bytes]:
+        """Make the report now (or wait for the one being made), unless the file is as it was for the last."""
+        with self._making_lock(tournament):
+            signature = _signature(self.db)
             made = self._made.get(tournament)
             if made is not None and made[0] == signature:
                 return made
-        body = json.dumps(_report(self.db, tournament), allow_nan=False).encode()
+            made = signature, json.dumps(_report(self.db, tournament), allow_nan=False).encode()
+            self._made[tournament] = made
+            return made
+
+    def make_quietly(self, tournament: int | None) -> None:
+        """:meth:`make` in a thread; a report that cannot be made is forgotten, so that the next page's request
+        makes it and says why."""
+        try:
+            self.make(tournament)
+        except UserError:
+            self._made.pop(tournament, None)
+
+    def _making_lock(self, tournament: int | None) -> threading.Lock:
         with self._lock:
-            self._made[tournament] = (signature, body)
-        return signature, body
+            return self._making.setdefault(tournament, threading.Lock())
 
 
 def _integer(message: dict[str, Any], key: str, low: int, high: int, default: int | None = None) -> int:
@@ -234,6 +258,8 @@ class ArenaApp:
         self.matches = LiveMatches(settings.db, settings.rules, MAX_GAMES)
         self.games = threading.Semaphore(MAX_GAMES)
         self.standings = None if settings.db is None else StandingsCache(settings.db)
+        if self.standings is not None and settings.db.is_file():  # the first page finds the report made
+            threading.Thread(target=self.standings.make_quietly, args=(None,), daemon=True).start()
 
     async def index(self, _request: Request) -> Response:
         return FileResponse(STATIC / "index.html", headers=_NO_STORE)

@@ -115,7 +115,7 @@ function drawReport(report, tournaments) {
     cell(row, p.players.join(" vs "));
     cell(row, p.games);
     cell(row, p.distinct_games);
-    cell(row, p.pentanomial ? p.pentanomial.join(", ") : "-");
+    cell(row, p.pentanomial ? p.pentanomial.join("-") : "-");
   }
   drawGames(report);
 }
