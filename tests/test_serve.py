@@ -23,6 +23,7 @@ from tests.helpers import arena, copy_of, count_rows, refused
 from tests.serving import receive_until, send, served
 from tournaments.competitions.replay import find_game, replay, with_human_actions
 from tournaments.results.store import ResultStore
+from tournaments.web.app import MAX_GAMES
 
 
 def fetch(url: str, headers: dict[str, str] | None = None) -> tuple[int, bytes, dict[str, str]]:
@@ -230,3 +231,16 @@ def test_bad_command_lines_are_refused_with_one_line(tmp_path):
     refused(arena("serve", tmp_path, "--port", "0"), "a directory")
     refused(arena("play", "human", "vs", "nobody"), "unknown pong agent")
     refused(arena("serve", "--host", "no-such-host.invalid", "--port", "0"), "cannot listen on no-such-host.invalid")
+
+
+def test_a_match_whose_pages_all_left_stops_and_frees_its_place(results_db):
+    with served("serve", results_db) as server:
+        for _ in range(MAX_GAMES + 1):  # more matches than play at once, each left by its page
+            with server.socket() as socket:
+                send(socket, type="start", right="tracker", left="tracker", points=99, speed=8)
+                receive_until(socket, "match")
+            time.sleep(0.5)  # the match sees at its next step that no page is left
+        with server.socket() as socket:
+            send(socket, type="matches")
+            listed = receive_until(socket, "matches")[0]["matches"]
+    assert [match["state"] for match in listed] == ["abandoned"] * (MAX_GAMES + 1)

@@ -27,6 +27,11 @@ from tournaments.play.rules import GameRules
 from tournaments.web.pages import Page
 
 STEPS_PER_S = 15.0  # the agent steps of a second of Pong (60 frames, 4 a step)
+KEPT_OVER = 20  # matches that are over, listed still
+
+
+class MatchDeserted(Exception):
+    """The last page left a match that a page started: it stops."""
 
 
 class LiveError(UserError):
@@ -44,7 +49,9 @@ def png(frame: np.ndarray) -> bytes:
 @dataclass
 class LiveMatch:
     """One live match: ``number`` (its id on the page), the players, the rules, and where it is: ``waiting``
-    for its humans, ``playing``, ``ended`` whole or ``abandoned``."""
+    for its humans, ``playing``, ``ended`` whole or ``abandoned``. A match a page started ends when no page
+    is left in it (its seats free, no page watching); one the server started with (``kept``) waits and plays
+    on for pages to come."""
 
     number: int
     right: str
@@ -58,6 +65,7 @@ class LiveMatch:
     keys: dict[Side, Keys]
     holders: dict[Side, Page] = field(default_factory=dict)
     viewers: list[Page] = field(default_factory=list)
+    kept: bool = False
     state: str = "waiting"
     steps: int = 0
     lock: threading.Lock = field(default_factory=threading.Lock)
@@ -123,6 +131,13 @@ class LiveMatch:
                         del self.holders[side]
                     else:
                         self.keys[side].leave()
+            if self.state == "waiting" and not self.kept and not self.holders and not self.viewers:
+                self.state = "abandoned"
+
+    @property
+    def deserted(self) -> bool:
+        """A match a page started that no page watches any more."""
+        return not self.kept and not self.viewers
 
     def _launch(self) -> None:
         """Play the match in a thread of its own."""
@@ -139,6 +154,8 @@ class LiveMatch:
         clock = [time.monotonic()]
 
         def on_step(_info: dict[str, Any]) -> None:  # the game's speed: one step a period
+            if self.deserted:
+                raise MatchDeserted("no page watches the match any more")
             self.steps += 1
             clock[0] += period
             wait = clock[0] - time.monotonic()
@@ -186,9 +203,11 @@ class LiveMatches:
         self.matches: dict[int, LiveMatch] = {}
         self._lock = threading.Lock()
 
-    def create(self, right: str, left: str, points: int, games: int, seed: int, speed: float) -> LiveMatch:
+    def create(
+        self, right: str, left: str, points: int, games: int, seed: int, speed: float, kept: bool = False
+    ) -> LiveMatch:
         """A new match, waiting for its humans' seats to be held (or, without humans, for a page to watch it);
-        ``right`` and ``left`` are canonical specs."""
+        ``right`` and ``left`` are canonical specs; ``kept``: the server's own (:class:`LiveMatch`)."""
         if is_cpu(right):
             raise LiveError("the Atari CPU plays only the left paddle: put it on the left")
         agents = create_agents(right, left, learn=False)
@@ -201,8 +220,12 @@ class LiveMatches:
                 raise LiveError(f"{playing} matches are live already, the most this server plays at once")
             number = max(self.matches, default=0) + 1
             rules = replace(self.rules, points_to_win=points)
-            match = LiveMatch(number, right, left, rules, games, seed, 1.0 if keys else speed, self.db, agents, keys)
+            speed = 1.0 if keys else speed
+            match = LiveMatch(number, right, left, rules, games, seed, speed, self.db, agents, keys, kept=kept)
             self.matches[number] = match
+            over = [n for n, m in self.matches.items() if m.state in ("ended", "abandoned")]
+            for old in over[:-KEPT_OVER]:  # the latest matches that are over stay listed
+                del self.matches[old]
         return match
 
     def get(self, number: int) -> LiveMatch:

@@ -73,7 +73,7 @@ def run(
     queries = [""]
     if match is not None:
         right, left, games, seed = match
-        live = arena.matches.create(right, left, settings.rules.points_to_win, games, seed, 1.0)
+        live = arena.matches.create(right, left, settings.rules.points_to_win, games, seed, 1.0, kept=True)
         queries = [f"match={live.number}&seat={side}" for side in live.humans] or [f"match={live.number}"]
     addresses = [page_address(shown, bound, token, query) for query in queries]
     what = "no results file" if settings.db is None else str(settings.db)

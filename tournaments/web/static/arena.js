@@ -314,6 +314,7 @@ async function startReplay(label) {
   connect();
   screen.mode = "replay";
   screen.frames = [];
+  $("player-controls").hidden = false;
   screen.shown = -1;
   screen.clock = 0;
   screen.result = null;
@@ -332,6 +333,7 @@ function goLive() {
   connect();
   screen.mode = "live";
   screen.frames = [];
+  $("player-controls").hidden = true; // a live match plays at its own speed
   $("screen-status").textContent = "";
   showTab("live");
 }
