@@ -130,12 +130,14 @@ SLOW_TESTS = frozenset(
 RAY_TESTS = ("tests/test_ray_cluster.py", "tests/test_tournament_executors.py::test_ray_backend")
 
 
-def pytest_report_header() -> str | None:
-    """One visible line where the browser tests cannot run (``.ci/run`` installs Chromium where it is missing)."""
+def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
+    """One visible line, even with ``-q``, where the browser tests cannot run (``.ci/run`` installs Chromium
+    where it is missing)."""
     from tests.browser import missing_browser
 
     missing = missing_browser()
-    return None if missing is None else f"browser tests skipped: {missing}"
+    if missing is not None:
+        terminalreporter.write_line(f"browser tests skipped: {missing}", yellow=True)
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
