@@ -244,3 +244,19 @@ def test_a_match_whose_pages_all_left_stops_and_frees_its_place(results_db):
             send(socket, type="matches")
             listed = receive_until(socket, "matches")[0]["matches"]
     assert [match["state"] for match in listed] == ["abandoned"] * (MAX_GAMES + 1)
+
+
+def test_a_match_of_arena_play_serve_waits_for_its_first_page_and_shows_it_every_frame():
+    with served("play", "tracker", "vs", "random", "--serve", "--points", "1", "--games", "2") as server:
+        assert server.address.endswith("/?match=1")
+        time.sleep(1)  # nothing is played before a page watches
+        with server.socket() as socket:
+            send(socket, type="watch", match=1)
+            assert receive_until(socket, "match")[0]["state"] == "playing"
+            played = []
+            while (message := receive_until(socket, "game", "ended"))[0]["type"] == "game":
+                played.append(message)
+    assert [game["game"] for game, _ in played] == [1, 2]
+    first_frames = played[0][1]
+    assert first_frames == played[0][0]["steps"] + 1 and played[1][1] == played[1][0]["steps"] + 1
+    assert message[0]["stored"] is None  # a match without a human is not stored

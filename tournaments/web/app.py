@@ -47,6 +47,7 @@ MAX_MESSAGE = 1024  # bytes of one message from a page: the longest is a match's
 MAX_SPEC = 300  # characters of one spec from a page
 MAX_GAMES = 4  # replays and live matches playing at once, over every page
 MAX_SPEED = 8.0  # a live match without a human: at most 8 times the game's speed
+MAX_LIVE_GAMES = 100  # games of one live match
 
 
 class BadMessage(UserError):
@@ -199,12 +200,13 @@ class Session:
         right = registry.canonical(_text(message, "right", MAX_SPEC))
         left = registry.canonical(_text(message, "left", MAX_SPEC))
         points = _integer(message, "points", 1, BOUNDS["points"], self.app.settings.rules.points_to_win)
+        games = _integer(message, "games", 1, MAX_LIVE_GAMES, 1)
         seed = _integer(message, "seed", 0, 2**31, 0)
         speed = message.get("speed", 1)
         if type(speed) not in (int, float) or not 1 <= speed <= MAX_SPEED:
             raise BadMessage(f"speed must be from 1 to {MAX_SPEED:g}")
         self.leave_match()
-        match = self.app.matches.create(right, left, points, 1, seed, float(speed))
+        match = self.app.matches.create(right, left, points, games, seed, float(speed))
         self.match = match
         match.watch(self.page)
         for side in match.humans:  # the page that starts a match with humans plays them
@@ -232,7 +234,8 @@ class Session:
             self.match.hold(self.page, up, down)
 
     def matches(self, _message: dict[str, Any]) -> None:
-        self.page.send({"type": "matches", "matches": [m.summary() for m in self.app.matches.matches.values()]})
+        listed = list(self.app.matches.matches.values())  # another thread may add one meanwhile
+        self.page.send({"type": "matches", "matches": [match.summary() for match in listed]})
 
     def leave_match(self) -> None:
         if self.match is not None:
