@@ -124,6 +124,7 @@ def test_bad_messages_get_one_clear_message_each_and_the_socket_goes_on(results_
             ('{"type": "start", "right": "cpu", "left": "tracker"}', "only the left paddle"),
             ('{"type": "keys", "up": "yes", "down": false}', "up must be true or false"),
             ('{"type": "watch", "match": 7}', "no live match 7"),
+            ('{"type": "start", "right": "human", "left": "human"}', "human vs human is not one"),
         ]:
             socket.send(message)
             error, frames = receive_until(socket, "error")
@@ -230,6 +231,7 @@ def test_a_server_off_this_machine_needs_its_token_and_pages_of_other_sites_get_
 def test_bad_command_lines_are_refused_with_one_line(tmp_path):
     refused(arena("serve", tmp_path, "--port", "0"), "a directory")
     refused(arena("play", "human", "vs", "nobody"), "unknown pong agent")
+    refused(arena("play", "human", "vs", "human", "--port", "0"), "human vs human is not one")
     refused(arena("serve", "--host", "no-such-host.invalid", "--port", "0"), "cannot listen on no-such-host.invalid")
 
 
@@ -239,11 +241,18 @@ def test_a_match_whose_pages_all_left_stops_and_frees_its_place(results_db):
             with server.socket() as socket:
                 send(socket, type="start", right="tracker", left="tracker", points=99, speed=8)
                 receive_until(socket, "match")
-            time.sleep(0.5)  # the match sees at its next step that no page is left
-        with server.socket() as socket:
-            send(socket, type="matches")
-            listed = receive_until(socket, "matches")[0]["matches"]
-    assert [match["state"] for match in listed] == ["abandoned"] * (MAX_GAMES + 1)
+            deadline = time.monotonic() + 60
+            while (states := listed_states(server)) and states[-1] != "abandoned":  # stopped at its next step
+                assert time.monotonic() < deadline, states
+                time.sleep(0.2)
+        assert listed_states(server) == ["abandoned"] * (MAX_GAMES + 1)
+
+
+def listed_states(server) -> list[str]:
+    """The states of the server's live matches, as a page lists them."""
+    with server.socket() as socket:
+        send(socket, type="matches")
+        return [match["state"] for match in receive_until(socket, "matches")[0]["matches"]]
 
 
 def test_a_match_of_arena_play_serve_waits_for_its_first_page_and_shows_it_every_frame():

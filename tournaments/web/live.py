@@ -212,6 +212,8 @@ class LiveMatches:
             raise LiveError("the Atari CPU plays only the left paddle: put it on the left")
         agents = create_agents(right, left, learn=False)
         keys = {side: Keys() for side, agent in agents.items() if isinstance(agent, HumanPlayer)}
+        if len(keys) == len(SIDES):
+            raise LiveError("a match with a human is stored as two players' tournament: human vs human is not one")
         for side, held in keys.items():
             agents[side].keys = held  # type: ignore[attr-defined]
         with self._lock:

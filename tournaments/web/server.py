@@ -66,23 +66,22 @@ def run(
     if settings.db is not None and settings.db.is_dir():
         raise ServeError(f"{settings.db} is a directory, not a results file")
     token = None if is_loopback(host) else secrets.token_urlsafe(16)
-    listening = bind(host, port)
     arena = ArenaApp(replace(settings, token=token))
-    shown = socket.gethostname() if host in ("0.0.0.0", "::") else host
-    bound = listening.getsockname()[1]
     queries = [""]
     if match is not None:
         right, left, games, seed = match
         live = arena.matches.create(right, left, settings.rules.points_to_win, games, seed, 1.0, kept=True)
         queries = [f"match={live.number}&seat={side}" for side in live.humans] or [f"match={live.number}"]
-    addresses = [page_address(shown, bound, token, query) for query in queries]
-    what = "no results file" if settings.db is None else str(settings.db)
-    for address in addresses:
-        say(f"arena serve ({what}): {address}")
-    if token is not None:
-        say("the address holds this server's token, printed only here; anyone with it can use the page")
-    say("Ctrl-C stops the server")
+    listening = bind(host, port)
     try:
+        shown = socket.gethostname() if host in ("0.0.0.0", "::") else host
+        addresses = [page_address(shown, listening.getsockname()[1], token, query) for query in queries]
+        what = "no results file" if settings.db is None else str(settings.db)
+        for address in addresses:
+            say(f"arena serve ({what}): {address}")
+        if token is not None:
+            say("the address holds this server's token, printed only here; anyone with it can use the page")
+        say("Ctrl-C stops the server")
         serve(arena, listening, addresses[0])
     finally:
         listening.close()

@@ -343,7 +343,7 @@ $("start-form").addEventListener("submit", async (event) => {
   goLive();
   await send({
     type: "start", right: $("right-spec").value.trim(), left: $("left-spec").value.trim(),
-    points: Number($("points").value), games: Number($("games").value), speed: Number($("live-speed").value),
+    points: Number($("points").value), games: Number($("live-games").value), speed: Number($("live-speed").value),
     seed: Math.floor(Math.random() * 2 ** 31), // each match its own openings; the stored seed replays it
   });
   canvas.focus();
