@@ -232,6 +232,7 @@ def test_bad_command_lines_are_refused_with_one_line(tmp_path):
     refused(arena("serve", tmp_path, "--port", "0"), "a directory")
     refused(arena("play", "human", "vs", "nobody"), "unknown pong agent")
     refused(arena("play", "human", "vs", "human", "--port", "0"), "human vs human is not one")
+    refused(arena("play", "human", "vs", "tracker", "--video", tmp_path / "v.mp4"), "takes no --video")
     refused(arena("serve", "--host", "no-such-host.invalid", "--port", "0"), "cannot listen on no-such-host.invalid")
 
 

@@ -96,6 +96,10 @@ def play(
     with user_errors():
         human = HumanPlayer.name in (parse_spec(first).name, parse_spec(second).name)
     if serve or human:
+        given = [name for name, value in (("--json", json_path), ("--video", video), ("--sprt", sprt),
+                                          ("--learn", learn)) if value]  # fmt: skip
+        if given:
+            fail(f"a match on the page (--serve, or with a human) takes no {', '.join(given)}")
         _serve(first, second, games, seed, rules, db, host, port)
         return
     limits = check_limits(act_timeout=act_timeout)
