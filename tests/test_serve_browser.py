@@ -34,9 +34,13 @@ def new_page(browser, address: str):
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     page.set_default_timeout(TIMEOUT_MS)
     errors: list[str] = []
+    requested: list[str] = []
     page.on("pageerror", lambda error: errors.append(str(error)))
+    page.on("request", lambda request: requested.append(request.url))
+    page.on("websocket", lambda socket: requested.append(socket.url))
     page.goto(address)
     page.errors = errors  # what the page's scripts raised, which must stay empty
+    page.requested = requested  # every address the page asked for
     return page
 
 
@@ -82,6 +86,10 @@ def test_the_standings_page_shows_the_ranking_of_arena_results_and_a_replay_ends
         page.fill("#scrubber", "0")  # the scrubber steps back to the opening
         assert page.inner_text("#step") == f"step 0 / {steps}"
         assert page.errors == []
+        host = server.origin.split("//", 1)[1]
+        assert page.requested and all(url.split("//", 1)[1].startswith(host + "/") for url in page.requested), (
+            page.requested
+        )  # nothing from anywhere else
 
 
 def paddle_row(page) -> float:
