@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from tests.browser import chromium, missing_browser
-from tests.helpers import arena, count_rows
+from tests.helpers import arena, copy_of, count_rows
 from tests.serving import served
 
 pytestmark = pytest.mark.skipif(missing_browser() is not None, reason=str(missing_browser()))
@@ -62,10 +62,11 @@ def message_of(page) -> str:
 
 
 def test_the_standings_page_shows_the_ranking_of_arena_results_and_a_replay_ends_on_the_stored_score(
-    browser, results_db
+    browser, results_db, tmp_path
 ):
-    report = report_of(results_db)
-    with served("serve", results_db) as server:
+    db = copy_of(results_db, tmp_path)
+    report = report_of(db)
+    with served("serve", db) as server:
         page = new_page(browser, server.address)
         page.wait_for_selector("#standings-table tbody tr")
         rows = page.eval_on_selector_all("#standings-table tbody tr", "rows => rows.map(r => r.dataset.player)")
@@ -90,6 +91,15 @@ def test_the_standings_page_shows_the_ranking_of_arena_results_and_a_replay_ends
         assert page.requested and all(url.split("//", 1)[1].startswith(host + "/") for url in page.requested), (
             page.requested
         )  # nothing from anywhere else
+
+        page.click("text=Standings")  # a tournament written meanwhile: the open page follows the file
+        done = arena("tournament", "--agents", "tracker,random", "--games", "1", "--points", "1", "--workers", "1",
+                     "--db", db, "--seed", "7")  # fmt: skip
+        assert done.exit_code == 0, done.output
+        page.wait_for_function("document.querySelectorAll('#tournament option').length === 2")
+        page.wait_for_function("document.querySelectorAll('#standings-table tbody tr').length === 2")
+        rows = page.eval_on_selector_all("#standings-table tbody tr", "rows => rows.map(r => r.dataset.player)")
+        assert rows == [standing["player"] for standing in report_of(db)["standings"]]
 
 
 def paddle_row(page) -> float:
