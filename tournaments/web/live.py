@@ -67,7 +67,6 @@ class LiveMatch:
     viewers: list[Page] = field(default_factory=list)
     kept: bool = False
     state: str = "waiting"
-    steps: int = 0
     lock: threading.Lock = field(default_factory=threading.Lock)
 
     @property
@@ -156,7 +155,6 @@ class LiveMatch:
         def on_step(_info: dict[str, Any]) -> None:  # the game's speed: one step a period
             if self.deserted:
                 raise MatchDeserted("no page watches the match any more")
-            self.steps += 1
             clock[0] += period
             wait = clock[0] - time.monotonic()
             if wait > 0:
@@ -235,7 +233,3 @@ class LiveMatches:
         if found is None:
             raise LiveError(f"there is no live match {number}")
         return found
-
-    def leave(self, page: Page) -> None:
-        for match in list(self.matches.values()):
-            match.leave(page)
