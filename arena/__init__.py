@@ -1,14 +1,18 @@
 """MPRL Arena: worlds (Pong, the inverted pendulum), the paper's perception, and the ``arena`` CLI.
 
-Importing ``arena`` registers every Gymnasium id of its worlds (:data:`GYMNASIUM_IDS`) by name only: an
-env's module is imported when ``gymnasium.make`` first builds one, so this package stays light (Gymnasium
-itself is the one import it adds, and every world needs it). :mod:`arena.pong_v0` makes the two-player
-arena in PettingZoo's style.
+Importing ``arena`` registers every Gymnasium id of its worlds (:data:`GYMNASIUM_IDS`) by name only, and
+imports neither Gymnasium nor a world: if Gymnasium is imported already, the ids are registered at once, and
+otherwise as soon as Gymnasium's own import ends (:class:`_RegisterWithGymnasium`), so ``gymnasium.make``
+finds them whichever of the two is imported first. An env's module is imported when ``gymnasium.make``
+first builds one. :mod:`arena.pong_v0` makes the two-player arena in PettingZoo's style.
 """
 
+import sys
+from importlib.abc import Loader, MetaPathFinder
+from importlib.machinery import ModuleSpec
 from importlib.metadata import PackageNotFoundError, version
-
-import gymnasium
+from importlib.util import find_spec
+from types import ModuleType
 
 try:
     __version__ = version("mprl-arena")
@@ -23,6 +27,43 @@ GYMNASIUM_IDS: dict[str, tuple[str, int]] = {
     "arena/CartPendulum-v0": ("arena.worlds.pendulum.env:CartPendulum", 1000),
 }
 
-for _id, (_entry_point, _max_episode_steps) in GYMNASIUM_IDS.items():
-    if _id not in gymnasium.registry:
-        gymnasium.register(id=_id, entry_point=_entry_point, max_episode_steps=_max_episode_steps)
+
+def _register(gymnasium: ModuleType) -> None:
+    for env_id, (entry_point, max_episode_steps) in GYMNASIUM_IDS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=max_episode_steps)
+
+
+class _RegisterWithGymnasium(MetaPathFinder, Loader):
+    """An import hook that registers :data:`GYMNASIUM_IDS` once Gymnasium is imported: it finds Gymnasium's
+    spec as the other finders do, and loads the package with Gymnasium's own loader, then registers. It
+    leaves ``sys.meta_path`` when it has found Gymnasium."""
+
+    def __init__(self) -> None:
+        self._loader: Loader | None = None
+
+    def find_spec(self, name: str, path: object = None, target: object = None) -> ModuleSpec | None:
+        if name != "gymnasium":
+            return None
+        sys.meta_path.remove(self)
+        spec = find_spec(name)
+        if spec is None or spec.loader is None:
+            return spec
+        self._loader, spec.loader = spec.loader, self
+        return spec
+
+    def create_module(self, spec: ModuleSpec) -> ModuleType | None:
+        assert self._loader is not None
+        return self._loader.create_module(spec)
+
+    def exec_module(self, module: ModuleType) -> None:
+        assert self._loader is not None
+        module.__spec__.loader = module.__loader__ = self._loader  # Gymnasium's own, from now on
+        self._loader.exec_module(module)
+        _register(module)
+
+
+if "gymnasium" in sys.modules:
+    _register(sys.modules["gymnasium"])
+elif not any(isinstance(finder, _RegisterWithGymnasium) for finder in sys.meta_path):
+    sys.meta_path.insert(0, _RegisterWithGymnasium())

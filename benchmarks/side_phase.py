@@ -26,11 +26,11 @@ def moving_frames(frames: int = 12, start: int = 3) -> dict[str, list[int]]:
     "up" from frame ``start`` on."""
     env = PongArena(obs_type="dict", pixels=False, serve=False)
     env.reset(seed=0)
-    up = env._ale_actions[PLAIN_ACTIONS[UP], PLAIN_ACTIONS[UP]]
+    up = env._pong.moves[PLAIN_ACTIONS[UP], PLAIN_ACTIONS[UP]]
     moved: dict[str, list[int]] = {side: [] for side in RAM_Y}
     last = {side: int(env.ale.getRAM()[index]) for side, index in RAM_Y.items()}
     for frame in range(frames):
-        env.ale.act(up if frame >= start else env._ale_actions[NOOPS])
+        env.ale.act(up if frame >= start else env._pong.moves[NOOPS])
         ram = env.ale.getRAM()
         for side, index in RAM_Y.items():
             if int(ram[index]) != last[side]:

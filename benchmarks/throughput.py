@@ -46,8 +46,8 @@ from pettingzoo.atari import pong_v3
 
 from agents.scripted.tracker import TrackerPlayer
 from arena.worlds.pong.actions import PLAIN_ACTIONS, STAY, emulator_action
-from arena.worlds.pong.emulator import FrameCalls
-from arena.worlds.pong.two_player import ROMS_DIR, PongArena
+from arena.worlds.pong.emulator import ROMS_DIR, FrameCalls
+from arena.worlds.pong.two_player import PongArena
 from tournaments.play.envs import reads_pixels
 from tournaments.play.game import play_game
 

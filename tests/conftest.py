@@ -108,6 +108,7 @@ SLOW_TESTS = frozenset(
         "tests/test_mprl_plus.py::test_alpha_0_freezes_mprl_plus_and_a_short_seeded_run_learns_where_staying_lost",
         "tests/test_openings.py::test_a_stored_game_replays_from_its_opening_exactly",
         "tests/test_openings.py::test_a_tournament_plays_game_pairs_and_counts_distinct_games",
+        "tests/test_openings.py::test_games_without_a_point_count_as_one_only_if_they_are_the_same_game",
         "tests/test_openings.py::test_replays_do_not_narrow_a_confidence_interval",
         "tests/test_openings.py::test_the_same_opening_seed_gives_the_same_games",
         "tests/test_openings.py::test_training_keeps_the_papers_protocol_by_default_and_takes_openings_as_an_option",

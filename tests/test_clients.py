@@ -1,7 +1,7 @@
 """Every client as it is, with its own code and no adapter of ours, on the real emulator: Gymnasium's image
-wrappers and Atari preprocessing, SB3's ``AtariWrapper`` and PPO, PettingZoo's API test of :mod:`arena.pong_v0`,
-SuperSuit's image wrappers and TorchRL's wrappers and collector. Each line of the README's "use it from"
-section is one of these tests' envs, written as the README writes it."""
+wrappers, Atari preprocessing and ``utils.play``, SB3's ``AtariWrapper`` and PPO, PettingZoo's API test of
+:mod:`arena.pong_v0`, SuperSuit's image wrappers and frame skip, and TorchRL's wrappers and collector. Each line
+of the README's "use it from" section is one of these tests' envs, written as the README writes it."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from gymnasium.wrappers import AtariPreprocessing, FrameStackObservation, Graysc
 from pettingzoo.test import api_test, parallel_api_test
 from stable_baselines3 import PPO
 from stable_baselines3.common.atari_wrappers import AtariWrapper
-from supersuit import color_reduction_v0, frame_stack_v1, resize_v1
+from supersuit import color_reduction_v0, frame_skip_v0, frame_stack_v1, resize_v1
 from torchrl.collectors import Collector
 from torchrl.envs import GymEnv, ParallelEnv, check_env_specs
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper
@@ -134,6 +134,63 @@ def test_atari_preprocessing_runs_with_the_envs_own_frame_skip() -> None:
     assert -1.0 in rewards  # the CPU scored: the game was played through the wrapper
 
 
+def test_atari_preprocessing_skips_the_frames_of_an_env_of_one_frame_a_step() -> None:
+    """Gymnasium's recipe for an ALE env, ``frame_skip=1`` in the env and 4 in the wrapper (which reads
+    ``unwrapped._frameskip`` and max-pools the last two frames): the env's step is one emulator frame, as
+    ALE's ``frameskip=1`` is, and each of the wrapper's steps is four of them."""
+    one = PongVsCPU(obs_type="features", frame_skip=1)
+    one.reset(seed=0)
+    frame = one.ale.getEpisodeFrameNumber()
+    one.step(0)
+    assert one.ale.getEpisodeFrameNumber() == frame + 1
+    env = AtariPreprocessing(gymnasium.make("arena/PongVsCPU-v0", frame_skip=1), frame_skip=4, noop_max=0)
+    observations, rewards = play(env)
+    assert observations[-1].shape == (84, 84) and env.observation_space.contains(observations[-1])
+    assert env.unwrapped.scoreboard.steps == 4 * STEPS  # no game ends in 1200 frames
+    assert -1.0 in rewards
+
+
+def test_pong_vs_cpu_clones_and_restores_its_state_as_the_arena_does() -> None:
+    """A search client's use: save the game, play on, go back and play the same moves again, in the same env
+    or another: the same observations and rewards (the emulator, its last move and the score come back)."""
+    env = gymnasium.make("arena/PongVsCPU-v0", obs_type="features").unwrapped
+    env.reset(seed=0)
+    for step in range(100):
+        env.step(cpu_action(step))
+    saved = env.clone_state()
+    ahead = [env.step(cpu_action(step))[:2] for step in range(200)]
+    other = PongVsCPU(obs_type="features")
+    other.reset(seed=1)
+    for again in (env, other):
+        again.restore_state(saved)
+        replayed = [again.step(cpu_action(step))[:2] for step in range(200)]
+        assert all(np.array_equal(a[0], b[0]) and a[1] == b[1] for a, b in zip(ahead, replayed, strict=True))
+    assert -1.0 in [reward for _, reward in ahead]
+
+
+def test_every_pong_env_names_its_actions_and_gymnasiums_play_reads_their_keys(monkeypatch) -> None:
+    """``get_action_meanings`` and ``get_keys_to_action`` on each Pong env; ``gymnasium.utils.play`` (on
+    SDL's dummy video driver) plays stay until ``w`` is held, then up, then stay again."""
+    for env in (gymnasium.make("arena/PongVsCPU-v0"), PongArena(), pong_v0.env(), pong_v0.raw_env()):
+        assert env.unwrapped.get_action_meanings() == ["NOOP", "UP", "DOWN"]
+        assert env.unwrapped.get_keys_to_action() == {("e",): 0, ("w",): 1, ("s",): 2}
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    import pygame
+    from gymnasium.utils.play import play as play_by_hand
+
+    actions: list[int] = []
+
+    def press(*step: object) -> None:
+        actions.append(int(step[2]))  # type: ignore[call-overload]
+        event = {5: (pygame.KEYDOWN, pygame.K_w), 10: (pygame.KEYUP, pygame.K_w), 15: (pygame.QUIT, None)}
+        if len(actions) in event:
+            kind, key = event[len(actions)]
+            pygame.event.post(pygame.event.Event(kind, key=key) if key else pygame.event.Event(kind))
+
+    play_by_hand(gymnasium.make("arena/PongVsCPU-v0", render_mode="rgb_array"), fps=1000, callback=press, seed=0)
+    assert actions == [0] * 5 + [1] * 5 + [0] * 5
+
+
 def test_sb3s_atari_wrapper_runs_with_the_envs_own_frame_skip() -> None:
     env = AtariWrapper(gymnasium.make("arena/PongVsCPU-v0"), frame_skip=1)
     observations, rewards = play(env)
@@ -178,6 +235,20 @@ def test_supersuits_image_wrappers_chain_on_the_frames() -> None:
     for side in ("right", "left"):
         assert seen[-1][side].shape == (84, 84, 4) and env.observation_space(side).contains(seen[-1][side])
     assert not np.array_equal(seen[-1]["right"], seen[-1]["left"])  # each player's own, egocentric frame
+
+
+def test_supersuits_frame_skip_draws_its_skips_from_the_arenas_generator() -> None:
+    """``frame_skip_v0`` repeats each step 2 to 4 times, drawn from the env's ``np_random``, which a seeded
+    reset seeds: two arenas from one seed skip alike."""
+
+    def steps() -> list[int]:
+        env = frame_skip_v0(pong_v0.parallel_env(obs_type="features"), (2, 4))
+        env.reset(seed=0)
+        return [int(env.step({"right": cpu_action(step), "left": 0})[4]["right"]["steps"]) for step in range(60)]
+
+    counted = steps()
+    skips = np.diff([0, *counted])
+    assert set(skips) == {2, 3, 4} and counted == steps()
 
 
 # -- TorchRL -------------------------------------------------------------------------------------------------

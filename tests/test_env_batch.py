@@ -141,7 +141,7 @@ def test_an_env_that_raises_in_the_worker_raises_here_with_its_traceback():
     with closing(WorkerEnvs(_make_env("cpu"), 2)) as envs:
         envs.reset(0, seed=1)
         envs.step_async([0], [{"left": 1}])  # the single-player env wants the right side's action
-        with pytest.raises(EnvWorkerError, match=r"(?s)an env raised in the env worker.*KeyError: 'right'"):
+        with pytest.raises(EnvWorkerError, match=r"(?s)an env raised in the env worker.*ValueError: a step takes"):
             envs.step_wait()
 
 

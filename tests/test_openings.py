@@ -14,7 +14,7 @@ from tournaments.play.openings import OpeningBook, OpeningError
 from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.records import MatchRecord
-from tournaments.results.standings import tally
+from tournaments.results.standings import Pairing, tally
 from tournaments.results.store import ResultStore, StoredTournament
 
 
@@ -118,3 +118,26 @@ def test_training_keeps_the_papers_protocol_by_default_and_takes_openings_as_an_
     experiment = ExperimentConfig("fig3", 2, GameRules(1, 400, "random:4", 0.25, "fair"), "tracker")
     job = TrainingJob(experiment.training("ql", 0))
     assert [(row["game_reward"], row["steps"]) for row in job.run().rows] == curve  # arena experiment --openings
+
+
+def _scoreless_pairing(openings: str) -> tuple[Pairing, list[MatchRecord]]:
+    """mpc against tracker both ways, five games each, 0-0 at a step cap of 60 (arena tournament --agents
+    mpc,tracker --games 5 --seed 3 --max-steps 60 --points 1 --openings OPENINGS): the pairing's evidence."""
+    rules = GameRules(1, 60, openings, 0.0, "fair")
+    config = TournamentConfig(("mpc", "tracker"), 5, 3, rules, False)
+    tournament = StoredTournament(1, config, config.digest(), "2026-01-01T00:00:00+00:00", "test")
+    matches = [MatchRecord(right, left, 3, play_match(right, left, 5, 3, rules).games, 1.0)
+               for right, left in (("mpc", "tracker"), ("tracker", "mpc"))]  # fmt: skip
+    scores = {(game.points["right"], game.points["left"], game.steps) for match in matches for game in match.games}
+    assert scores == {(0, 0, 60)}
+    return tally(tournament, matches, 2).pairings["mpc", "tracker"], matches
+
+
+def test_games_without_a_point_count_as_one_only_if_they_are_the_same_game():
+    """From five openings the ten 0-0 games are ten games, not one a side (a game's fingerprint digested
+    only its points, so every 0-0 game had the fingerprint of no points); without openings the
+    deterministic players replay a game, and its replays count once."""
+    opened, _ = _scoreless_pairing("noop:30")
+    assert (opened.games, opened.distinct) == (10, 10)
+    replayed, matches = _scoreless_pairing("none")
+    assert len({game.fingerprint for game in matches[0].games}) == 1 and replayed.distinct < 10

@@ -13,7 +13,8 @@ from multi_agent_ale_py.ale_python_interface import ALEInterface
 from pettingzoo.atari import pong_v3
 
 from arena import pong_v0
-from arena.worlds.pong.two_player import ROMS_DIR, PongArena
+from arena.worlds.pong.emulator import ROMS_DIR
+from arena.worlds.pong.two_player import PongArena
 
 FRAMES = 400
 

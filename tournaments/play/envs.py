@@ -25,7 +25,8 @@ from tournaments.play.rules import GameRules
 
 
 class SinglePlayer:
-    """A single-player Gymnasium env as a one-agent parallel env whose agent is ``"right"``."""
+    """A single-player Gymnasium env as a one-agent parallel env whose agent is ``"right"``: a step takes
+    ``{"right": action}``, and anything else is a ``ValueError`` (the env checks the action itself)."""
 
     def __init__(self, env: gym.Env) -> None:
         self.env = env
@@ -35,6 +36,8 @@ class SinglePlayer:
         return {"right": observation}, {"right": info}
 
     def step(self, actions: dict[Side, int]):
+        if not isinstance(actions, dict) or len(actions) != 1 or "right" not in actions:
+            raise ValueError(f"a step takes the one player's action, {{'right': a}}, got {actions!r}")
         observation, reward, terminated, truncated, info = self.env.step(actions["right"])
         return ({"right": observation}, {"right": reward}, {"right": terminated}, {"right": truncated}, {"right": info})
 

@@ -27,18 +27,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from arena.core.errors import UserError
+from arena.worlds.pong.opening import MAX_OPENING_STEPS, Opening
 
 KINDS = {"none": 0, "noop": 30, "random": 8}  # each kind's default size
 PAPER = "none"  # arena train and arena experiment: the paper's protocol
 TOURNAMENT = "noop:30"  # arena tournament and arena play: distinct games by default
-MAX_SIZE = 1000
-
-Opening = dict[str, Any]
 
 
 class OpeningError(UserError, ValueError):
@@ -63,8 +60,8 @@ class OpeningBook:
             count = int(size) if size else KINDS[kind]
         except ValueError:
             raise OpeningError(f"--openings {kind}:K needs a whole number K, got {size!r}") from None
-        if kind != "none" and not 1 <= count <= MAX_SIZE:
-            raise OpeningError(f"--openings {kind}:K needs K in [1, {MAX_SIZE}], got {count}")
+        if kind != "none" and not 1 <= count <= MAX_OPENING_STEPS:
+            raise OpeningError(f"--openings {kind}:K needs K in [1, {MAX_OPENING_STEPS}], got {count}")
         if not (math.isfinite(sticky) and 0 <= sticky < 1):
             raise OpeningError(f"--sticky must be a probability in [0, 1), got {sticky}")
         return cls(kind, 0 if kind == "none" else count, sticky)
@@ -81,24 +78,3 @@ class OpeningBook:
             counts = np.random.default_rng(seed).permutation(self.size + 1)
             return {"noop_steps": int(counts[index % len(counts)])}
         return {"moves": np.random.default_rng([seed, index]).integers(0, 3, size=(self.size, 2)).tolist()}
-
-
-def checked_opening(opening: object) -> Opening:
-    """``opening`` if it is one a game can start from (a stored game's, read back): ``{"noop_steps": K}`` or
-    ``{"noop_frames": K}`` with K from 0 to 4 × :data:`MAX_SIZE`, or ``{"moves": [[right, left], ...]}`` with
-    at most :data:`MAX_SIZE` moves, each paddle's 0, 1 or 2; a :class:`ValueError` saying what is wrong if not."""
-    if not isinstance(opening, dict) or len(opening) != 1:
-        raise ValueError(f"an opening is one of noop_steps, noop_frames or moves, got {str(opening)[:80]}")
-    (key, value), most = next(iter(opening.items())), 4 * MAX_SIZE
-    if key in ("noop_steps", "noop_frames"):
-        if type(value) is not int or not 0 <= value <= most:
-            raise ValueError(f"{key} must be a whole number from 0 to {most}, got {str(value)[:80]}")
-    elif key == "moves":
-        if not isinstance(value, list) or len(value) > MAX_SIZE:
-            raise ValueError(f"moves must be a list of at most {MAX_SIZE} [right, left] moves")
-        for move in value:
-            if not (isinstance(move, list) and len(move) == 2 and all(type(m) is int and 0 <= m <= 2 for m in move)):
-                raise ValueError(f"a move is [right, left], each 0, 1 or 2, got {str(move)[:80]}")
-    else:
-        raise ValueError(f"an opening is one of noop_steps, noop_frames or moves, got {key[:80]!r}")
-    return opening

@@ -27,8 +27,9 @@ from typing import Any, Generic, TypeVar
 import numpy as np
 
 from arena import __version__
+from arena.worlds.pong.opening import checked_opening
 from tournaments.play.match import GameResult
-from tournaments.play.openings import Opening, checked_opening
+from tournaments.play.openings import Opening
 from tournaments.results.configs import LeagueConfig, TournamentConfig, TrainingConfig
 from tournaments.results.database import StoreError, decoded, guarded, immediate, open_database
 from tournaments.results.league import LeagueResult, PlayerResult
@@ -237,7 +238,7 @@ class ResultStore:
         ]
 
     def _opening(self, text: str, match_id: int) -> Opening:
-        """A stored game's opening, checked (:func:`~tournaments.play.openings.checked_opening`)."""
+        """A stored game's opening, checked (:func:`~arena.worlds.pong.opening.checked_opening`)."""
         try:
             return checked_opening(decoded(self.path, text, "opening"))
         except ValueError as error:

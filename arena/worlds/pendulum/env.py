@@ -16,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from arena.worlds import env_input
 from arena.worlds.pendulum.physics import (
     AUTHORS_FORCE,
     AUTHORS_KICK,
@@ -142,6 +143,10 @@ class CartPendulum(gym.Env[np.ndarray, int]):
 
     ``info`` holds ``theta`` (the angle the step ended at, before a fall's reset), ``violation``,
     ``fell``, and the episode's counts so far: ``violations``, ``falls``, ``steps``.
+
+    Each argument, each action (an integer in ``[0, n)``) and :meth:`reset`'s options (a dict or None) are checked as
+    Gymnasium's envs check theirs (:mod:`arena.worlds.env_input`): a bad one is a ``ValueError``; a step
+    after the episode ended or before the first reset is a ``RuntimeError``.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 100}
@@ -159,13 +164,16 @@ class CartPendulum(gym.Env[np.ndarray, int]):
         actuator: str = "speed",
         dynamics: str = "inverted",
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+        env_input.render_mode(render_mode, self.metadata["render_modes"])
         if actuator not in EPISODE_STEPS:
             raise ValueError(f"actuator must be one of {', '.join(ACTUATORS)}, got {actuator!r}")
         if dynamics not in DYNAMICS:
             raise ValueError(f"dynamics must be one of {', '.join(DYNAMICS)}, got {dynamics!r}")
-        max_steps = EPISODE_STEPS[actuator] if max_steps is None else max_steps
+        max_steps = env_input.whole_number(EPISODE_STEPS[actuator] if max_steps is None else max_steps, "max_steps", 1)
+        env_input.whole_number(n_speeds, "n_speeds", 2)
+        for name, value in (("max_speed", max_speed), ("speed_gain", speed_gain), ("friction", friction),
+                            ("init_angle", init_angle), ("init_rate", init_rate)):  # fmt: skip
+            env_input.finite(value, name)
         if max_steps < 1 or n_speeds < 2 or max_speed <= 0 or speed_gain < 0 or friction < 0:
             raise ValueError("need max_steps ≥ 1, n_speeds ≥ 2, max_speed > 0, speed_gain ≥ 0, friction ≥ 0")
         if not 0 <= init_angle < SAFE_BAND[1] - UPRIGHT or init_rate < 0:
@@ -185,6 +193,7 @@ class CartPendulum(gym.Env[np.ndarray, int]):
         )
         self.state: State = (0.0, 0.0, math.pi, 0.0)
         self.steps = self.violations = self.falls = 0
+        self._playing = False  # an episode in progress
 
     def advance(self, state: State, command: float) -> State:
         """One dt of this env's dynamics from ``state`` under one of :attr:`levels` (a speed or a force)
@@ -199,13 +208,17 @@ class CartPendulum(gym.Env[np.ndarray, int]):
         return (0.0, 0.0, theta * RAD, rate * RAD)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        env_input.reset_options(options)
         super().reset(seed=seed)
         self.state = self._perturbed_state()
         self.steps = self.violations = self.falls = 0
+        self._playing = True
         return self._observation(), self._info(self.state[2] / RAD, False, False)
 
     def step(self, action: int):
-        self.state = self.advance(self.state, self.levels[action])
+        if not self._playing:
+            raise RuntimeError("the episode is over or not begun: reset first")
+        self.state = self.advance(self.state, self.levels[env_input.discrete_action(action, len(self.levels))])
         if self.kick:
             x, x_dot, theta, theta_dot = self.state
             self.state = (x, x_dot, theta + self.np_random.uniform(-self.kick, self.kick), theta_dot)
@@ -219,6 +232,7 @@ class CartPendulum(gym.Env[np.ndarray, int]):
             self.falls += 1
             self.state = self._perturbed_state()
         truncated = self.steps >= self.max_steps
+        self._playing = not truncated
         return self._observation(), reward, False, truncated, self._info(degrees, violation, fell)
 
     def _observation(self) -> np.ndarray:

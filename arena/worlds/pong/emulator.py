@@ -20,28 +20,35 @@ calls make it do (``tests/test_pong.py`` plays one game both ways).
 from __future__ import annotations
 
 import ctypes
+import os
 from collections.abc import Callable, Mapping
 
+import ale_py
 import numpy as np
 from gymnasium.utils import seeding
 from multi_agent_ale_py.ale_python_interface import ALEInterface, ale_lib
 from pettingzoo.atari.pong.pong import avaliable_2p_versions
 
 MovePair = tuple[int, int]  # (right, left) indices into Pong's minimal action set
+ROMS_DIR = os.path.join(os.path.dirname(ale_py.__file__), "roms")  # ale_py's ROMs, which pong_v3 plays too
 CLASSIC_MODE = avaliable_2p_versions["classic"]  # pong_v3's two-player game
 
 
 class TwoPlayerPong:
     """The two-player ALE of ``pong_v3`` on the ROM at ``rom_path``, which the first :meth:`reset` loads
-    (:meth:`load`); the ALE's settings (``repeat_action_probability``) are read when it loads the ROM."""
+    (:meth:`load`); the ALE's settings (``repeat_action_probability``) are read when it loads the ROM. Once
+    loaded, :attr:`moves` maps each pair of moves (indices into the minimal action set) to its emulator
+    actions, and :attr:`frames` makes its frame calls."""
 
-    def __init__(self, rom_path: str) -> None:
+    def __init__(self, rom_path: str = os.path.join(ROMS_DIR, "pong.bin")) -> None:
         ALEInterface.setLoggerMode(ALEInterface.Logger.Error)
         self.ale = ALEInterface()
         self.ale.setFloat("repeat_action_probability", 0.0)
         self.rom_path = rom_path
         self.loaded = False
         self.action_mapping = np.zeros(0, np.intc)  # the minimal action set, once loaded
+        self.moves: dict[MovePair, np.ndarray] = {}
+        self._frames: FrameCalls | None = None
 
     def load(self, seed: int | None) -> None:
         """Load the ROM with its random generator seeded by ``seed`` (None: a random seed), in Pong's classic
@@ -51,7 +58,17 @@ class TwoPlayerPong:
         self.ale.loadROM(self.rom_path)
         self.ale.setMode(CLASSIC_MODE)
         self.action_mapping = self.ale.getMinimalActionSet()
+        minimal = range(len(self.action_mapping))
+        self.moves = {(a, b): self.action_mapping[[a, b]] for a in minimal for b in minimal}
+        self._frames = FrameCalls(self.ale, self.moves)
         self.loaded = True
+
+    @property
+    def frames(self) -> FrameCalls:
+        """The frame calls of the loaded ROM."""
+        self.check_loaded()
+        assert self._frames is not None  # made by load
+        return self._frames
 
     def reset(self, seed: int | None = None) -> None:
         """A new game, on the ROM loaded again with ``seed`` if given (and on the first reset)."""

@@ -7,8 +7,10 @@ Agents
     simultaneous timing both observe the court after the last step and the step's frames run once both
     have acted.
 Spaces, reward, episode end
-    Those of :class:`~arena.worlds.pong.two_player.PongArena`. A step's point is scored when the step ends,
-    after the left player's action; each player reads its reward in ``last()`` before its next action.
+    Those of :class:`~arena.worlds.pong.two_player.PongArena`, whose checks hold here too (an action that is
+    not 0, 1 or 2 is a ``ValueError``; once the game ended, each player's only action is None, and a step
+    after that is a ``RuntimeError``). A step's point is scored when the step ends, after the left player's
+    action; each player reads its reward in ``last()`` before its next action.
 """
 
 from __future__ import annotations
@@ -20,10 +22,12 @@ from gymnasium import spaces
 from pettingzoo import AECEnv
 
 from arena.core.sides import SIDES, Side
+from arena.worlds.env_input import discrete_action
+from arena.worlds.pong.actions import ACTION_NAMES, PongControls
 from arena.worlds.pong.two_player import PongArena
 
 
-class PongArenaAEC(AECEnv):
+class PongArenaAEC(PongControls, AECEnv):
     """:class:`~arena.worlds.pong.two_player.PongArena` (built with these keyword arguments) in turns."""
 
     # Not "is_parallelizable": PettingZoo's aec_to_parallel would have the left player decide before the right
@@ -65,6 +69,8 @@ class PongArenaAEC(AECEnv):
         return self._observations[agent]
 
     def step(self, action: int | None) -> None:
+        if not self.agents:
+            raise RuntimeError("the game is over: reset the env for the next")
         agent = self.agent_selection
         if self.terminations[agent] or self.truncations[agent]:
             self._was_dead_step(action)
@@ -72,16 +78,16 @@ class PongArenaAEC(AECEnv):
         self._cumulative_rewards[agent] = 0.0
         if agent == "right":
             if self.arena.staggered:
-                self._observations["left"] = self.arena.first_turn(int(action))
+                self._observations["left"] = self.arena.first_turn(action)
             else:
-                self._first_action = int(action)
+                self._first_action = discrete_action(action, len(ACTION_NAMES))
             self._clear_rewards()
             self.agent_selection = "left"
             return
         if self.arena.staggered:
-            step = self.arena.second_turn(int(action))
+            step = self.arena.second_turn(action)
         else:
-            step = self.arena.step({"right": self._first_action, "left": int(action)})
+            step = self.arena.step({"right": self._first_action, "left": action})
         self._observations, self.rewards, self.terminations, self.truncations, self.infos = step
         self.rewards = dict(self.rewards)
         self._accumulate_rewards()
