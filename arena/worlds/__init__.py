@@ -2,7 +2,7 @@
 players or one against the Atari CPU) and :mod:`arena.worlds.pendulum` (the paper's inverted pendulum).
 
 Their Gymnasium ids (``arena/PongVsCPU-v0``, ``arena/CartPendulum-v0``) are registered by ``import arena``
-(:data:`arena.GYMNASIUM_IDS`), which importing this package implies.
+(:data:`arena.GYMNASIUM_IDS`, once Gymnasium is imported too), which importing this package implies.
 """
 
 WORLDS = ("pong", "pendulum")
