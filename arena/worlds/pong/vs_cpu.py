@@ -63,7 +63,8 @@ class PongVsCPU(PongControls, EmulatorScreen, EmulatorCopies, gym.Env):
     | ``pixels`` | bool | True | with ``obs_type="dict"``: whether it holds the frame (:class:`FeaturesOnly`) |
 
     Each value is checked as Gymnasium's envs check theirs (:mod:`arena.worlds.env_input`); so are
-    :meth:`reset`'s options: ``{"opening": ...}`` only (:func:`~arena.worlds.pong.opening.checked_opening`).
+    :meth:`reset`'s options, a dict or None whose ``"opening"`` is checked and bounded
+    (:func:`~arena.worlds.pong.opening.checked_opening`).
 
     ``info`` holds numbers only, as numpy scalars (what TorchRL's ``default_info_dict_reader`` reads):
     ``points``, ``opponent_points``, ``steps`` and ``truncated_by_step_cap``. The game's
