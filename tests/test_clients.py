@@ -179,13 +179,17 @@ def test_every_pong_env_names_its_actions_and_gymnasiums_play_reads_their_keys(m
     from gymnasium.utils.play import play as play_by_hand
 
     actions: list[int] = []
+    events = {
+        5: pygame.event.Event(pygame.KEYDOWN, key=pygame.K_w),
+        10: pygame.event.Event(pygame.KEYUP, key=pygame.K_w),
+        15: pygame.event.Event(pygame.QUIT),
+    }
 
-    def press(*step: object) -> None:
-        actions.append(int(step[2]))  # type: ignore[call-overload]
-        event = {5: (pygame.KEYDOWN, pygame.K_w), 10: (pygame.KEYUP, pygame.K_w), 15: (pygame.QUIT, None)}
-        if len(actions) in event:
-            kind, key = event[len(actions)]
-            pygame.event.post(pygame.event.Event(kind, key=key) if key else pygame.event.Event(kind))
+    def press(_obs: object, _next: object, action: int, *_step: object) -> None:
+        """After the 5th step ``w`` is pressed, after the 10th released, and the 15th quits."""
+        actions.append(action)
+        if len(actions) in events:
+            pygame.event.post(events[len(actions)])
 
     play_by_hand(gymnasium.make("arena/PongVsCPU-v0", render_mode="rgb_array"), fps=1000, callback=press, seed=0)
     assert actions == [0] * 5 + [1] * 5 + [0] * 5
