@@ -34,32 +34,41 @@ def _register(gymnasium: ModuleType) -> None:
             gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=max_episode_steps)
 
 
-class _RegisterWithGymnasium(MetaPathFinder, Loader):
+class _RegisterWithGymnasium(MetaPathFinder):
     """An import hook that registers :data:`GYMNASIUM_IDS` once Gymnasium is imported: it finds Gymnasium's
-    spec as the other finders do, and loads the package with Gymnasium's own loader, then registers. It
-    leaves ``sys.meta_path`` when it has found Gymnasium."""
+    spec as the other finders do and gives it a loader that runs Gymnasium's own, then registers. A look-up
+    that imports nothing (``importlib.util.find_spec("gymnasium")``, as TorchRL makes) leaves it in place."""
 
     def __init__(self) -> None:
-        self._loader: Loader | None = None
+        self._finding = False
 
     def find_spec(self, name: str, path: object = None, target: object = None) -> ModuleSpec | None:
-        if name != "gymnasium":
+        if name != "gymnasium" or self._finding:
             return None
-        sys.meta_path.remove(self)
-        spec = find_spec(name)
-        if spec is None or spec.loader is None:
-            return spec
-        self._loader, spec.loader = spec.loader, self
+        self._finding = True
+        try:
+            spec = find_spec(name)
+        finally:
+            self._finding = False
+        if spec is not None and spec.loader is not None:
+            spec.loader = _Registering(spec.loader, self)
         return spec
 
+
+class _Registering(Loader):
+    """Gymnasium's own ``loader``, then the registration; the ``hook`` leaves ``sys.meta_path``."""
+
+    def __init__(self, loader: Loader, hook: _RegisterWithGymnasium) -> None:
+        self.loader, self.hook = loader, hook
+
     def create_module(self, spec: ModuleSpec) -> ModuleType | None:
-        assert self._loader is not None
-        return self._loader.create_module(spec)
+        return self.loader.create_module(spec)
 
     def exec_module(self, module: ModuleType) -> None:
-        assert self._loader is not None
-        module.__spec__.loader = module.__loader__ = self._loader  # Gymnasium's own, from now on
-        self._loader.exec_module(module)
+        module.__spec__.loader = module.__loader__ = self.loader  # Gymnasium's own, from now on
+        self.loader.exec_module(module)
+        if self.hook in sys.meta_path:
+            sys.meta_path.remove(self.hook)
         _register(module)
 
 

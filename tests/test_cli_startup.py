@@ -34,7 +34,8 @@ def test_the_app_imports_no_heavy_library():
 def test_import_arena_imports_no_gymnasium_and_its_ids_are_registered_when_gymnasium_is():
     assert "gymnasium" not in imported_after("import arena")
     ids = "print(sorted(i for i in gymnasium.registry if i.startswith('arena/')))"
-    for statement in ("import arena, gymnasium", "import gymnasium, arena", "import arena, gymnasium.spaces"):
+    look_up = "import arena, importlib.util; importlib.util.find_spec('gymnasium')"  # TorchRL's check, no import
+    for statement in ("import arena, gymnasium", "import gymnasium, arena", "import arena, gymnasium.spaces", look_up):
         probe = f"{statement}; import gymnasium; {ids}"
         done = subprocess.run([sys.executable, "-c", probe], env=arena_environment(), capture_output=True, text=True)
         assert done.returncode == 0, done.stderr
