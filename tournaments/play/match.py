@@ -27,8 +27,9 @@ from tournaments.play.rules import DEFAULT_RULES, GameRules
 @dataclass
 class GameResult:
     """One finished Pong game, from the right player's point of view and the left's: the points, the
-    opening it started from (None: the power-on position) and its fingerprint (the scoreboard's digest
-    of when each point fell: two games with the same fingerprint are replays of one game)."""
+    opening it started from (None: the power-on position) and its fingerprint (the scoreboard's digest of
+    where the game started, when each point fell and where a capped game stood: two games with the same
+    fingerprint are replays of one game)."""
 
     points: dict[str, int]
     steps: int
