@@ -75,16 +75,25 @@ def resolve(spec: str, world: str = "pong", folder: Path | None = None) -> Entra
     parsed = parse_spec(canonical)
     if world == "pong" and parsed.name == CPU:
         return ATARI_CPU
-    if parsed.checkpoint is not None and folder is not None:  # canonical specs spell @fresh as a parameter
+    path, digest = checkpoint_of(canonical, world, folder)
+    registry.create(
+        parsed if path is None or parsed.checkpoint is None else replace(parsed, checkpoint=str(path)), world
+    )
+    return Player(canonical, world, path, digest)
+
+
+def checkpoint_of(spec: str, world: str = "pong", folder: Path | None = None) -> tuple[Path | None, str]:
+    """The checkpoint file the player ``spec`` names loads (absolute; its spec's, named from ``folder``, or the
+    shipped one) and its digest; ``(None, "")`` for a player that loads none. A file that is missing, or a
+    folder in its place, is a :class:`~agents.base.CheckpointError`; the player is not built."""
+    parsed = parse_spec(spec)
+    if parsed.checkpoint is not None and parsed.checkpoint != FRESH and folder is not None:
         parsed = replace(parsed, checkpoint=str(folder / parsed.checkpoint))
     path = registry.checkpoint_file(parsed, world)
     if path is None:
-        registry.create(parsed, world)
-        return Player(canonical, world, None, "")
+        return None, ""
     path = path.absolute()
     if not path.is_file():
         what = "is not a file" if path.exists() else "does not exist"
-        raise CheckpointError(f"the checkpoint of {canonical} {what}: {path}")
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-    registry.create(replace(parsed, checkpoint=str(path)) if parsed.checkpoint else parsed, world)
-    return Player(canonical, world, path, digest)
+        raise CheckpointError(f"the checkpoint of {spec} {what}: {path}")
+    return path, hashlib.sha256(path.read_bytes()).hexdigest()[:16]

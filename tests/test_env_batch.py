@@ -24,10 +24,10 @@ from agents import registry
 from arena.core.seeds import derive_seed, seed_torch
 from tournaments.play.batch import Seating, play_seated_games
 from tournaments.play.env_batch import EnvBatch, EnvWorkerError, LocalEnvs, WorkerEnvs
-from tournaments.play.envs import make_pong_env
+from tournaments.play.envs import make_pendulum_env, make_pong_env
 from tournaments.play.game import EndedGame
 from tournaments.play.players import OnePerGame, Seated
-from tournaments.play.rules import DEFAULT_RULES, GameRules
+from tournaments.play.rules import GameRules
 
 # untrained (seeded) networks; FROZEN: ε = 0 and no update within the run, every game played greedily
 FROZEN = "dqn(eps_start=0,eps_end=0,learning_starts=1000000,batch_size=32,buffer_size=5000)@fresh"
@@ -45,7 +45,7 @@ def no_worker_left() -> Iterator[None]:
 
 
 def _make_env(opponent: str, points: int = 1):
-    return partial(make_pong_env, "dqn", opponent, GameRules(points, 20_000), pixels=False)
+    return partial(make_pong_env, GameRules(points, 20_000), opponent == "cpu", pixels=False)
 
 
 def _play(envs: EnvBatch, spec: str, opponent: str, steps: int, groups: int, seed: int = 0):
@@ -146,8 +146,8 @@ def test_an_env_that_raises_in_the_worker_raises_here_with_its_traceback():
 
 
 def test_envs_that_cannot_be_built_raise_from_the_constructor():
-    with pytest.raises(EnvWorkerError, match="the Atari CPU always plays the left paddle"):
-        WorkerEnvs(partial(make_pong_env, "cpu", "tracker", DEFAULT_RULES), 1)
+    with pytest.raises(EnvWorkerError, match="max_steps must be a whole number of at least 1, got 0"):
+        WorkerEnvs(partial(make_pendulum_env, 0), 1)
 
 
 def test_a_killed_worker_is_an_error_not_a_hang():
@@ -198,7 +198,7 @@ from tournaments.play.game import EndedGame
 from tournaments.play.players import OnePerGame, Seated
 from tournaments.play.rules import DEFAULT_RULES
 if __name__ == "__main__":
-    envs = WorkerEnvs(partial(make_pong_env, "dqn", "cpu", DEFAULT_RULES, pixels=False), 1)
+    envs = WorkerEnvs(partial(make_pong_env, DEFAULT_RULES, True, pixels=False), 1)
     print(envs.pid, flush=True)
     time.sleep(600)
 """

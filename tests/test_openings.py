@@ -131,7 +131,7 @@ def _scoreless_pairing(openings: str) -> tuple[Pairing, list[MatchRecord]]:
     rules = GameRules(1, 60, openings, 0.0, "fair")
     config = TournamentConfig(("mpc", "tracker"), 5, 3, rules, False)
     tournament = StoredTournament(1, config, config.digest(), "2026-01-01T00:00:00+00:00", "test")
-    matches = [MatchRecord(right, left, 3, play_match(right, left, 5, 3, rules).games, 1.0)
+    matches = [MatchRecord(right, left, 3, play_match(resolve(right), resolve(left), 5, 3, rules).games, 1.0)
                for right, left in (("mpc", "tracker"), ("tracker", "mpc"))]  # fmt: skip
     scores = {(game.points["right"], game.points["left"], game.steps) for match in matches for game in match.games}
     assert scores == {(0, 0, 60)}

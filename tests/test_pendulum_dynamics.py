@@ -147,7 +147,7 @@ def test_the_authors_dynamics_pass_gymnasiums_env_checker_and_render_the_pole_ha
 def test_the_inverted_pole_is_the_leagues_default_dynamics():
     inverted = league_config(["mpc"], 1, 1, 0, 10, "speed", "inverted")
     assert inverted == league_config(["mpc"], 1, 1, 0, 10) == LeagueConfig(("mpc",), 1, 1, 0, 10)
-    assert inverted.dynamics is None
+    assert inverted.dynamics == "inverted"
     authors = league_config(["mpc"], 1, 1, 0, 10, "authors", "authors")
     assert authors.dynamics == "authors" and authors.digest() != league_config(["mpc"], 1, 1, 0, 10, "authors").digest()
     assert LeagueConfig.from_dict(authors.to_dict()) == authors
@@ -160,7 +160,7 @@ def test_a_league_plays_the_same_players_on_the_authors_dynamics(tmp_path):
         with ResultStore(tmp_path / f"{dynamics}.db") as store:
             results[dynamics] = run_league(config, store)
     authors, inverted = results["authors"], results["inverted"]
-    assert authors.config.dynamics == "authors" and inverted.config.dynamics is None
+    assert authors.config.dynamics == "authors" and inverted.config.dynamics == "inverted"
     assert authors.player("ql").episodes != inverted.player("ql").episodes  # another plant
     assert authors.player("mpc").violations > 0 == inverted.player("mpc").violations
     # the players are not told: the MPC plans with the inverted dynamics' model on either plant

@@ -12,7 +12,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from agents.base import Agent, CheckpointError
-from agents.entrants import resolve
+from agents.entrants import checkpoint_of
 from agents.spec import checkpoint_from, checkpoint_relative_to, split_specs
 from tournaments.results.store import Config, StoredRun
 
@@ -41,9 +41,9 @@ def restore_checkpoint(agent: Agent, data: bytes, source: str = "the stored chec
 
 
 def checkpoint_digest(spec: str, world: str = "pong") -> str:
-    """The digest of the checkpoint file the player ``spec`` of ``world`` loads (:attr:`~agents.entrants.Player.digest`,
-    the spec resolved and checked), or ``""`` for a player that loads none."""
-    return resolve(spec, world).digest
+    """The digest of the checkpoint file the player ``spec`` of ``world`` loads (:func:`~agents.entrants.checkpoint_of`:
+    a missing file is one line), or ``""`` for a player that loads none."""
+    return checkpoint_of(spec, world)[1]
 
 
 def in_results_file(config: Config, db: Path) -> Config:

@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from agents.base import Agent
+from agents.entrants import Entrant
 from agents.scripted.human import HumanPlayer
 from arena.core.sides import Side
 from tournaments.competitions.checkpoints import in_results_file
@@ -20,8 +21,8 @@ from tournaments.results.store import ResultStore, StoredTournament, actions_key
 
 def play_and_store(
     db: Path,
-    right: str,
-    left: str,
+    right: Entrant,
+    left: Entrant,
     games: int,
     seed: int,
     rules: GameRules,
@@ -32,7 +33,7 @@ def play_and_store(
     ``rules``, then store them in ``db`` as a new tournament of the two players, with each human's actions
     (:func:`~tournaments.results.store.actions_key`) so that ``arena replay`` plays the games again. Whatever
     the match raises propagates, and nothing is stored."""
-    config = in_results_file(TournamentConfig((right, left), games, seed, rules, learn=False), db)
+    config = in_results_file(TournamentConfig((right.spec, left.spec), games, seed, rules, learn=False), db)
     actions: dict[str, bytes] = {}
     stored_right, stored_left = config.players
     record = MatchRecord(stored_right, stored_left, seed, [], 0.0)

@@ -17,11 +17,11 @@ import cv2
 import numpy as np
 
 from agents.base import Agent
+from agents.entrants import AtariCPU, Entrant, resolve
 from agents.scripted.human import HumanPlayer, Keys
 from arena.core.errors import UserError
 from arena.core.sides import SIDES, Side
 from tournaments.competitions.played import play_and_store
-from tournaments.play.envs import is_cpu
 from tournaments.play.match import GameResult, MatchHooks, create_agents, play_match
 from tournaments.play.rules import GameRules
 from tournaments.web.pages import Page
@@ -54,8 +54,8 @@ class LiveMatch:
     on for pages to come."""
 
     number: int
-    right: str
-    left: str
+    right: Entrant
+    left: Entrant
     rules: GameRules
     games: int
     seed: int
@@ -76,7 +76,7 @@ class LiveMatch:
     def summary(self) -> dict[str, Any]:
         """What the page lists of it."""
         free = [side for side in self.humans if side not in self.holders]
-        return {"match": self.number, "right": self.right, "left": self.left, "state": self.state,
+        return {"match": self.number, "right": self.right.spec, "left": self.left.spec, "state": self.state,
                 "points": self.rules.points_to_win, "humans": self.humans, "free_seats": free}  # fmt: skip
 
     def watch(self, page: Page) -> None:
@@ -111,7 +111,7 @@ class LiveMatch:
             self._launch()
 
     def agent_name(self, side: Side) -> str:
-        return self.right if side == "right" else self.left
+        return (self.right if side == "right" else self.left).spec
 
     def hold(self, page: Page, up: bool, down: bool) -> None:
         """The keys ``page`` holds now, for each seat it holds."""
@@ -205,10 +205,12 @@ class LiveMatches:
         self, right: str, left: str, points: int, games: int, seed: int, speed: float, kept: bool = False
     ) -> LiveMatch:
         """A new match, waiting for its humans' seats to be held (or, without humans, for a page to watch it);
-        ``right`` and ``left`` are canonical specs; ``kept``: the server's own (:class:`LiveMatch`)."""
-        if is_cpu(right):
+        ``right`` and ``left`` are specs, resolved here (:func:`~agents.entrants.resolve`); ``kept``: the
+        server's own (:class:`LiveMatch`)."""
+        right_entrant, left_entrant = resolve(right), resolve(left)
+        if isinstance(right_entrant, AtariCPU):
             raise LiveError("the Atari CPU plays only the left paddle: put it on the left")
-        agents = create_agents(right, left, learn=False)
+        agents = create_agents(right_entrant, left_entrant, learn=False)
         keys = {side: Keys() for side, agent in agents.items() if isinstance(agent, HumanPlayer)}
         if len(keys) == len(SIDES):
             raise LiveError("a match with a human is stored as two players' tournament: human vs human is not one")
@@ -221,7 +223,9 @@ class LiveMatches:
             number = max(self.matches, default=0) + 1
             rules = replace(self.rules, points_to_win=points)
             speed = 1.0 if keys else speed
-            match = LiveMatch(number, right, left, rules, games, seed, speed, self.db, agents, keys, kept=kept)
+            match = LiveMatch(
+                number, right_entrant, left_entrant, rules, games, seed, speed, self.db, agents, keys, kept=kept
+            )
             self.matches[number] = match
             over = [n for n, m in self.matches.items() if m.state in ("ended", "abandoned")]
             for old in over[:-KEPT_OVER]:  # the latest matches that are over stay listed
