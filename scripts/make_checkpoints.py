@@ -29,7 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINTS = ROOT / "agents" / "checkpoints"
 ARENA = [sys.executable, "-m", "arena.cli.app"]
-EVAL_GAMES = 16  # per side and opponent
+EVAL_GAMES = 8  # per side and opponent
 EVAL_SEED = 101  # the evaluation's match seed, used by no training run
 
 
@@ -75,19 +75,9 @@ DQN_LEAGUE = Recipe(
      "--eval-every", "75000", "--eval-games", "8", *CAP),
     "best.ckpt", FIXED, start_from=DQN_CPU, ships=False,
 )  # fmt: skip
-# Then long leagues, 16 games at a time with their envs on the second core, with the champion, mprl-plus, in
-# the pool: one without the Atari CPU, then one that keeps it (a batch plays its games beside the others'),
-# every other game against the CPU (the pool in turn, the CPU listed between the others), the rest from both
-# seats.
+# Then a long league, 16 games at a time with their envs on the second core: a batch's games are all in the
+# two-player arena, so its pool leaves out the Atari CPU, and it holds the champion, mprl-plus.
 BATCHED_LEAGUE = "mpc,mprl,mprl-plus,tracker,self"
-CPU_EVERY_OTHER = ",".join(f"cpu,{opponent}" for opponent in BATCHED_LEAGUE.split(","))
-DQN_BATCHED_LEAGUE = Recipe(
-    "pong_dqn_batched_league", ".pt", "dqn",
-    ("dqn(eps_start=0.2,eps_steps=200000)", "--vs", BATCHED_LEAGUE, "--sides", "both", "--sampling", "pfsp",
-     "--steps", "1000000", "--seed", "0", "--eval-every", "250000", "--eval-games", "8", "--envs", "16",
-     "--env-process"),
-    "best.ckpt", FIXED, start_from=DQN_LEAGUE, ships=False,
-)  # fmt: skip
 RECIPES = (
     Recipe(
         "pong_mprl", ".ckpt", "mprl",
@@ -108,13 +98,12 @@ RECIPES = (
     ),
     DQN_CPU,
     DQN_LEAGUE,
-    DQN_BATCHED_LEAGUE,
     Recipe(
         "pong_dqn_features", ".pt", "dqn",
-        ("dqn(eps_start=0.1,eps_steps=100000,learning_starts=20000)", "--vs", CPU_EVERY_OTHER, "--sides", "both",
-         "--steps", "600000", "--seed", "0", "--eval-every", "200000", "--eval-games", "8", "--envs", "16",
+        ("dqn(eps_start=0.2,eps_steps=200000)", "--vs", BATCHED_LEAGUE, "--sides", "both", "--sampling", "pfsp",
+         "--steps", "1000000", "--seed", "0", "--eval-every", "250000", "--eval-games", "8", "--envs", "16",
          "--env-process"),
-        "best.ckpt", FIXED, start_from=DQN_BATCHED_LEAGUE,
+        "best.ckpt", FIXED, start_from=DQN_LEAGUE,
     ),
 )  # fmt: skip
 
