@@ -32,6 +32,8 @@ from tournaments.play.match import play_match
 from tournaments.play.rules import GameRules
 from tournaments.results.experiments import RunResult, Variant, paired_contrasts
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 
 @dataclass
 class ScriptedTask(Task):

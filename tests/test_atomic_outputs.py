@@ -42,6 +42,8 @@ from tests.helpers import (
 )
 from tournaments.reports.video import VideoRecorder
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 
 def test_an_atomic_write_replaces_the_whole_file_with_the_permissions_of_a_new_one(tmp_path: Path) -> None:
     target = tmp_path / "out.json"

@@ -10,6 +10,8 @@ import pytest
 
 from tests.helpers import TWO_JOBS_BATCH, arena, refused
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 
 @pytest.mark.parametrize(
     "args, words",

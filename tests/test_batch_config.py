@@ -97,6 +97,7 @@ def test_unreadable_or_malformed_files_are_refused(tmp_path: Path) -> None:
         ('[[jobs]]\nkind = "play"\nname = "p"\nplayers = ["trackr", "cpu"]\n', "jobs[0].players[0]: unknown"),
     ],
 )
+@pytest.mark.slow
 def test_cli_refuses_a_bad_config_with_one_line_and_exit_code_2(tmp_path: Path, body: str, message: str) -> None:
     config = tmp_path / "batch.toml"
     config.write_text(body)

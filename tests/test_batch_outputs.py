@@ -13,6 +13,8 @@ import pytest
 from tests.helpers import arena, refused
 from tournaments.batch.config import BatchConfigError, parse_config
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 COLLIDING = """\
 [[jobs]]
 kind = "tournament"

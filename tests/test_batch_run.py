@@ -20,6 +20,8 @@ from tournaments.batch.run import run_batch
 from tournaments.competitions.executors import LocalExecutor, run_job
 from tournaments.competitions.roundrobin import load_report
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 CONFIG = """\
 workers = 2
 

@@ -24,7 +24,7 @@ FROZEN = "dqn(eps_start=0,eps_end=0,learning_starts=100000000,batch_size=32,buff
 SMALL = "dqn(learning_starts=100,batch_size=32,buffer_size=4000,eps_steps=1000)"
 
 
-pytestmark = pytest.mark.usefixtures("one_torch_thread")
+pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("one_torch_thread")]
 
 
 def _transitions(run: TrainingRun) -> tuple[torch.Tensor, torch.Tensor]:

@@ -16,6 +16,8 @@ from tests.helpers import (
     refused,
 )
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 
 def test_two_spellings_of_one_player_are_one_player() -> None:
     for spellings in (("tracker(deadzone=2)", "tracker( deadzone=2.0 )", "tracker"),

@@ -23,6 +23,8 @@ from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.store import ResultStore, league_key
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 runner = CliRunner()
 SHIPPED_QL = shipped_checkpoint("pong", "ql")
 

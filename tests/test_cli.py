@@ -11,6 +11,8 @@ import pytest
 
 from tests.helpers import arena
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 
 def test_play_against_the_cpu_writes_json_with_both_players_points(tmp_path):
     out = tmp_path / "out.json"

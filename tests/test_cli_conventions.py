@@ -8,12 +8,16 @@ import io
 import json
 from pathlib import Path
 
+import pytest
+
 from arena import __version__
 from tests.helpers import (
     ONE_QUICK_GAME,
     arena,
     refused,
 )
+
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
 
 
 def test_version() -> None:

@@ -28,6 +28,7 @@ from arena.worlds.pong.two_player import PongArena
 from arena.worlds.pong.vs_cpu import PongVsCPU
 
 pytestmark = [
+    pytest.mark.slow,
     pytest.mark.usefixtures("one_torch_thread"),
     pytest.mark.filterwarnings("ignore:PettingZoo in TorchRL is tested"),
     # PettingZoo's recommendation of numbered agent names: the arena's are its seats, "right" and "left"

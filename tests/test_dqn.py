@@ -32,7 +32,7 @@ SMALL = dict(learning_starts=100, batch_size=32, buffer_size=2_000, train_every=
 SMALL_SPEC = "dqn(" + ",".join(f"{key}={value}" for key, value in SMALL.items()) + ")"
 
 
-pytestmark = pytest.mark.usefixtures("one_torch_thread")
+pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("one_torch_thread")]
 
 
 @pytest.fixture(scope="module")

@@ -105,6 +105,7 @@ def test_a_seated_side_hands_each_player_its_own_slots_in_one_call():
         Seated(2).reset(1, 0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("opponent", ["cpu", "tracker"])
 def test_the_worker_plays_the_games_the_envs_in_this_process_play(opponent):
     """A greedy frozen learner: the same games, seed by seed, whether all games step here in one batch or
@@ -114,6 +115,7 @@ def test_the_worker_plays_the_games_the_envs_in_this_process_play(opponent):
     assert worker == local and len(local) >= 6
 
 
+@pytest.mark.slow
 def test_two_groups_in_a_worker_learn_bit_for_bit_as_two_groups_in_this_process():
     """A learning DQN (ε-greedy, updates from step 100 on): the same games, and the same network, replay
     buffer and step count to the last bit, as the two groups taking turns with the envs here; where the
@@ -127,6 +129,7 @@ def test_two_groups_in_a_worker_learn_bit_for_bit_as_two_groups_in_this_process(
     assert (worker.buffer[:] == local.buffer[:]).all()
 
 
+@pytest.mark.slow
 def test_one_group_is_the_loop_of_one_batch_of_all_games():
     """With one group the steps are those of one batch; with two the learner's acts and updates interleave
     otherwise (other numbers), but each group still learns from every step it plays."""

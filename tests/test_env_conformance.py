@@ -27,6 +27,8 @@ from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 from arena.worlds.pong.observation import egocentric_frame
 from arena.worlds.pong.two_player import TIMINGS, PongArena
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

@@ -21,6 +21,8 @@ from tournaments.reports.experiments import load_results
 from tournaments.results.configs import ExperimentConfig
 from tournaments.results.store import ResultStore
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 QUICK = ["--episodes", "2", "--points", "1", "--max-steps", "400", "--workers", "1"]
 
 

@@ -32,7 +32,7 @@ from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
 from tournaments.results.store import ResultStore
 
-pytestmark = pytest.mark.usefixtures("one_torch_thread")
+pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("one_torch_thread")]
 # ε = 0 and no update (learning_starts past what the buffer can hold): a DQN that records every transition it
 # is shown and always acts the same
 RECORDER = "dqn(eps_start=0,eps_end=0,learning_starts=100000000,batch_size=32,buffer_size=20000)"

@@ -31,6 +31,8 @@ from tests.helpers import (
     replace_stderr,
 )
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 
 def _qtable_file(path: Path, header: dict[str, object], states: np.ndarray, values: np.ndarray) -> Path:
     base = {"format": "mprl-arena-qtable", "version": 1, "n_actions": 3, "state_dim": 5, "alpha": 0.7,

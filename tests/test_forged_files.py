@@ -20,6 +20,8 @@ from arena.core.files import MAX_JSON_DEPTH, parse_json
 from arena.core.folders import MARKER
 from tests.helpers import arena, copy_of, refused
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 DEEP = "[" * 10_000 + "]" * 10_000
 ONE_PLAY_JOB = '[[jobs]]\nkind = "play"\nname = "p"\nplayers = ["tracker", "random"]\ngames = 2\npoints = 1\n'
 

@@ -18,6 +18,8 @@ import pytest
 from tests.helpers import ARENA, ROOT, arena_environment, plugin
 from tournaments.results.store import ResultStore
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 HOSTILE = '''
 import os
 import threading

@@ -145,6 +145,7 @@ class DivergingPlayer(MPRLPlayer):
 '''
 
 
+@pytest.mark.slow
 def test_a_league_whose_player_diverges_stops_in_one_line_and_stores_no_checkpoint_of_it(tmp_path) -> None:
     plugins = tmp_path / "plugins"
     plugins.mkdir()

@@ -3,11 +3,15 @@ player (docs/seats.md, "Long games"), and the default step cap ends every game b
 
 from __future__ import annotations
 
+import pytest
+
 from agents.entrants import resolve
 from arena.worlds.pong.scoreboard import DEFAULT_MAX_STEPS
 from tournaments.play.match import play_match
 from tournaments.play.openings import TOURNAMENT
 from tournaments.play.rules import GameRules
+
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
 
 ROM_STEP = 16_303  # the step of a rally after which the left player scores every point
 

@@ -4,6 +4,7 @@ frames."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from agents import registry
 from agents.entrants import resolve
@@ -14,6 +15,7 @@ from tournaments.play.match import play_match
 from tournaments.play.rules import GameRules
 
 
+@pytest.mark.slow
 def test_same_seed_gives_identical_results_and_another_seed_differs():
     first = play_match(resolve("tracker"), resolve("random"), games=2, seed=7, rules=GameRules(3))
     again = play_match(resolve("tracker"), resolve("random"), games=2, seed=7, rules=GameRules(3))
@@ -23,6 +25,7 @@ def test_same_seed_gives_identical_results_and_another_seed_differs():
     assert strip(first) != strip(other)
 
 
+@pytest.mark.slow
 def test_matches_against_the_cpu_use_the_single_player_env():
     match = play_match(resolve("tracker"), resolve("cpu"), games=1, seed=0, rules=GameRules(2))
     game = match.games[0]

@@ -104,6 +104,7 @@ def test_the_compiled_solver_plans_bit_for_bit_as_osqps_python_interface(monkeyp
     assert mpc.solves == 300 and mpc.failures == 0
 
 
+@pytest.mark.slow
 def test_paddle_gain_identified_from_the_real_emulator_is_close_to_the_documented_one():
     heights, controls = record_paddle(steps=3000, seed=1)
     fit = identify_gain(heights, controls)

@@ -111,6 +111,7 @@ def table(q: QTable) -> dict:
     return {state: q.values(state).tolist() for state in q.states()}
 
 
+@pytest.mark.slow
 def test_alpha_0_freezes_mprl_plus_and_a_short_seeded_run_learns_where_staying_lost():
     frozen = train(training_config("mprl-plus(alpha=0)", "cpu", episodes=1, steps=None, seed=0, rules=GameRules(5)))
     assert table(frozen.learner.q) == {}

@@ -39,6 +39,8 @@ from tournaments.play.game import agent_seeds
 from tournaments.play.match import create_agents
 from tournaments.play.rules import GameRules
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 DIGESTS = Path(__file__).parent / "data" / "observation_digests.json"
 SEED, STEPS = 11, 2500
 PINNED_INFO = ("points", "opponent_points", "steps", "truncated_by_step_cap")

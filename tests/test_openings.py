@@ -49,6 +49,7 @@ def test_noop_starts_give_a_match_distinct_frame_counts_reproducibly():
     assert OpeningBook().opening(7, 0) is None
 
 
+@pytest.mark.slow
 def test_without_openings_deterministic_players_replay_one_game_and_with_them_they_do_not():
     replays = fingerprints()
     assert len(set(replays)) < len(replays)  # the paper's protocol: the same game again
@@ -56,10 +57,12 @@ def test_without_openings_deterministic_players_replay_one_game_and_with_them_th
     assert len(set(fingerprints("none", 0.25))) == 5
 
 
+@pytest.mark.slow
 def test_the_same_opening_seed_gives_the_same_games():
     assert fingerprints("noop:30", 0.25) == fingerprints("noop:30", 0.25)
 
 
+@pytest.mark.slow
 def test_a_tournament_plays_game_pairs_and_counts_distinct_games(tmp_path):
     config = TournamentConfig(
         ("mpc", "tracker", "random"), 5, 0, GameRules(2, 2000, "noop:30", 0.0, "simultaneous"), False
@@ -81,6 +84,7 @@ def _game(right: int, left: int, fingerprint: str) -> GameResult:
     return GameResult({"right": right, "left": left}, steps=100, truncated=False, wall_s=0.1, fingerprint=fingerprint)
 
 
+@pytest.mark.slow
 def test_replays_do_not_narrow_a_confidence_interval():
     config = TournamentConfig(("a", "b"), 4, 0, GameRules(2, 100, timing="simultaneous"), False)
     tournament = StoredTournament(1, config, config.digest(), "2026-01-01T00:00:00+00:00", "test")
@@ -93,6 +97,7 @@ def test_replays_do_not_narrow_a_confidence_interval():
     assert tally(tournament, copies, 1).pairings["a", "b"].distinct == 4 and a_copies.tally.wins == 10
 
 
+@pytest.mark.slow
 def test_a_stored_game_replays_from_its_opening_exactly(tmp_path):
     db = tmp_path / "r.db"
     played = runner.invoke(app, ["tournament", "--agents", "tracker,cpu", "--games", "2", "--points", "2", "--db", db])
@@ -107,6 +112,7 @@ def test_a_stored_game_replays_from_its_opening_exactly(tmp_path):
     assert refused.exit_code == 2 and "no game 9/1" in refused.output
 
 
+@pytest.mark.slow
 def test_training_keeps_the_papers_protocol_by_default_and_takes_openings_as_an_option():
     from tournaments.competitions.experiments import TrainingJob
     from tournaments.competitions.training.config import training_config
@@ -138,6 +144,7 @@ def _scoreless_pairing(openings: str) -> tuple[Pairing, list[MatchRecord]]:
     return tally(tournament, matches, 2).pairings["mpc", "tracker"], matches
 
 
+@pytest.mark.slow
 def test_games_without_a_point_count_as_one_only_if_they_are_the_same_game():
     """From five openings the ten 0-0 games are ten games, not one a side (a game's fingerprint digested
     only its points, so every 0-0 game had the fingerprint of no points); without openings the

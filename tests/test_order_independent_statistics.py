@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from tests.helpers import (
     arena,
 )
@@ -13,6 +15,8 @@ from tournaments.competitions.roundrobin import load_report
 from tournaments.reports.tables import report_to_dict
 from tournaments.results.standings import tally
 from tournaments.results.store import ResultStore
+
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
 
 
 def test_the_report_does_not_depend_on_the_order_matches_finished_in(results_db: Path) -> None:

@@ -105,6 +105,7 @@ def batch_config(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return config
 
 
+@pytest.mark.slow
 def test_a_batch_refuses_a_folder_it_did_not_make_unless_it_is_empty(tmp_path: Path, batch_config: Path) -> None:
     mine = tmp_path / "mine"
     mine.mkdir()
@@ -124,6 +125,7 @@ def test_a_batch_refuses_a_folder_it_did_not_make_unless_it_is_empty(tmp_path: P
     refused(arena("batch", batch_config, "--out", empty), str(empty), "not empty")
 
 
+@pytest.mark.slow
 def test_a_killed_batch_leaves_only_whole_files_and_its_rerun_clears_what_it_left(
     tmp_path: Path, batch_config: Path
 ) -> None:

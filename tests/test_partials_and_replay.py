@@ -18,6 +18,8 @@ from arena.core import files
 from arena.core.files import PARTIAL
 from tests.helpers import arena, partials, refused
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 
 def stale_partial(target: Path, random_part: str = "killed01") -> Path:
     """A temporary file as a writer of ``target`` killed mid-write leaves it."""

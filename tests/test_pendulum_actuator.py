@@ -161,6 +161,7 @@ def test_the_actuator_is_the_leagues_not_a_specs():
     assert str(on_actuator(parse_spec("ql(alpha=0.5)@fresh"), "authors")) == "ql(actuator=authors,alpha=0.5)@fresh"
 
 
+@pytest.mark.slow
 def test_arena_pendulum_plays_the_authors_actuator():
     args = ["pendulum", "--actuator", "authors", "--agents", "mprl,ql,mpc", "--episodes", "2", "--seeds", "1"]
     result = runner.invoke(app, args)

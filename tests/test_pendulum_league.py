@@ -17,6 +17,8 @@ from tournaments.results.schema import SCHEMA_VERSION
 from tournaments.results.statistics import mean_ci95
 from tournaments.results.store import ResultStore
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

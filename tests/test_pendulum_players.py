@@ -175,6 +175,7 @@ def pendulum_dqn():
     return agent, before
 
 
+@pytest.mark.slow
 def test_dqn_plays_the_pendulum_untrained_and_learns_from_real_transitions(pendulum_dqn):
     agent, before = pendulum_dqn
     assert agent.learns and agent.training and not agent.pretrained
@@ -189,6 +190,7 @@ def test_dqn_plays_the_pendulum_untrained_and_learns_from_real_transitions(pendu
     assert (defaults.learning_starts, defaults.eps_steps) == (1_000, 20_000)
 
 
+@pytest.mark.slow
 def test_pendulum_dqn_checkpoints_fit_only_the_pendulum(pendulum_dqn, tmp_path):
     agent, _ = pendulum_dqn
     path = tmp_path / "dqn.pt"

@@ -10,6 +10,7 @@ from arena.worlds.pong.perception import BALL_VALUE, CROP_TOP, GRID, PongPercept
 from tests.perception_truth import ball_errors
 
 
+@pytest.mark.slow
 def test_ball_position_matches_ram_on_both_sides():
     """≥ 95 % of on-screen frames within 1 grid unit of RAM, for the right and the (mirrored) left player."""
     for side, errors in ball_errors(steps=2500, seed=3).items():

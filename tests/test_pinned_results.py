@@ -13,6 +13,8 @@ from tournaments.play.match import play_match
 from tournaments.play.rules import GameRules
 from tournaments.results.store import ResultStore
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 
 @pytest.mark.parametrize(
     ("right", "left", "seed", "points", "timing", "expected"),

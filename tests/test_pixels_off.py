@@ -82,6 +82,7 @@ class PixelReader(TrackerPlayer):
         return super().act(observation)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("left", ["tracker", "cpu"])
 def test_the_game_loop_gives_pixels_to_a_player_that_reads_them_and_refuses_one_that_did_not_say(left):
     reader = PixelReader(declares=True)

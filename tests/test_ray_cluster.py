@@ -39,6 +39,9 @@ from tournaments.results.configs import TournamentConfig  # noqa: E402
 from tournaments.results.records import MatchRecord  # noqa: E402
 from tournaments.results.store import ResultStore  # noqa: E402
 
+# slow: it starts Ray clusters; in one xdist group with the other tests that start Ray (tests/conftest.py)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("ray")]
+
 ROOT = Path(__file__).resolve().parents[1]
 STORE = f"--object-store-memory={150 * 2**20}"  # a ray start node's object store: the size of a Cluster node's
 

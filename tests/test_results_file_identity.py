@@ -29,6 +29,8 @@ from tournaments.results.configs import TournamentConfig
 from tournaments.results.leases import RunBusyError
 from tournaments.results.store import ResultStore
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 # 12 matches of 3 points, one at a time: long enough to move the file after the first is stored
 LONG_TOURNAMENT = ["tournament", "--agents", "tracker,random,cpu", "--games", "2", "--points", "3", "--workers", "1"]
 

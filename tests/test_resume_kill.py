@@ -5,12 +5,16 @@ from __future__ import annotations
 
 import subprocess
 
+import pytest
+
 from tests.helpers import ARENA, arena_environment, kill_once_stored
 from tournaments.competitions.league import league_config, run_league
 from tournaments.competitions.training.config import training_config
 from tournaments.competitions.training.loop import train
 from tournaments.play.rules import GameRules
 from tournaments.results.store import ResultStore
+
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
 
 
 def _timeless(stats: dict[str, float]) -> dict[str, float]:

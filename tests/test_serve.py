@@ -25,6 +25,8 @@ from tournaments.competitions.replay import find_game, replay, with_human_action
 from tournaments.results.store import ResultStore
 from tournaments.web.app import MAX_GAMES
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 
 def fetch(url: str, headers: dict[str, str] | None = None) -> tuple[int, bytes, dict[str, str]]:
     request = urllib.request.Request(url, headers=headers or {})

@@ -15,7 +15,7 @@ from tests.browser import chromium, missing_browser
 from tests.helpers import arena, copy_of, count_rows
 from tests.serving import served
 
-pytestmark = pytest.mark.skipif(missing_browser() is not None, reason=str(missing_browser()))
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(missing_browser() is not None, reason=str(missing_browser()))]
 
 TIMEOUT_MS = 60_000
 

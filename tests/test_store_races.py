@@ -14,6 +14,8 @@ from tournaments.results.configs import TournamentConfig, TrainingConfig
 from tournaments.results.leases import RunBusyError
 from tournaments.results.store import ResultStore
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 CONFIG = TournamentConfig(
     ("random", "tracker"), games=1, seed=0, rules=GameRules(1, 200, timing="simultaneous"), learn=False
 )

@@ -20,6 +20,8 @@ from tests.helpers import ARENA, ROOT, arena_environment, plugin, runner
 from tournaments.results.records import CurvePoint
 from tournaments.results.store import ResultStore
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 HOSTILE = '''
 import os
 import signal

@@ -13,6 +13,8 @@ from tests.helpers import arena, refused
 from tournaments.competitions.executors import LocalExecutor, run_job
 from tournaments.results.store import ResultStore
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 AGENTS = "tracker,random,cpu"
 TINY = ["--games", "1", "--points", "2", "--seed", "4", "--workers", "2"]
 

@@ -20,6 +20,8 @@ from tournaments.play.rules import GameRules
 from tournaments.results.configs import ExperimentConfig, TournamentConfig
 from tournaments.results.store import ResultStore
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 # random(actions=7) is refused when its match builds it (a config made here skips the checks `arena tournament`
 # makes before anything runs), so each of its matches fails inside a worker.
 CONFIG = TournamentConfig(
@@ -84,6 +86,7 @@ def test_backend_choice_is_checked():
 @pytest.mark.skipif(
     importlib.util.find_spec("ray") is None, reason="Ray is not installed: pip install 'mprl-arena[ray]'"
 )
+@pytest.mark.xdist_group("ray")  # tests that start Ray run one after another (tests/conftest.py)
 def test_ray_backend_stores_what_the_local_pool_stores(tmp_path, local_results):
     import ray
 
@@ -131,6 +134,7 @@ class Echo:
 @pytest.mark.skipif(
     importlib.util.find_spec("ray") is None, reason="Ray is not installed: pip install 'mprl-arena[ray]'"
 )
+@pytest.mark.xdist_group("ray")  # tests that start Ray run one after another (tests/conftest.py)
 def test_ray_backend_tries_a_job_its_node_cannot_import_again_and_names_the_real_tries(tmp_path, monkeypatch):
     """A job whose node cannot import it (it raises ModuleNotFoundError as it is unpickled there) is tried
     again; one that never imports is an infrastructure failure after the tries the message names."""

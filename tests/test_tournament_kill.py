@@ -8,6 +8,8 @@ import subprocess
 import time
 from pathlib import Path
 
+import pytest
+
 from tests.helpers import ARENA, arena_environment, count_rows
 from tournaments.competitions.executors import LocalExecutor
 from tournaments.competitions.roundrobin import run_tournament
@@ -15,6 +17,8 @@ from tournaments.competitions.schedule import schedule
 from tournaments.play.openings import TOURNAMENT
 from tournaments.play.rules import GameRules
 from tournaments.results.configs import TournamentConfig
+
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
 
 PLAYERS = ("random", "tracker", "cpu")
 # what the command below plays: its default openings, no sticky actions

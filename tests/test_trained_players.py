@@ -32,6 +32,8 @@ from tournaments.play.rules import GameRules
 from tournaments.results.records import CurvePoint
 from tournaments.results.store import ResultStore
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 POOL = "cpu,tracker,random,self"
 
 

@@ -18,6 +18,8 @@ from tournaments.play.rules import ConfigError, GameRules
 from tournaments.results.configs import TrainingConfig
 from tournaments.results.store import ResultStore
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 SMALL_DQN = "dqn(learning_starts=100,batch_size=32,buffer_size=2000,train_every=1,eps_steps=1000)"
 
 

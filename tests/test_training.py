@@ -15,6 +15,8 @@ from tournaments.competitions.executors import LocalExecutor, run_job
 from tournaments.competitions.experiments import EXPERIMENTS
 from tournaments.results.statistics import mean_band
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 
 def test_train_writes_curve_png_and_a_loadable_checkpoint(tmp_path):
     out = tmp_path / "run"

@@ -11,6 +11,8 @@ from arena.core import files
 from arena.core.files import OutputError
 from tests.helpers import cli, in_mount_namespace, partials, refused_process, replace_stderr
 
+pytestmark = pytest.mark.slow  # plays whole games, trains, or runs the CLI in subprocesses
+
 
 def test_a_file_read_back_with_a_problem_never_replaces_the_target(tmp_path: Path) -> None:
     target = tmp_path / "v.mp4"
