@@ -345,7 +345,16 @@ def rule_options(default_openings: str = PAPER) -> Callable[[Callable[..., Any]]
     return option_group("rules", options, game_rules)
 
 
-# The options several commands share, as the type of their parameter (``backend: BackendOption = "local"``).
+# The options several commands share, declared once, as the type of their parameter (``seed: SeedOption = 0``).
+SeedOption = Annotated[
+    int, typer.Option(help="The seed every game's (or episode's) seed derives from: the same seed, the same results.")
+]
+JsonOption = Annotated[
+    Path | None, typer.Option("--json", help="Write the results as JSON to this file ('-': stdout).")
+]
+OverwriteOption = Annotated[bool, typer.Option(help="Replace the output files given (never a results file).")]
+WorkersOption = Annotated[int, typer.Option(help="Processes (or Ray CPUs) working at once.")]
+DEFAULT_WORKERS = os.cpu_count() or 1  # every core
 BackendOption = Annotated[str, typer.Option(help="Where the work runs: 'local' (process pool) or 'ray'.")]
 AddressOption = Annotated[
     str | None, typer.Option(help="Ray cluster address (default: the one `ray start` runs here, else a local Ray).")

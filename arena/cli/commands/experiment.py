@@ -7,7 +7,6 @@ to the same executors as tournaments (``--backend local|ray``)."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -17,10 +16,12 @@ from rich.table import Table
 from agents import registry
 from agents.spec import split_specs
 from arena.cli.commands.common import (
+    DEFAULT_WORKERS,
     FAILED_EXIT_CODE,
     AddressOption,
     BackendOption,
     Tally,
+    WorkersOption,
     console,
     error_console,
     fail,
@@ -39,7 +40,6 @@ if TYPE_CHECKING:
     from tournaments.results.configs import ExperimentConfig
     from tournaments.results.experiments import Contrast, RunResult
 
-DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
 STORE, CONFIG = "experiment.sqlite", "experiment.json"  # in --out: the runs, and the experiment they are runs of
 
 
@@ -50,7 +50,7 @@ def experiment(
     ],
     episodes: Annotated[int, typer.Option(help="Episodes (games) per run; 1-1000000.")] = 50,
     seeds: Annotated[int, typer.Option(help="Seeds (runs) per agent variant; 1-10000.")] = 3,
-    workers: Annotated[int, typer.Option(help="Runs in parallel (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
+    workers: WorkersOption = DEFAULT_WORKERS,
     backend: BackendOption = "local",
     address: AddressOption = None,
     out: Annotated[

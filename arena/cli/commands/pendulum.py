@@ -12,6 +12,9 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from agents.spec import split_specs
 from arena.cli.commands.common import (
+    JsonOption,
+    OverwriteOption,
+    SeedOption,
     check_distinct,
     check_output,
     console,
@@ -36,7 +39,7 @@ def pendulum(
     ] = "mprl,ql,mpc",
     episodes: Annotated[int, typer.Option(help="Episodes each player learns/plays per seed.")] = 20,
     seeds: Annotated[int, typer.Option(help="Independent runs, each with a fresh player.")] = 3,
-    seed: Annotated[int, typer.Option(help="League seed; the same seed gives the same episodes.")] = 0,
+    seed: SeedOption = 0,
     max_steps: Annotated[
         int | None, typer.Option(help="Steps per episode (dt = 0.01 s); default 1000, or 450 with --actuator authors.")
     ] = None,
@@ -55,13 +58,13 @@ def pendulum(
             "the same."
         ),
     ] = "inverted",
-    json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
+    json_path: JsonOption = None,
     plots: Annotated[Path | None, typer.Option(help="Write theta.png and violations.png into this directory.")] = None,
     db: Annotated[
         Path | None,
         typer.Option(help="Store the league in this SQLite results file as it goes; the same command resumes it."),
     ] = None,
-    overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--plots files.")] = False,
+    overwrite: OverwriteOption = False,
 ) -> None:
     """Balance the paper's inverted pendulum with each player on the same seeded episodes and compare
     reward, time upright and safety violations.

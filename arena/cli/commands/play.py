@@ -20,7 +20,10 @@ from arena.cli.commands.common import (
     DEFAULT_RESULTS,
     FAILED_EXIT_CODE,
     ActTimeoutOption,
+    JsonOption,
     MatchTimeoutOption,
+    OverwriteOption,
+    SeedOption,
     check_distinct,
     check_limits,
     check_output,
@@ -52,11 +55,11 @@ def play(
     games: Annotated[
         int, typer.Option(help="Games (episodes to --points) to play; with --sprt, at most; 1-100000.")
     ] = 1,
-    seed: Annotated[int, typer.Option(help="Match seed; the same seed gives the same result.")] = 0,
+    seed: SeedOption = 0,
     learn: Annotated[bool, typer.Option(help="Let learning players learn during the match.")] = False,
-    json_path: Annotated[Path | None, typer.Option("--json", help="Write the results as JSON here.")] = None,
+    json_path: JsonOption = None,
     video: Annotated[Path | None, typer.Option(help="Record the match to this MP4 file.")] = None,
-    overwrite: Annotated[bool, typer.Option(help="Replace existing --json/--video files.")] = False,
+    overwrite: OverwriteOption = False,
     sprt: Annotated[
         str | None,
         typer.Option(help="Stop once a sequential test decides, e.g. elo0=0,elo1=50,alpha=0.05,beta=0.05."),

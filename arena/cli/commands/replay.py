@@ -13,6 +13,7 @@ from rich.text import Text
 from arena.cli.commands.common import (
     DEFAULT_RESULTS,
     FAILED_EXIT_CODE,
+    OverwriteOption,
     check_distinct,
     check_output,
     console,
@@ -29,7 +30,7 @@ def replay_command(
     game: Annotated[str | None, typer.Argument(help="MATCH/GAME to replay, as listed without it (e.g. 3/1).")] = None,
     tournament: Annotated[int | None, typer.Option(help="Which tournament of the file (default: the latest).")] = None,
     video: Annotated[Path | None, typer.Option(help="Record the replay to this MP4 file.")] = None,
-    overwrite: Annotated[bool, typer.Option(help="Replace an existing --video file.")] = False,
+    overwrite: OverwriteOption = False,
 ) -> None:
     """Without GAME, list the tournament's games; with it, play that game again from its stored opening.
 

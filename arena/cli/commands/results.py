@@ -15,6 +15,8 @@ from rich.markup import escape
 from arena.cli.commands.common import (
     DEFAULT_RESULTS,
     STDOUT,
+    JsonOption,
+    OverwriteOption,
     check_distinct,
     check_output,
     console,
@@ -113,10 +115,9 @@ def report_options(command: Callable[..., Any]) -> Callable[..., Any]:
     """The command's ``outputs: ReportOutputs`` parameter given as the options ``--json``, ``--csv``,
     ``--overwrite`` and ``--stats`` (:func:`~arena.cli.commands.common.option_group`)."""
     options = {
-        "json_path": (Annotated[Path | None, typer.Option("--json", help="Write the whole report as JSON here.")],
-                      None),
+        "json_path": (JsonOption, None),
         "csv_path": (Annotated[Path | None, typer.Option("--csv", help="Write the standings as CSV here.")], None),
-        "overwrite": (Annotated[bool, typer.Option(help="Replace existing --json/--csv files.")], False),
+        "overwrite": (OverwriteOption, False),
         "stats": (Annotated[bool, typer.Option(help=STATS_HELP)], False),
     }  # fmt: skip
     return option_group("outputs", options, lambda given: ReportOutputs(**given))(command)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from collections import deque
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -18,12 +17,15 @@ from rich.text import Text
 from agents.spec import split_specs
 from arena.cli.commands.common import (
     DEFAULT_RESULTS,
+    DEFAULT_WORKERS,
     FAILED_EXIT_CODE,
     ActTimeoutOption,
     AddressOption,
     BackendOption,
     MatchTimeoutOption,
+    SeedOption,
     Tally,
+    WorkersOption,
     check_limits,
     console,
     fail,
@@ -46,7 +48,6 @@ if TYPE_CHECKING:
     from tournaments.results.store import StoredTournament
 
 LATEST = 5  # results shown in the live view
-DEFAULT_WORKERS = os.cpu_count() or 1
 
 
 def _summary(match: MatchRecord) -> tuple[Text | str, str]:
@@ -147,8 +148,8 @@ def tournament(
     games: Annotated[
         int, typer.Option(help="Games per side of every pair (a pair with cpu: 2×GAMES, cpu left); 1-100000.")
     ] = 2,
-    seed: Annotated[int, typer.Option(help="Tournament seed; every match's seed derives from it and the pairing.")] = 0,
-    workers: Annotated[int, typer.Option(help="Matches played at once (processes, or Ray CPUs).")] = DEFAULT_WORKERS,
+    seed: SeedOption = 0,
+    workers: WorkersOption = DEFAULT_WORKERS,
     backend: BackendOption = "local",
     address: AddressOption = None,
     learn: Annotated[

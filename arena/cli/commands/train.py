@@ -18,6 +18,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from agents import registry
 from agents.spec import parse_spec
 from arena.cli.commands.common import (
+    SeedOption,
     Tally,
     console,
     fail,
@@ -61,7 +62,6 @@ StepsOption = Annotated[
     int | None,
     typer.Option(help=f"Env steps to learn over instead of episodes (default for dqn: 500000); 1-{BOUNDS['steps']}."),
 ]
-SeedOption = Annotated[int, typer.Option(help="Seed; the same seed gives the same run.")]
 EvalEveryOption = Annotated[
     int | None, typer.Option(help="Env steps between greedy evaluations; 0: none (default: the player's).")
 ]
