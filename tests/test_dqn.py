@@ -54,12 +54,13 @@ def test_a_dqn_started_from_a_checkpoint_refills_its_replay_buffer_before_it_upd
     """The buffer is not saved: from a checkpoint (the shipped one, 1.6 million steps) the first update waits
     until it holds learning_starts transitions again, as from scratch, not the first minibatch of them (a
     league's first updates were on a few hundred transitions of its first steps)."""
-    spec = "dqn(learning_starts=300,batch_size=32,buffer_size=2000,train_every=1,eps_start=0.1)"
+    torch.manual_seed(0)  # the minibatches' draws, so the game (and its length) is the same each time
+    spec = "dqn(learning_starts=100,batch_size=32,buffer_size=2000,train_every=1,eps_start=0,eps_end=0)"
     agent = registry.create(spec)
     agent.training = True
-    (game,) = play_match(resolve(spec), resolve("cpu"), 1, seed=0, rules=GameRules(2), agents={"right": agent}).games
-    assert agent.core.steps - agent.core.schedule_from == game.steps > 300
-    assert agent.core.updates == game.steps - 300 + 1
+    (game,) = play_match(resolve(spec), resolve("cpu"), 1, seed=0, rules=GameRules(3), agents={"right": agent}).games
+    assert agent.core.steps - agent.core.schedule_from == game.steps > 100
+    assert agent.core.updates == game.steps - 100 + 1
 
 
 def test_short_training_changes_the_network_and_anneals_epsilon(trained: TrainingRun) -> None:
